@@ -1,0 +1,1 @@
+//! The axum dashboard server: real-time session, WebSockets, REST batch runs.

@@ -1,0 +1,36 @@
+//! `rtlplan`: the one binary. Each subcommand lives in its own module with its
+//! clap arguments and a `run` returning the process exit code.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod check;
+mod translate;
+
+#[derive(Parser)]
+#[command(name = "rtlplan", version, about = "Reactive temporal-logic planning and control for a simulated Franka Panda")]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Translate an LTL formula into a state-based Büchi automaton.
+    Translate(translate::Args),
+    /// Check a specification against the RTL grammar and report automaton statistics.
+    Check(check::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    match cli.command {
+        Some(Command::Translate(args)) => translate::run(args),
+        Some(Command::Check(args)) => check::run(args),
+        None => {
+            eprintln!("rtlplan: no subcommand given (the dashboard `serve` arrives with the server); see --help");
+            ExitCode::from(2)
+        }
+    }
+}

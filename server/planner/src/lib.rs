@@ -1,0 +1,1 @@
+//! The discrete task planner: the paper's Algorithm 1 over a compiled automaton.

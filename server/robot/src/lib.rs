@@ -1,0 +1,1 @@
+//! The simulated Franka Panda: URDF model, rigid-body dynamics, impedance control.

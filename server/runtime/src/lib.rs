@@ -1,0 +1,1 @@
+//! Scenarios and the closed loop (the paper's Fig. 2), clocked in batch or real time.
