@@ -58,12 +58,11 @@ impl Drop for Node {
     fn drop(&mut self) {
         // Remove our entry unless it was already replaced by a live node.
         // Fields (children) drop after this returns, with the lock released.
-        if let Ok(mut t) = table().lock() {
-            if let Some(w) = t.nodes.get(&self.kind) {
-                if w.strong_count() == 0 {
-                    t.nodes.remove(&self.kind);
-                }
-            }
+        if let Ok(mut t) = table().lock()
+            && let Some(w) = t.nodes.get(&self.kind)
+            && w.strong_count() == 0
+        {
+            t.nodes.remove(&self.kind);
         }
     }
 }
@@ -134,6 +133,7 @@ impl Formula {
     pub fn ap(name: &str) -> Formula {
         intern(Kind::Ap(Arc::from(name)))
     }
+    #[allow(clippy::should_implement_trait)] // a constructor, named like its siblings
     pub fn not(a: Formula) -> Formula {
         intern(Kind::Not(a))
     }

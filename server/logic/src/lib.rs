@@ -6,5 +6,7 @@
 //! oracle that automata are tested against. Knows nothing of automata.
 
 mod formula;
+pub mod lasso;
+pub mod random;
 
 pub use formula::{Formula, Kind};
