@@ -166,7 +166,9 @@ impl Automaton {
         let succ = |v: usize| -> Vec<usize> {
             let (pos, q) = (v / n, (v % n) as StateId);
             let np = next_pos(pos);
-            self.successors(q, letter(pos)).map(|d| node(d, np)).collect()
+            self.successors(q, letter(pos))
+                .map(|d| node(d, np))
+                .collect()
         };
         for &root_q in &frontier {
             let root = node(root_q, p);
@@ -232,16 +234,20 @@ mod tests {
         let mut a = Automaton::new(aps, 2);
         let (h, s, p) = (0, 1, 2);
         let l = |cs: &[(usize, bool)]| {
-            Label::from_cubes([cs
-                .iter()
-                .fold(Cube::TRUE, |c, &(ap, pos)| c.and(Cube::literal(ap, pos)).unwrap())])
+            Label::from_cubes([cs.iter().fold(Cube::TRUE, |c, &(ap, pos)| {
+                c.and(Cube::literal(ap, pos)).unwrap()
+            })])
         };
         a.states[0].accepting = true;
         // State 1 owes a `p`; `h -> s` holds on every edge.
         let ok = l(&[(h, true), (s, true)]).or(&l(&[(h, false)]));
         let with_p = ok.and(&l(&[(p, true)]));
         let without_p = ok.and(&l(&[(p, false)]));
-        a.add_edge(0, 0, l(&[(h, true), (s, true)]).or(&l(&[(h, false), (p, true)])));
+        a.add_edge(
+            0,
+            0,
+            l(&[(h, true), (s, true)]).or(&l(&[(h, false), (p, true)])),
+        );
         a.add_edge(0, 1, l(&[(h, false), (p, false)]));
         a.add_edge(1, 0, with_p);
         a.add_edge(1, 1, without_p);

@@ -6,7 +6,13 @@
 //! JSON interchange formats. Depends on `rtlplan-logic` for formulas only.
 
 mod buchi;
+pub mod dot;
+pub mod hoa;
+pub mod json;
 mod label;
 
 pub use buchi::{Automaton, Edge, State, StateId};
+pub use dot::{DotOptions, to_dot, to_dot_with};
+pub use hoa::{HoaError, parse_hoa, to_hoa};
+pub use json::{AutomatonJson, to_json};
 pub use label::{Cube, Label, MAX_APS, Valuation};
