@@ -7,6 +7,10 @@
 
 mod formula;
 pub mod lasso;
+pub mod parse;
+mod print;
 pub mod random;
 
 pub use formula::{Formula, Kind};
+pub use parse::{ParseError, Spans, caret_lines, parse, parse_spanned};
+pub use print::is_bare_ap;
