@@ -167,6 +167,84 @@ impl Label {
         self.cubes.iter().fold(0, |m, c| m | c.support())
     }
 
+    /// Difference `self & !other` as a cover (Boolean "sharp" of each cube).
+    pub fn minus(&self, other: &Label) -> Label {
+        let mut cur: Vec<Cube> = self.cubes.clone();
+        for &d in &other.cubes {
+            let mut next = Vec::with_capacity(cur.len());
+            for &c in &cur {
+                if !c.intersects(d) {
+                    next.push(c);
+                    continue;
+                }
+                // c & !d = OR_i c & l_1 & .. & l_{i-1} & !l_i over d's literals not in c.
+                let mut acc = c;
+                let lits = d.support() & !c.support();
+                for ap in 0..MAX_APS {
+                    let bit = 1u64 << ap;
+                    if lits & bit == 0 {
+                        continue;
+                    }
+                    let positive = d.pos & bit != 0;
+                    if let Some(piece) = acc.and(Cube::literal(ap, !positive)) {
+                        next.push(piece);
+                    }
+                    acc = acc
+                        .and(Cube::literal(ap, positive))
+                        .expect("literal not in cube");
+                }
+            }
+            cur = next;
+        }
+        let mut l = Label::from_cubes(cur);
+        l.compact();
+        l
+    }
+
+    /// Does every letter of `self` satisfy `other`?
+    pub fn implies(&self, other: &Label) -> bool {
+        self.minus(other).is_false()
+    }
+
+    /// Same function, fewer cubes: merges pairs `c & x | c & !x` into `c`
+    /// (and `c & x | c` absorption) until no pair merges.
+    pub fn compact(&mut self) {
+        loop {
+            let mut merged = None;
+            'outer: for (i, a) in self.cubes.iter().enumerate() {
+                for b in &self.cubes[i + 1..] {
+                    if a.support() != b.support() {
+                        continue;
+                    }
+                    let diff = a.pos ^ b.pos;
+                    if diff.count_ones() == 1 && (a.neg ^ b.neg) == diff {
+                        merged = Some((
+                            *a,
+                            *b,
+                            Cube {
+                                pos: a.pos & !diff,
+                                neg: a.neg & !diff,
+                            },
+                        ));
+                        break 'outer;
+                    }
+                }
+            }
+            match merged {
+                Some((a, b, c)) => {
+                    self.cubes.retain(|x| *x != a && *x != b);
+                    self.add_cube(c);
+                }
+                None => return,
+            }
+        }
+    }
+
+    /// A letter satisfying the label (the first cube's positive literals).
+    pub fn witness(&self) -> Option<Valuation> {
+        self.cubes.first().map(|c| c.pos)
+    }
+
     /// Human-readable form over the AP names, e.g. `a & !b | c`.
     pub fn display<'a>(&'a self, aps: &'a [String]) -> impl fmt::Display + 'a {
         LabelDisplay { label: self, aps }

@@ -10,9 +10,14 @@ pub mod dot;
 pub mod hoa;
 pub mod json;
 mod label;
+pub mod reduce;
+pub mod translate;
 
 pub use buchi::{Automaton, Edge, State, StateId};
 pub use dot::{DotOptions, to_dot, to_dot_with};
 pub use hoa::{HoaError, parse_hoa, to_hoa};
 pub use json::{AutomatonJson, to_json};
 pub use label::{Cube, Label, MAX_APS, Valuation};
+pub use translate::{
+    TranslateError, TranslateOptions, TranslateStats, translate, translate_with_stats,
+};

@@ -1,0 +1,12 @@
+//! Language-preserving reductions of state-based Büchi automata.
+//!
+//! Owns: removal of useless states ([`remove_useless`]) and direct-simulation
+//! reductions ([`direct_simulation`], [`quotient`], [`prune_little_brothers`]).
+//! Each pass is a free function from automaton to automaton, tested on its own
+//! against lasso acceptance. Must not: depend on formulas.
+
+mod simulation;
+mod useless;
+
+pub use simulation::{Simulation, direct_simulation, prune_little_brothers, quotient};
+pub use useless::remove_useless;

@@ -1,0 +1,161 @@
+//! A determinization *attempt*: breakpoint subset construction with a
+//! simulation antichain, kept only when an exact language check confirms it.
+//!
+//! The construction is the breakpoint idea of Miyano & Hayashi (1984), used for
+//! NBA → DBA attempts on simulation-reduced automata as in Spot's
+//! `tba_determinize` / WDBA minimisation (Dax, Eisinger, Klaedtke, ATVA 2007,
+//! which likewise keep a powerset result only after an equivalence check):
+//! a macro-state is a pair `(S, B)`, `S` the current states (an antichain under
+//! direct simulation: a state simulated by another member adds no word), `B ⊆ S`
+//! the states reached through an accepting state since the last breakpoint;
+//! a transition is accepting, and resets `B`, when `B` catches up with `S`.
+//!
+//! Soundness holds for every NBA (König's lemma: between breakpoints each member
+//! has an ancestor path through an accepting state, so infinitely many
+//! breakpoints give an accepting run). Completeness does not (a member that
+//! lives forever without accepting blocks the breakpoint), hence
+//! [`includes`]: `L(nba) ⊆ L(dba)` is decided on the product of the NBA with the
+//! DBA's co-Büchi complement, and the caller keeps the DBA only if it holds.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use super::tgba::{Tgba, accepting_scc_exists, reachable_from, scc_ids};
+use crate::buchi::Automaton;
+use crate::label::Label;
+use crate::reduce::Simulation;
+
+/// Breakpoint subset construction of `nba` (state-based); `None` when more than
+/// `max_states` macro-states would be needed or the deadline passes. The result
+/// has one acceptance set (mark bit 0) on its accepting transitions.
+pub fn determinize(
+    nba: &Automaton,
+    sim: &Simulation,
+    max_states: usize,
+    deadline: Option<Instant>,
+) -> Option<Tgba> {
+    type Key = (Vec<u32>, Vec<u32>);
+    let mut index: HashMap<Key, u32> = HashMap::new();
+    let mut keys: Vec<Key> = Vec::new();
+    let init: Key = (vec![nba.initial], Vec::new());
+    index.insert(init.clone(), 0);
+    keys.push(init);
+    let mut out = Tgba {
+        aps: nba.aps.clone(),
+        num_sets: 1,
+        states: vec![Vec::new()],
+        initial: 0,
+    };
+    let mut i = 0;
+    while i < keys.len() {
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            return None;
+        }
+        let (s, b) = keys[i].clone();
+        // Letter regions: the atoms of the labels of the members' edges.
+        let mut regions = vec![Label::tt()];
+        for &q in &s {
+            for e in &nba.states[q as usize].edges {
+                let mut next = Vec::with_capacity(regions.len() * 2);
+                for r in &regions {
+                    let inside = r.and(&e.label);
+                    if inside.is_false() {
+                        next.push(r.clone());
+                        continue;
+                    }
+                    let outside = r.minus(&e.label);
+                    let mut inside = inside;
+                    inside.compact();
+                    next.push(inside);
+                    if !outside.is_false() {
+                        next.push(outside);
+                    }
+                }
+                regions = next;
+                if regions.len() > 4096 {
+                    return None;
+                }
+            }
+        }
+        for r in regions {
+            let v = r.witness().expect("regions are non-empty");
+            let mut succ: Vec<(u32, bool)> = Vec::new();
+            for &q in &s {
+                let from_b = b.binary_search(&q).is_ok();
+                for d in nba.successors(q, v) {
+                    let in_b = from_b || nba.states[d as usize].accepting;
+                    match succ.iter_mut().find(|(x, _)| *x == d) {
+                        Some((_, f)) => *f |= in_b,
+                        None => succ.push((d, in_b)),
+                    }
+                }
+            }
+            if succ.is_empty() {
+                continue;
+            }
+            // Antichain: drop members strictly simulated by another (ties: keep the lowest).
+            let members: Vec<u32> = succ.iter().map(|&(d, _)| d).collect();
+            succ.retain(|&(d, _)| {
+                !members.iter().any(|&p| {
+                    p != d
+                        && sim.simulates(p as usize, d as usize)
+                        && (!sim.simulates(d as usize, p as usize) || p < d)
+                })
+            });
+            succ.sort_unstable();
+            let s2: Vec<u32> = succ.iter().map(|&(d, _)| d).collect();
+            let b2: Vec<u32> = succ.iter().filter(|&&(_, f)| f).map(|&(d, _)| d).collect();
+            let accepting = b2.len() == s2.len();
+            let key = (s2, if accepting { Vec::new() } else { b2 });
+            let dst = match index.get(&key) {
+                Some(&d) => d,
+                None => {
+                    if keys.len() >= max_states {
+                        return None;
+                    }
+                    let d = keys.len() as u32;
+                    index.insert(key.clone(), d);
+                    keys.push(key);
+                    out.states.push(Vec::new());
+                    d
+                }
+            };
+            out.add_edge(i as u32, dst, r, u64::from(accepting));
+        }
+        i += 1;
+    }
+    Some(out)
+}
+
+/// Is `L(nba) ⊆ L(dba)`? `dba` must be deterministic with one acceptance set.
+/// Searches the product for a reachable cycle through an accepting NBA state
+/// that avoids the DBA's accepting transitions.
+pub fn includes(dba: &Tgba, nba: &Automaton, max_nodes: usize) -> Option<bool> {
+    let nd = dba.states.len();
+    let total = nba.num_states() * nd;
+    if total > max_nodes {
+        return None;
+    }
+    let node = |q: usize, d: usize| q * nd + d;
+    let mut full: Vec<Vec<(usize, u64)>> = vec![Vec::new(); total];
+    let mut kept: Vec<Vec<(usize, u64)>> = vec![Vec::new(); total];
+    for (q, st) in nba.states.iter().enumerate() {
+        let mark = u64::from(st.accepting);
+        for e in &st.edges {
+            for d in 0..nd {
+                for f in &dba.states[d] {
+                    if e.label.intersects(&f.label) {
+                        let w = node(e.dst as usize, f.dst as usize);
+                        full[node(q, d)].push((w, mark));
+                        if f.marks & 1 == 0 {
+                            kept[node(q, d)].push((w, mark));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    let reach = reachable_from(&full, node(nba.initial as usize, dba.initial as usize));
+    let sccs = scc_ids(&kept);
+    Some(!accepting_scc_exists(&kept, &sccs, &reach, 1, |_| true))
+}

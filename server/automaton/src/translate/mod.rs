@@ -1,0 +1,236 @@
+//! LTL to state-based Büchi automata, natively.
+//!
+//! Owns: the translation pipeline and its limits. The passes, each in its own
+//! file with the paper it follows:
+//! 1. [`normal`]: negation normal form and local rewrites;
+//! 2. [`tableau`]: Couvreur-style tableau to a TGBA, with Gastin–Oddoux
+//!    dominance and on-the-fly state merging;
+//! 3. [`tgba::remove_useless`]: drop states that cannot reach an accepting cycle;
+//! 4. [`degeneralize`]: SCC-aware degeneralization (Babiak et al. 2013);
+//! 5. [`crate::reduce`]: useless states, direct-simulation quotient and
+//!    little-brother pruning (Etessami & Holzmann 2000, Somenzi & Bloem 2000);
+//! 6. [`determinize`]: when the result is still nondeterministic, a breakpoint
+//!    subset construction, kept only if an exact inclusion check proves it
+//!    equivalent (then reduced again).
+//!
+//! Must not: parse text or print automata (see `rtlplan_logic` and the
+//! `hoa` / `dot` / `json` modules).
+
+pub mod anchors;
+pub mod degeneralize;
+pub mod determinize;
+pub mod normal;
+pub mod tableau;
+pub mod tgba;
+
+use std::collections::HashSet;
+use std::time::{Duration, Instant};
+
+use rtlplan_logic::Formula;
+
+use crate::buchi::Automaton;
+use crate::label::MAX_APS;
+use crate::reduce;
+
+/// Bounds of a translation. Exceeding one ends with a [`TranslateError`].
+#[derive(Clone, Debug)]
+pub struct TranslateOptions {
+    /// AP order of the result (bit `i` of a letter is `aps[i]`); must contain
+    /// every AP of the formula. Default: the formula's APs, sorted.
+    pub aps: Option<Vec<String>>,
+    /// Most APs (default 32; never more than [`MAX_APS`] = 64).
+    pub max_aps: usize,
+    /// Most distinct subformulas (default 512).
+    pub max_subformulas: usize,
+    /// Most states of any intermediate automaton (default 20 000).
+    pub max_states: usize,
+    /// Wall-clock budget for the whole translation (default 10 s).
+    pub time_budget: Duration,
+    /// Try the breakpoint determinization when the reduced automaton is
+    /// nondeterministic (default true).
+    pub determinize: bool,
+}
+
+impl Default for TranslateOptions {
+    fn default() -> Self {
+        TranslateOptions {
+            aps: None,
+            max_aps: 32,
+            max_subformulas: 512,
+            max_states: 20_000,
+            time_budget: Duration::from_secs(10),
+            determinize: true,
+        }
+    }
+}
+
+/// Why a translation gave up.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum TranslateError {
+    #[error("the formula has {found} atomic propositions; at most {max} are allowed")]
+    TooManyAps { found: usize, max: usize },
+    #[error("the formula has {found} distinct subformulas; at most {max} are allowed")]
+    TooManySubformulas { found: usize, max: usize },
+    #[error("the formula has {found} eventualities (U, F, M); at most {max} are supported")]
+    TooManyEventualities { found: usize, max: usize },
+    #[error("the proposition `{0}` of the formula is not in the given AP list")]
+    UnknownAp(String),
+    #[error("the translation exceeded the state budget of {max} states (in the {stage})")]
+    StateBudget { max: usize, stage: &'static str },
+    #[error("the translation exceeded its time budget of {0:?}")]
+    TimeBudget(Duration),
+    #[error("internal translation error: {0}")]
+    Internal(String),
+}
+
+/// Figures of one translation.
+#[derive(Clone, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct TranslateStats {
+    pub states: usize,
+    pub edges: usize,
+    pub accepting: usize,
+    pub deterministic: bool,
+    /// States of the tableau's TGBA (after removing useless states).
+    pub tgba_states: usize,
+    /// True when the result came from the verified determinization.
+    pub determinized: bool,
+    #[serde(serialize_with = "ser_us")]
+    pub time: Duration,
+}
+
+fn ser_us<S: serde::Serializer>(d: &Duration, s: S) -> Result<S::Ok, S::Error> {
+    s.serialize_u64(d.as_micros() as u64)
+}
+
+/// Translate `f` into a state-based Büchi automaton.
+pub fn translate(f: &Formula, opts: &TranslateOptions) -> Result<Automaton, TranslateError> {
+    translate_with_stats(f, opts).map(|(a, _)| a)
+}
+
+/// [`translate`] and its figures.
+pub fn translate_with_stats(
+    f: &Formula,
+    opts: &TranslateOptions,
+) -> Result<(Automaton, TranslateStats), TranslateError> {
+    let start = Instant::now();
+    let deadline = start.checked_add(opts.time_budget);
+    let budget = opts.time_budget;
+    let check = || -> Result<(), TranslateError> {
+        match deadline {
+            Some(d) if Instant::now() > d => Err(TranslateError::TimeBudget(budget)),
+            _ => Ok(()),
+        }
+    };
+    let formula_aps = f.aps();
+    let aps = opts.aps.clone().unwrap_or_else(|| formula_aps.clone());
+    let max_aps = opts.max_aps.min(MAX_APS);
+    if aps.len() > max_aps {
+        return Err(TranslateError::TooManyAps {
+            found: aps.len(),
+            max: max_aps,
+        });
+    }
+    if let Some(missing) = formula_aps.iter().find(|a| !aps.contains(a)) {
+        return Err(TranslateError::UnknownAp(missing.clone()));
+    }
+    let n_sub = count_subformulas(f, opts.max_subformulas);
+    if n_sub > opts.max_subformulas {
+        return Err(TranslateError::TooManySubformulas {
+            found: n_sub,
+            max: opts.max_subformulas,
+        });
+    }
+
+    let nnf = normal::Normalizer::default().nnf(f, false);
+    let tab = tableau::Tableau::new(&aps, opts.max_states, deadline, budget).build(&nnf, &aps)?;
+    let Some((tgba, _)) = tgba::remove_useless(&tab.tgba) else {
+        let a = Automaton::new(aps, 1);
+        let stats = stats_of(&a, 0, false, start);
+        return Ok((a, stats));
+    };
+    check()?;
+    let dl = deadline.map(|d| (d, budget));
+    let ba = degeneralize::degeneralize(&tgba, opts.max_states, dl)?;
+    check()?;
+    let (mut ba, sim) = reduce_all(&ba);
+    check()?;
+    let mut determinized = false;
+    if !ba.is_deterministic() && opts.determinize {
+        let cap = opts.max_states.min(4 * ba.num_states() + 64);
+        if std::env::var_os("RTLPLAN_DEBUG").is_some() {
+            eprintln!(
+                "reduced nba {} states ({:?})",
+                ba.num_states(),
+                start.elapsed()
+            );
+        }
+        if let Some(d) = determinize::determinize(&ba, &sim, cap, deadline) {
+            let ok = determinize::includes(&d, &ba, opts.max_states * 16);
+            if std::env::var_os("RTLPLAN_DEBUG").is_some() {
+                eprintln!(
+                    "determinize: nba {} dba {} includes {:?} ({:?})",
+                    ba.num_states(),
+                    d.states.len(),
+                    ok,
+                    start.elapsed()
+                );
+            }
+            if ok == Some(true) {
+                let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
+                let (dba, _) = reduce_all(&dba);
+                if dba.is_deterministic() {
+                    ba = dba;
+                    determinized = true;
+                }
+            }
+        }
+        check()?;
+    }
+    let stats = stats_of(&ba, tgba.states.len(), determinized, start);
+    Ok((ba, stats))
+}
+
+/// Useless states, direct-simulation quotient, little brothers, useless states
+/// again. Returns the simulation of the result's states too.
+fn reduce_all(a: &Automaton) -> (Automaton, reduce::Simulation) {
+    let a = reduce::remove_useless(a);
+    let sim = reduce::direct_simulation(&a);
+    let a = reduce::quotient(&a, &sim);
+    let sim = reduce::direct_simulation(&a);
+    let a = reduce::prune_little_brothers(&a, &sim);
+    let a = reduce::remove_useless(&a);
+    let sim = reduce::direct_simulation(&a);
+    (a, sim)
+}
+
+fn stats_of(
+    a: &Automaton,
+    tgba_states: usize,
+    determinized: bool,
+    start: Instant,
+) -> TranslateStats {
+    TranslateStats {
+        states: a.num_states(),
+        edges: a.num_edges(),
+        accepting: a.num_accepting(),
+        deterministic: a.is_deterministic(),
+        tgba_states,
+        determinized,
+        time: start.elapsed(),
+    }
+}
+
+/// Distinct subformulas of `f`, counting stops once past `limit`.
+fn count_subformulas(f: &Formula, limit: usize) -> usize {
+    let mut seen: HashSet<Formula> = HashSet::new();
+    let mut stack = vec![f.clone()];
+    while let Some(g) = stack.pop() {
+        if seen.len() > limit {
+            break;
+        }
+        if seen.insert(g.clone()) {
+            stack.extend(g.children().into_iter().cloned());
+        }
+    }
+    seen.len()
+}
