@@ -7,10 +7,14 @@
 
 mod formula;
 pub mod lasso;
+mod nnf;
 pub mod parse;
 mod print;
 pub mod random;
+mod simplify;
 
 pub use formula::{Formula, Kind};
+pub use nnf::{is_nnf, negate, nnf};
 pub use parse::{ParseError, Spans, caret_lines, parse, parse_spanned};
 pub use print::is_bare_ap;
+pub use simplify::{implies, simplify};
