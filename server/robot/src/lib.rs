@@ -1,1 +1,45 @@
-//! The simulated Franka Panda: URDF model, rigid-body dynamics, impedance control.
+//! The simulated Franka Panda: URDF model, rigid-body dynamics, passive-DS impedance control,
+//! and a deterministic 1 kHz simulator with gripper, objects and scene support geometry.
+//!
+//! Layout follows the Model/Data split (STYLE.md): [`Model`] is the immutable robot
+//! description parsed from the embedded URDF, [`Data`] the reusable workspace, and the
+//! algorithms ([`kinematics`], [`dynamics`]) are free functions `f(&model, &mut data, ...)`.
+//! [`Controller`] is the passive-DS impedance controller as run on the real arm,
+//! [`Sim`] the simulated robot (it adds gravity itself, as the FCI does), and [`Robot`] wires
+//! controller and simulator for the runtime's 1 ms tick.
+//!
+//! This crate owns nothing of the planners: it takes a reference velocity and returns states.
+
+pub mod controller;
+pub mod data;
+pub mod dynamics;
+pub mod error;
+pub mod gripper;
+pub mod ik;
+pub mod kinematics;
+pub mod model;
+pub mod robot;
+pub mod scene;
+pub mod sim;
+pub mod spatial;
+pub mod torque_filter;
+
+
+pub use data::Data;
+pub use error::ModelError;
+
+
+pub use model::{LoadOptions, Model, PANDA_URDF};
+
+
+
+
+/// Number of actuated arm joints.
+pub const NJ: usize = 7;
+
+/// Joint-space vector (rad, rad/s, N·m, ... per joint).
+pub type Vector7 = nalgebra::SVector<f64, NJ>;
+/// Joint-space matrix (mass matrix, projectors).
+pub type Matrix7 = nalgebra::SMatrix<f64, NJ, NJ>;
+/// Geometric Jacobian, rows vx vy vz ωx ωy ωz.
+pub type Matrix6x7 = nalgebra::SMatrix<f64, 6, NJ>;

@@ -1,0 +1,183 @@
+//! Rigid-body dynamics of the chain: RNEA (inverse dynamics), gravity and Coriolis terms,
+//! CRBA (mass matrix), forward dynamics (CRBA + RNEA + Cholesky), energies.
+//!
+//! All quantities are expressed in the base frame at the body origins (Newton–Euler with
+//! world-aligned vectors), which keeps every step a handful of 3-vector operations on
+//! fixed-size nalgebra types; nothing allocates. Must not integrate or control: that is
+//! [`crate::sim`] and [`crate::controller`].
+
+use nalgebra::Vector3;
+
+use crate::data::Data;
+use crate::kinematics::forward_kinematics;
+use crate::model::Model;
+use crate::{NJ, Vector7};
+
+/// Forward kinematics plus the world CoM and world inertia of every body (q-only terms
+/// shared by RNEA and CRBA).
+pub fn update_body_inertias(model: &Model, data: &mut Data, q: &Vector7) {
+    forward_kinematics(model, data, q);
+    body_inertias_from_kinematics(model, data);
+}
+
+/// World CoM and inertia from the poses already in `data`.
+pub fn body_inertias_from_kinematics(model: &Model, data: &mut Data) {
+    for i in 0..NJ {
+        let b = &model.body_inertia[i];
+        let r = &data.body_rot[i];
+        data.com_world_m[i] = data.body_pos_m[i] + r * b.com_m;
+        data.inertia_world[i] = r * b.inertia_com_kg_m2 * r.transpose();
+    }
+}
+
+/// RNEA on the poses and inertias already in `data` with gravity vector `gravity`
+/// (pass zero to drop gravity). Result in `data.tau_nm`.
+pub fn rnea_from_kinematics(model: &Model, data: &mut Data, v: &Vector7, a: &Vector7, gravity: &Vector3<f64>) {
+    // The base accelerates upward by −g: gravity acts on every body with no extra term.
+    let mut acc = -gravity;
+    let mut omega = Vector3::zeros();
+    let mut domega = Vector3::zeros();
+    let mut prev_pos = Vector3::zeros();
+    for i in 0..NJ {
+        let z = data.axis_world[i];
+        let p = data.body_pos_m[i];
+        let r = p - prev_pos;
+        acc += domega.cross(&r) + omega.cross(&omega.cross(&r));
+        let zv = z * v[i];
+        domega += z * a[i] + omega.cross(&zv);
+        omega += zv;
+        let rc = data.com_world_m[i] - p;
+        let acc_c = acc + domega.cross(&rc) + omega.cross(&omega.cross(&rc));
+        let inertia = &data.inertia_world[i];
+        let m = model.body_inertia[i].mass_kg;
+        let f = acc_c * m;
+        data.link_force[i] = f;
+        data.link_moment[i] = inertia * domega + omega.cross(&(inertia * omega)) + rc.cross(&f);
+        prev_pos = p;
+    }
+    let mut force = Vector3::zeros();
+    let mut moment = Vector3::zeros();
+    let mut next_pos = data.body_pos_m[NJ - 1];
+    for i in (0..NJ).rev() {
+        let p = data.body_pos_m[i];
+        // Moment of the child's resultant about this origin, then this body's own.
+        moment += (next_pos - p).cross(&force) + data.link_moment[i];
+        force += data.link_force[i];
+        data.tau_nm[i] = data.axis_world[i].dot(&moment);
+        next_pos = p;
+    }
+}
+
+/// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q).
+pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &Vector7, v: &Vector7, a: &Vector7) -> &'d Vector7 {
+    update_body_inertias(model, data, q);
+    rnea_from_kinematics(model, data, v, a, &model.gravity_m_per_s2);
+    &data.tau_nm
+}
+
+/// Gravity torque g(q).
+pub fn gravity_torque(model: &Model, data: &mut Data, q: &Vector7) -> Vector7 {
+    update_body_inertias(model, data, q);
+    rnea_from_kinematics(model, data, &Vector7::zeros(), &Vector7::zeros(), &model.gravity_m_per_s2);
+    data.tau_nm
+}
+
+/// Coriolis and centrifugal torque C(q, q̇) q̇ (no gravity).
+pub fn coriolis_torque(model: &Model, data: &mut Data, q: &Vector7, v: &Vector7) -> Vector7 {
+    update_body_inertias(model, data, q);
+    rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
+    data.tau_nm
+}
+
+/// Nonlinear effects C(q, q̇) q̇ + g(q).
+pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &Vector7, v: &Vector7) -> Vector7 {
+    update_body_inertias(model, data, q);
+    rnea_from_kinematics(model, data, v, &Vector7::zeros(), &model.gravity_m_per_s2);
+    data.tau_nm
+}
+
+/// Composite-rigid-body algorithm on the poses and inertias already in `data`.
+pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
+    // Composite body i = bodies i..6: mass, world CoM, world inertia about that CoM.
+    let mut mass = 0.0;
+    let mut com = Vector3::zeros();
+    let mut inertia = nalgebra::Matrix3::zeros();
+    for i in (0..NJ).rev() {
+        let mi = model.body_inertia[i].mass_kg;
+        let ci = data.com_world_m[i];
+        let m_new = mass + mi;
+        let c_new = if m_new > 0.0 { (com * mass + ci * mi) / m_new } else { ci };
+        let d_old = com - c_new;
+        let d_i = ci - c_new;
+        let shift = |d: &Vector3<f64>, m: f64| {
+            let mut s = nalgebra::Matrix3::from_diagonal_element(d.norm_squared()) - d * d.transpose();
+            s *= m;
+            s
+        };
+        inertia += shift(&d_old, mass) + data.inertia_world[i] + shift(&d_i, mi);
+        mass = m_new;
+        com = c_new;
+
+        let z = data.axis_world[i];
+        let f = z.cross(&(com - data.body_pos_m[i])) * mass;
+        let n = inertia * z;
+        for j in 0..=i {
+            let mji = data.axis_world[j].dot(&(n + (com - data.body_pos_m[j]).cross(&f)));
+            data.mass_matrix[(j, i)] = mji;
+            data.mass_matrix[(i, j)] = mji;
+        }
+    }
+}
+
+/// Mass matrix M(q) into `data.mass_matrix`.
+pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &Vector7) -> &'d crate::Matrix7 {
+    update_body_inertias(model, data, q);
+    crba_from_kinematics(model, data);
+    &data.mass_matrix
+}
+
+/// Error of forward dynamics: the mass matrix was not positive definite (bad model or NaN).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("mass matrix is not positive definite (non-finite state or inconsistent model)")]
+pub struct SingularMassMatrix;
+
+/// Joint acceleration q̈ = M⁻¹ (τ − C q̇ − g) with the poses already in `data` (call
+/// [`update_body_inertias`] first). Leaves M in `data.mass_matrix`.
+pub fn forward_dynamics_from_kinematics(
+    model: &Model,
+    data: &mut Data,
+    v: &Vector7,
+    tau: &Vector7,
+) -> Result<Vector7, SingularMassMatrix> {
+    crba_from_kinematics(model, data);
+    rnea_from_kinematics(model, data, v, &Vector7::zeros(), &model.gravity_m_per_s2);
+    let rhs = tau - data.tau_nm;
+    let chol = data.mass_matrix.cholesky().ok_or(SingularMassMatrix)?;
+    Ok(chol.solve(&rhs))
+}
+
+/// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)).
+pub fn forward_dynamics(
+    model: &Model,
+    data: &mut Data,
+    q: &Vector7,
+    v: &Vector7,
+    tau: &Vector7,
+) -> Result<Vector7, SingularMassMatrix> {
+    update_body_inertias(model, data, q);
+    forward_dynamics_from_kinematics(model, data, v, tau)
+}
+
+/// Kinetic energy ½ q̇ᵀ M(q) q̇ (J).
+pub fn kinetic_energy(model: &Model, data: &mut Data, q: &Vector7, v: &Vector7) -> f64 {
+    crba(model, data, q);
+    0.5 * v.dot(&(data.mass_matrix * v))
+}
+
+/// Potential energy −Σ mᵢ g·cᵢ relative to the base origin (J).
+pub fn potential_energy(model: &Model, data: &mut Data, q: &Vector7) -> f64 {
+    update_body_inertias(model, data, q);
+    (0..NJ)
+        .map(|i| -model.body_inertia[i].mass_kg * model.gravity_m_per_s2.dot(&data.com_world_m[i]))
+        .sum()
+}
