@@ -11,10 +11,12 @@ mod nnf;
 pub mod parse;
 mod print;
 pub mod random;
+pub mod rtl;
 mod simplify;
 
 pub use formula::{Formula, Kind};
 pub use nnf::{is_nnf, negate, nnf};
 pub use parse::{ParseError, Spans, caret_lines, parse, parse_spanned};
 pub use print::is_bare_ap;
+pub use rtl::{CheckOptions, Code, Diagnostic, RtlReport, Severity, Signature};
 pub use simplify::{implies, simplify};

@@ -108,15 +108,32 @@ fn floor_char_boundary(s: &str, mut i: usize) -> usize {
     i
 }
 
-/// For each subformula, the byte span of its first occurrence in the source
-/// (a parenthesised subformula's span excludes the parentheses).
+/// For each subformula, the byte spans of its occurrences in the source, in
+/// source order of completion (a parenthesised subformula's span excludes the
+/// parentheses). Hash-consing makes equal subformulas one key.
 #[derive(Clone, Debug, Default)]
-pub struct Spans(HashMap<Formula, Range<usize>>);
+pub struct Spans(HashMap<Formula, Vec<Range<usize>>>);
 
 impl Spans {
+    /// The span of the first occurrence of `f`.
     pub fn get(&self, f: &Formula) -> Option<Range<usize>> {
-        self.0.get(f).cloned()
+        self.0
+            .get(f)
+            .and_then(|v| v.iter().min_by_key(|r| r.start).cloned())
     }
+    /// Every occurrence of `f`.
+    pub fn all(&self, f: &Formula) -> &[Range<usize>] {
+        self.0.get(f).map_or(&[], Vec::as_slice)
+    }
+    /// The first occurrence of `f` lying inside `within`.
+    pub fn get_within(&self, f: &Formula, within: &Range<usize>) -> Option<Range<usize>> {
+        self.all(f)
+            .iter()
+            .filter(|r| r.start >= within.start && r.end <= within.end)
+            .min_by_key(|r| r.start)
+            .cloned()
+    }
+    /// Number of distinct subformulas with a span.
     pub fn len(&self) -> usize {
         self.0.len()
     }
@@ -124,7 +141,10 @@ impl Spans {
         self.0.is_empty()
     }
     fn record(&mut self, f: &Formula, span: Range<usize>) {
-        self.0.entry(f.clone()).or_insert(span);
+        let v = self.0.entry(f.clone()).or_default();
+        if !v.contains(&span) {
+            v.push(span);
+        }
     }
 }
 
@@ -755,6 +775,10 @@ mod tests {
         assert_eq!(at(&p("F press")), "F (press)");
         assert_eq!(at(&ap("press")), "press");
         assert!(spans.get(&ap("nowhere")).is_none());
+        let src = "G(hot -> stir) & G(stir -> hot)";
+        let (_, spans) = parse_spanned(src).unwrap();
+        assert_eq!(spans.all(&ap("hot")), &[2..5, 27..30]);
+        assert_eq!(spans.get_within(&ap("hot"), &(17..31)), Some(27..30));
     }
 
     #[test]
