@@ -13,6 +13,7 @@
 //! with weaker (state-based delayed / fair) relations produced wrong automata,
 //! and the little-brother argument only holds for direct simulation.
 
+use super::letters::{Letters, subset};
 use crate::buchi::Automaton;
 use crate::label::Label;
 
@@ -31,8 +32,14 @@ impl Simulation {
     }
 }
 
-/// Largest direct simulation, by fixpoint refinement from the acceptance preorder.
+/// Largest direct simulation, by fixpoint refinement from the acceptance
+/// preorder. Labels are compared as explicit letter sets when the support is
+/// small (see [`super::letters`]), as cube covers otherwise.
 pub fn direct_simulation(a: &Automaton) -> Simulation {
+    simulation_with(a, Letters::of(a))
+}
+
+fn simulation_with(a: &Automaton, letters: Option<Letters>) -> Simulation {
     let n = a.num_states();
     let mut rel: Vec<Vec<bool>> = (0..n)
         .map(|q| {
@@ -41,6 +48,13 @@ pub fn direct_simulation(a: &Automaton) -> Simulation {
                 .collect()
         })
         .collect();
+    let sets: Option<Vec<Vec<Vec<u64>>>> = letters.as_ref().map(|l| {
+        a.states
+            .iter()
+            .map(|s| s.edges.iter().map(|e| l.set(&e.label)).collect())
+            .collect()
+    });
+    let mut cover_bits = vec![0u64; letters.as_ref().map_or(0, |l| l.words)];
     let mut changed = true;
     while changed {
         changed = false;
@@ -49,16 +63,29 @@ pub fn direct_simulation(a: &Automaton) -> Simulation {
                 if p == q || !rel[q][p] {
                     continue;
                 }
-                let ok = a.states[q].edges.iter().all(|e| {
-                    let cover = Label::from_cubes(
-                        a.states[p]
-                            .edges
-                            .iter()
-                            .filter(|f| rel[e.dst as usize][f.dst as usize])
-                            .flat_map(|f| f.label.cubes().iter().copied()),
-                    );
-                    e.label.implies(&cover)
-                });
+                let ok = match &sets {
+                    Some(sets) => a.states[q].edges.iter().enumerate().all(|(i, e)| {
+                        cover_bits.iter_mut().for_each(|w| *w = 0);
+                        for (j, f) in a.states[p].edges.iter().enumerate() {
+                            if rel[e.dst as usize][f.dst as usize] {
+                                for (w, x) in cover_bits.iter_mut().zip(&sets[p][j]) {
+                                    *w |= x;
+                                }
+                            }
+                        }
+                        subset(&sets[q][i], &cover_bits)
+                    }),
+                    None => a.states[q].edges.iter().all(|e| {
+                        let cover = Label::from_cubes(
+                            a.states[p]
+                                .edges
+                                .iter()
+                                .filter(|f| rel[e.dst as usize][f.dst as usize])
+                                .flat_map(|f| f.label.cubes().iter().copied()),
+                        );
+                        e.label.implies(&cover)
+                    }),
+                };
                 if !ok {
                     rel[q][p] = false;
                     changed = true;
@@ -127,6 +154,25 @@ pub fn prune_little_brothers(a: &Automaton, sim: &Simulation) -> Automaton {
 mod tests {
     use super::*;
     use crate::label::Cube;
+    use rand::{RngExt, SeedableRng};
+
+    #[test]
+    fn letter_sets_and_covers_give_the_same_relation() {
+        let names = ["a", "b", "c", "d"];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let opts = crate::TranslateOptions {
+            determinize: false,
+            ..Default::default()
+        };
+        for _ in 0..300 {
+            let size = rng.random_range(3..=15);
+            let f = rtlplan_logic::random::formula(&mut rng, &names, size);
+            let a = crate::translate::degeneralized_for_tests(&f, &opts);
+            let x = simulation_with(&a, Letters::of(&a));
+            let y = simulation_with(&a, None);
+            assert_eq!(x.rel, y.rel, "{f}");
+        }
+    }
 
     #[test]
     fn merges_equivalent_states_and_prunes_little_brothers() {

@@ -20,6 +20,7 @@ pub mod anchors;
 pub mod degeneralize;
 pub mod determinize;
 pub mod normal;
+pub mod progression;
 pub mod tableau;
 pub mod tgba;
 
@@ -149,38 +150,61 @@ pub fn translate_with_stats(
         return Ok((a, stats));
     };
     check()?;
+    if std::env::var_os("RTLPLAN_DEBUG").is_some() {
+        eprintln!(
+            "tgba {} states {} sets nondet {} ({:?})",
+            tgba.states.len(),
+            tgba.num_sets,
+            !tgba.is_deterministic(),
+            start.elapsed()
+        );
+    }
     let dl = deadline.map(|d| (d, budget));
     let ba = degeneralize::degeneralize(&tgba, opts.max_states, dl)?;
     check()?;
+    if std::env::var_os("RTLPLAN_DEBUG").is_some() {
+        eprintln!("degen {} states ({:?})", ba.num_states(), start.elapsed());
+    }
     let (mut ba, sim) = reduce_all(&ba);
     check()?;
     let mut determinized = false;
     if !ba.is_deterministic() && opts.determinize {
-        let cap = opts.max_states.min(4 * ba.num_states() + 64);
-        if std::env::var_os("RTLPLAN_DEBUG").is_some() {
-            eprintln!(
-                "reduced nba {} states ({:?})",
-                ba.num_states(),
-                start.elapsed()
-            );
+        let debug = std::env::var_os("RTLPLAN_DEBUG").is_some();
+        let cap = opts.max_states.min(4 * ba.num_states() + 256);
+        // Candidates in order: formula progression, breakpoint subset construction.
+        let mut candidates = Vec::new();
+        if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline) {
+            candidates.push(("progression", d));
+        } else if debug {
+            eprintln!("progression: gave up");
         }
-        if let Some(d) = determinize::determinize(&ba, &sim, cap, deadline) {
+        check()?;
+        for (name, d) in candidates.into_iter().chain(std::iter::from_fn({
+            let mut once = Some(());
+            let (ba, sim) = (&ba, &sim);
+            move || {
+                once.take()?;
+                determinize::determinize(ba, sim, cap, deadline).map(|d| ("breakpoint", d))
+            }
+        })) {
             let ok = determinize::includes(&d, &ba, opts.max_states * 16);
-            if std::env::var_os("RTLPLAN_DEBUG").is_some() {
+            if debug {
                 eprintln!(
-                    "determinize: nba {} dba {} includes {:?} ({:?})",
+                    "{name}: nba {} dba {} complete {:?} ({:?})",
                     ba.num_states(),
                     d.states.len(),
                     ok,
                     start.elapsed()
                 );
             }
+            check()?;
             if ok == Some(true) {
                 let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
                 let (dba, _) = reduce_all(&dba);
                 if dba.is_deterministic() {
                     ba = dba;
                     determinized = true;
+                    break;
                 }
             }
         }
@@ -233,4 +257,18 @@ fn count_subformulas(f: &Formula, limit: usize) -> usize {
         }
     }
     seen.len()
+}
+
+/// The degeneralized, unreduced automaton of `f` (for pass tests).
+#[cfg(test)]
+pub(crate) fn degeneralized_for_tests(f: &Formula, opts: &TranslateOptions) -> Automaton {
+    let aps = f.aps();
+    let nnf = normal::Normalizer::default().nnf(f, false);
+    let tab = tableau::Tableau::new(&aps, opts.max_states, None, opts.time_budget)
+        .build(&nnf, &aps)
+        .expect("tableau");
+    match tgba::remove_useless(&tab.tgba) {
+        Some((t, _)) => degeneralize::degeneralize(&t, opts.max_states, None).expect("degen"),
+        None => Automaton::new(aps, 1),
+    }
 }

@@ -1,0 +1,372 @@
+//! A deterministic construction by formula progression with a breakpoint on
+//! obligations, tried when the tableau's automaton stays nondeterministic.
+//!
+//! States are residual formulas: after reading `σ`, a formula `φ` becomes
+//! `af(φ, σ)` ("after" function / formula progression; Bacchus & Kabanza 1998,
+//! Esparza, Křetínský & Sickert, "One theorem to rule them all", LICS 2018),
+//! kept canonical as minimal DNFs over temporal atoms (the residual of an NNF
+//! formula is a monotone function of its temporal atoms, so its set of minimal
+//! cubes is canonical: propositionally equivalent residuals are one state).
+//! A residual is split into `K`, the top-level `G ψ` conjuncts, which persist
+//! and spawn `af(ψ, σ)` each step, and two obligation residuals `old`/`new`
+//! (born before / after the last breakpoint). A transition is accepting when
+//! `old` becomes `true`; then `new` becomes `old` (the breakpoint idea of
+//! Miyano & Hayashi 1984, here over residuals as in the LTL→DBA constructions
+//! for "response" formulas `G(guard -> co-safety)`).
+//!
+//! Sound for every formula (an accepted run discharges every obligation and
+//! every spawn of every `G ψ`, and `af` is exact); complete when obligations
+//! are co-safety once their `G` conjuncts move to `K`, which is the case for
+//! the planner's specifications. The caller checks completeness exactly
+//! (`determinize::includes`) and falls back otherwise.
+
+use std::collections::HashMap;
+use std::time::Instant;
+
+use rtlplan_logic::{Formula, Kind};
+
+use super::tgba::Tgba;
+use crate::label::{Cube, Label};
+
+/// A conjunction of atoms (sorted, no duplicates).
+type Conj = Vec<Formula>;
+/// A disjunction of conjunctions: minimal, sorted. `[]` = false, `[[]]` = true.
+type Dnf = Vec<Conj>;
+
+fn dnf_true() -> Dnf {
+    vec![Vec::new()]
+}
+
+fn minimize(mut d: Dnf) -> Dnf {
+    for c in &mut d {
+        c.sort();
+        c.dedup();
+    }
+    d.sort_by_key(|c| c.len());
+    let mut out: Dnf = Vec::with_capacity(d.len());
+    for c in d {
+        if !out.iter().any(|o| is_subset(o, &c)) {
+            out.push(c);
+        }
+    }
+    out.sort();
+    out
+}
+
+fn is_subset(a: &[Formula], b: &[Formula]) -> bool {
+    a.iter().all(|x| b.binary_search(x).is_ok())
+}
+
+fn or(a: &Dnf, b: &Dnf) -> Dnf {
+    minimize(a.iter().chain(b).cloned().collect())
+}
+
+fn and(a: &Dnf, b: &Dnf, cap: usize) -> Option<Dnf> {
+    if a.len() * b.len() > cap {
+        return None;
+    }
+    let mut out = Vec::with_capacity(a.len() * b.len());
+    for x in a {
+        for y in b {
+            let mut c = x.clone();
+            c.extend(y.iter().cloned());
+            out.push(c);
+        }
+    }
+    Some(minimize(out))
+}
+
+/// Most cubes of an intermediate DNF before the attempt gives up.
+const MAX_CUBES: usize = 4096;
+/// Most APs a state may read before the attempt gives up (minterms enumerated).
+const MAX_SUPPORT: usize = 12;
+
+type Key = (Conj, Dnf, Dnf);
+
+struct Prog<'a> {
+    ap_index: HashMap<&'a str, usize>,
+    af_memo: HashMap<(Formula, u64), Dnf>,
+    support_memo: HashMap<Formula, u64>,
+}
+
+impl Prog<'_> {
+    fn ap(&self, f: &Formula) -> u64 {
+        let name = match f.kind() {
+            Kind::Ap(n) => n,
+            Kind::Not(a) => match a.kind() {
+                Kind::Ap(n) => n,
+                _ => unreachable!("NNF"),
+            },
+            _ => unreachable!("literal"),
+        };
+        1u64 << self.ap_index[&**name]
+    }
+
+    /// APs read by `f` at the current position.
+    fn support(&mut self, f: &Formula) -> u64 {
+        if let Some(&s) = self.support_memo.get(f) {
+            return s;
+        }
+        let s = match f.kind() {
+            Kind::True | Kind::False | Kind::Next(_) => 0,
+            Kind::Ap(_) | Kind::Not(_) => self.ap(f),
+            _ => {
+                let cs: Vec<Formula> = f.children().into_iter().cloned().collect();
+                cs.iter().fold(0, |m, c| m | self.support(c))
+            }
+        };
+        self.support_memo.insert(f.clone(), s);
+        s
+    }
+
+    /// DNF of `f` over atoms (no progression).
+    fn dnf(&self, f: &Formula) -> Option<Dnf> {
+        Some(match f.kind() {
+            Kind::True => dnf_true(),
+            Kind::False => Vec::new(),
+            Kind::And(ops) => {
+                let mut acc = dnf_true();
+                for o in ops {
+                    acc = and(&acc, &self.dnf(o)?, MAX_CUBES)?;
+                }
+                acc
+            }
+            Kind::Or(ops) => {
+                let mut acc = Vec::new();
+                for o in ops {
+                    acc = or(&acc, &self.dnf(o)?);
+                }
+                acc
+            }
+            _ => vec![vec![f.clone()]],
+        })
+    }
+
+    /// `af(f, σ)` as a DNF; `v` is the letter.
+    fn af(&mut self, f: &Formula, v: u64) -> Option<Dnf> {
+        let key = (f.clone(), v & self.support(f));
+        if let Some(d) = self.af_memo.get(&key) {
+            return Some(d.clone());
+        }
+        let atom = |f: &Formula| vec![vec![f.clone()]];
+        let d = match f.kind() {
+            Kind::True => dnf_true(),
+            Kind::False => Vec::new(),
+            Kind::Ap(_) => {
+                if v & self.ap(f) != 0 {
+                    dnf_true()
+                } else {
+                    Vec::new()
+                }
+            }
+            Kind::Not(_) => {
+                if v & self.ap(f) == 0 {
+                    dnf_true()
+                } else {
+                    Vec::new()
+                }
+            }
+            Kind::And(ops) => {
+                let mut acc = dnf_true();
+                for o in ops {
+                    let x = self.af(o, v)?;
+                    acc = and(&acc, &x, MAX_CUBES)?;
+                    if acc.is_empty() {
+                        break;
+                    }
+                }
+                acc
+            }
+            Kind::Or(ops) => {
+                let mut acc = Vec::new();
+                for o in ops {
+                    let x = self.af(o, v)?;
+                    acc = or(&acc, &x);
+                }
+                acc
+            }
+            Kind::Next(a) => self.dnf(a)?,
+            Kind::Finally(a) => or(&self.af(a, v)?, &atom(f)),
+            Kind::Globally(a) => and(&self.af(a, v)?, &atom(f), MAX_CUBES)?,
+            Kind::Until(a, b) | Kind::WeakUntil(a, b) => {
+                let keep = and(&self.af(a, v)?, &atom(f), MAX_CUBES)?;
+                or(&self.af(b, v)?, &keep)
+            }
+            Kind::Release(a, b) | Kind::StrongRelease(a, b) => {
+                let alt = or(&self.af(a, v)?, &atom(f));
+                and(&self.af(b, v)?, &alt, MAX_CUBES)?
+            }
+            Kind::Implies(..) | Kind::Equiv(..) | Kind::Xor(..) => return None,
+        };
+        self.af_memo.insert(key, d.clone());
+        Some(d)
+    }
+
+    fn af_dnf(&mut self, d: &Dnf, v: u64) -> Option<Dnf> {
+        let mut acc = Vec::new();
+        for c in d {
+            let mut x = dnf_true();
+            for a in c {
+                let y = self.af(a, v)?;
+                x = and(&x, &y, MAX_CUBES)?;
+                if x.is_empty() {
+                    break;
+                }
+            }
+            acc = or(&acc, &x);
+        }
+        Some(acc)
+    }
+}
+
+/// Move `G` atoms common to every cube of `d` into `k`, and drop atoms already in `k`.
+fn extract_globals(k: &mut Conj, d: Dnf) -> Dnf {
+    if d.is_empty() {
+        return d;
+    }
+    let common: Vec<Formula> = d[0]
+        .iter()
+        .filter(|a| matches!(a.kind(), Kind::Globally(_)))
+        .filter(|a| d.iter().all(|c| c.binary_search(a).is_ok()))
+        .cloned()
+        .collect();
+    k.extend(common);
+    k.sort();
+    k.dedup();
+    minimize(
+        d.into_iter()
+            .map(|c| {
+                c.into_iter()
+                    .filter(|a| k.binary_search(a).is_err())
+                    .collect()
+            })
+            .collect(),
+    )
+}
+
+/// Build the progression DBA of `f` (NNF) over `aps`; `None` when a bound is
+/// hit. The result has one acceptance set (bit 0) on accepting transitions.
+pub fn progression_dba(
+    f: &Formula,
+    aps: &[String],
+    max_states: usize,
+    deadline: Option<Instant>,
+) -> Option<Tgba> {
+    let mut p = Prog {
+        ap_index: aps
+            .iter()
+            .enumerate()
+            .map(|(i, a)| (a.as_str(), i))
+            .collect(),
+        af_memo: HashMap::new(),
+        support_memo: HashMap::new(),
+    };
+    let mut k0 = Vec::new();
+    let old0 = extract_globals(&mut k0, p.dnf(f)?);
+    if old0.is_empty() {
+        return None;
+    }
+    let init: Key = (k0, old0, dnf_true());
+    let mut index: HashMap<Key, u32> = HashMap::new();
+    let mut keys = vec![init.clone()];
+    index.insert(init, 0);
+    let mut out = Tgba {
+        aps: aps.to_vec(),
+        num_sets: 1,
+        states: vec![Vec::new()],
+        initial: 0,
+    };
+    let mut i = 0;
+    while i < keys.len() {
+        if deadline.is_some_and(|d| Instant::now() > d) {
+            return None;
+        }
+        let (k, old, new) = keys[i].clone();
+        let mut support = 0u64;
+        for a in k
+            .iter()
+            .chain(old.iter().flatten())
+            .chain(new.iter().flatten())
+        {
+            support |= p.support(a);
+        }
+        let bits: Vec<usize> = (0..64).filter(|b| support & (1u64 << b) != 0).collect();
+        if bits.len() > MAX_SUPPORT {
+            return None;
+        }
+        let mut targets: Vec<(u32, bool, Label)> = Vec::new();
+        for m in 0..1u64 << bits.len() {
+            let v = bits
+                .iter()
+                .enumerate()
+                .filter(|(j, _)| m & (1 << j) != 0)
+                .fold(0u64, |acc, (_, &b)| acc | (1u64 << b));
+            let mut spawned = dnf_true();
+            for g in &k {
+                let Kind::Globally(body) = g.kind() else {
+                    unreachable!("K holds G formulas")
+                };
+                let x = p.af(body, v)?;
+                spawned = and(&spawned, &x, MAX_CUBES)?;
+                if spawned.is_empty() {
+                    break;
+                }
+            }
+            if spawned.is_empty() {
+                continue;
+            }
+            let mut k2 = k.clone();
+            let old2 = p.af_dnf(&old, v)?;
+            if old2.is_empty() {
+                continue;
+            }
+            let new2 = and(&p.af_dnf(&new, v)?, &spawned, MAX_CUBES)?;
+            if new2.is_empty() {
+                continue;
+            }
+            let old2 = extract_globals(&mut k2, old2);
+            let mut new2 = extract_globals(&mut k2, new2);
+            // Atoms moved to K by the second extraction may sit in old2 too.
+            let mut old2 = extract_globals(&mut k2, old2);
+            if new2 == old2 {
+                new2 = dnf_true();
+            }
+            let accepting = old2 == dnf_true();
+            if accepting {
+                old2 = new2;
+                new2 = dnf_true();
+            }
+            let key = (k2, old2, new2);
+            let dst = match index.get(&key) {
+                Some(&d) => d,
+                None => {
+                    if keys.len() >= max_states {
+                        return None;
+                    }
+                    let d = keys.len() as u32;
+                    index.insert(key.clone(), d);
+                    keys.push(key);
+                    out.states.push(Vec::new());
+                    d
+                }
+            };
+            let cube = Cube {
+                pos: v,
+                neg: support & !v,
+            };
+            match targets
+                .iter_mut()
+                .find(|(d, a, _)| *d == dst && *a == accepting)
+            {
+                Some((_, _, l)) => l.add_cube(cube),
+                None => targets.push((dst, accepting, Label::from_cubes([cube]))),
+            }
+        }
+        for (dst, accepting, mut label) in targets {
+            label.compact();
+            out.add_edge(i as u32, dst, label, u64::from(accepting));
+        }
+        i += 1;
+    }
+    Some(out)
+}
