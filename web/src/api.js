@@ -1,0 +1,63 @@
+// REST client: one function per call shape, errors normalised to ApiError.
+// Owns HTTP details (JSON bodies, the server's {code, message, details} error shape, the token).
+// Must not touch the DOM or the bus.
+
+export class ApiError extends Error {
+  constructor(status, code, message, details) {
+    super(message);
+    this.status = status;
+    this.code = code;
+    this.details = details;
+  }
+}
+
+/** Optional token (RTLPLAN_TOKEN on the server), taken from ?token= or localStorage. */
+function token() {
+  const q = new URLSearchParams(location.search).get('token');
+  if (q) localStorage.setItem('rtlplan.token', q);
+  return q ?? localStorage.getItem('rtlplan.token');
+}
+
+export async function request(method, path, body, { raw = false, timeoutMs = 15000 } = {}) {
+  const headers = {};
+  const t = token();
+  if (t) headers.authorization = `Bearer ${t}`;
+  let payload;
+  if (body !== undefined) {
+    if (typeof body === 'string') {
+      headers['content-type'] = 'text/plain';
+      payload = body;
+    } else {
+      headers['content-type'] = 'application/json';
+      payload = JSON.stringify(body);
+    }
+  }
+  const ctl = new AbortController();
+  const timer = setTimeout(() => ctl.abort(), timeoutMs);
+  let res;
+  try {
+    res = await fetch(path, { method, headers, body: payload, signal: ctl.signal });
+  } catch (err) {
+    throw new ApiError(0, 'network', `${method} ${path}: ${err.name === 'AbortError' ? 'timed out' : 'server unreachable'}`);
+  } finally {
+    clearTimeout(timer);
+  }
+  if (raw && res.ok) return res;
+  const text = await res.text();
+  let json = null;
+  try {
+    json = text ? JSON.parse(text) : null;
+  } catch {
+    /* not JSON */
+  }
+  if (!res.ok) {
+    const e = json?.error ?? json ?? {};
+    throw new ApiError(res.status, e.code ?? `http_${res.status}`, e.message ?? (text || res.statusText), e.details);
+  }
+  return json ?? text;
+}
+
+export const get = (p, o) => request('GET', p, undefined, o);
+export const post = (p, b, o) => request('POST', p, b ?? {}, o);
+export const del = (p) => request('DELETE', p);
+export const put = (p, b) => request('PUT', p, b ?? {});

@@ -1,0 +1,124 @@
+// Boot: creates the shared bus, history and time base, mounts every panel, and connects the
+// live socket. Panels only meet through the bus (named streams), never each other.
+
+import './style.css';
+import { bus } from './bus.js';
+import { History } from './history.js';
+import { TimeBase } from './timebase.js';
+import { Connection } from './connection.js';
+import { Replay } from './replay.js';
+import * as proto from './protocol.js';
+import { notify, guarded } from './ui.js';
+import { mountScene } from './panels/scene3d.js';
+import { mountPlots } from './panels/plots.js';
+import { mountAutomaton } from './panels/automaton.js';
+import { mountSpec } from './panels/spec.js';
+import { mountEnvironment } from './panels/environment.js';
+import { mountRunControl } from './panels/runcontrol.js';
+import { mountBatch } from './panels/batch.js';
+import { mountTeach } from './panels/teach.js';
+
+/** 60 s at up to 1 kHz of samples; older samples are dropped. */
+const HISTORY_SAMPLES = 60_000;
+
+const history = new History(HISTORY_SAMPLES);
+const timebase = new TimeBase(bus);
+const replay = new Replay(bus, history, timebase);
+const stats = { unknown: 0 };
+let source = 'live';
+
+const conn = new Connection(`${proto.WS_PATH}?rate_hz=${proto.RATE_HZ}`, (msg) => {
+  if (source !== 'live') return; // keep the socket, ignore it while a replay plays
+  proto.decode(msg, bus, stats);
+}, (c) => c.send({ op: 'subscribe', rate_hz: proto.RATE_HZ }));
+
+const actions = wrapErrors(proto.makeActions());
+actions.openReplay = (id) => guarded('open replay', async () => {
+  const trace = await actions.fetchTrace(id);
+  const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.samples ?? trace.trace ?? trace.rows ?? [];
+  const frames = rows.map(proto.normSample).filter(Boolean);
+  if (!frames.length) throw new Error(`run ${id} has an empty trace`);
+  source = 'replay';
+  const desc = trace.description ? proto.normDescription(trace.description) : undefined;
+  replay.open(id, frames, { automaton: desc?.automaton ?? trace.automaton, scenario: desc });
+});
+actions.goLive = () => {
+  replay.stop();
+  source = 'live';
+  history.clear();
+  bus.emit('reset', {});
+  bus.emit('source', { kind: 'live' });
+  conn.ws?.close(); // reconnect: the hello brings back the live scenario and automaton
+};
+
+bus.on('sample', (s) => {
+  history.push(s.t_s, proto.channels(s));
+  timebase.advance(s.t_s);
+});
+bus.on('reset', () => history.clear(), { replay: false });
+bus.on('server-error', (e) => notify(`server: ${e.message ?? JSON.stringify(e)}${e.code ? ` [${e.code}]` : ''}`, { key: 'server-error' }));
+bus.on('notification', (n) => {
+  if (/miss|fail|violat|deadlock|nan/i.test(`${n.kind}`)) notify(`t=${(n.sim_time_s ?? 0).toFixed(2)} s ${n.kind}: ${n.message ?? ''}`, { level: 'error', key: `n-${n.kind}` });
+});
+
+const env = mountEnvironment(document.getElementById('environment'), { bus, actions });
+mountRunControl(document.getElementById('runcontrol'), { bus, actions });
+const spec = mountSpec(document.getElementById('spec'), { bus, actions });
+const scene = mountScene(document.getElementById('scene'), { bus, actions, robotUrdfPath: proto.ROBOT_URDF, getStainRadius: env.getStainRadius });
+const plots = mountPlots(document.getElementById('plots'), { bus, history, timebase });
+const automaton = mountAutomaton(document.getElementById('automaton'), { bus, timebase });
+const batch = mountBatch(document.getElementById('batch'), { bus, actions });
+const teach = mountTeach(document.getElementById('teach'), { bus, actions });
+
+// Scenario picker in the top bar: loading another scenario swaps the live session.
+const scenarioSel = document.createElement('select');
+scenarioSel.id = 'scenario-select';
+scenarioSel.title = 'load another scenario into the live session';
+document.getElementById('scenario-name').replaceWith(scenarioSel);
+bus.on('scenarios', (list) => {
+  const cur = bus.get('scenario')?.name;
+  scenarioSel.replaceChildren(...list.map((x) => new Option(x.title ? `${x.name} — ${x.title}` : x.name, x.name, false, x.name === cur)));
+});
+bus.on('scenario', (sc) => {
+  if (!sc?.name || source !== 'live') return;
+  if (![...scenarioSel.options].some((o) => o.value === sc.name)) scenarioSel.append(new Option(sc.name, sc.name));
+  scenarioSel.value = sc.name;
+});
+scenarioSel.onchange = () => guarded('load scenario', async () => {
+  await actions.loadScenario(scenarioSel.value);
+  notify(`loaded scenario ${scenarioSel.value}`, { level: 'info', key: 'scenario' });
+});
+let scenariosListed = false;
+bus.on('conn', (c) => {
+  if (c.state !== 'open' || scenariosListed) return;
+  scenariosListed = true;
+  guarded('list scenarios', async () => bus.emit('scenarios', await actions.listScenarios().then((r) => (Array.isArray(r) ? r : r.scenarios ?? [])).then((l) => l.map((x) => (typeof x === 'string' ? { name: x } : x)))));
+});
+
+for (const tab of document.querySelectorAll('.tab')) {
+  tab.addEventListener('click', () => {
+    for (const t of document.querySelectorAll('.tab')) t.classList.toggle('active', t === tab);
+    for (const p of document.querySelectorAll('.tabpane')) p.classList.toggle('active', p.id === tab.dataset.tab);
+  });
+}
+
+conn.start();
+timebase.emit();
+
+/** Every command reports its failure in the page; callers get undefined instead of a throw. */
+function wrapErrors(a) {
+  const quiet = new Set(['loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
+  const out = {};
+  for (const [k, fn] of Object.entries(a)) {
+    if (typeof fn !== 'function' || quiet.has(k)) out[k] = fn;
+    else out[k] = (...args) => guarded(k, () => fn(...args));
+  }
+  return out;
+}
+
+// Test and debugging hooks (read-only views of panel state, plus the test-only automaton path).
+window.__dash = {
+  bus, history, timebase, conn, stats, scene, plots, automaton, spec, batch, teach, replay,
+  get source() { return source; },
+  showAutomaton: (json) => bus.emit('automaton', json),
+};

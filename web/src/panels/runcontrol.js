@@ -1,0 +1,73 @@
+// Run control (top bar): pause/resume/reset/step and speed of the live session, real-time
+// factor and loop lateness, connection state, sim time and the data source (live / replay).
+// Owns these controls only; commands go through `actions`.
+
+import { h, fmt } from '../ui.js';
+import { isTyping } from './scene3d.js';
+
+export function mountRunControl(root, { bus, actions }) {
+  const conn = h('span', { class: 'stat', id: 'conn-state' }, h('span', { class: 'dot connecting' }), 'connecting');
+  const pauseBtn = h('button', { id: 'btn-pause', title: 'pause / resume the simulation (Space)', onclick: () => actions.control(paused ? 'resume' : 'pause') }, 'pause');
+  const stepBtn = h('button', { id: 'btn-step', title: 'advance one planner step while paused (S)', onclick: () => actions.control('step') }, 'step');
+  const resetBtn = h('button', { id: 'btn-reset', title: 'restart the scenario', onclick: () => actions.control('reset') }, 'reset');
+  const speed = h('select', { id: 'speed', title: 'simulation speed', onchange: () => actions.speed(Number(speed.value)) },
+    ...[0.1, 0.25, 0.5, 1, 2, 5, 10, 0].map((s) => h('option', { value: s, selected: s === 1 }, s === 0 ? 'max' : `${s}×`)));
+  const simT = h('span', { class: 'stat', id: 'sim-time' }, 't ', h('b', {}, '—'));
+  const rtf = h('span', { class: 'stat', id: 'rtf', title: 'real-time factor (sim s per wall s)' }, 'RTF ', h('b', {}, '—'));
+  const late = h('span', { class: 'stat', id: 'lateness', title: 'loop tick lateness p50 / p99 / max, overruns' }, 'late ', h('b', {}, '—'));
+  const rate = h('span', { class: 'stat', id: 'frame-rate', title: 'telemetry frames per second; dropped frames' }, h('b', {}, '—'), ' Hz');
+  const source = h('span', { class: 'badge live', id: 'source' }, 'live');
+  const backLive = h('button', { style: { display: 'none' }, onclick: () => actions.goLive() }, 'back to live');
+  root.append(h('div', { class: 'group' }, pauseBtn, stepBtn, resetBtn, speed), simT, rtf, late, rate, source, backLive, conn);
+
+  let paused = false;
+  let count = 0;
+  let lastSeq = null;
+  let dropped = 0;
+  setInterval(() => {
+    rate.firstChild.textContent = `${count}`;
+    rate.title = `telemetry frames per second; ${dropped} dropped so far`;
+    count = 0;
+  }, 1000);
+
+  bus.on('conn', (c) => {
+    conn.replaceChildren(h('span', { class: `dot ${c.state}` }), c.state === 'open' ? 'connected' : c.state === 'connecting' ? 'connecting…' : `disconnected — retry in ${(c.retryMs / 1000).toFixed(1)} s`);
+    conn.title = c.reason ?? '';
+  });
+  bus.on('session', (s) => {
+    if (!s) return;
+    paused = !!s.paused;
+    pauseBtn.textContent = paused ? 'resume' : 'pause';
+    pauseBtn.classList.toggle('on', paused);
+    stepBtn.disabled = !paused;
+    if (s.speed !== undefined && Number(speed.value) !== s.speed) speed.value = String(s.speed ?? 1);
+  });
+  bus.on('source', (s) => {
+    const replay = s?.kind === 'replay';
+    source.textContent = replay ? `replay ${s.runId}` : 'live';
+    source.className = `badge ${replay ? 'replay' : 'live'}`;
+    backLive.style.display = replay ? '' : 'none';
+    for (const b of [pauseBtn, stepBtn, resetBtn, speed]) b.disabled = replay;
+  });
+  bus.on('frame', (f) => {
+    count++;
+    if (Number.isFinite(f.seq)) {
+      if (lastSeq !== null && f.seq > lastSeq + 1) dropped += f.seq - lastSeq - 1;
+      lastSeq = f.seq;
+    }
+    simT.lastChild.textContent = Number.isFinite(f.t_s) ? `${f.t_s.toFixed(2)} s` : '—';
+    const L = f.loop;
+    if (L) {
+      rtf.lastChild.textContent = fmt(L.rtf, 2);
+      late.lastChild.textContent = `${fmt(L.late_p50_us, 0)} / ${fmt(L.late_p99_us, 0)} / ${fmt(L.late_max_us, 0)} µs${L.overruns ? ` · ${L.overruns} overruns` : ''}`;
+    }
+  });
+
+  window.addEventListener('keydown', (e) => {
+    if (isTyping(e)) return;
+    if (e.key === ' ') {
+      e.preventDefault();
+      pauseBtn.click();
+    } else if (e.key === 's' && paused) stepBtn.click();
+  });
+}

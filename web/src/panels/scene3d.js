@@ -1,0 +1,423 @@
+// 3D scene panel: the Panda from the server's URDF, the scenario's objects (board, table,
+// mannequin, bowl), stain, eraser, TCP trail, target x* and the shrinking STL reach ball.
+// Owns the WebGL view and its pointer interactions (orbit, follow-TCP, click the board to place
+// a stain, drag the robot to push it). Sends commands only through `actions`; never touches
+// other panels or the socket. Z is up, as in ROS and the server's frames.
+
+import * as THREE from 'three';
+import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
+import URDFLoader from 'urdf-loader';
+import { h, panel, notify } from '../ui.js';
+
+const TRAIL_POINTS = 1500;
+const PUSH_GAIN_N_PER_M = 300;
+const PUSH_MAX_N = 60;
+
+export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }) {
+  const followBtn = h('button', { title: 'keep the camera on the TCP (F)' }, 'follow TCP');
+  const resetBtn = h('button', { title: 'reset the camera' }, 'view');
+  const trailBtn = h('button', { class: 'on', title: 'show the TCP trail' }, 'trail');
+  const body = panel(root, '3D scene', [followBtn, trailBtn, resetBtn]);
+  const overlay = h('div', { class: 'overlay' }, '');
+  const hint = h('div', { class: 'overlay tr' }, 'click board: place stain · drag robot: push · right-drag: pan');
+  body.append(overlay, hint);
+
+  let dirty = true; // render only when a frame, the camera or the size changed
+  THREE.Object3D.DEFAULT_UP.set(0, 0, 1);
+  // Software GL (headless, no GPU) pays per pixel: no MSAA and device pixels capped at 1.25.
+  const renderer = new THREE.WebGLRenderer({ antialias: window.devicePixelRatio > 1, powerPreference: 'high-performance' });
+  renderer.setPixelRatio(Math.min(window.devicePixelRatio, 1.25));
+  renderer.setClearColor(0x0d1014);
+  body.prepend(renderer.domElement);
+
+  const scene = new THREE.Scene();
+  const camera = new THREE.PerspectiveCamera(45, 1, 0.02, 50);
+  camera.up.set(0, 0, 1);
+  const home = { pos: new THREE.Vector3(2.0, -1.5, 1.35), target: new THREE.Vector3(0.45, 0, 0.45) };
+  camera.position.copy(home.pos);
+  const controls = new OrbitControls(camera, renderer.domElement);
+  controls.target.copy(home.target);
+  controls.enableDamping = false;
+  controls.update();
+  controls.addEventListener('change', () => (dirty = true));
+
+  scene.add(new THREE.HemisphereLight(0xdfe8ff, 0x202428, 1.6));
+  const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+  sun.position.set(2, -2, 4);
+  scene.add(sun);
+  const grid = new THREE.GridHelper(4, 40, 0x3a4350, 0x232a33);
+  grid.rotation.x = Math.PI / 2;
+  scene.add(grid);
+  scene.add(new THREE.AxesHelper(0.25));
+
+  const world = new THREE.Group(); // scenario objects, rebuilt on scenario change
+  scene.add(world);
+  const boards = []; // meshes a click can place a stain on
+
+  // Dynamic markers.
+  // Lambert shading: PBR costs several times more per pixel in software GL (headless, no GPU).
+  const mat = (color, opts = {}) => { const { roughness, metalness, ...rest } = opts; return new THREE.MeshLambertMaterial({ color, ...rest }); };
+  const target = new THREE.Mesh(new THREE.SphereGeometry(0.012, 16, 12), mat(0xf5b14c, { emissive: 0x7a4a00 }));
+  target.visible = false;
+  scene.add(target);
+  const reachBall = new THREE.Mesh(new THREE.SphereGeometry(1, 32, 16), new THREE.MeshBasicMaterial({ color: 0xc08cff, transparent: true, opacity: 0.13, depthWrite: false }));
+  const reachWire = new THREE.Mesh(new THREE.SphereGeometry(1, 16, 8), new THREE.MeshBasicMaterial({ color: 0xc08cff, wireframe: true, transparent: true, opacity: 0.35 }));
+  reachBall.add(reachWire);
+  reachBall.visible = false;
+  scene.add(reachBall);
+  const stains = new THREE.Group();
+  scene.add(stains);
+  const stainMat = new THREE.MeshBasicMaterial({ color: 0x6b3f1d, transparent: true, opacity: 0.85, side: THREE.DoubleSide, depthWrite: false });
+  const stainMatFaint = new THREE.MeshBasicMaterial({ color: 0x8a5a33, transparent: true, opacity: 0.4, side: THREE.DoubleSide, depthWrite: false, wireframe: false });
+  const stainGeom = new THREE.CircleGeometry(1, 32);
+  const stainRect = new THREE.PlaneGeometry(1, 1);
+  const eraser = new THREE.Mesh(new THREE.BoxGeometry(0.12, 0.05, 0.03), mat(0x2e6fd8));
+  eraser.visible = false;
+  scene.add(eraser);
+  const tcpMarker = new THREE.Mesh(new THREE.SphereGeometry(0.008, 12, 8), new THREE.MeshBasicMaterial({ color: 0x35d0e6 }));
+  scene.add(tcpMarker);
+  const pushArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, 0xff5d5d, 0.04, 0.025);
+  pushArrow.visible = false;
+  scene.add(pushArrow);
+
+  const trailPos = new Float32Array(TRAIL_POINTS * 3);
+  const trailGeom = new THREE.BufferGeometry();
+  trailGeom.setAttribute('position', new THREE.BufferAttribute(trailPos, 3));
+  trailGeom.setDrawRange(0, 0);
+  const trail = new THREE.Line(trailGeom, new THREE.LineBasicMaterial({ color: 0x35d0e6, transparent: true, opacity: 0.75 }));
+  trail.frustumCulled = false;
+  scene.add(trail);
+  let trailLen = 0;
+  let lastTrail = null;
+
+  // Robot from the same URDF the server loads.
+  let robot = null;
+  let jointNames = [];
+  const loader = new URDFLoader();
+  fetch(robotUrdfPath)
+    .then((r) => (r.ok ? r.text() : Promise.reject(new Error(`${robotUrdfPath}: HTTP ${r.status}`))))
+    .then((text) => {
+      robot = loader.parse(text);
+      robot.traverse((o) => {
+        if (o.isMesh) {
+          o.userData.robot = true;
+          if (o.material) o.material = mat(o.material.color ?? 0xdddddd);
+        }
+      });
+      jointNames = Object.keys(robot.joints).filter((n) => robot.joints[n].jointType !== 'fixed');
+      scene.add(robot);
+      dirty = true;
+      bus.emit('robot-loaded', { joints: jointNames });
+      if (latest) applyFrame(latest);
+    })
+    .catch((err) => notify(`3D: could not load the robot URDF (${err.message})`, { key: 'urdf' }));
+
+  // --- scenario objects -------------------------------------------------------------------
+  bus.on('scenario', (sc) => buildWorld(sc?.scene ?? []));
+
+  function buildWorld(objects) {
+    dirty = true;
+    world.clear();
+    boards.length = 0;
+    for (const ob of objects) {
+      const m = objectMesh(ob);
+      if (!m) continue;
+      const p = ob.position ?? [0, 0, 0];
+      m.position.set(p[0], p[1], p[2]);
+      const r = ob.rpy ?? [0, 0, 0];
+      m.rotation.set(r[0], r[1], r[2], 'ZYX');
+      m.userData.object = ob;
+      world.add(m);
+      if (ob.kind === 'board' || ob.kind === 'mannequin') boards.push(m);
+    }
+  }
+
+  function objectMesh(ob) {
+    const s = ob.size ?? [0.1, 0.1, 0.1];
+    switch (ob.kind) {
+      case 'board': {
+        // A thin slab; its +Z face is the writing surface a stain sits on.
+        const g = new THREE.Group();
+        const slab = new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2] ?? 0.01), mat(0xf3f5f7, { roughness: 0.35 }));
+        slab.position.z = -(s[2] ?? 0.01) / 2;
+        const frame = new THREE.LineSegments(new THREE.EdgesGeometry(slab.geometry), new THREE.LineBasicMaterial({ color: 0x5a6676 }));
+        frame.position.copy(slab.position);
+        g.add(slab, frame);
+        return g;
+      }
+      case 'table':
+        return new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2]), mat(0x5b4636));
+      case 'mannequin-part':
+      case 'mannequin':
+        return solid(ob, mat(0xd9b89c));
+      case 'bowl': {
+        const r = ob.radius ?? s[0] ?? 0.08;
+        const geo = new THREE.SphereGeometry(r, 24, 12, 0, Math.PI * 2, Math.PI / 2, Math.PI / 2);
+        const b = new THREE.Mesh(geo, mat(0x7aa6c2, { side: THREE.DoubleSide }));
+        b.rotation.x = -Math.PI / 2;
+        b.position.z = r;
+        const g = new THREE.Group();
+        g.add(b);
+        return g;
+      }
+      case 'point': {
+        // Named points behaviours refer to (bowl, squeeze point, home...): a small labelled cross.
+        const g = new THREE.Group();
+        const m = new THREE.LineBasicMaterial({ color: 0x8591a0 });
+        for (const ax of [[1, 0, 0], [0, 1, 0], [0, 0, 1]]) {
+          const geo = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(...ax).multiplyScalar(-0.015), new THREE.Vector3(...ax).multiplyScalar(0.015)]);
+          g.add(new THREE.Line(geo, m));
+        }
+        return g;
+      }
+      case 'sphere':
+      case 'cylinder':
+      case 'box':
+        return solid(ob, mat(0x6d7887, { transparent: true, opacity: 0.55 }));
+      default:
+        return new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2]), mat(ob.color ?? 0x888888));
+    }
+  }
+
+  function solid(ob, material) {
+    const s = ob.size ?? [0.1, 0.1, 0.1];
+    if (ob.shape === 'sphere') return new THREE.Mesh(new THREE.SphereGeometry(ob.radius ?? 0.05, 20, 14), material);
+    if (ob.shape === 'cylinder') {
+      const c = new THREE.Mesh(new THREE.CylinderGeometry(ob.radius ?? 0.05, ob.radius ?? 0.05, s[2] || 0.1, 20), material);
+      c.rotation.x = Math.PI / 2; // three's cylinders stand on Y; ours on Z
+      const g = new THREE.Group();
+      g.add(c);
+      return g;
+    }
+    return new THREE.Mesh(new THREE.BoxGeometry(s[0] || 0.1, s[1] || 0.1, s[2] || 0.1), material);
+  }
+
+  // --- frames -------------------------------------------------------------------------------
+  let latest = null;
+  bus.on('frame', (f) => {
+    latest = f;
+    dirty = true;
+  });
+  bus.on('reset', () => {
+    trailLen = 0;
+    lastTrail = null;
+    trailGeom.setDrawRange(0, 0);
+  });
+
+  const tcp = new THREE.Vector3();
+  function applyFrame(f) {
+    if (robot && Array.isArray(f.q)) {
+      const n = Math.min(f.q.length, jointNames.length);
+      for (let i = 0; i < n; i++) if (Number.isFinite(f.q[i])) robot.joints[jointNames[i]].setJointValue(f.q[i]);
+      if (Number.isFinite(f.gripper_m)) {
+        for (const jn of jointNames.slice(7)) robot.joints[jn].setJointValue(f.gripper_m / 2);
+      }
+    }
+    if (vec3(f.tcp)) {
+      tcp.set(f.tcp[0], f.tcp[1], f.tcp[2]);
+      tcpMarker.position.copy(tcp);
+      pushTrail(f.tcp);
+    }
+    target.visible = vec3(f.target);
+    if (target.visible) target.position.set(f.target[0], f.target[1], f.target[2]);
+    const rb = f.reach;
+    reachBall.visible = !!(rb && vec3(rb.center) && rb.radius_m > 0);
+    if (reachBall.visible) {
+      reachBall.position.set(rb.center[0], rb.center[1], rb.center[2]);
+      reachBall.scale.setScalar(rb.radius_m);
+    }
+    syncStains(f.stains ?? []);
+    const er = f.eraser;
+    eraser.visible = !!(er && vec3(er.position) && !er.none);
+    if (eraser.visible) eraser.position.set(er.position[0], er.position[1], er.position[2]);
+    overlay.textContent = `t ${fmtT(f.t_s)} s   ${f.behaviour ?? '—'}   q${f.state ?? '—'}\nTCP ${vec3(f.tcp) ? f.tcp.map((v) => v.toFixed(3)).join(' ') : '—'}  |v| ${Number.isFinite(f.speed_mps) ? f.speed_mps.toFixed(3) : '—'} m/s`;
+  }
+
+  function syncStains(list) {
+    while (stains.children.length > list.length) stains.remove(stains.children[stains.children.length - 1]);
+    for (let i = 0; i < list.length; i++) {
+      let m = stains.children[i];
+      if (!m) {
+        m = new THREE.Mesh(stainGeom, stainMat);
+        stains.add(m);
+      }
+      const s = list[i];
+      if (!vec3(s.center)) continue;
+      m.position.set(s.center[0], s.center[1], s.center[2] + 0.002);
+      if (Array.isArray(s.size)) {
+        m.geometry = stainRect;
+        m.scale.set(Math.max(0.005, s.size[0]), Math.max(0.005, s.size[1]), 1);
+      } else {
+        m.geometry = stainGeom;
+        m.scale.setScalar(Math.max(0.005, s.radius_m ?? 0.03));
+      }
+      // Not yet seen by the camera: faint; being wiped: fades with the covered fraction.
+      m.material = s.detected === false ? stainMatFaint : stainMat;
+      m.material.opacity = s.detected === false ? 0.4 : 0.85 * (1 - 0.7 * (s.covered ?? 0));
+    }
+  }
+
+  function pushTrail(p) {
+    if (lastTrail && Math.hypot(p[0] - lastTrail[0], p[1] - lastTrail[1], p[2] - lastTrail[2]) < 0.002) return;
+    lastTrail = [p[0], p[1], p[2]];
+    if (trailLen === TRAIL_POINTS) {
+      trailPos.copyWithin(0, 3);
+      trailLen--;
+    }
+    trailPos.set(lastTrail, trailLen * 3);
+    trailLen++;
+    trailGeom.setDrawRange(0, trailLen);
+    trailGeom.attributes.position.needsUpdate = true;
+  }
+
+  // --- interaction ----------------------------------------------------------------------------
+  let follow = false;
+  followBtn.onclick = () => {
+    follow = !follow;
+    followBtn.classList.toggle('on', follow);
+  };
+  trailBtn.onclick = () => {
+    trail.visible = !trail.visible;
+    trailBtn.classList.toggle('on', trail.visible);
+  };
+  resetBtn.onclick = () => {
+    camera.position.copy(home.pos);
+    controls.target.copy(home.target);
+    controls.update();
+  };
+  window.addEventListener('keydown', (e) => {
+    if (e.key === 'f' && !isTyping(e)) followBtn.click();
+  });
+
+  const ray = new THREE.Raycaster();
+  const ndc = new THREE.Vector2();
+  const el = renderer.domElement;
+  let down = null;
+  let push = null;
+  const pickAt = (ev, objs) => {
+    const r = el.getBoundingClientRect();
+    ndc.set(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
+    ray.setFromCamera(ndc, camera);
+    return ray.intersectObjects(objs, true)[0];
+  };
+  el.addEventListener('pointerdown', (ev) => {
+    down = { x: ev.clientX, y: ev.clientY, button: ev.button };
+    if (ev.button !== 0 || !robot) return;
+    const hit = pickAt(ev, [robot]);
+    if (!hit) return;
+    // Drag on the robot: a force proportional to the drag in the plane facing the camera.
+    controls.enabled = false;
+    const normal = camera.getWorldDirection(new THREE.Vector3()).negate();
+    push = { start: hit.point.clone(), plane: new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point), force: new THREE.Vector3(), timer: null };
+    push.timer = setInterval(() => sendPush(false), 100);
+    el.setPointerCapture(ev.pointerId);
+  });
+  el.addEventListener('pointermove', (ev) => {
+    if (!push) return;
+    pickAt(ev, []);
+    const p = new THREE.Vector3();
+    if (!ray.ray.intersectPlane(push.plane, p)) return;
+    const d = p.sub(push.start);
+    push.force.copy(d.multiplyScalar(PUSH_GAIN_N_PER_M));
+    if (push.force.length() > PUSH_MAX_N) push.force.setLength(PUSH_MAX_N);
+    const len = push.force.length();
+    pushArrow.visible = len > 0.5;
+    if (pushArrow.visible) {
+      pushArrow.position.copy(push.start);
+      pushArrow.setDirection(push.force.clone().normalize());
+      pushArrow.setLength(Math.max(0.05, len / PUSH_MAX_N * 0.3), 0.04, 0.025);
+    }
+    overlay.textContent = `push ${len.toFixed(1)} N`;
+  });
+  const endPointer = (ev) => {
+    const moved = down ? Math.hypot(ev.clientX - down.x, ev.clientY - down.y) : 99;
+    if (push) {
+      clearInterval(push.timer);
+      sendPush(true);
+      push = null;
+      pushArrow.visible = false;
+      controls.enabled = true;
+    } else if (down && down.button === 0 && moved < 4 && boards.length) {
+      const hit = pickAt(ev, boards);
+      if (hit) actions.placeStain([hit.point.x, hit.point.y, hit.point.z], getStainRadius());
+    }
+    down = null;
+  };
+  el.addEventListener('pointerup', endPointer);
+  el.addEventListener('pointercancel', endPointer);
+
+  function sendPush(final) {
+    if (!push) return;
+    const f = final ? [0, 0, 0] : push.force.toArray();
+    if (!final && push.force.length() < 0.5) return;
+    actions.push(f, final ? 0 : 0.15);
+  }
+
+  // --- render loop ---------------------------------------------------------------------------
+  const ro = new ResizeObserver(() => {
+    const w = body.clientWidth;
+    const hgt = body.clientHeight;
+    if (w < 2 || hgt < 2) return;
+    renderer.setSize(w, hgt, false);
+    camera.aspect = w / hgt;
+    camera.updateProjectionMatrix();
+    dirty = true;
+  });
+  ro.observe(body);
+
+  const stats = { frames: 0, since: performance.now(), fps: 0, renders: 0, pixelRatio: renderer.getPixelRatio() };
+  // Adaptive resolution: software GL is fill-rate bound, so when the page drops below 30 fps
+  // render fewer pixels (down to 0.55 of CSS pixels), and climb back when there is headroom.
+  const maxRatio = renderer.getPixelRatio();
+  function adaptResolution() {
+    let r = stats.pixelRatio;
+    if (stats.fps < 30 && r > 0.55) r = Math.max(0.55, r - 0.15);
+    else if (stats.fps > 55 && r < maxRatio) r = Math.min(maxRatio, r + 0.1);
+    if (r === stats.pixelRatio) return;
+    stats.pixelRatio = r;
+    renderer.setPixelRatio(r);
+    renderer.setSize(body.clientWidth, body.clientHeight, false);
+    dirty = true;
+  }
+  const prevTcp = new THREE.Vector3();
+  function loop(now) {
+    requestAnimationFrame(loop);
+    stats.frames++;
+    if (now - stats.since >= 1000) {
+      stats.fps = (stats.frames * 1000) / (now - stats.since);
+      stats.frames = 0;
+      stats.since = now;
+      adaptResolution();
+    }
+    if (dirty && latest) applyFrame(latest);
+    if (pushArrow.visible) dirty = true;
+    if (follow && robot) {
+      // Move camera and target together so the view keeps its angle while tracking the TCP.
+      const d = tcp.clone().sub(prevTcp);
+      if (d.lengthSq() < 1) {
+        camera.position.add(d);
+        controls.target.add(d);
+      } else controls.target.copy(tcp);
+      controls.update();
+    }
+    prevTcp.copy(tcp);
+    if (!dirty) return;
+    dirty = false;
+    renderer.render(scene, camera);
+    stats.renders++;
+  }
+  requestAnimationFrame(loop);
+
+  return { stats, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer };
+}
+
+function vec3(v) {
+  return Array.isArray(v) && v.length >= 3 && v.every((x) => Number.isFinite(x));
+}
+function fmtT(t) {
+  return Number.isFinite(t) ? t.toFixed(2) : '—';
+}
+export function isTyping(e) {
+  const t = e.target;
+  return t && (t.tagName === 'INPUT' || t.tagName === 'TEXTAREA' || t.tagName === 'SELECT' || t.isContentEditable || t.closest?.('.cm-editor'));
+}

@@ -1,0 +1,168 @@
+// Specification panel: the RTL formula editor (LTL highlighting, inline diagnostics from the
+// server's check), the proposition table (kind, source, current value), apply (recompile and
+// swap the session) and the Assumption-1 report. Owns the editor state only; the server is
+// reached through `actions.checkSpec` / `actions.applySpec`.
+
+import { EditorView, keymap, lineNumbers, highlightActiveLine } from '@codemirror/view';
+import { EditorState, Compartment } from '@codemirror/state';
+import { defaultKeymap, history, historyKeymap } from '@codemirror/commands';
+import { linter, lintGutter, forceLinting, setDiagnostics } from '@codemirror/lint';
+import { autocompletion } from '@codemirror/autocomplete';
+import { ltlLanguage, ltlHighlight, propKinds, byteToChar } from '../ltl-language.js';
+import { h, panel, notify, clearNotice } from '../ui.js';
+
+export function mountSpec(root, { bus, actions }) {
+  const applyBtn = h('button', { class: 'primary', title: 'recompile and swap the live session (Ctrl-Enter)' }, 'apply');
+  const revertBtn = h('button', { title: 'back to the running spec' }, 'revert');
+  const body = panel(root, 'Specification', [revertBtn, applyBtn]);
+  const editorHost = h('div', { class: 'cm-wrap', id: 'spec-editor' });
+  const status = h('div', { class: 'diag ok', id: 'spec-status' }, 'waiting for the session…');
+  const diagList = h('div', { id: 'spec-diags' });
+  const a1 = h('div', { id: 'assumption1' });
+  const tbody = h('tbody');
+  const table = h('table', { class: 'grid', id: 'prop-table' },
+    h('thead', {}, h('tr', {}, h('th', {}, 'proposition'), h('th', {}, 'kind'), h('th', {}, 'source'), h('th', {}, 'value'))), tbody);
+  body.append(editorHost, status, diagList, h('div', { class: 'subhead' }, 'Assumption 1'), a1, h('div', { class: 'subhead' }, 'Propositions'), h('div', { class: 'tablewrap' }, table));
+
+  const state = { running: '', lastCheck: null, diagnostics: [], checks: 0 };
+  const lang = new Compartment();
+
+  const serverLint = linter(async (view) => {
+    const text = view.state.doc.toString();
+    if (!text.trim()) return [];
+    const res = await actions.checkSpec(text).catch((err) => ({ ok: false, diagnostics: [{ message: err.message, severity: 'error' }], network: err.code === 'network' }));
+    state.checks++;
+    if (view.state.doc.toString() !== text) return [];
+    showCheck(res, text);
+    return state.diagnostics.map((d) => ({ from: d.from, to: d.to, severity: d.severity, message: d.message, source: 'rtlplan' }));
+  }, { delay: 450 });
+
+  const complete = (ctx) => {
+    const w = ctx.matchBefore(/[A-Za-z_][A-Za-z0-9_]*/);
+    if (!w || (w.from === w.to && !ctx.explicit)) return null;
+    return { from: w.from, options: [...propKinds].map(([label, kind]) => ({ label, type: kind === 'controllable' ? 'function' : 'variable', detail: kind })) };
+  };
+
+  const view = new EditorView({
+    parent: editorHost,
+    state: EditorState.create({
+      doc: '',
+      extensions: [
+        lineNumbers(), highlightActiveLine(), history(), EditorView.lineWrapping,
+        lang.of(ltlLanguage), ltlHighlight, lintGutter(), serverLint,
+        autocompletion({ override: [complete] }),
+        keymap.of([{ key: 'Mod-Enter', run: () => { apply(); return true; } }, ...defaultKeymap, ...historyKeymap]),
+        EditorView.theme({ '&': { minHeight: '90px' }, '.cm-content': { caretColor: '#4fb3ff' } }, { dark: true }),
+      ],
+    }),
+  });
+
+  function setText(text) {
+    view.dispatch({ changes: { from: 0, to: view.state.doc.length, insert: text } });
+  }
+
+  function showCheck(res, text) {
+    state.lastCheck = res;
+    state.diagnostics = (res.diagnostics ?? []).map((d) => {
+      const from = d.from_byte != null ? byteToChar(text, d.from_byte) : 0;
+      let to = d.to_byte != null ? byteToChar(text, d.to_byte) : text.length;
+      if (to <= from) to = Math.min(text.length, from + 1);
+      return { ...d, from: Math.min(from, text.length), to: Math.min(to, text.length), severity: d.severity ?? 'error' };
+    });
+    const errs = state.diagnostics.filter((d) => d.severity === 'error');
+    if (res.network) {
+      status.className = 'diag warn';
+      status.textContent = 'cannot reach the server to check the spec';
+    } else if (errs.length) {
+      status.className = 'diag error';
+      status.textContent = `${errs.length} error${errs.length > 1 ? 's' : ''}: ${errs[0].message}`;
+    } else {
+      status.className = 'diag ok';
+      const st = res.stats ?? {};
+      status.textContent = `${res.rtl === false ? 'not RTL' : 'RTL ✓'} · ${st.states ?? '?'} states, ${st.edges ?? '?'} edges${text === state.running ? ' · running' : ' · not applied'}`;
+      if (res.rtl === false) status.className = 'diag warn';
+    }
+    diagList.replaceChildren(...state.diagnostics.map((d) => {
+      const { line, col } = lineCol(text, d.from);
+      return h('div', { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to } }, `${line}:${col}  ${d.message}`);
+    }));
+    renderA1(res.assumption1);
+  }
+
+  function renderA1(rep) {
+    if (!rep) {
+      a1.replaceChildren(h('div', { class: 'muted' }, '—'));
+      return;
+    }
+    const items = rep.violations ?? [];
+    a1.replaceChildren(
+      h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}` }, rep.ok ? `holds: ${rep.summary ?? 'every reachable state keeps a successor for every σ_u'}` : `${items.length} violation${items.length === 1 ? '' : 's'}${rep.summary ? `: ${rep.summary}` : ''}`),
+      ...items.slice(0, 8).map((v) => h('div', { class: 'diag warn mono' }, typeof v === 'string' ? v : JSON.stringify(v))),
+    );
+  }
+
+  async function apply() {
+    const text = view.state.doc.toString();
+    applyBtn.disabled = true;
+    try {
+      await actions.applySpec(text);
+      state.running = text;
+      clearNotice('spec');
+      notify('specification applied: session swapped', { level: 'info', key: 'spec' });
+      forceLinting(view);
+    } catch (err) {
+      const diags = err.diagnostics?.length ? err.diagnostics : [{ message: err.message, severity: 'error' }];
+      showCheck({ ok: false, diagnostics: diags }, text);
+      view.dispatch(setDiagnostics(view.state, state.diagnostics.map((d) => ({ from: d.from, to: d.to, severity: d.severity, message: d.message, source: 'rtlplan' }))));
+      notify(`spec rejected, the session keeps running: ${err.message}`, { key: 'spec' });
+    } finally {
+      applyBtn.disabled = false;
+    }
+  }
+  applyBtn.onclick = apply;
+  revertBtn.onclick = () => setText(state.running);
+
+  // Scenario: the running spec and the proposition table.
+  const valueCells = new Map();
+  bus.on('scenario', (sc) => {
+    if (!sc) return;
+    propKinds.clear();
+    for (const p of sc.propositions ?? []) propKinds.set(p.name, p.kind);
+    view.dispatch({ effects: lang.reconfigure(ltlLanguage) });
+    const editedAway = view.state.doc.toString() !== state.running && view.state.doc.length > 0;
+    state.running = sc.spec ?? '';
+    if (!editedAway) setText(state.running);
+    valueCells.clear();
+    tbody.replaceChildren(...(sc.propositions ?? []).map((p) => {
+      const v = h('td', { class: 'v-false' }, '—');
+      valueCells.set(p.name, v);
+      return h('tr', { dataset: { prop: p.name } },
+        h('td', {}, p.name),
+        h('td', { class: p.kind === 'uncontrollable' ? 'kind-u' : 'kind-c' }, p.kind === 'uncontrollable' ? 'uncontr.' : 'contr.'),
+        h('td', { class: 'muted' }, p.source ?? ''),
+        v);
+    }));
+  });
+
+  let lastValues = '';
+  bus.on('frame', (f) => {
+    const vals = { ...(f.sigma_u ?? {}), ...(f.sigma_c ?? {}) };
+    const key = Object.entries(vals).map(([k, v]) => `${k}${v ? 1 : 0}`).join();
+    if (key === lastValues) return; // touch the DOM only when a value changes
+    lastValues = key;
+    for (const [name, cell] of valueCells) {
+      const v = vals[name];
+      cell.textContent = v === undefined ? '—' : v ? 'true' : 'false';
+      cell.className = v ? 'v-true' : 'v-false';
+    }
+  });
+
+  return { view, state, setText, apply };
+}
+
+function lineCol(text, offset) {
+  const before = text.slice(0, offset);
+  const line = before.split('\n').length;
+  const col = offset - before.lastIndexOf('\n');
+  return { line, col };
+}

@@ -1,0 +1,368 @@
+// The one place that knows the server's wire protocol (docs/protocol.md, v1): WebSocket
+// messages (`op`), REST endpoints, and their normalisation into the streams the panels read
+// ('scenario', 'automaton', 'session', 'sample', 'frame', 'notification', 'reset').
+// Also reads trace rows of batch runs (the runtime's Frame fields: bitmask σ, behaviour index)
+// into the same normalised sample. Unknown or malformed messages are counted and ignored.
+// Must not touch the DOM.
+
+import { get, post, del } from './api.js';
+
+export const WS_PATH = '/ws';
+export const ROBOT_URDF = '/api/robot/urdf';
+export const RATE_HZ = 30;
+
+const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : undefined);
+const vec3 = (v) => (Array.isArray(v) && v.length >= 3 && v.slice(0, 3).every((x) => typeof x === 'number' && Number.isFinite(x)) ? v.slice(0, 3) : undefined);
+
+/** What the latest description told us, needed to decode bitmasks and behaviour indices. */
+const ctx = { uncontrollable: [], controllable: [], reach: new Set(), propNames: [] };
+
+// --- description → scenario ----------------------------------------------------------------
+
+/** Normalised scenario: {name, title, spec, propositions, events, scene, stains}. */
+export function normDescription(d) {
+  if (!d || typeof d !== 'object') return null;
+  const props = (d.propositions ?? []).map((p) => ({
+    name: String(p.name),
+    kind: /^u/i.test(p.kind ?? '') ? 'uncontrollable' : 'controllable',
+    source: p.source ?? p.behaviour ?? '',
+    behaviour: p.behaviour,
+    user_settable: (p.source ?? '') === 'user',
+    group: p.group,
+  }));
+  const rt = d.runtime ?? {};
+  ctx.uncontrollable = (rt.uncontrollable ?? props.filter((p) => p.kind === 'uncontrollable')).map((p) => p.name);
+  ctx.controllable = (rt.controllable ?? props.filter((p) => p.kind === 'controllable')).map((p) => p.name);
+  ctx.reach = new Set(props.filter((p) => /reach/i.test(String(p.behaviour ?? ''))).map((p) => p.name));
+  for (const b of rt.controllable ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
+  ctx.propNames = props.map((p) => p.name);
+  const sources = new Set(props.map((p) => p.source));
+  const events = [];
+  if (sources.has('gripper_object')) events.push({ kind: 'drop_eraser', label: rt.scene?.object?.kind === 'towel' ? 'drop towel' : 'drop eraser' });
+  if (sources.has('gesture')) events.push({ kind: 'gesture', label: 'back gesture' });
+  if (sources.has('presence')) events.push({ kind: 'person_enters', label: 'person enters' }, { kind: 'person_leaves', label: 'person leaves' });
+  if (sources.has('towel')) events.push({ kind: 'towel_dries', label: 'towel dries now' });
+  return {
+    name: d.scenario ?? d.name ?? '',
+    title: d.title ?? '',
+    spec: d.formula ?? '',
+    propositions: props,
+    events,
+    stains: sources.has('stain_camera'),
+    scene: normScene(rt.scene ?? d.scene),
+    automaton: d.automaton,
+    board: rt.scene?.board,
+  };
+}
+
+/** The runtime's SceneSpec → objects for the 3D panel. */
+export function normScene(s) {
+  if (!s || typeof s !== 'object') return [];
+  if (Array.isArray(s)) return s;
+  const out = [];
+  if (s.board && Array.isArray(s.board.center_m)) {
+    out.push({ kind: 'board', name: 'board', position: [s.board.center_m[0], s.board.center_m[1], s.board.surface_z_m ?? 0], size: [...(s.board.size_m ?? [0.5, 0.5]), 0.02] });
+  }
+  for (const so of s.solid ?? []) {
+    const nm = String(so.name ?? '').toLowerCase();
+    const kind = /table/.test(nm) ? 'table' : /bowl/.test(nm) ? 'bowl' : /mannequin|torso|body/.test(nm) ? 'mannequin-part' : so.shape === 'sphere' ? 'sphere' : so.shape === 'cylinder' ? 'cylinder' : 'box';
+    out.push({ kind, shape: so.shape, name: so.name, position: so.center_m, size: so.size_m, radius: so.radius_m });
+  }
+  for (const [name, p] of Object.entries(s.points ?? {})) out.push({ kind: 'point', name, position: p });
+  return out;
+}
+
+// --- frames ------------------------------------------------------------------------------------
+
+const setOf = (v, names) => {
+  // σ as a list of true names (WS frames) or a bitmask over `names` (runtime trace rows).
+  if (Array.isArray(v)) {
+    const o = {};
+    for (const n of names) o[n] = false;
+    for (const n of v) o[n] = true;
+    return o;
+  }
+  if (typeof v === 'number') {
+    const o = {};
+    names.forEach((n, i) => (o[n] = Math.floor(v / 2 ** i) % 2 === 1));
+    return o;
+  }
+  if (v && typeof v === 'object') return v;
+  return undefined;
+};
+
+/** Normalised sample (one time point) from a WS frame or a trace row. */
+export function normSample(raw) {
+  if (!raw || typeof raw !== 'object') return null;
+  const t = num(raw.sim_time_s ?? raw.t_s ?? raw.t);
+  if (t === undefined) return null;
+  const rt = raw.runtime && typeof raw.runtime === 'object' ? { ...raw, ...raw.runtime } : raw;
+  const tcp = vec3(rt.tcp_pos_m);
+  const v = vec3(rt.tcp_vel_mps);
+  const xr = vec3(rt.xdot_ref_mps);
+  let behaviour = rt.behaviour;
+  if (typeof behaviour === 'number') behaviour = behaviour < 0 ? 'hold' : ctx.controllable[behaviour] ?? `#${behaviour}`;
+  const target = vec3(rt.target_m);
+  const stl = num(rt.stl_barrier ?? rt.stl_b);
+  const s = {
+    seq: num(raw.seq ?? raw.tick),
+    t_s: t,
+    q: Array.isArray(rt.q_rad) ? rt.q_rad : undefined,
+    gripper_m: num(rt.gripper_width_m ?? rt.gripper?.width_m ?? rt.gripper_m),
+    tcp,
+    tcp_vel: v,
+    speed_mps: v ? Math.hypot(v[0], v[1], v[2]) : undefined,
+    ref_speed_mps: xr ? Math.hypot(xr[0], xr[1], xr[2]) : undefined,
+    target,
+    behaviour: behaviour ?? undefined,
+    state: num(rt.automaton_state),
+    plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
+    sigma_u: setOf(rt.sigma_u, ctx.uncontrollable),
+    sigma_c: setOf(rt.sigma_c, ctx.controllable),
+    cbf: rt.cbf && typeof rt.cbf === 'object' ? rt.cbf : num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined,
+    clf_v: num(rt.clf_v ?? rt.clf),
+    stl_b: stl,
+    qp_us: num(rt.qp_time_us),
+    loop: normLoop(raw.loop),
+    session: raw.paused !== undefined ? { paused: !!raw.paused, speed: raw.speed } : undefined,
+    stains: normStains(rt),
+    eraser: normObject(rt),
+    force_n: vec3(rt.external_force_n),
+    status: num(rt.status),
+  };
+  s.reach = normReach(rt, s);
+  return s;
+}
+
+function normLoop(l) {
+  if (!l || typeof l !== 'object') return undefined;
+  return { rtf: num(l.real_time_factor), late_p50_us: num(l.lateness_p50_us), late_p99_us: num(l.lateness_p99_us), late_max_us: num(l.lateness_max_us), overruns: num(l.overruns), ticks: num(l.ticks) };
+}
+
+/** The reach ball: explicit when the server sends it, else from the STL barrier of a reach. */
+function normReach(rt, s) {
+  const r = rt.reach;
+  if (r && vec3(r.center_m) && num(r.radius_m) !== undefined) return { center: vec3(r.center_m), radius_m: r.radius_m };
+  if (s.target && s.tcp && s.stl_b !== undefined && s.stl_b !== 0 && ctx.reach.has(s.behaviour)) {
+    // Barrier of the distance form b = ρ(t) − ‖x − x*‖, so the ball radius is ρ = b + ‖x − x*‖.
+    const d = Math.hypot(s.tcp[0] - s.target[0], s.tcp[1] - s.target[1], s.tcp[2] - s.target[2]);
+    return { center: s.target, radius_m: Math.max(0, s.stl_b + d) };
+  }
+  return undefined;
+}
+
+function normStains(rt) {
+  if (Array.isArray(rt.stains)) return rt.stains.map((st) => ({ center: vec3(st.center_m ?? st.position_m), radius_m: st.radius_m, detected: st.detected }));
+  const st = rt.stain;
+  if (st && typeof st === 'object') {
+    if (st.present === false) return [];
+    if (Array.isArray(st.box_m)) return [boxStain(st.box_m, st.detected, st.covered)];
+    if (vec3(st.center_m ?? st.position_m)) return [{ center: vec3(st.center_m ?? st.position_m), radius_m: st.radius_m, detected: st.detected, covered: st.covered }];
+  }
+  if (rt.stain_present && Array.isArray(rt.stain_box_m)) return [boxStain(rt.stain_box_m, rt.stain_detected, rt.stain_covered)];
+  return [];
+}
+
+function boxStain(b, detected, covered) {
+  const z = boardZ ?? 0;
+  return { center: [(b[0] + b[2]) / 2, (b[1] + b[3]) / 2, z], size: [Math.abs(b[2] - b[0]), Math.abs(b[3] - b[1])], detected, covered };
+}
+let boardZ = null;
+export function setBoardZ(z) {
+  boardZ = z;
+}
+
+function normObject(rt) {
+  const o = rt.eraser ?? rt.object;
+  if (o && typeof o === 'object' && vec3(o.position_m)) return { position: vec3(o.position_m), held: !!o.held };
+  if (num(rt.object_state) !== undefined && vec3(rt.object_pos_m)) return { position: vec3(rt.object_pos_m), held: rt.object_state === 1, none: rt.object_state === 0 };
+  return undefined;
+}
+
+/** Numeric channels of a sample for the History (CSV export takes these columns). */
+export function channels(s) {
+  const out = { clf_v: s.clf_v, stl_b: s.stl_b, qp_us: s.qp_us, speed_mps: s.speed_mps, ref_speed_mps: s.ref_speed_mps, state: s.state };
+  if (s.cbf) for (const k in s.cbf) out[`cbf:${k}`] = s.cbf[k];
+  if (s.tcp) [out.tcp_x_m, out.tcp_y_m, out.tcp_z_m] = s.tcp;
+  return out;
+}
+
+/** Decode one WS message onto the bus. */
+export function decode(msg, bus, stats) {
+  switch (msg?.op) {
+    case 'hello':
+      stats.protocol = msg.protocol;
+      if (msg.description) emitDescription(msg.description, bus);
+      if (msg.session) bus.emit('session', { paused: !!msg.session.paused, speed: msg.session.speed });
+      return;
+    case 'description':
+      emitDescription(msg.description, bus);
+      bus.emit('reset', {});
+      return;
+    case 'frame': {
+      const s = normSample(msg);
+      if (!s) {
+        stats.bad = (stats.bad ?? 0) + 1;
+        return;
+      }
+      const last = bus.get('frame');
+      if (last && s.t_s < last.t_s - 1e-6) bus.emit('reset', {}); // the session restarted
+      bus.emit('sample', s);
+      bus.emit('frame', s);
+      if (s.session) {
+        const cur = bus.get('session');
+        if (!cur || cur.paused !== s.session.paused || cur.speed !== s.session.speed) bus.emit('session', s.session);
+      }
+      return;
+    }
+    case 'notification':
+      bus.emit('notification', msg);
+      return;
+    case 'ack':
+      bus.emit('ack', msg);
+      return;
+    case 'error':
+      bus.emit('server-error', msg);
+      return;
+    default:
+      stats.unknown = (stats.unknown ?? 0) + 1;
+  }
+}
+
+function emitDescription(d, bus) {
+  const sc = normDescription(d);
+  if (!sc) return;
+  if (sc.board) setBoardZ(sc.board.surface_z_m ?? 0);
+  bus.emit('scenario', sc);
+  if (sc.automaton) bus.emit('automaton', sc.automaton);
+}
+
+// --- timelines ---------------------------------------------------------------------------------
+
+/** Composer text → events: `<t_s> <command> [args]` per line, or JSON (array or {events}). */
+export function parseTimeline(text) {
+  const trimmed = text.trim();
+  if (!trimmed) return [];
+  if (trimmed.startsWith('[') || trimmed.startsWith('{')) {
+    let j;
+    try {
+      j = JSON.parse(trimmed);
+    } catch (err) {
+      throw new Error(`not valid JSON (${err.message})`);
+    }
+    const evs = Array.isArray(j) ? j : j.events;
+    if (!Array.isArray(evs)) throw new Error('JSON timeline must be an array of events or {"events": [...]}');
+    return evs;
+  }
+  return trimmed.split('\n').map((line, i) => {
+    const l = line.replace(/#.*/, '').trim();
+    if (!l) return null;
+    const [t, kind, ...args] = l.split(/\s+/);
+    const at = Number(t);
+    if (!Number.isFinite(at) || at < 0) throw new Error(`line ${i + 1}: "${t}" is not a time in seconds`);
+    if (!kind) throw new Error(`line ${i + 1}: missing a command after the time`);
+    return { at_s: at, ...commandOf(kind, args, i + 1) };
+  }).filter(Boolean);
+}
+
+function commandOf(kind, args, line) {
+  const nums = args.map(Number);
+  const need = (n, what) => {
+    if (nums.length < n || nums.slice(0, n).some((x) => !Number.isFinite(x))) throw new Error(`line ${line}: ${kind} needs ${what}`);
+  };
+  switch (kind) {
+    case 'set':
+    case 'clear':
+      if (!args[0]) throw new Error(`line ${line}: ${kind} needs a proposition name`);
+      return { type: 'set', prop: args[0], value: kind === 'set' };
+    case 'place_stain':
+    case 'stain':
+      need(3, 'x y z [radius_m]');
+      return { type: 'place_stain', position_m: nums.slice(0, 3), radius_m: Number.isFinite(nums[3]) ? nums[3] : 0.03 };
+    case 'push':
+      need(3, 'fx fy fz [duration_s]');
+      return { type: 'push', force_n: nums.slice(0, 3), duration_s: Number.isFinite(nums[3]) ? nums[3] : 0.3 };
+    case 'gesture':
+      return { type: 'gesture', name: args[0] ?? 'back' };
+    case 'drop':
+      return { type: 'drop_eraser' };
+    default:
+      return { type: kind };
+  }
+}
+
+// --- commands and REST ---------------------------------------------------------------------------
+
+export function makeActions() {
+  const command = (c) => post('/api/session/commands', c);
+  return {
+    setProp: (prop, value) => command({ type: 'set', prop, value }),
+    event: (kind) => command(kind === 'gesture' ? { type: 'gesture', name: 'back' } : { type: kind }),
+    placeStain: (position_m, radius_m) => command({ type: 'place_stain', position_m, radius_m }),
+    push: (force_n, duration_s) => command({ type: 'push', force_n, duration_s }),
+    control: (what) => command(what === 'step' ? { type: 'step', ticks: 10 } : { type: what }),
+    speed: (factor) => command({ type: 'speed', factor: factor === 0 ? 'max' : factor }),
+    checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: [...ctx.uncontrollable], controllable: [...ctx.controllable] }).then(normCheck),
+    applySpec: (formula) => post('/api/session/load', { formula }).then((r) => ({ description: r?.description })).catch((err) => {
+      err.diagnostics = normCheck({ diagnostics: Array.isArray(err.details) ? err.details : [] }).diagnostics;
+      throw err;
+    }),
+    listScenarios: () => get('/api/scenarios'),
+    loadScenario: (scenario) => post('/api/session/load', { scenario }),
+    submitRun: ({ scenario, events, duration, seed }) => post('/api/runs', { scenario, events, duration_s: duration, seed }),
+    listRuns: () => get('/api/runs').then((r) => (Array.isArray(r) ? r : r?.runs ?? [])),
+    deleteRun: (id) => del(`/api/runs/${encodeURIComponent(id)}`),
+    traceUrl: (id, format) => `/api/runs/${encodeURIComponent(id)}/trace?format=${format}`,
+    fetchTrace: (id) => get(`/api/runs/${encodeURIComponent(id)}/trace?format=json`, { timeoutMs: 60000 }),
+    getRun: (id) => get(`/api/runs/${encodeURIComponent(id)}`),
+    parseTimeline,
+    timelineKinds: (sc) => [
+      ...(sc?.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).flatMap((p) => [
+        { label: `set ${p.name}`, template: `set ${p.name}` },
+        { label: `clear ${p.name}`, template: `clear ${p.name}` },
+      ]),
+      ...(sc?.stains ? [{ label: 'place stain', template: `place_stain ${stainTemplate(sc)}` }] : []),
+      { label: 'push', template: 'push 0 30 0 0.3' },
+      ...(sc?.events ?? []).map((e) => ({ label: e.label ?? e.kind, template: e.kind })),
+    ],
+    teach: {
+      state: () => get('/api/teach'),
+      mode: (on) => post('/api/teach/mode', { on }),
+      startRecording: () => post('/api/teach/demos/start'),
+      stopRecording: () => post('/api/teach/demos/stop'),
+      deleteDemo: (id) => del(`/api/teach/demos/${encodeURIComponent(id)}`),
+      learn: (name, demos) => post('/api/teach/learn', { name, demos }),
+      job: (id) => get(`/api/teach/jobs/${encodeURIComponent(id)}`),
+      bind: (motion, proposition) => post('/api/teach/bind', { motion, proposition }),
+    },
+  };
+}
+
+function stainTemplate(sc) {
+  const b = sc.board;
+  if (!b) return '0.5 0 0.3 0.03';
+  return `${b.center_m[0].toFixed(2)} ${b.center_m[1].toFixed(2)} ${(b.surface_z_m ?? 0).toFixed(2)} 0.03`;
+}
+
+/** Normalised check result: {rtl, diagnostics:[{from_byte,to_byte,message,severity,code}], assumption1, stats, automaton}. */
+export function normCheck(raw) {
+  const r = raw ?? {};
+  const diagnostics = (Array.isArray(r.diagnostics) ? r.diagnostics : []).map((d) => ({
+    from_byte: d.span?.start,
+    to_byte: d.span?.end,
+    line: d.line,
+    column: d.column,
+    code: d.code,
+    message: d.message ?? String(d),
+    severity: d.severity ?? 'error',
+  }));
+  const a1 = r.assumption1;
+  return {
+    ok: r.ok,
+    rtl: r.rtl,
+    diagnostics,
+    assumption1: a1 ? { ok: !!(a1.holds ?? a1.ok), violations: a1.violations ?? [], summary: a1.summary } : undefined,
+    stats: r.stats,
+    automaton: r.automaton,
+  };
+}
