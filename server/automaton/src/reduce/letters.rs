@@ -21,11 +21,16 @@ pub struct Letters {
 impl Letters {
     /// `None` when the support is too large to enumerate.
     pub fn of(a: &Automaton) -> Option<Letters> {
-        let support = a
-            .states
-            .iter()
-            .flat_map(|s| s.edges.iter())
-            .fold(0u64, |m, e| m | e.label.support());
+        Letters::over(
+            a.states
+                .iter()
+                .flat_map(|s| s.edges.iter().map(|e| &e.label)),
+        )
+    }
+
+    /// Letters of the support of `labels`; `None` when too large.
+    pub fn over<'a>(labels: impl Iterator<Item = &'a Label>) -> Option<Letters> {
+        let support = labels.fold(0u64, |m, l| m | l.support());
         let bits: Vec<u32> = (0..64).filter(|b| support & (1u64 << b) != 0).collect();
         if bits.len() > MAX_EXPLICIT_APS {
             return None;

@@ -5,7 +5,7 @@
 //! Each pass is a free function from automaton to automaton, tested on its own
 //! against lasso acceptance. Must not: depend on formulas.
 
-mod letters;
+pub(crate) mod letters;
 mod simulation;
 mod useless;
 

@@ -23,6 +23,7 @@ pub mod normal;
 pub mod progression;
 pub mod tableau;
 pub mod tgba;
+pub mod tgba_sim;
 
 use std::collections::HashSet;
 use std::time::{Duration, Instant};
@@ -143,6 +144,13 @@ pub fn translate_with_stats(
     }
 
     let nnf = normal::Normalizer::default().nnf(f, false);
+    let n_ev = count_eventualities(&nnf);
+    if n_ev > 64 {
+        return Err(TranslateError::TooManyEventualities {
+            found: n_ev,
+            max: 64,
+        });
+    }
     let tab = tableau::Tableau::new(&aps, opts.max_states, deadline, budget).build(&nnf, &aps)?;
     let Some((tgba, _)) = tgba::remove_useless(&tab.tgba) else {
         let a = Automaton::new(aps, 1);
@@ -160,6 +168,7 @@ pub fn translate_with_stats(
         );
     }
     let dl = deadline.map(|d| (d, budget));
+    let tgba = tgba_sim::reduce_tgba(&tgba);
     let ba = degeneralize::degeneralize(&tgba, opts.max_states, dl)?;
     check()?;
     if std::env::var_os("RTLPLAN_DEBUG").is_some() {
@@ -199,6 +208,7 @@ pub fn translate_with_stats(
             }
             check()?;
             if ok == Some(true) {
+                let d = tgba_sim::reduce_tgba(&d);
                 let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
                 let (dba, _) = reduce_all(&dba);
                 if dba.is_deterministic() {
@@ -242,6 +252,24 @@ fn stats_of(
         determinized,
         time: start.elapsed(),
     }
+}
+
+/// Distinct `U`, `F`, `M` subformulas (each needs an acceptance set).
+fn count_eventualities(f: &Formula) -> usize {
+    let mut seen: HashSet<Formula> = HashSet::new();
+    let mut stack = vec![f.clone()];
+    let mut n = 0;
+    while let Some(g) = stack.pop() {
+        if seen.insert(g.clone()) {
+            use rtlplan_logic::Kind;
+            n += usize::from(matches!(
+                g.kind(),
+                Kind::Until(..) | Kind::Finally(_) | Kind::StrongRelease(..)
+            ));
+            stack.extend(g.children().into_iter().cloned());
+        }
+    }
+    n
 }
 
 /// Distinct subformulas of `f`, counting stops once past `limit`.
