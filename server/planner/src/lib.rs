@@ -1,1 +1,40 @@
-//! The discrete task planner: the paper's Algorithm 1 over a compiled automaton.
+//! The discrete task planner: the paper's Algorithm 1 over a compiled automaton,
+//! made total, fast and self-checking, plus the specification analysis.
+//!
+//! Owns: the Model/Data split of the task planner — [`PlannerModel`] (automaton,
+//! AP partition into uncontrollable σ_u and controllable σ_c propositions,
+//! per-σ_u plan tables; immutable, shared by many runs) and [`PlannerState`]
+//! (one run's consistent state set, plan and progress; stepped each tick with no
+//! allocation) — and [`analyze`] (Assumption 1, emptiness, unused propositions,
+//! behaviours never chosen). Must not touch the automaton (built and reduced in
+//! `rtlplan-automaton`) or the motion level (it only names the behaviour).
+//!
+//! Departures from the paper's Algorithm 1, and why:
+//! 1. Plans are read from tables precomputed per σ_u valuation at load time
+//!    instead of building `Graph(B, σ_u)` and running BFS online: same shortest
+//!    paths, replan in table lookups (no allocation at 200 Hz+).
+//! 2. The graph keeps only edges enabled with at most one controllable true
+//!    (Assumption 1), so every planned edge has a one-hot (or idle) letter; the
+//!    paper filters by σ_u only and "observed" one controllable per edge.
+//! 3. The suffix is a shortest cycle back to the accepting state of any length
+//!    (the authors' code only handles self-loops and crashes otherwise).
+//! 4. Total: no accepting cycle under σ_u is a reported deadlock (hold), a
+//!    letter with no transition is a reported violation; never a crash.
+//! 5. Leaving the plan other than by staying put triggers a replan (the paper
+//!    increments `j` on any state change).
+//! 6. Nondeterministic automata are tracked as a set of states with a committed
+//!    member (see [`state`]), never by "first matching edge".
+//! 7. Ties are broken deterministically: idle when allowed, then the running
+//!    behaviour, then declaration order, then lowest state (see [`model`]).
+
+mod analysis;
+mod error;
+pub mod model;
+pub mod state;
+
+pub use analysis::{Analysis, Violation, WitnessStep, analyze, behaviour_names};
+pub use error::PlannerError;
+pub use model::{
+    Behaviour, Lasso, MAX_CONTROLLABLE, MAX_TABLE_ENTRIES, MAX_UNCONTROLLABLE, PlannerModel,
+};
+pub use state::{PlanView, PlannerState, Status, StepOutput};

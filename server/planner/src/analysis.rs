@@ -1,0 +1,325 @@
+//! Specification analysis at load time (beyond the paper, whose §VI leaves
+//! deadlocks to future work).
+//!
+//! Owns: the exhaustive Assumption-1 check with a witness per violation,
+//! emptiness (unsatisfiable specifications), propositions that never matter and
+//! behaviours that can never be chosen, as one serialisable [`Analysis`] that
+//! `rtlplan check`, `rtlplan plan` and the REST API report. Must not change the
+//! model; reads its tables only.
+//!
+//! Assumption 1 is checked in the form the planner needs: for every state
+//! reachable from the initial state by letters with at most one controllable
+//! true, and every σ_u valuation held constant from there, the σ_u-filtered
+//! one-hot graph has an accepting cycle reachable from the state. When it holds,
+//! the planner never deadlocks whatever the environment does (each step keeps
+//! the run in such a state), and the word is accepted once σ_u stops changing.
+
+use std::collections::VecDeque;
+
+use rtlplan_automaton::{Cube, Label, StateId};
+use serde::Serialize;
+
+use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
+
+/// Everything the analysis found.
+#[derive(Clone, PartialEq, Eq, Debug, Serialize)]
+pub struct Analysis {
+    pub states: usize,
+    /// States reachable with letters of at most one controllable true.
+    pub reachable_states: usize,
+    /// σ_u valuations distinguished (over the uncontrollables the automaton mentions).
+    pub env_valuations: usize,
+    /// (reachable state, σ_u) pairs with a plan.
+    pub pairs_plan: usize,
+    /// (reachable state, σ_u) pairs without (deadlocks).
+    pub pairs_deadlock: usize,
+    /// No violation at all.
+    pub assumption1: bool,
+    pub violations: Vec<Violation>,
+    /// The automaton accepts no word at all: the specification is unsatisfiable.
+    pub unsatisfiable: bool,
+    /// No accepted word has at most one controllable true at each step.
+    pub unsatisfiable_one_hot: bool,
+    /// Declared propositions no reachable edge label depends on.
+    pub unused_propositions: Vec<String>,
+    /// Controllables that no plan from any reachable (state, σ_u) ever uses.
+    pub never_chosen: Vec<String>,
+}
+
+/// A (state, σ_u) pair with no plan, and how the environment gets there.
+#[derive(Clone, PartialEq, Eq, Debug, Serialize)]
+pub struct Violation {
+    pub state: StateId,
+    /// Uncontrollables true in the deadlocking σ_u.
+    pub env: Vec<String>,
+    /// A shortest sequence of letters from the initial state to `state`.
+    pub witness: Vec<WitnessStep>,
+}
+
+/// One letter of a witness: the σ_u (true uncontrollables), the behaviour
+/// (`idle` or a controllable) and the state reached.
+#[derive(Clone, PartialEq, Eq, Debug, Serialize)]
+pub struct WitnessStep {
+    pub env: Vec<String>,
+    pub behaviour: String,
+    pub state: StateId,
+}
+
+/// Run every analysis on a compiled model.
+pub fn analyze(model: &PlannerModel) -> Analysis {
+    let aut = model.automaton();
+    let n = model.num_states();
+    let envs = model.num_envs();
+    let slots = model.slots();
+    let env_names = |e: usize| -> Vec<String> {
+        let v = model.env_valuation(e);
+        model
+            .uncontrollables()
+            .iter()
+            .filter(|u| aut.ap_index(u).is_some_and(|i| v >> i & 1 == 1))
+            .cloned()
+            .collect()
+    };
+
+    // Shortest one-hot letter paths from the initial state (witness tree).
+    let mut parent: Vec<Option<(StateId, usize, u16)>> = vec![None; n];
+    let mut seen = vec![false; n];
+    seen[aut.initial as usize] = true;
+    let mut queue = VecDeque::from([aut.initial]);
+    while let Some(q) = queue.pop_front() {
+        for (k, edge) in aut.states[q as usize].edges.iter().enumerate() {
+            if seen[edge.dst as usize] {
+                continue;
+            }
+            if let Some((e, s)) = (0..envs).find_map(|e| {
+                let m = model.slot_mask(q as usize, k, model.env_valuation(e));
+                (m != 0).then(|| (e, m.trailing_zeros() as u16))
+            }) {
+                seen[edge.dst as usize] = true;
+                parent[edge.dst as usize] = Some((q, e, s));
+                queue.push_back(edge.dst);
+            }
+        }
+    }
+    let witness = |q: StateId| -> Vec<WitnessStep> {
+        let mut steps = Vec::new();
+        let mut cur = q;
+        while let Some((p, e, s)) = parent[cur as usize] {
+            steps.push(WitnessStep {
+                env: env_names(e),
+                behaviour: model.behaviour_name(slot_behaviour(s)).to_string(),
+                state: cur,
+            });
+            cur = p;
+        }
+        steps.reverse();
+        steps
+    };
+
+    let mut violations = Vec::new();
+    let (mut pairs_plan, mut pairs_deadlock) = (0, 0);
+    let mut chosen = vec![false; slots];
+    let mut buf = PlanBuf::new(n);
+    for q in 0..n as StateId {
+        if !model.is_reachable(q) {
+            continue;
+        }
+        for e in 0..envs {
+            if model.plan_distance(e, q).is_none() {
+                pairs_deadlock += 1;
+                violations.push(Violation {
+                    state: q,
+                    env: env_names(e),
+                    witness: witness(q),
+                });
+                continue;
+            }
+            pairs_plan += 1;
+            for r in 0..slots as u16 {
+                model.write_plan(e, q, r, &mut buf);
+                for &s in buf.prefix_slots.iter().chain(&buf.cycle_slots) {
+                    chosen[s as usize] = true;
+                }
+            }
+        }
+    }
+    let never_chosen = (0..model.controllables().len())
+        .filter(|&i| !chosen[i + 1])
+        .map(|i| model.controllables()[i].clone())
+        .collect();
+
+    // Emptiness: an accepting state reachable from the initial state and on a cycle.
+    let any_letter = |_q: usize, _k: usize| true;
+    let one_hot =
+        |q: usize, k: usize| (0..envs).any(|e| model.slot_mask(q, k, model.env_valuation(e)) != 0);
+    let unsatisfiable = !has_accepting_lasso(model, &any_letter);
+    let unsatisfiable_one_hot = !has_accepting_lasso(model, &one_hot);
+
+    // Propositions that never matter: no reachable label depends on them.
+    let full_reach = aut.reachable();
+    let mut unused = Vec::new();
+    for name in model.uncontrollables().iter().chain(model.controllables()) {
+        let matters = aut.ap_index(name).is_some_and(|i| {
+            aut.states
+                .iter()
+                .enumerate()
+                .filter(|(q, _)| full_reach[*q])
+                .any(|(_, s)| s.edges.iter().any(|e| depends_on(&e.label, i)))
+        });
+        if !matters {
+            unused.push(name.clone());
+        }
+    }
+
+    Analysis {
+        states: n,
+        reachable_states: (0..n as StateId).filter(|&q| model.is_reachable(q)).count(),
+        env_valuations: envs,
+        pairs_plan,
+        pairs_deadlock,
+        assumption1: violations.is_empty(),
+        violations,
+        unsatisfiable,
+        unsatisfiable_one_hot,
+        unused_propositions: unused,
+        never_chosen,
+    }
+}
+
+/// Is there an accepting state reachable from the initial state that reaches
+/// itself, using only the edges `usable(state, edge index)` allows?
+fn has_accepting_lasso(model: &PlannerModel, usable: &dyn Fn(usize, usize) -> bool) -> bool {
+    let aut = model.automaton();
+    let n = aut.num_states();
+    let reach_from = |start: &[StateId]| -> Vec<bool> {
+        let mut seen = vec![false; n];
+        let mut stack: Vec<StateId> = start.to_vec();
+        while let Some(q) = stack.pop() {
+            for (k, e) in aut.states[q as usize].edges.iter().enumerate() {
+                if usable(q as usize, k) && !seen[e.dst as usize] {
+                    seen[e.dst as usize] = true;
+                    stack.push(e.dst);
+                }
+            }
+        }
+        seen
+    };
+    let mut from_init = reach_from(&[aut.initial]);
+    from_init[aut.initial as usize] = true;
+    (0..n).any(|a| aut.states[a].accepting && from_init[a] && reach_from(&[a as StateId])[a])
+}
+
+/// Does the Boolean function of `label` change with AP `ap` (semantically)?
+pub(crate) fn depends_on(label: &Label, ap: usize) -> bool {
+    let bit = 1u64 << ap;
+    if label.support() & bit == 0 {
+        return false;
+    }
+    let hi = cofactor(label.cubes(), bit, true);
+    let lo = cofactor(label.cubes(), bit, false);
+    !(covers(&hi, &lo) && covers(&lo, &hi))
+}
+
+/// Cubes of `f` restricted to `ap = val`, with the literal removed.
+fn cofactor(f: &[Cube], bit: u64, val: bool) -> Vec<Cube> {
+    f.iter()
+        .filter(|c| {
+            if val {
+                c.neg & bit == 0
+            } else {
+                c.pos & bit == 0
+            }
+        })
+        .map(|c| Cube {
+            pos: c.pos & !bit,
+            neg: c.neg & !bit,
+        })
+        .collect()
+}
+
+/// Does the cover `g` contain every letter of the cover `f`?
+fn covers(g: &[Cube], f: &[Cube]) -> bool {
+    f.iter().all(|&c| {
+        // c ⊆ g  iff  g cofactored by c is a tautology.
+        let restricted: Vec<Cube> = g
+            .iter()
+            .filter(|d| d.intersects(c))
+            .map(|d| Cube {
+                pos: d.pos & !c.support(),
+                neg: d.neg & !c.support(),
+            })
+            .collect();
+        tautology(&restricted)
+    })
+}
+
+/// Is the cover true on every letter? (Shannon expansion on the support.)
+fn tautology(f: &[Cube]) -> bool {
+    if f.iter().any(|c| c.support() == 0) {
+        return true;
+    }
+    let support = f.iter().fold(0u64, |m, c| m | c.support());
+    if f.is_empty() || support == 0 {
+        return false;
+    }
+    let bit = 1u64 << support.trailing_zeros();
+    tautology(&cofactor(f, bit, true)) && tautology(&cofactor(f, bit, false))
+}
+
+/// Names of the behaviours of a lasso, for reports.
+pub fn behaviour_names(model: &PlannerModel, bs: &[Behaviour]) -> Vec<String> {
+    bs.iter()
+        .map(|&b| model.behaviour_name(b).to_string())
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn lit(ap: usize, pos: bool) -> Cube {
+        Cube::literal(ap, pos)
+    }
+
+    #[test]
+    fn semantic_dependence() {
+        // a | (!a & b) == a | b: depends on a and b, not on c.
+        let l = Label::from_cubes([lit(0, true), lit(0, false).and(lit(1, true)).unwrap()]);
+        assert!(depends_on(&l, 0));
+        assert!(depends_on(&l, 1));
+        assert!(!depends_on(&l, 2));
+        // (a & b) | (!a & b) == b: syntactically mentions a, semantically not.
+        let l = Label::from_cubes([
+            lit(0, true).and(lit(1, true)).unwrap(),
+            lit(0, false).and(lit(1, true)).unwrap(),
+        ]);
+        assert!(!depends_on(&l, 0));
+        assert!(depends_on(&l, 1));
+        // Differential against brute force on random covers over 4 APs.
+        let mut seed = 0x1234_5678u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for _ in 0..2000 {
+            let mut l = Label::ff();
+            for _ in 0..(next() % 4 + 1) {
+                let mut c = Cube::TRUE;
+                for ap in 0..4 {
+                    match next() % 3 {
+                        0 => c = c.and(lit(ap, true)).unwrap(),
+                        1 => c = c.and(lit(ap, false)).unwrap(),
+                        _ => {}
+                    }
+                }
+                l.add_cube(c);
+            }
+            for ap in 0..4 {
+                let brute = (0..16u64).any(|v| l.eval(v) != l.eval(v ^ (1 << ap)));
+                assert_eq!(depends_on(&l, ap), brute, "{l:?} ap {ap}");
+            }
+        }
+    }
+}

@@ -1,0 +1,341 @@
+//! The small mutable planner state of one run, stepped every tick.
+//!
+//! Owns: the set of automaton states consistent with the observed word, the
+//! committed state the plan runs from, the current plan (prefix + cycle, in
+//! buffers allocated once) and the progress index. Must not modify the model;
+//! [`PlannerState::step`] and [`PlannerState::choose`] allocate nothing.
+//!
+//! # Algorithm 1, made total
+//! Each tick `k` the letter `[σ_c(k), σ_u(k)]` is read (paper line 5), then:
+//! - σ_u changed (or first tick): replan from the current state (lines 6-8);
+//! - otherwise, if the automaton took the planned edge, advance the progress
+//!   index (lines 10-11); if it stayed where it was, keep the plan (the paper's
+//!   `s = s'` case); if it moved anywhere else, replan (the paper does not);
+//! - no plan from any consistent state: [`Status::Deadlock`], behaviour
+//!   [`Behaviour::Hold`];
+//! - the letter has no transition at all (the observed word already violates
+//!   the specification): [`Status::Violation`]; the state is kept, as if the
+//!   letter had not happened, and the planner replans from it (recovery; the
+//!   word read so far is then not a model of the specification).
+//!
+//! # Nondeterministic automata
+//! Never "first matching edge": the state keeps the *set* of automaton states
+//! reachable on the observed word (subset construction, one bitset step per
+//! tick) and a *committed* member of it. While the planned edge is taken, the
+//! committed state follows the plan; otherwise the planner recommits to the
+//! member of the set with the shortest plan (ties: lowest state number).
+//! Why this preserves satisfaction: every member of the set is the end of a run
+//! prefix of the automaton on the word read so far. Once σ_u stops changing,
+//! the planner commits once and from then on the letters it asks for are
+//! exactly the plan's, so the committed run continues along the plan's lasso
+//! forever; that run prefix plus the lasso is an accepting run on the whole
+//! word, so the word satisfies the specification, whichever run the other
+//! members of the set would have taken.
+
+use rtlplan_automaton::{StateId, Valuation};
+
+use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
+
+/// What happened on a tick.
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
+pub enum Status {
+    /// The automaton took the planned edge, or stayed in the planned state.
+    Following,
+    /// σ_u changed, the automaton left the plan, or this is the first tick: new plan.
+    Replanned,
+    /// No accepting cycle is reachable under the current σ_u: hold.
+    Deadlock,
+    /// The observed letter has no transition: the state was kept and replanned from.
+    Violation,
+}
+
+/// The planner's output for one tick.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct StepOutput {
+    /// What to execute next.
+    pub behaviour: Behaviour,
+    /// The committed automaton state (the plan runs from it).
+    pub state: StateId,
+    pub status: Status,
+    /// Edges of the current plan already taken (wraps inside the cycle).
+    pub progress: usize,
+}
+
+/// The current plan, borrowed from a [`PlannerState`].
+#[derive(Clone, Copy, Debug)]
+pub struct PlanView<'a> {
+    /// From the state the plan was made at to an accepting state.
+    pub prefix: &'a [StateId],
+    /// From that accepting state back to itself.
+    pub cycle: &'a [StateId],
+    prefix_slots: &'a [u16],
+    cycle_slots: &'a [u16],
+    /// Edges already taken: `< prefix edges` in the prefix, then inside the cycle.
+    pub progress: usize,
+}
+
+impl PlanView<'_> {
+    pub fn prefix_behaviours(&self) -> impl Iterator<Item = Behaviour> + '_ {
+        self.prefix_slots.iter().map(|&s| slot_behaviour(s))
+    }
+
+    pub fn cycle_behaviours(&self) -> impl Iterator<Item = Behaviour> + '_ {
+        self.cycle_slots.iter().map(|&s| slot_behaviour(s))
+    }
+}
+
+/// Per-run planner state (the "Data" to [`PlannerModel`]'s "Model").
+#[derive(Clone, Debug)]
+pub struct PlannerState {
+    set: Vec<u64>,
+    next: Vec<u64>,
+    committed: StateId,
+    env: usize,
+    has_env: bool,
+    has_plan: bool,
+    /// Slot observed on the last tick: the running behaviour for tie-breaks.
+    running: u16,
+    plan: PlanBuf,
+    pos: usize,
+    last: StepOutput,
+}
+
+impl PlannerState {
+    /// A run at the initial state, before the first tick.
+    pub fn new(model: &PlannerModel) -> PlannerState {
+        let n = model.num_states();
+        let words = n.div_ceil(64);
+        let q0 = model.automaton().initial;
+        let mut s = PlannerState {
+            set: vec![0; words],
+            next: vec![0; words],
+            committed: q0,
+            env: 0,
+            has_env: false,
+            has_plan: false,
+            running: 0,
+            plan: PlanBuf::new(n),
+            pos: 0,
+            last: StepOutput {
+                behaviour: Behaviour::Hold,
+                state: q0,
+                status: Status::Replanned,
+                progress: 0,
+            },
+        };
+        s.set[q0 as usize / 64] = 1 << (q0 % 64);
+        s
+    }
+
+    /// Back to the initial state, keeping the buffers.
+    pub fn reset(&mut self, model: &PlannerModel) {
+        let q0 = model.automaton().initial;
+        self.set.fill(0);
+        self.set[q0 as usize / 64] = 1 << (q0 % 64);
+        self.committed = q0;
+        self.has_env = false;
+        self.has_plan = false;
+        self.running = 0;
+        self.pos = 0;
+        self.plan.clear();
+        self.last = StepOutput {
+            behaviour: Behaviour::Hold,
+            state: q0,
+            status: Status::Replanned,
+            progress: 0,
+        };
+    }
+
+    /// One tick: read the letter `[sigma_c, sigma_u]` (AP bits of the automaton;
+    /// bits outside each part's mask are ignored), update the plan, and say
+    /// what to execute next.
+    pub fn step(
+        &mut self,
+        model: &PlannerModel,
+        sigma_u: Valuation,
+        sigma_c: Valuation,
+    ) -> StepOutput {
+        let letter =
+            (sigma_u & model.uncontrollable_mask()) | (sigma_c & model.controllable_mask());
+        let e = model.env_index(sigma_u);
+        let r = model.slot_of(sigma_c);
+        self.running = r;
+        let planned = if self.has_plan && self.has_env && self.env == e {
+            let (from, to, _) = self.next_edge();
+            Some((from, to))
+        } else {
+            None
+        };
+        let aut = model.automaton();
+        self.next.fill(0);
+        let (mut any, mut took_plan, mut stayed) = (false, false, false);
+        for w in 0..self.set.len() {
+            let mut bits = self.set[w];
+            while bits != 0 {
+                let q = (w * 64 + bits.trailing_zeros() as usize) as StateId;
+                bits &= bits - 1;
+                for edge in &aut.states[q as usize].edges {
+                    if edge.label.eval(letter) {
+                        let d = edge.dst as usize;
+                        self.next[d / 64] |= 1 << (d % 64);
+                        any = true;
+                        if q == self.committed {
+                            took_plan |= planned == Some((q, edge.dst));
+                            stayed |= edge.dst == q;
+                        }
+                    }
+                }
+            }
+        }
+        self.env = e;
+        self.has_env = true;
+        let status = if !any {
+            self.replan(model, e, r);
+            Status::Violation
+        } else {
+            std::mem::swap(&mut self.set, &mut self.next);
+            if took_plan {
+                self.advance();
+                Status::Following
+            } else if stayed && planned.is_some() {
+                Status::Following
+            } else if self.replan(model, e, r) {
+                Status::Replanned
+            } else {
+                Status::Deadlock
+            }
+        };
+        self.last = StepOutput {
+            behaviour: self.next_behaviour(),
+            state: self.committed,
+            status,
+            progress: self.pos,
+        };
+        self.last
+    }
+
+    /// What to execute *now* if the current σ_u is `sigma_u`, without reading a
+    /// letter: for a controller that reacts within the tick (choose, then
+    /// [`step`](Self::step) with the chosen behaviour's letter).
+    pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> Behaviour {
+        let e = model.env_index(sigma_u);
+        if self.has_plan && self.has_env && self.env == e {
+            return slot_behaviour(self.next_edge().2);
+        }
+        match self.best_member(model, e) {
+            Some(q) => match model.first_move(e, q, self.running) {
+                Some(m) => slot_behaviour(m.slot),
+                None => Behaviour::Hold,
+            },
+            None => Behaviour::Hold,
+        }
+    }
+
+    /// The output of the last tick.
+    pub fn output(&self) -> StepOutput {
+        self.last
+    }
+
+    /// The committed automaton state.
+    pub fn state(&self) -> StateId {
+        self.committed
+    }
+
+    /// All automaton states consistent with the word read so far.
+    pub fn states(&self) -> impl Iterator<Item = StateId> + '_ {
+        self.set.iter().enumerate().flat_map(|(w, &bits)| {
+            (0..64)
+                .filter(move |b| bits >> b & 1 == 1)
+                .map(move |b| (w * 64 + b) as StateId)
+        })
+    }
+
+    /// The current plan, if any.
+    pub fn plan(&self) -> Option<PlanView<'_>> {
+        self.has_plan.then_some(PlanView {
+            prefix: &self.plan.prefix,
+            cycle: &self.plan.cycle,
+            prefix_slots: &self.plan.prefix_slots,
+            cycle_slots: &self.plan.cycle_slots,
+            progress: self.pos,
+        })
+    }
+
+    /// Member of the set with the shortest plan under `e` (ties: lowest number).
+    fn best_member(&self, model: &PlannerModel, e: usize) -> Option<StateId> {
+        let mut best: Option<(u32, StateId)> = None;
+        for (w, &word) in self.set.iter().enumerate() {
+            let mut bits = word;
+            while bits != 0 {
+                let q = (w * 64 + bits.trailing_zeros() as usize) as StateId;
+                bits &= bits - 1;
+                if let Some(d) = model.plan_distance(e, q)
+                    && best.is_none_or(|b| (d, q) < b)
+                {
+                    best = Some((d, q));
+                }
+            }
+        }
+        best.map(|b| b.1)
+    }
+
+    /// Commit to the best member and write its plan. False on deadlock.
+    fn replan(&mut self, model: &PlannerModel, e: usize, r: u16) -> bool {
+        self.pos = 0;
+        match self.best_member(model, e) {
+            Some(q) => {
+                self.committed = q;
+                self.has_plan = model.write_plan(e, q, r, &mut self.plan);
+                self.has_plan
+            }
+            None => {
+                if !self.contains(self.committed) {
+                    let first = self.states().next();
+                    self.committed = first.unwrap_or(self.committed);
+                }
+                self.has_plan = false;
+                self.plan.clear();
+                false
+            }
+        }
+    }
+
+    fn contains(&self, q: StateId) -> bool {
+        self.set[q as usize / 64] >> (q % 64) & 1 == 1
+    }
+
+    /// (from, to, slot) of the next planned edge. Requires a plan.
+    #[inline]
+    fn next_edge(&self) -> (StateId, StateId, u16) {
+        let b = &self.plan;
+        let p = b.prefix.len() - 1;
+        if self.pos < p {
+            (
+                b.prefix[self.pos],
+                b.prefix[self.pos + 1],
+                b.prefix_slots[self.pos],
+            )
+        } else {
+            let k = self.pos - p;
+            (b.cycle[k], b.cycle[k + 1], b.cycle_slots[k])
+        }
+    }
+
+    #[inline]
+    fn advance(&mut self) {
+        self.committed = self.next_edge().1;
+        let p = self.plan.prefix.len() - 1;
+        self.pos += 1;
+        if self.pos == p + self.plan.cycle.len() - 1 {
+            self.pos = p;
+        }
+    }
+
+    fn next_behaviour(&self) -> Behaviour {
+        if self.has_plan {
+            slot_behaviour(self.next_edge().2)
+        } else {
+            Behaviour::Hold
+        }
+    }
+}
