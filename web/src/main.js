@@ -121,4 +121,5 @@ window.__dash = {
   bus, history, timebase, conn, stats, scene, plots, automaton, spec, batch, teach, replay,
   get source() { return source; },
   showAutomaton: (json) => bus.emit('automaton', json),
+  inject: (msg) => proto.decode(msg, bus, stats),
 };

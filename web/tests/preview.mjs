@@ -34,36 +34,38 @@ const aut = big ? hoaToJson(readFileSync('/work/shared/data/automata/mannequin.h
   states: [0, 1, 2, 3, 4].map((id) => ({ id, accepting: id === 1 || id === 2 })),
   edges: [[0, 1, 'left & wipe_left'], [0, 2, 'right & wipe_right'], [1, 1, 'left & wipe_left'], [1, 2, 'right & wipe_right'], [2, 2, 'right & wipe_right'], [2, 1, 'left & wipe_left'], [1, 3, 'stain & reach_stain'], [2, 3, 'stain & reach_stain'], [3, 4, 'stain & wipe_stain'], [4, 1, '!stain & left'], [4, 2, '!stain & right'], [3, 3, 'stain & reach_stain']].map(([src, dst, label]) => ({ src, dst, label, cubes: [] })),
 };
-if (!process.argv.includes("--nofeed")) await page.evaluate(({ aut }) => {
+if (!process.argv.includes('--nofeed')) await page.evaluate(({ aut }) => {
   const d = window.__dash;
-  d.bus.emit('scenario', {
-    name: 'whiteboard', spec: 'G(left -> wipe_left) & G(right -> wipe_right)\n& G(stain -> F reach_stain) & G(reach_stain -> X wipe_stain)',
+  const U = ['left', 'right', 'stain', 'eraser'];
+  const C = ['wipe_left', 'wipe_right', 'reach_stain', 'wipe_stain', 'pick_eraser'];
+  d.inject({ op: 'hello', protocol: 1, rate_hz: 30, session: { paused: false, speed: 1 }, description: {
+    scenario: 'whiteboard', title: 'Whiteboard wiping (paper §V-A)',
+    formula: 'G(left -> wipe_left) & G(right -> wipe_right)\n& G(stain -> F reach_stain) & G(reach_stain -> X wipe_stain)',
     propositions: [
-      { name: 'left', kind: 'uncontrollable', source: 'user', user_settable: true }, { name: 'right', kind: 'uncontrollable', source: 'user', user_settable: true },
-      { name: 'stain', kind: 'uncontrollable', source: 'camera' }, { name: 'eraser', kind: 'uncontrollable', source: 'gripper' },
-      { name: 'wipe_left', kind: 'controllable', source: 'DS' }, { name: 'wipe_right', kind: 'controllable', source: 'DS' }, { name: 'reach_stain', kind: 'controllable', source: 'STL reach' }, { name: 'wipe_stain', kind: 'controllable', source: 'coverage' }],
-    events: [{ kind: 'drop_eraser' }], stains: true,
-    scene: [{ kind: 'table', position: [0.5, 0, -0.02], size: [1.2, 1.0, 0.04] }, { kind: 'board', position: [0.6, 0, 0.45], rpy: [0, -1.5708, 0], size: [0.6, 0.9, 0.02] }],
-  });
-  d.bus.emit('automaton', aut);
+      { name: 'left', kind: 'uncontrollable', source: 'user' }, { name: 'right', kind: 'uncontrollable', source: 'user' },
+      { name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }, { name: 'eraser', kind: 'uncontrollable', source: 'gripper_object' },
+      { name: 'wipe_left', kind: 'controllable', behaviour: 'track' }, { name: 'wipe_right', kind: 'controllable', behaviour: 'track' },
+      { name: 'reach_stain', kind: 'controllable', behaviour: 'reach' }, { name: 'wipe_stain', kind: 'controllable', behaviour: 'cover' }, { name: 'pick_eraser', kind: 'controllable', behaviour: 'reach' }],
+    automaton: aut,
+    runtime: { scene: { board: { center_m: [0.5, 0.0], size_m: [0.5, 0.8], surface_z_m: 0.2 }, floor_z_m: 0, points: { home: [0.4, 0, 0.45] },
+      solid: [{ name: 'table', shape: 'box', center_m: [0.5, 0, 0.09], size_m: [0.8, 1.2, 0.18] }], object: { kind: 'eraser', held: true, position_m: [0, 0, 0] } } },
+  } });
   let t = 0;
-  const q0 = [0, -0.4, 0, -2.0, 0, 1.6, 0.8];
+  let seq = 0;
+  const q0 = [0, -0.2, 0, -2.2, 0, 2.0, 0.8];
   setInterval(() => {
-    for (let k = 0; k < 33; k++) {
-      t += 0.001;
-      const s = {
-        t_s: t, seq: Math.round(t * 30), q: q0.map((v, i) => v + 0.3 * Math.sin(t * 0.7 + i)),
-        tcp: [0.55, 0.3 * Math.sin(t), 0.45 + 0.1 * Math.cos(2 * t)], speed_mps: 0.2 + 0.1 * Math.sin(t * 3), ref_speed_mps: 0.22,
-        target: [0.58, 0.1, 0.5], reach: { center: [0.58, 0.1, 0.5], radius_m: 0.05 + 0.1 * Math.abs(Math.cos(t / 3)) },
-        behaviour: Math.sin(t / 2) > 0 ? 'wipe_left' : 'wipe_right', state: Math.sin(t / 2) > 0 ? 1 : 2, plan: { prefix: [0], cycle: Math.sin(t / 2) > 0 ? [1] : [2] },
-        sigma_u: { left: Math.sin(t / 2) > 0, right: Math.sin(t / 2) <= 0, stain: false }, sigma_c: { wipe_left: Math.sin(t / 2) > 0 },
-        cbf: { joint_limits: 0.3 + 0.1 * Math.sin(t), board: 0.05 + 0.04 * Math.sin(3 * t) }, clf_v: Math.exp(-(t % 5)), stl_b: 0.1 - (t % 4) * 0.02, qp_us: 80 + 30 * Math.random(),
-        loop: { rtf: 1.0, late_p50_us: 12, late_p99_us: 180, late_max_us: 900, overruns: 0 },
-        stains: [{ center: [0.6, -0.1, 0.55], radius_m: 0.03 }],
-      };
-      d.bus.emit('sample', s);
-      if (k === 32) d.bus.emit('frame', s);
-    }
+    t += 0.033;
+    const l = Math.sin(t / 2) > 0;
+    const tcp = [0.5 + 0.1 * Math.cos(2 * t), 0.25 * Math.sin(t), 0.22];
+    d.inject({
+      op: 'frame', seq: seq++, sim_time_s: t, paused: false, speed: 1, q_rad: q0.map((v, i) => v + 0.25 * Math.sin(t * 0.7 + i)),
+      tcp_pos_m: tcp, tcp_vel_mps: [0.1 * Math.sin(3 * t), 0.2, 0], xdot_ref_mps: [0.1, 0.2, 0], target_m: [0.58, 0.1, 0.21],
+      behaviour: t % 10 > 7 ? 'reach_stain' : l ? 'wipe_left' : 'wipe_right', automaton_state: l ? 1 : 2, plan: { prefix: [0], cycle: l ? [1] : [2] },
+      sigma_u: l ? ['left', 'stain'] : ['right'], sigma_c: [l ? 'wipe_left' : 'wipe_right'],
+      cbf: { joint_limits: 0.3 + 0.1 * Math.sin(t), board: 0.05 + 0.04 * Math.sin(3 * t) }, clf_v: Math.exp(-(t % 5)), qp_time_us: 80 + 30 * Math.random(),
+      runtime: { stl_barrier: t % 10 > 7 ? 0.05 : 0, stain_present: true, stain_detected: true, stain_box_m: [0.55, -0.2, 0.62, -0.1], stain_covered: 0.3, gripper_width_m: 0.02, object_state: 1, object_pos_m: tcp },
+      loop: { lateness_p50_us: 3.1, lateness_p99_us: 90, lateness_max_us: 410, overruns: 0, ticks: Math.round(t * 1000), real_time_factor: 1.0 },
+    });
   }, 33);
 }, { aut });
 const hide = process.argv.find((a) => a.startsWith('--hide='));

@@ -130,6 +130,15 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
       world.add(m);
       if (ob.kind === 'board' || ob.kind === 'mannequin') boards.push(m);
     }
+    // Aim the home view between the robot base and the board so both are in the picture.
+    const b = objects.find((o) => o.kind === 'board');
+    if (b) {
+      home.target.set(b.position[0] * 0.6, b.position[1] * 0.6, Math.max(0.2, b.position[2] * 0.8));
+      home.pos.set(home.target.x + 1.5, home.target.y - 1.6, home.target.z + 1.1);
+      camera.position.copy(home.pos);
+      controls.target.copy(home.target);
+      controls.update();
+    }
   }
 
   function objectMesh(ob) {
@@ -408,7 +417,14 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   }
   requestAnimationFrame(loop);
 
-  return { stats, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer };
+  /** Client (page) coordinates of a world point, for tests that click the board. */
+  function project(p) {
+    const v = new THREE.Vector3(p[0], p[1], p[2]).project(camera);
+    const r = el.getBoundingClientRect();
+    return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height, visible: Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z < 1 };
+  }
+
+  return { stats, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
 }
 
 function vec3(v) {

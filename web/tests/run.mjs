@@ -1,0 +1,341 @@
+// Browser tests of the dashboard against the real `rtlplan` server, in Debian's chromium via
+// playwright-core. Each test gets a fresh page; screenshots land in web/test-results/.
+// Prints one closing line `N passed, N failed` (CI reads it) and exits non-zero on failure.
+//   node tests/run.mjs [name-filter]
+
+import { mkdirSync, readFileSync, writeFileSync, existsSync } from 'node:fs';
+import { join, dirname, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { launch, watchErrors } from './browser.mjs';
+import { Server } from './server.mjs';
+import { hoaToJson } from './hoa.mjs';
+
+const here = dirname(fileURLToPath(import.meta.url));
+const repo = resolve(here, '../..');
+const out = join(here, '../test-results');
+mkdirSync(out, { recursive: true });
+const filter = process.argv[2] ?? '';
+const MANNEQUIN_HOA = join(repo, '../shared/data/automata/mannequin.hoa');
+
+const tests = [];
+const test = (name, fn, { timeoutMs = 120_000 } = {}) => tests.push({ name, fn, timeoutMs });
+const report = {}; // measured figures, written to test-results/report.json
+
+function assert(cond, msg) {
+  if (!cond) throw new Error(`assertion failed: ${msg}`);
+}
+
+/** Open the dashboard and wait until the live session is on screen. */
+async function openDash(ctx, server) {
+  const page = await ctx.newPage();
+  const errors = watchErrors(page);
+  await page.goto(server.base, { waitUntil: 'domcontentloaded' });
+  await page.waitForFunction(() => window.__dash?.bus.get('conn')?.state === 'open' && window.__dash.bus.get('frame') && window.__dash.bus.get('scenario'), null, { timeout: 30_000 });
+  await page.waitForFunction(() => window.__dash.scene.robot && window.__dash.automaton.st.svg, null, { timeout: 60_000 });
+  return { page, errors };
+}
+
+const frame = (page) => page.evaluate(() => {
+  const f = window.__dash.bus.get('frame');
+  return f && { t_s: f.t_s, behaviour: f.behaviour, state: f.state, tcp: f.tcp, sigma_u: f.sigma_u, stains: f.stains, target: f.target, seq: f.seq };
+});
+
+async function waitFrame(page, pred, arg, timeout, what) {
+  try {
+    await page.waitForFunction(pred, arg, { timeout, polling: 100 });
+  } catch {
+    const f = await frame(page);
+    throw new Error(`timed out after ${timeout} ms waiting for ${what}; last frame ${JSON.stringify(f)}`);
+  }
+}
+
+async function shot(page, name) {
+  await page.screenshot({ path: join(out, `${name}.png`) });
+}
+
+// --- tests -----------------------------------------------------------------------------------------
+
+test('loads with no console errors, renders the scene at >= 30 fps', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const sc = await page.evaluate(() => window.__dash.bus.get('scenario'));
+  assert(sc.name === 'whiteboard', `scenario is whiteboard, got ${sc.name}`);
+  assert(await page.locator('#prop-table tbody tr').count() === sc.propositions.length, 'one table row per proposition');
+  assert((await page.evaluate(() => window.__dash.scene.jointNames.length)) >= 7, 'URDF has the 7 arm joints');
+  // Frame rate: requestAnimationFrame callbacks over 5 s while live frames stream in.
+  const m = await page.evaluate(() => new Promise((res) => {
+    let n = 0;
+    const f0 = window.__dash.conn.frames;
+    const r0 = window.__dash.scene.stats.renders;
+    const t0 = performance.now();
+    const tick = () => {
+      n++;
+      if (performance.now() - t0 < 5000) requestAnimationFrame(tick);
+      else res({ fps: (n * 1000) / (performance.now() - t0), msgs: window.__dash.conn.frames - f0, renders: window.__dash.scene.stats.renders - r0, pixelRatio: window.__dash.scene.stats.pixelRatio });
+    };
+    requestAnimationFrame(tick);
+  }));
+  report.fps = m;
+  console.log(`    fps ${m.fps.toFixed(1)} (3D renders ${m.renders} in 5 s, ${m.msgs} WS messages, pixel ratio ${m.pixelRatio})`);
+  await shot(page, 'dashboard');
+  assert(m.msgs >= 50, `frames stream in (${m.msgs} messages in 5 s)`);
+  assert(m.fps >= 30, `>= 30 fps, measured ${m.fps.toFixed(1)}`);
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('toggling right switches the behaviour and the automaton highlight', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const before = await frame(page);
+  const hlBefore = await page.evaluate(() => document.querySelector('#aut-graph g.node.cur')?.id);
+  assert(!before.sigma_u?.right, 'right starts false');
+  await page.locator('#env-toggles button[data-prop="right"]').waitFor();
+  await page.keyboard.press('r'); // the keyboard shortcut shown on the toggle
+  await waitFrame(page, () => window.__dash.bus.get('frame')?.sigma_u?.right === true, null, 10_000, 'σ_u.right = true');
+  await waitFrame(page, () => /right/.test(window.__dash.bus.get('frame')?.behaviour ?? ''), null, 15_000, 'a right-wiping behaviour');
+  const after = await frame(page);
+  await page.waitForTimeout(300);
+  const hl = await page.evaluate(() => ({ cur: document.querySelector('#aut-graph g.node.cur')?.id, state: window.__dash.bus.get('frame').state, marked: document.querySelectorAll('#aut-graph .cur, #aut-graph .out, #aut-graph .prefix, #aut-graph .cycle').length }));
+  assert(hl.cur === `q${hl.state}`, `highlighted node ${hl.cur} is the current state q${hl.state}`);
+  assert(hl.marked > 0, 'the plan is highlighted');
+  assert(await page.locator('#env-toggles button[data-prop="right"].on').count() === 1, 'toggle shows on');
+  console.log(`    behaviour ${before.behaviour} → ${after.behaviour}, state q${before.state} (${hlBefore}) → q${hl.state}`);
+  await shot(page, 'toggle-right');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('a stain placed by clicking the board is approached and cleared', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const board = await page.evaluate(() => window.__dash.bus.get('scenario').board);
+  assert(board, 'the scenario has a board');
+  const p = [board.center_m[0] + 0.05, board.center_m[1] - 0.05, board.surface_z_m];
+  const xy = await page.evaluate((pt) => window.__dash.scene.project(pt), p);
+  assert(xy.visible, `board point ${p} is in view`);
+  await page.fill('#stain-size', '3');
+  await page.mouse.click(xy.x, xy.y);
+  await waitFrame(page, () => (window.__dash.bus.get('frame')?.stains?.length ?? 0) > 0, null, 10_000, 'the stain to appear');
+  await page.selectOption('#speed', '5'); // the UI's speed control, to keep the test short
+  const d0 = await page.evaluate(() => { const f = window.__dash.bus.get('frame'); const s = f.stains[0].center; return Math.hypot(f.tcp[0] - s[0], f.tcp[1] - s[1]); });
+  let minD = d0;
+  const t0 = Date.now();
+  let cleared = false;
+  while (Date.now() - t0 < 100_000) {
+    const f = await frame(page);
+    if (f.stains?.length) minD = Math.min(minD, Math.hypot(f.tcp[0] - f.stains[0].center[0], f.tcp[1] - f.stains[0].center[1]));
+    else if (Date.now() - t0 > 500) { cleared = true; break; }
+    if (Date.now() - t0 > 3000 && Date.now() - t0 < 3300) await shot(page, 'stain-approach');
+    await page.waitForTimeout(150);
+  }
+  console.log(`    TCP–stain distance ${d0.toFixed(3)} m → min ${minD.toFixed(3)} m; cleared ${cleared} after ${((Date.now() - t0) / 1000).toFixed(1)} s wall`);
+  await shot(page, 'stain-cleared');
+  await page.selectOption('#speed', '1');
+  assert(minD < 0.06, `the TCP came within 6 cm of the stain (min ${minD.toFixed(3)} m)`);
+  assert(cleared, 'the stain cleared');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('a spec with a syntax error shows the diagnostic in place and the session keeps running', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const running = await page.evaluate(() => window.__dash.spec.state.running);
+  const bad = `${running} & G(left -> `;
+  await page.evaluate((t) => window.__dash.spec.setText(t), bad);
+  await page.waitForSelector('.cm-lintRange-error', { timeout: 15_000 });
+  const diag = await page.evaluate(() => window.__dash.spec.state.diagnostics[0]);
+  // The server's own span for this text, to compare with what the editor marks.
+  const check = await page.evaluate(async (t) => {
+    const sc = window.__dash.bus.get('scenario');
+    const r = await fetch('/api/specs/check', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ formula: t, uncontrollable: sc.propositions.filter((p) => p.kind === 'uncontrollable').map((p) => p.name), controllable: sc.propositions.filter((p) => p.kind === 'controllable').map((p) => p.name) }) });
+    return r.json();
+  }, bad);
+  const span = check.diagnostics?.find((d) => d.severity === 'error')?.span;
+  assert(span, `server reports an error span: ${JSON.stringify(check.diagnostics)}`);
+  assert(diag.from === span.start, `editor diagnostic starts at byte ${span.start} (ASCII text), got ${diag.from}`);
+  assert(span.start >= running.length, `the error is in the appended part (at ${span.start}, spec length ${running.length})`);
+  const marked = await page.evaluate(() => {
+    const el = document.querySelector('.cm-lintRange-error');
+    const view = window.__dash.spec.view;
+    return { pos: view.posAtDOM(el), text: el.textContent };
+  });
+  assert(Math.abs(marked.pos - span.start) <= 1, `the red mark sits at ${span.start}, found ${marked.pos}`);
+  const statusText = await page.textContent('#spec-status');
+  assert(/error/.test(statusText), `status shows the error: ${statusText}`);
+  // Apply anyway: rejected with an in-page error, the session keeps running unchanged.
+  const t0 = (await frame(page)).t_s;
+  await page.click('#spec .panel-head button.primary');
+  await page.waitForSelector('.notice.error', { timeout: 10_000 });
+  const notice = await page.textContent('.notice.error');
+  await page.waitForTimeout(1500);
+  const f1 = await frame(page);
+  const sc1 = await page.evaluate(() => window.__dash.bus.get('scenario').spec);
+  assert(f1.t_s > t0 + 0.5, `sim time advances after the rejected apply (${t0.toFixed(2)} → ${f1.t_s.toFixed(2)})`);
+  assert(sc1 === running, 'the running spec is unchanged');
+  console.log(`    diagnostic at ${diag.from}-${diag.to}: "${diag.message}"; notice: "${notice.slice(0, 80)}"`);
+  await shot(page, 'spec-error');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('a batch run submitted from the page finishes and opens as a replay', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.click('.tab[data-tab="batch"]');
+  await page.fill('#batch-duration', '8');
+  await page.fill('#batch-timeline', '1 set right\n4 clear right\n4 set left');
+  await page.click('#batch-submit');
+  await page.waitForSelector('#batch-list tr[data-status="done"]', { timeout: 90_000 });
+  const row = page.locator('#batch-list tr[data-status="done"]').first();
+  const verdict = await row.locator('td').nth(4).textContent();
+  const id = await row.getAttribute('data-run');
+  await row.locator('button.open-replay').click();
+  await page.waitForFunction(() => window.__dash.source === 'replay' && window.__dash.history.len > 20, null, { timeout: 30_000 });
+  await page.waitForTimeout(1500);
+  const r = await page.evaluate(() => ({ badge: document.getElementById('source').textContent, hist: window.__dash.history.len, frames: window.__dash.replay.frames.length, t: window.__dash.bus.get('frame').t_s, bar: !!document.getElementById('replay-bar') }));
+  assert(r.badge.startsWith('replay'), `source badge says replay: ${r.badge}`);
+  assert(r.bar, 'the replay bar is shown');
+  assert(r.frames > 20, `the trace has frames (${r.frames})`);
+  console.log(`    run ${id} verdict "${verdict}", replay of ${r.frames} frames, at t=${r.t.toFixed(2)} s`);
+  await shot(page, 'batch-replay');
+  await page.click('text=back to live');
+  await page.waitForFunction(() => window.__dash.source === 'live' && window.__dash.bus.get('conn').state === 'open', null, { timeout: 15_000 });
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('the 64-state / 510-edge mannequin automaton lays out once and highlights in one frame', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  if (!existsSync(MANNEQUIN_HOA)) throw new Error(`${MANNEQUIN_HOA} is missing: the shared data dir must sit next to the repository (../shared/data)`);
+  const aut = hoaToJson(readFileSync(MANNEQUIN_HOA, 'utf8'));
+  assert(aut.states.length === 64 && aut.edges.length === 510, `HOA read: ${aut.states.length} states, ${aut.edges.length} edges`);
+  // Freeze the live feed for this page so the test's states drive the highlight.
+  await page.evaluate(() => window.__dash.conn.stop());
+  const layouts0 = await page.evaluate(() => window.__dash.automaton.st.layouts);
+  await page.evaluate((a) => window.__dash.showAutomaton(a), aut);
+  await page.waitForFunction((n) => window.__dash.automaton.st.layouts > n && window.__dash.automaton.st.aut.states.length === 64, layouts0, { timeout: 60_000 });
+  const counts = await page.evaluate(() => ({ nodes: document.querySelectorAll('#aut-graph g.node').length, edges: document.querySelectorAll('#aut-graph g.edge').length, ms: window.__dash.automaton.st.layoutMs, acc: document.querySelectorAll('#aut-graph g.node ellipse + ellipse').length }));
+  assert(counts.nodes >= 64 && counts.edges >= 510, `SVG has all states and edges (${counts.nodes} nodes, ${counts.edges} edges)`);
+  // Highlight updates: 100 state changes, each awaited with a frame.
+  const hl = await page.evaluate(async () => {
+    const d = window.__dash;
+    const t0 = performance.now();
+    for (let i = 0; i < 100; i++) {
+      d.bus.emit('frame', { t_s: 1000 + i * 0.1, state: i % 64, behaviour: 'x', plan: { prefix: [i % 64, (i + 1) % 64], cycle: [(i + 2) % 64, (i + 3) % 64] } });
+      await new Promise((r) => requestAnimationFrame(r));
+    }
+    return { msPerUpdate: (performance.now() - t0) / 100, layouts: d.automaton.st.layouts, cur: document.querySelector('#aut-graph g.node.cur')?.id };
+  });
+  report.automaton64 = { layoutMs: counts.ms, ...hl };
+  console.log(`    layout ${counts.ms.toFixed(0)} ms (once), highlight ${hl.msPerUpdate.toFixed(1)} ms per update incl. frame, ${counts.acc} accepting double circles`);
+  assert(hl.layouts === layouts0 + 1, 'laid out exactly once for the new automaton');
+  assert(hl.cur === 'q35', `the current state is highlighted (${hl.cur})`);
+  assert(hl.msPerUpdate < 100, `highlight stays cheap (${hl.msPerUpdate.toFixed(1)} ms/update)`);
+  assert(counts.acc > 0, 'accepting states are double circles');
+  await page.hover('#aut-graph g.node.cur');
+  await shot(page, 'automaton-64');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('unexpected frames are ignored and nothing breaks', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.evaluate(() => {
+    const d = window.__dash;
+    for (const m of [null, 42, 'x', {}, { op: 'frame' }, { op: 'frame', sim_time_s: 'NaN' }, { op: 'frame', sim_time_s: 1e308, q_rad: 'no', tcp_pos_m: [NaN, 1] },
+      { op: 'description', description: 7 }, { op: 'hello' }, { op: 'unknown_op', x: 1 }, { op: 'notification' }, { op: 'error' }]) d.inject(m);
+  });
+  const t0 = (await frame(page)).t_s;
+  await page.waitForFunction((t) => window.__dash.bus.get('frame').t_s > t && window.__dash.bus.get('frame').t_s < 1e6, t0 < 1e6 ? t0 : 0, { timeout: 15_000 });
+  assert(errors.length === 0, `no page errors: ${errors.join(' | ')}`);
+});
+
+test('reconnects by itself after a server restart', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await server.stop();
+  await page.waitForFunction(() => window.__dash.bus.get('conn').state !== 'open', null, { timeout: 10_000 });
+  await page.waitForSelector('#conn-state .dot.closed', { timeout: 10_000 });
+  await shot(page, 'disconnected');
+  await server.start();
+  const t = Date.now();
+  await page.waitForFunction(() => window.__dash.bus.get('conn').state === 'open', null, { timeout: 20_000 });
+  await waitFrame(page, () => window.__dash.bus.get('frame').t_s < 5, null, 10_000, 'frames of the new session');
+  console.log(`    reconnected ${((Date.now() - t) / 1000).toFixed(1)} s after the server came back`);
+  // Errors from the refused connections while the server was down are expected.
+  const real = errors.filter((e) => !/WebSocket|ERR_CONNECTION_REFUSED|Failed to load resource/.test(e));
+  assert(real.length === 0, `no other errors: ${real.join(' | ')}`);
+});
+
+test('plots pause the view while data keeps buffering, and export the visible range as CSV', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.waitForTimeout(2000);
+  await page.click('#plots .panel-head button:has-text("pause view")');
+  const v0 = await page.evaluate(() => ({ range: window.__dash.timebase.range, len: window.__dash.history.len, mode: window.__dash.timebase.mode }));
+  await page.waitForTimeout(1500);
+  const v1 = await page.evaluate(() => ({ range: window.__dash.timebase.range, len: window.__dash.history.len }));
+  assert(v0.mode === 'paused', 'view paused');
+  assert(v1.range[0] === v0.range[0] && v1.range[1] === v0.range[1], 'range frozen');
+  assert(v1.len > v0.len, `history keeps buffering (${v0.len} → ${v1.len})`);
+  const box = await page.locator('#plots .plot').nth(1).locator('.u-over').boundingBox();
+  await page.mouse.move(box.x + box.width * 0.5, box.y + box.height * 0.5);
+  const readout = await page.textContent('#plots .plot:nth-child(2) .readout');
+  assert(/t=/.test(readout), `cursor readout shown: ${readout}`);
+  const [dl] = await Promise.all([page.waitForEvent('download'), page.click('#plots .panel-head button:has-text("CSV")')]);
+  const csv = readFileSync(await dl.path(), 'utf8').trim().split('\n');
+  const times = csv.slice(1).map((l) => Number(l.split(',')[0]));
+  assert(csv[0].startsWith('t_s,'), `CSV header ${csv[0]}`);
+  assert(times.length > 10 && times.every((t) => t >= v0.range[0] - 1e-3 && t <= v0.range[1] + 1e-3), `CSV rows lie in the visible range (${times.length} rows)`);
+  await shot(page, 'plots-paused');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('teach panel works or says precisely what the server lacks', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.click('.tab[data-tab="teach"]');
+  await page.waitForFunction(() => window.__dash.teach.state.available !== null, null, { timeout: 10_000 });
+  const st = await page.evaluate(() => ({ available: window.__dash.teach.state.available, text: document.getElementById('teach-status').textContent }));
+  console.log(`    teach endpoints ${st.available ? 'present' : 'absent'}: ${st.text}`);
+  if (!st.available) assert(/NEEDS\.md/.test(st.text), 'pending state names web/NEEDS.md');
+  await shot(page, 'teach');
+  const real = errors.filter((e) => !/404|Failed to load resource/.test(e));
+  assert(real.length === 0, `no console errors: ${real.join(' | ')}`);
+});
+
+// --- runner ------------------------------------------------------------------------------------------
+
+const t0 = Date.now();
+let passed = 0;
+let failed = 0;
+let server;
+let ctx;
+try {
+  server = await Server.start({ logDir: out });
+  ctx = await launch();
+  for (const t of tests) {
+    if (filter && !t.name.includes(filter)) continue;
+    const ts = Date.now();
+    process.stdout.write(`• ${t.name}\n`);
+    try {
+      if (!server.proc) await server.start();
+      await withTimeout(t.fn({ ctx, server }), t.timeoutMs, t.name);
+      passed++;
+      console.log(`  ok (${((Date.now() - ts) / 1000).toFixed(1)} s)`);
+    } catch (err) {
+      failed++;
+      console.log(`  FAILED (${((Date.now() - ts) / 1000).toFixed(1)} s): ${err.message}`);
+      for (const p of ctx.pages()) await p.screenshot({ path: join(out, `FAILED-${slug(t.name)}.png`) }).catch(() => {});
+    } finally {
+      for (const p of ctx.pages()) await p.close().catch(() => {});
+    }
+  }
+} catch (err) {
+  failed++;
+  console.log(`setup failed: ${err.message}`);
+} finally {
+  await ctx?.close().catch(() => {});
+  await server?.stop().catch(() => {});
+}
+report.wall_s = (Date.now() - t0) / 1000;
+writeFileSync(join(out, 'report.json'), JSON.stringify(report, null, 2));
+console.log(`browser tests took ${report.wall_s.toFixed(1)} s; screenshots in web/test-results/`);
+console.log(`${passed} passed, ${failed} failed`);
+process.exit(failed ? 1 : 0);
+
+function withTimeout(p, ms, name) {
+  let timer;
+  return Promise.race([p, new Promise((_, rej) => (timer = setTimeout(() => rej(new Error(`${name}: timed out after ${ms} ms`)), ms)))]).finally(() => clearTimeout(timer));
+}
+function slug(s) {
+  return s.replace(/[^a-z0-9]+/gi, '-').slice(0, 60);
+}
