@@ -9,6 +9,7 @@ import { fileURLToPath } from 'node:url';
 import { launch, watchErrors } from './browser.mjs';
 import { Server } from './server.mjs';
 import { hoaToJson } from './hoa.mjs';
+import { unitTests } from './unit.mjs';
 
 const here = dirname(fileURLToPath(import.meta.url));
 const repo = resolve(here, '../..');
@@ -299,11 +300,23 @@ let passed = 0;
 let failed = 0;
 let server;
 let ctx;
+for (const [name, fn] of unitTests) {
+  if (filter && !`unit: ${name}`.includes(filter)) continue;
+  try {
+    fn();
+    passed++;
+    console.log(`• unit: ${name}\n  ok`);
+  } catch (err) {
+    failed++;
+    console.log(`• unit: ${name}\n  FAILED: ${err.message}`);
+  }
+}
+const browserTests = tests.filter((t) => !filter || t.name.includes(filter));
 try {
+  if (!browserTests.length) throw Object.assign(new Error('no browser test selected'), { skip: true });
   server = await Server.start({ logDir: out });
   ctx = await launch();
-  for (const t of tests) {
-    if (filter && !t.name.includes(filter)) continue;
+  for (const t of browserTests) {
     const ts = Date.now();
     process.stdout.write(`• ${t.name}\n`);
     try {
@@ -320,8 +333,10 @@ try {
     }
   }
 } catch (err) {
-  failed++;
-  console.log(`setup failed: ${err.message}`);
+  if (!err.skip) {
+    failed++;
+    console.log(`setup failed: ${err.message}`);
+  }
 } finally {
   await ctx?.close().catch(() => {});
   await server?.stop().catch(() => {});

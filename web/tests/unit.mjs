@@ -1,0 +1,139 @@
+// Unit tests of the dashboard's pure modules (no browser): bounded history and its min/max
+// decimation against a brute-force oracle, byte→char span conversion against TextEncoder,
+// timeline parsing errors, protocol normalisation of frames and trace rows, DOT generation.
+
+import { History } from '../src/history.js';
+import { byteToChar } from '../src/spans.js';
+import { parseTimeline, normSample, normDescription, decode } from '../src/protocol.js';
+import { automatonDot } from '../src/automaton-dot.js';
+
+function assert(c, m) {
+  if (!c) throw new Error(`assertion failed: ${m}`);
+}
+/** Deterministic PRNG (mulberry32) so failures reproduce. */
+function rng(seed) {
+  let a = seed >>> 0;
+  return () => {
+    a = (a + 0x6d2b79f5) >>> 0;
+    let t = a;
+    t = Math.imul(t ^ (t >>> 15), t | 1);
+    t ^= t + Math.imul(t ^ (t >>> 7), t | 61);
+    return ((t ^ (t >>> 14)) >>> 0) / 4294967296;
+  };
+}
+
+export const unitTests = [
+  ['history: bounded ring keeps the newest samples in order (200 random cases)', () => {
+    for (let seed = 1; seed <= 200; seed++) {
+      const r = rng(seed);
+      const cap = 1 + Math.floor(r() * 50);
+      const n = Math.floor(r() * 200);
+      const h = new History(cap);
+      const ts = [];
+      let t = 0;
+      for (let i = 0; i < n; i++) {
+        t += 0.001 + r() * 0.05;
+        ts.push(t);
+        h.push(t, { a: i });
+      }
+      assert(h.len === Math.min(n, cap), `len ${h.len} vs ${Math.min(n, cap)}`);
+      const kept = ts.slice(-cap);
+      for (let k = 0; k < h.len; k++) assert(h.t[h.idx(k)] === kept[k], `seed ${seed}: sample ${k}`);
+      if (n) assert(h.channel('a')[h.idx(h.len - 1)] === n - 1, 'newest value');
+    }
+  }],
+  ['history: decimation keeps every bucket extreme of the first series (300 random cases)', () => {
+    for (let seed = 1; seed <= 300; seed++) {
+      const r = rng(seed);
+      const h = new History(5000);
+      const n = 10 + Math.floor(r() * 3000);
+      const vals = [];
+      for (let i = 0; i < n; i++) {
+        const v = r() < 0.01 ? (r() - 0.5) * 100 : Math.sin(i / 30) + r() * 0.1;
+        vals.push(v);
+        h.push(i * 0.001, { y: v, z: -v });
+      }
+      const buckets = 20 + Math.floor(r() * 200);
+      const out = [];
+      const m = h.decimate(['y', 'z'], 0, n * 0.001, buckets, out);
+      assert(m <= 2 * buckets + 2 || m === n, `seed ${seed}: ${m} points for ${buckets} buckets`);
+      // Oracle: the global extremes survive, x ascends, and z stays aligned with y.
+      const ys = Array.from(out[1].subarray(0, m));
+      assert(Math.max(...ys) === Math.max(...vals), `seed ${seed}: max kept`);
+      assert(Math.min(...ys) === Math.min(...vals), `seed ${seed}: min kept`);
+      for (let i = 1; i < m; i++) assert(out[0][i] >= out[0][i - 1], `seed ${seed}: x ascends`);
+      for (let i = 0; i < m; i++) assert(out[2][i] === -out[1][i], `seed ${seed}: series aligned`);
+    }
+  }],
+  ['history: time going backwards starts a new history; CSV covers exactly the range', () => {
+    const h = new History(100);
+    for (let i = 0; i < 50; i++) h.push(i * 0.1, { v: i });
+    const csv = h.csv(1.0, 2.0).trim().split('\n');
+    assert(csv[0] === 't_s,v', csv[0]);
+    assert(csv.length - 1 === 11, `11 rows in [1, 2], got ${csv.length - 1}`);
+    h.push(0.05, { v: 1 });
+    assert(h.len === 1, 'restart cleared the ring');
+    h.push(NaN, { v: 2 });
+    assert(h.len === 1, 'NaN time ignored');
+  }],
+  ['spans: UTF-8 byte offsets map to UTF-16 offsets (500 random strings)', () => {
+    const alphabet = ['a', 'G', '(', ' ', 'é', 'λ', '→', '𝔽', '€', '"'];
+    const enc = new TextEncoder();
+    for (let seed = 1; seed <= 500; seed++) {
+      const r = rng(seed);
+      const chars = Array.from({ length: Math.floor(r() * 20) }, () => alphabet[Math.floor(r() * alphabet.length)]);
+      const text = chars.join('');
+      let bytes = 0;
+      let units = 0;
+      for (const c of chars) {
+        assert(byteToChar(text, bytes) === units, `seed ${seed}: byte ${bytes} of ${JSON.stringify(text)}`);
+        bytes += enc.encode(c).length;
+        units += c.length;
+      }
+      assert(byteToChar(text, bytes) === text.length, 'end maps to end');
+    }
+  }],
+  ['timeline: lines parse into protocol events; bad lines name their line', () => {
+    const ev = parseTimeline('1 set right\n# comment\n2.5 clear right\n3 place_stain 0.5 0.1 0.2 0.04\n4 push 0 30 0\n5 gesture\n6 drop');
+    assert(ev.length === 6, `6 events, got ${ev.length}`);
+    assert(JSON.stringify(ev[0]) === '{"at_s":1,"type":"set","prop":"right","value":true}', JSON.stringify(ev[0]));
+    assert(ev[1].value === false && ev[2].type === 'place_stain' && ev[2].radius_m === 0.04, 'clear / stain');
+    assert(ev[3].duration_s === 0.3 && ev[4].name === 'back' && ev[5].type === 'drop_eraser', 'defaults');
+    for (const [bad, re] of [['x set right', /line 1: "x" is not a time/], ['1 set', /line 1: set needs a proposition/], ['1 set a\n2 place_stain 1 2', /line 2: place_stain needs x y z/], ['[1,', /not valid JSON/], ['{"a":1}', /array of events/]]) {
+      let msg = '';
+      try {
+        parseTimeline(bad);
+      } catch (e) {
+        msg = e.message;
+      }
+      assert(re.test(msg), `${JSON.stringify(bad)} → ${msg}`);
+    }
+  }],
+  ['protocol: WS frames and runtime trace rows normalise to the same sample', () => {
+    normDescription({ scenario: 'w', propositions: [{ name: 'left', kind: 'uncontrollable', source: 'user' }, { name: 'right', kind: 'uncontrollable', source: 'user' }, { name: 'wipe_left', kind: 'controllable' }, { name: 'wipe_right', kind: 'controllable' }] });
+    const ws = normSample({ op: 'frame', seq: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 'wipe_right', automaton_state: 2, sigma_u: ['right'], sigma_c: ['wipe_right'], qp_time_us: 5 });
+    const row = normSample({ tick: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 1, automaton_state: 2, sigma_u: 2, sigma_c: 2, qp_time_us: 5 });
+    for (const k of ['t_s', 'behaviour', 'state', 'speed_mps', 'qp_us']) assert(ws[k] === row[k], `${k}: ${ws[k]} vs ${row[k]}`);
+    assert(ws.speed_mps === 5, 'speed from velocity');
+    assert(JSON.stringify(ws.sigma_u) === JSON.stringify(row.sigma_u) && ws.sigma_u.right === true && ws.sigma_u.left === false, JSON.stringify(row.sigma_u));
+    assert(normSample({ behaviour: -1, sim_time_s: 0 }).behaviour === 'hold', 'index -1 is hold');
+    for (const bad of [null, 1, 'x', {}, { sim_time_s: 'a' }, { sim_time_s: NaN }]) assert(normSample(bad) === null, `rejects ${JSON.stringify(bad)}`);
+    const odd = normSample({ sim_time_s: 1, tcp_pos_m: [NaN, 1, 2], target_m: 'x', cbf: 3, plan: 5 });
+    assert(odd.tcp === undefined && odd.target === undefined && odd.cbf === undefined && odd.plan === undefined, 'malformed fields dropped');
+  }],
+  ['protocol: decode never throws on unexpected messages', () => {
+    const seen = [];
+    const bus = { emit: (n, v) => seen.push(n), get: () => undefined };
+    const stats = {};
+    for (const m of [null, undefined, 0, 'str', [], {}, { op: 5 }, { op: 'frame' }, { op: 'frame', sim_time_s: {} }, { op: 'hello' }, { op: 'description' }, { op: 'description', description: [] }, { op: 'nope' }]) decode(m, bus, stats);
+    assert(!seen.includes('frame'), 'no frame from garbage');
+    assert(stats.unknown >= 5, `unknown counted (${stats.unknown})`);
+  }],
+  ['dot: ids on every state and edge, accepting states double-circled, labels escaped', () => {
+    const dot = automatonDot({ initial: 1, states: [{ id: 0, accepting: false }, { id: 1, accepting: true }], edges: [{ src: 0, dst: 1, label: 'a & "b"' }, { src: 1, dst: 1, label: 'c\\d' }] });
+    assert(/q1 \[id="q1", label="1", shape=doublecircle/.test(dot), 'accepting double circle');
+    assert(/init -> q1/.test(dot), 'initial arrow');
+    assert(dot.includes('id="e0", tooltip="a & \\"b\\""') && dot.includes('id="e1", tooltip="c\\\\d"'), dot);
+    assert(!/label="a/.test(dot), 'no edge labels in the layout');
+  }],
+];
