@@ -1,0 +1,127 @@
+//! `rtlplan check`: verdicts, diagnostics with carets, automaton stats and exit codes,
+//! run through the real binary.
+
+use std::process::{Command, Output};
+
+fn check(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtlplan"))
+        .arg("check")
+        .args(args)
+        .output()
+        .expect("run rtlplan")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+#[test]
+fn paper_cooking_spec_is_valid_with_a_two_state_automaton() {
+    let o = check(&[
+        "G(hot -> stir) & G(!hot -> F press)",
+        "--uncontrollable",
+        "hot",
+        "--controllable",
+        "stir,press",
+    ]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("verdict:        valid RTL specification (paper grammar"),
+        "{out}"
+    );
+    // Paper Fig. 3: two states.
+    assert!(out.contains("automaton:      2 states"), "{out}");
+    assert!(out.contains("deterministic"), "{out}");
+}
+
+#[test]
+fn uncontrollable_consequent_is_rejected_with_a_caret() {
+    let src = "G(hot -> stir) & G(stir -> hot)";
+    let o = check(&[src, "-u", "hot", "-c", "stir"]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("INVALID"), "{out}");
+    assert!(
+        out.contains("error[uncontrollable-in-consequent]: `hot` is uncontrollable and appears on the right of `->` in `G(stir -> hot)`"),
+        "{out}"
+    );
+    assert!(
+        out.contains(&format!("  {src}\n  {}^^^\n", " ".repeat(27))),
+        "{out}"
+    );
+}
+
+#[test]
+fn allow_ltl_turns_grammar_errors_into_warnings() {
+    let o = check(&["G(stir -> hot)", "-u", "hot", "-c", "stir", "--allow-ltl"]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(0), "{out}");
+    assert!(
+        out.contains("warning[uncontrollable-in-consequent]"),
+        "{out}"
+    );
+    assert!(out.contains("valid as general LTL"), "{out}");
+}
+
+#[test]
+fn syntax_errors_and_unknown_propositions_exit_1() {
+    let o = check(&["G(hot -> ", "-u", "hot", "-c", "stir"]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("syntax error at bytes 9..9"), "{out}");
+    assert!(out.contains("  G(hot -> \n           ^"), "{out}");
+    let o = check(&["G(hot -> wipe)", "-u", "hot", "-c", "stir"]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    assert!(out.contains("error[unknown-proposition]: `wipe`"), "{out}");
+    let o = check(&["G(hot -> stir)", "-u", "hot,stir", "-c", "stir"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stdout(&o).contains("error[declared-in-both]"));
+}
+
+#[test]
+fn usage_errors_exit_2() {
+    assert_eq!(
+        check(&["G(hot -> stir)"]).status.code(),
+        Some(2),
+        "no proposition lists"
+    );
+    assert_eq!(check(&[]).status.code(), Some(2), "no formula");
+    assert_eq!(check(&["a", "--bogus"]).status.code(), Some(2));
+}
+
+#[test]
+fn json_report_of_the_whiteboard_formula() {
+    let f2 = "G((eraser & left & !stain) -> wl) & G((eraser & right & !stain) -> wr) & ((eraser & stain) -> sp) & (!eraser -> ep) & G((eraser & stain) -> (sp U ws))";
+    let o = check(&[
+        f2,
+        "-u",
+        "eraser,left,right,stain",
+        "-c",
+        "wl,wr,ws,sp,ep",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stdout(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("one JSON object");
+    assert_eq!(v["valid"], true);
+    assert_eq!(v["strict"], false, "F2 uses the initial-reaction extension");
+    let notes: Vec<&str> = v["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["code"].as_str().unwrap())
+        .collect();
+    assert_eq!(notes, vec!["ext-initial-reaction"; 2]);
+    let states = v["automaton"]["states"].as_u64().unwrap();
+    assert!(
+        (1..=3).contains(&states),
+        "Spot has 3 states for F2; got {states}"
+    );
+    assert_eq!(v["automaton"]["deterministic"], true);
+    let span = &v["diagnostics"][0]["span"];
+    assert_eq!(
+        &f2[span[0].as_u64().unwrap() as usize..span[1].as_u64().unwrap() as usize],
+        "(eraser & stain) -> sp"
+    );
+}
