@@ -487,7 +487,7 @@ impl PlannerModel {
 }
 
 /// A plan in slot form: states and one slot per edge, for prefix and cycle.
-#[derive(Clone, Debug)]
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
 pub(crate) struct PlanBuf {
     pub prefix: Vec<StateId>,
     pub prefix_slots: Vec<u16>,

@@ -50,7 +50,7 @@ pub enum Status {
 }
 
 /// The planner's output for one tick.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+#[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub struct StepOutput {
     /// What to execute next.
     pub behaviour: Behaviour,
@@ -85,7 +85,8 @@ impl PlanView<'_> {
 }
 
 /// Per-run planner state (the "Data" to [`PlannerModel`]'s "Model").
-#[derive(Clone, Debug)]
+/// Equal states step identically (tests use it to close lasso words).
+#[derive(Clone, PartialEq, Eq, Hash, Debug)]
 pub struct PlannerState {
     set: Vec<u64>,
     next: Vec<u64>,
