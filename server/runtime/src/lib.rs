@@ -1,1 +1,39 @@
-//! Scenarios and the closed loop (the paper's Fig. 2), clocked in batch or real time.
+//! Scenarios and the closed loop of the paper's Fig. 2, clocked in batch or real time.
+//!
+//! Owns: the scenario file format ([`Scenario`]), the environment models that produce the
+//! uncontrollable propositions (σ_u) in simulated seconds, the behaviour monitors that produce
+//! the controllable ones (σ_c), the one place where the blocks are wired ([`Session`]), the
+//! telemetry snapshot ([`Frame`]) and notifications, the trace recorder, event timelines, and
+//! the independent verification of a run ([`verify`]) that yields the [`Summary`].
+//!
+//! Must not touch: the blocks' own logic. Formulas, automata, the task planner, the motion
+//! planner and the robot live in their crates; this crate only feeds them inputs and routes
+//! their outputs. The batch runner and the real-time server drive the very same [`Session`],
+//! only clocked differently (as fast as possible vs. one `step` per wall-clock millisecond).
+
+pub mod compiled;
+pub mod describe;
+pub mod env;
+mod error;
+pub mod event;
+pub mod frame;
+pub mod notify;
+pub mod record;
+pub mod scenario;
+pub mod session;
+pub mod summary;
+pub mod timeline;
+
+pub use compiled::CompiledScenario;
+pub use describe::Description;
+pub use error::{Error, Located};
+pub use event::{EventKind, PropId};
+pub use frame::{Frame, status};
+pub use notify::{Notification, NotificationQueue};
+pub use scenario::Scenario;
+pub use session::Session;
+pub use summary::{Summary, Verdict};
+pub use timeline::{TimedEvent, Timeline};
+
+/// The fixed simulation / motion-planner / controller step: 1 kHz.
+pub const TICK_S: f64 = 1e-3;

@@ -1,0 +1,122 @@
+//! The compiled specification of a scenario: the "Model" shared by every run of it.
+//!
+//! Owns turning a [`Scenario`]'s formula into what the runs need once: the RTL check, the
+//! Büchi automaton (`rtlplan-automaton`), the planner model with its plan tables and the
+//! Assumption-1 analysis (`rtlplan-planner`), and the AP bit layout that maps the runtime's
+//! σ_u / σ_c (bit i = i-th declared proposition) to automaton letters. Immutable; share it with
+//! `Arc` across batch runs so that a hundred seeded runs translate the formula once.
+
+use std::sync::Arc;
+
+use rtlplan_automaton::{Automaton, AutomatonJson, TranslateOptions, translate};
+use rtlplan_logic::rtl::{self, CheckOptions, Signature};
+use rtlplan_planner::{Analysis, PlannerModel, analyze};
+
+use crate::error::Error;
+use crate::scenario::Scenario;
+
+#[derive(Debug)]
+pub struct CompiledScenario {
+    pub scenario: Scenario,
+    pub automaton: Automaton,
+    pub planner: PlannerModel,
+    pub analysis: Analysis,
+    /// Bit of each uncontrollable / controllable proposition in automaton letters.
+    u_bits: Vec<u64>,
+    c_bits: Vec<u64>,
+    /// Declared APs (uncontrollable, then controllable) for the LTL oracle, bit i = i-th.
+    pub ap_names: Vec<String>,
+}
+
+impl CompiledScenario {
+    /// RTL-check, translate, compile the planner and run the Assumption-1 analysis.
+    /// Specifications with an Assumption-1 violation are accepted (the planner reports the
+    /// deadlock at run time) but the analysis is kept for `describe()` and `rtlplan check`.
+    pub fn new(scenario: &Scenario) -> Result<Arc<CompiledScenario>, Error> {
+        let sig = Signature {
+            uncontrollable: scenario
+                .uncontrollable
+                .iter()
+                .map(|u| u.name.clone())
+                .collect(),
+            controllable: scenario
+                .controllable
+                .iter()
+                .map(|b| b.name.clone())
+                .collect(),
+        };
+        let report = rtl::check(&scenario.formula, &sig, &CheckOptions::default());
+        if !report.valid {
+            let msgs: Vec<String> = report
+                .errors()
+                .map(|d| d.render(Some(&scenario.formula_text)))
+                .collect();
+            return Err(Error::Spec(format!(
+                "{}: not an RTL formula:\n{}",
+                scenario.file,
+                msgs.join("\n")
+            )));
+        }
+        let ap_names = scenario.ap_names();
+        let opts = TranslateOptions {
+            aps: Some(ap_names.clone()),
+            ..TranslateOptions::default()
+        };
+        let automaton = translate(&scenario.formula, &opts)
+            .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
+        let un: Vec<&str> = scenario
+            .uncontrollable
+            .iter()
+            .map(|u| u.name.as_str())
+            .collect();
+        let cn: Vec<&str> = scenario
+            .controllable
+            .iter()
+            .map(|b| b.name.as_str())
+            .collect();
+        let planner = PlannerModel::new(automaton.clone(), &un, &cn)
+            .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
+        let analysis = analyze(&planner);
+        let bit = |name: &str| automaton.ap_index(name).map_or(0, |i| 1u64 << i);
+        let u_bits = un.iter().map(|n| bit(n)).collect();
+        let c_bits = cn.iter().map(|n| bit(n)).collect();
+        Ok(Arc::new(CompiledScenario {
+            scenario: scenario.clone(),
+            automaton,
+            planner,
+            analysis,
+            u_bits,
+            c_bits,
+            ap_names,
+        }))
+    }
+
+    /// Automaton letter of the runtime's σ_u and σ_c bit sets.
+    #[inline]
+    pub fn letter(&self, sigma_u: u64, sigma_c: u64) -> (u64, u64) {
+        let mut u = 0;
+        for (i, b) in self.u_bits.iter().enumerate() {
+            if sigma_u >> i & 1 == 1 {
+                u |= b;
+            }
+        }
+        let mut c = 0;
+        for (i, b) in self.c_bits.iter().enumerate() {
+            if sigma_c >> i & 1 == 1 {
+                c |= b;
+            }
+        }
+        (u, c)
+    }
+
+    /// The oracle's letter: bit i = `ap_names[i]` (uncontrollables, then controllables).
+    #[inline]
+    pub fn oracle_letter(&self, sigma_u: u64, sigma_c: u64) -> u64 {
+        let nu = self.scenario.uncontrollable.len();
+        sigma_u | (sigma_c << nu)
+    }
+
+    pub fn automaton_json(&self) -> AutomatonJson {
+        rtlplan_automaton::to_json(&self.automaton)
+    }
+}

@@ -1,0 +1,220 @@
+//! What a run records for verification and for the trace files.
+//!
+//! Owns the letter log (planner-rate (σ_u, σ_c) letters, stored as runs of equal letters so a
+//! long stable stretch costs one entry), the run statistics, and the trace (rows at the
+//! scenario's trace rate). Buffers are reserved up front; pushes happen only when a letter
+//! changes or at the trace rate.
+
+use serde::Serialize;
+
+use crate::event::EventKind;
+use crate::frame::Frame;
+
+/// Planner-rate letters as runs: `(letter, repetitions)`; bit i = i-th oracle AP.
+#[derive(Clone, Debug, Default)]
+pub struct LetterLog {
+    runs: Vec<(u64, u64)>,
+    total: u64,
+}
+
+impl LetterLog {
+    pub fn new() -> LetterLog {
+        LetterLog {
+            runs: Vec::with_capacity(4096),
+            total: 0,
+        }
+    }
+
+    pub fn push(&mut self, letter: u64) {
+        self.total += 1;
+        match self.runs.last_mut() {
+            Some((l, n)) if *l == letter => *n += 1,
+            _ => self.runs.push((letter, 1)),
+        }
+    }
+
+    pub fn runs(&self) -> &[(u64, u64)] {
+        &self.runs
+    }
+
+    /// Number of letters sampled.
+    pub fn len(&self) -> u64 {
+        self.total
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.total == 0
+    }
+
+    /// Every letter, expanded (for formulas that are not stutter-invariant).
+    pub fn expanded(&self) -> Vec<u64> {
+        let mut v = Vec::with_capacity(self.total as usize);
+        for &(l, n) in &self.runs {
+            v.extend(std::iter::repeat_n(l, n as usize));
+        }
+        v
+    }
+}
+
+/// Counters and extremes the summary reports.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunStats {
+    pub switches: u32,
+    pub replans: u32,
+    pub deadlocks: u32,
+    #[serde(skip)]
+    pub in_deadlock: bool,
+    pub planner_violations: u32,
+    pub events: u32,
+    pub reaches: u32,
+    pub deadline_misses: u32,
+    pub qp_failures: u64,
+    pub non_finite: bool,
+    /// Smallest value per safety set over the run.
+    pub min_cbf: Vec<f64>,
+    /// Executed behaviour sequence (index, None = hold/idle), consecutive repeats merged.
+    pub behaviours: Vec<Option<u16>>,
+    /// When each behaviour started (s), parallel to `behaviours`.
+    pub behaviour_start_s: Vec<f64>,
+    /// Applied events (time, kind).
+    pub applied: Vec<(f64, EventKind)>,
+    #[serde(skip)]
+    pub now_s: f64,
+}
+
+impl RunStats {
+    pub fn new(n_safety: usize) -> RunStats {
+        RunStats {
+            switches: 0,
+            replans: 0,
+            deadlocks: 0,
+            in_deadlock: false,
+            planner_violations: 0,
+            events: 0,
+            reaches: 0,
+            deadline_misses: 0,
+            qp_failures: 0,
+            non_finite: false,
+            min_cbf: vec![f64::INFINITY; n_safety],
+            behaviours: Vec::with_capacity(256),
+            behaviour_start_s: Vec::with_capacity(256),
+            applied: Vec::with_capacity(64),
+            now_s: 0.0,
+        }
+    }
+
+    pub fn record_behaviour(&mut self, b: Option<u16>, t_s: f64) {
+        if self.behaviours.last() != Some(&b) {
+            self.behaviours.push(b);
+            self.behaviour_start_s.push(t_s);
+        }
+    }
+
+    pub fn record_event(&mut self, t_s: f64, e: EventKind) {
+        self.applied.push((t_s, e));
+    }
+}
+
+/// One trace row (a subset of the frame, at the trace rate).
+#[derive(Clone, Copy, Debug, Serialize)]
+pub struct TraceRow {
+    pub t_s: f64,
+    pub q_rad: [f64; 7],
+    pub tcp_pos_m: [f64; 3],
+    pub tcp_vel_mps: [f64; 3],
+    pub xdot_ref_mps: [f64; 3],
+    pub target_m: [f64; 3],
+    pub sigma_u: u64,
+    pub sigma_c: u64,
+    pub behaviour: i32,
+    pub automaton_state: u32,
+    pub clf: f64,
+    pub cbf_min: f64,
+    pub stl_barrier: f64,
+    pub qp_time_us: f64,
+    pub status: u32,
+    pub force_n: [f64; 3],
+}
+
+impl TraceRow {
+    pub fn from_frame(f: &Frame) -> TraceRow {
+        TraceRow {
+            t_s: f.sim_time_s,
+            q_rad: f.q_rad,
+            tcp_pos_m: f.tcp_pos_m,
+            tcp_vel_mps: f.tcp_vel_mps,
+            xdot_ref_mps: f.xdot_ref_mps,
+            target_m: f.target_m,
+            sigma_u: f.sigma_u,
+            sigma_c: f.sigma_c,
+            behaviour: f.behaviour,
+            automaton_state: f.automaton_state,
+            clf: f.clf,
+            cbf_min: f.cbf_min,
+            stl_barrier: f.stl_barrier,
+            qp_time_us: f.qp_time_us,
+            status: f.status,
+            force_n: f.external_force_n,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Trace {
+    pub rows: Vec<TraceRow>,
+}
+
+impl Trace {
+    pub fn with_capacity(n: usize) -> Trace {
+        Trace {
+            rows: Vec::with_capacity(n),
+        }
+    }
+
+    pub fn push(&mut self, r: TraceRow) {
+        self.rows.push(r);
+    }
+
+    pub const CSV_HEADER: &'static str = "t_s,q1,q2,q3,q4,q5,q6,q7,x,y,z,vx,vy,vz,xdot_ref_x,xdot_ref_y,xdot_ref_z,target_x,target_y,target_z,sigma_u,sigma_c,behaviour,automaton_state,clf,cbf_min,stl_barrier,qp_time_us,status,fx,fy,fz";
+
+    /// The trace as CSV (header + one line per row).
+    pub fn to_csv(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::with_capacity(self.rows.len() * 256 + 512);
+        s.push_str(Self::CSV_HEADER);
+        s.push('\n');
+        for r in &self.rows {
+            let _ = write!(s, "{:.4}", r.t_s);
+            for v in r.q_rad {
+                let _ = write!(s, ",{v:.6}");
+            }
+            for v in r
+                .tcp_pos_m
+                .iter()
+                .chain(&r.tcp_vel_mps)
+                .chain(&r.xdot_ref_mps)
+                .chain(&r.target_m)
+            {
+                let _ = write!(s, ",{v:.6}");
+            }
+            let _ = write!(
+                s,
+                ",{},{},{},{},{:.6e},{:.6e},{:.6e},{:.2},{},{:.3},{:.3},{:.3}",
+                r.sigma_u,
+                r.sigma_c,
+                r.behaviour,
+                r.automaton_state,
+                r.clf,
+                r.cbf_min,
+                r.stl_barrier,
+                r.qp_time_us,
+                r.status,
+                r.force_n[0],
+                r.force_n[1],
+                r.force_n[2]
+            );
+            s.push('\n');
+        }
+        s
+    }
+}

@@ -1,0 +1,55 @@
+//! The one-line JSON result of a run (`rtlplan run`, REST batch runs).
+//!
+//! Owns [`Summary`] and [`Verdict`]. The verdict comes from [`crate::verify`], never from the
+//! automaton the planner used.
+
+use serde::Serialize;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    /// The trace satisfies the specification (LTL oracle), every reach met its deadline, every
+    /// safety CBF stayed ≥ −tolerance, no NaN, no QP failure.
+    Satisfied,
+    /// Some check failed; `reasons` says which.
+    Violated,
+    /// The planner reported a deadlock (no accepting cycle under some σ_u) during the run.
+    Deadlock,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Summary {
+    pub scenario: String,
+    pub seed: u64,
+    pub verdict: Verdict,
+    pub sim_seconds: f64,
+    pub wall_seconds: f64,
+    pub real_time_factor: f64,
+    pub deadline_misses: u32,
+    /// Smallest safety CBF value over the run (metres for planes and boxes, metres of
+    /// clearance for spheres); +inf when the scenario has no safety set.
+    pub min_safety_margin: f64,
+    /// Number of changes of the executed behaviour.
+    pub switches: u32,
+    pub reaches: u32,
+    pub qp_failures: u64,
+    pub non_finite: bool,
+    pub deadlocks: u32,
+    /// The LTL oracle's answer on the sampled (σ_u, σ_c) lasso.
+    pub ltl_holds: bool,
+    /// Planner-rate letters sampled, and the lasso's prefix / cycle lengths after merging
+    /// repeated letters (stutter-free formulas only).
+    pub letters: u64,
+    pub lasso_prefix: usize,
+    pub lasso_cycle: usize,
+    /// Executed behaviours in order (`hold` / `idle` included), consecutive repeats merged.
+    pub behaviours: Vec<String>,
+    /// Why the verdict is not `satisfied`.
+    pub reasons: Vec<String>,
+}
+
+impl Summary {
+    pub fn to_json_line(&self) -> String {
+        serde_json::to_string(self).unwrap_or_else(|e| format!("{{\"error\":\"{e}\"}}"))
+    }
+}
