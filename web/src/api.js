@@ -43,6 +43,11 @@ export async function request(method, path, body, { raw = false, timeoutMs = 150
     clearTimeout(timer);
   }
   if (raw && res.ok) return res;
+  // The server answers unknown GET paths with the app's index.html (SPA fallback): for an API
+  // path that means the endpoint does not exist on this server.
+  if (res.ok && path.startsWith('/api/') && (res.headers.get('content-type') ?? '').includes('text/html')) {
+    throw new ApiError(404, 'no_endpoint', `${method} ${path}: this server has no such endpoint`);
+  }
   const text = await res.text();
   let json = null;
   try {

@@ -243,6 +243,7 @@ function emitDescription(d, bus) {
 export function parseTimeline(text) {
   const trimmed = text.trim();
   if (!trimmed) return [];
+  if (/^\s*\[\[event\]\]/m.test(trimmed)) return parseTomlTimeline(trimmed);
   if (trimmed.startsWith('[') || trimmed.startsWith('{')) {
     let j;
     try {
@@ -263,6 +264,60 @@ export function parseTimeline(text) {
     if (!kind) throw new Error(`line ${i + 1}: missing a command after the time`);
     return { at_s: at, ...commandOf(kind, args, i + 1) };
   }).filter(Boolean);
+}
+
+/**
+ * The runtime's TOML timeline (`rtlplan run --events`, `[[event]]` tables with `at_s`, `kind`
+ * and parameters) → the same command-shaped events, so an uploaded file can be submitted.
+ * Only the flat `key = value` subset that format uses is read.
+ */
+function parseTomlTimeline(text) {
+  const events = [];
+  let cur = null;
+  text.split('\n').forEach((raw, i) => {
+    const line = raw.replace(/#.*$/, '').trim();
+    if (!line) return;
+    if (line === '[[event]]') {
+      cur = { line: i + 1 };
+      events.push(cur);
+      return;
+    }
+    const m = line.match(/^([A-Za-z_]+)\s*=\s*(.+)$/);
+    if (!m || !cur) throw new Error(`line ${i + 1}: expected \`key = value\` inside an [[event]] table`);
+    let v;
+    try {
+      v = JSON.parse(m[2].replace(/'/g, '"'));
+    } catch {
+      throw new Error(`line ${i + 1}: cannot read the value of ${m[1]}`);
+    }
+    cur[m[1]] = v;
+  });
+  return events.map((e) => {
+    if (typeof e.at_s !== 'number' || !(e.at_s >= 0)) throw new Error(`line ${e.line}: event needs at_s >= 0`);
+    const base = { at_s: e.at_s };
+    switch (e.kind) {
+      case 'set':
+      case 'clear':
+        if (typeof e.prop !== 'string') throw new Error(`line ${e.line}: ${e.kind} needs prop`);
+        return { ...base, type: 'set', prop: e.prop, value: e.kind === 'set' };
+      case 'stain': {
+        const c = e.center_m ?? [];
+        const sz = e.size_m ?? [0.06, 0.06];
+        if (c.length < 2) throw new Error(`line ${e.line}: stain needs center_m = [x, y]`);
+        return { ...base, type: 'place_stain', position_m: [c[0], c[1], boardZ ?? 0], radius_m: Math.max(sz[0], sz[1]) / 2 };
+      }
+      case 'push':
+        return { ...base, type: 'push', force_n: e.force_n, duration_s: e.duration_s ?? 0.3 };
+      case 'drop':
+        return { ...base, type: 'drop_eraser' };
+      case 'gesture':
+        return { ...base, type: 'gesture', name: 'back' };
+      case undefined:
+        throw new Error(`line ${e.line}: event needs kind`);
+      default:
+        return { ...base, type: e.kind };
+    }
+  });
 }
 
 function commandOf(kind, args, line) {

@@ -91,6 +91,8 @@ if (process.argv.includes('--profile')) {
 }
 const fps = await page.evaluate(() => window.__dash.scene.stats.fps);
 console.log('fps', fps.toFixed(1), 'errors', errors, 'layout', await page.evaluate(() => window.__dash.automaton.st.layoutMs));
+const clip = process.argv.find((a) => a.startsWith('--clip='));
+if (clip) await page.locator(clip.slice(7)).screenshot({ path: '/tmp/clip.png' });
 await page.screenshot({ path: process.argv[2] && !process.argv[2].startsWith('--') ? process.argv[2] : '/tmp/preview.png' });
 await ctx.close();
 srv.close();

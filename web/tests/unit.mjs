@@ -109,6 +109,20 @@ export const unitTests = [
       assert(re.test(msg), `${JSON.stringify(bad)} → ${msg}`);
     }
   }],
+  ['timeline: the runtime TOML format converts to the same events', () => {
+    const ev = parseTimeline('[[event]]\nat_s = 2.0\nkind = "set"   # comment\nprop = "left"\n\n[[event]]\nat_s = 5.0\nkind = "stain"\ncenter_m = [0.45, -0.25]\nsize_m = [0.10, 0.15]\n[[event]]\nat_s = 12.0\nkind = "push"\nforce_n = [0.0, 30.0, 0.0]\nduration_s = 0.3');
+    assert(ev.length === 3, `3 events, got ${ev.length}`);
+    assert(ev[0].type === 'set' && ev[0].prop === 'left' && ev[0].value === true && ev[0].at_s === 2, JSON.stringify(ev[0]));
+    assert(ev[1].type === 'place_stain' && ev[1].position_m[0] === 0.45 && ev[1].radius_m === 0.075, JSON.stringify(ev[1]));
+    assert(ev[2].force_n[1] === 30 && ev[2].duration_s === 0.3, JSON.stringify(ev[2]));
+    let msg = '';
+    try {
+      parseTimeline('[[event]]\nkind = "set"\nprop = "x"');
+    } catch (e) {
+      msg = e.message;
+    }
+    assert(/line 1: event needs at_s/.test(msg), msg);
+  }],
   ['protocol: WS frames and runtime trace rows normalise to the same sample', () => {
     normDescription({ scenario: 'w', propositions: [{ name: 'left', kind: 'uncontrollable', source: 'user' }, { name: 'right', kind: 'uncontrollable', source: 'user' }, { name: 'wipe_left', kind: 'controllable' }, { name: 'wipe_right', kind: 'controllable' }] });
     const ws = normSample({ op: 'frame', seq: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 'wipe_right', automaton_state: 2, sigma_u: ['right'], sigma_c: ['wipe_right'], qp_time_us: 5 });

@@ -4,7 +4,7 @@
 // double circles. Below it, a strip of automaton state and active behaviour over sim time,
 // sharing the plots' time window. Never lays out per frame.
 
-import { automatonDot } from '../automaton-dot.js';
+import { automatonDot, layoutEngine } from '../automaton-dot.js';
 import { h, panel, notify } from '../ui.js';
 
 const STRIP_SEGMENTS = 4000;
@@ -12,8 +12,9 @@ const BEHAVIOUR_COLORS = ['#3ecf8e', '#4fb3ff', '#f5b14c', '#c08cff', '#ff5d5d',
 
 export function mountAutomaton(root, { bus, timebase }) {
   const fitBtn = h('button', { title: 'fit the graph to the panel' }, 'fit');
+  const focusBtn = h('button', { title: 'dim everything but the current state, its successors and the plan (for dense automata)' }, 'focus');
   const info = h('span', { class: 'muted mono', id: 'aut-info' }, '');
-  const body = panel(root, 'Automaton', [info, fitBtn]);
+  const body = panel(root, 'Automaton', [info, focusBtn, fitBtn]);
   const graph = h('div', { class: 'graph', id: 'aut-graph' }, h('div', { class: 'busy' }, 'no automaton yet'));
   const tooltip = h('div', { class: 'tooltip', style: { display: 'none' } });
   graph.append(tooltip);
@@ -60,7 +61,7 @@ export function mountAutomaton(root, { bus, timebase }) {
     let busy = graph.querySelector('.busy');
     if (!busy) graph.append((busy = h('div', { class: 'busy' })));
     busy.textContent = `laying out ${aut.states.length} states / ${aut.edges.length} edges…`;
-    worker.postMessage({ id: ++jobId, dot: automatonDot(aut) });
+    worker.postMessage({ id: ++jobId, dot: automatonDot(aut), engine: layoutEngine(aut) });
   }
 
   function install(svgText) {
@@ -73,6 +74,8 @@ export function mountAutomaton(root, { bus, timebase }) {
     graph.querySelector('svg')?.remove();
     graph.prepend(svg);
     st.svg = svg;
+    svg.classList.toggle('focus', focus ?? st.aut.edges.length > 300);
+    focusBtn.classList.toggle('on', svg.classList.contains('focus'));
     st.nodes.clear();
     st.outEdges.clear();
     st.pairEdges.clear();
@@ -97,7 +100,8 @@ export function mountAutomaton(root, { bus, timebase }) {
     labels.setAttribute('class', 'elabels');
     svg.querySelector('g.graph')?.append(labels);
     st.labels = labels;
-    info.textContent = `${st.aut.states.length} states · ${st.aut.edges.length} edges · layout ${st.layoutMs.toFixed(0)} ms`;
+    info.textContent = `${st.aut.states.length} q · ${st.aut.edges.length} e · ${layoutEngine(st.aut)} ${st.layoutMs.toFixed(0)} ms`;
+    info.title = `${st.aut.states.length} states, ${st.aut.edges.length} edges, laid out once by Graphviz ${layoutEngine(st.aut)} in ${st.layoutMs.toFixed(0)} ms`;
     st.marked.clear();
     fit();
     const f = bus.get('frame');
@@ -132,13 +136,16 @@ export function mountAutomaton(root, { bus, timebase }) {
     }
     if (cur !== null && cur !== undefined) {
       add(st.nodes.get(cur), 'cur');
-      for (const ei of st.outEdges.get(cur) ?? []) add(st.edges[ei], 'out');
+      for (const ei of st.outEdges.get(cur) ?? []) {
+        add(st.edges[ei], 'out');
+        add(st.nodes.get(st.aut.edges[ei].dst), 'near');
+      }
     }
     for (const el of st.marked) {
-      if (!want.has(el)) el.classList.remove('cur', 'out', 'prefix', 'cycle');
+      if (!want.has(el)) el.classList.remove('cur', 'out', 'prefix', 'cycle', 'near');
     }
     for (const [el, cls] of want) {
-      for (const c of ['cur', 'out', 'prefix', 'cycle']) el.classList.toggle(c, cls.has(c));
+      for (const c of ['cur', 'out', 'prefix', 'cycle', 'near']) el.classList.toggle(c, cls.has(c));
     }
     st.marked = new Set(want.keys());
     if (cur !== st.cur || force) labelOutEdges(cur);
@@ -149,7 +156,7 @@ export function mountAutomaton(root, { bus, timebase }) {
   function labelOutEdges(cur) {
     st.labels.replaceChildren();
     const outs = st.outEdges.get(cur) ?? [];
-    if (outs.length > 12) return; // too many to read; hover shows them
+    if (outs.length > 5) return; // too many to read; hover shows them
     for (const ei of outs) {
       const path = st.edges[ei]?.querySelector('path');
       if (!path) continue;
@@ -182,6 +189,13 @@ export function mountAutomaton(root, { bus, timebase }) {
     applyView();
   }
   fitBtn.onclick = fit;
+  let focus = null; // null = automatic (on for dense automata)
+  focusBtn.onclick = () => {
+    if (!st.svg) return;
+    focus = !st.svg.classList.contains('focus');
+    st.svg.classList.toggle('focus', focus);
+    focusBtn.classList.toggle('on', focus);
+  };
   new ResizeObserver(() => fit()).observe(graph);
   graph.addEventListener('wheel', (e) => {
     e.preventDefault();
@@ -307,5 +321,5 @@ export function mountAutomaton(root, { bus, timebase }) {
 
 function shorten(label) {
   const s = String(label ?? '');
-  return s.length > 38 ? `${s.slice(0, 36)}…` : s;
+  return s.length > 30 ? `${s.slice(0, 28)}…` : s;
 }

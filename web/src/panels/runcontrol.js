@@ -40,7 +40,11 @@ export function mountRunControl(root, { bus, actions }) {
     pauseBtn.textContent = paused ? 'resume' : 'pause';
     pauseBtn.classList.toggle('on', paused);
     stepBtn.disabled = !paused;
-    if (s.speed !== undefined && Number(speed.value) !== s.speed) speed.value = String(s.speed ?? 1);
+    const v = s.speed === 'max' ? '0' : String(s.speed ?? 1);
+    if (s.speed !== undefined && speed.value !== v) {
+      if (![...speed.options].some((o) => o.value === v)) speed.append(h('option', { value: v }, `${v}×`));
+      speed.value = v;
+    }
   });
   bus.on('source', (s) => {
     const replay = s?.kind === 'replay';

@@ -104,7 +104,11 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
           if (o.material) o.material = mat(o.material.color ?? 0xdddddd);
         }
       });
-      jointNames = Object.keys(robot.joints).filter((n) => robot.joints[n].jointType !== 'fixed');
+      // q_rad is ordered joint1..joint7; the finger joints follow (driven by the gripper width).
+      const movable = Object.keys(robot.joints).filter((n) => robot.joints[n].jointType !== 'fixed');
+      const armNo = (n) => Number(n.match(/joint(\d+)$/)?.[1] ?? 99);
+      const arm = movable.filter((n) => !/finger/.test(n)).sort((a, b) => armNo(a) - armNo(b));
+      jointNames = [...arm, ...movable.filter((n) => /finger/.test(n))];
       scene.add(robot);
       dirty = true;
       bus.emit('robot-loaded', { joints: jointNames });

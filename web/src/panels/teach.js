@@ -33,6 +33,7 @@ export function mountTeach(root, { bus, actions }) {
     let res;
     try {
       res = await actions.teach.state();
+      if (!res || typeof res !== 'object' || !('teach_mode' in res)) throw Object.assign(new Error('unexpected reply to GET /api/teach'), { status: 404 });
     } catch (err) {
       state.available = false;
       status.className = 'pending';
