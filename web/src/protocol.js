@@ -31,10 +31,17 @@ export function normDescription(d) {
     group: p.group,
   }));
   const rt = d.runtime ?? {};
-  ctx.uncontrollable = (rt.uncontrollable ?? props.filter((p) => p.kind === 'uncontrollable')).map((p) => p.name);
-  ctx.controllable = (rt.controllable ?? props.filter((p) => p.kind === 'controllable')).map((p) => p.name);
-  ctx.reach = new Set(props.filter((p) => /reach/i.test(String(p.behaviour ?? ''))).map((p) => p.name));
-  for (const b of rt.controllable ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
+  // Bit order of σ_u / σ_c bitmasks (trace rows): the runtime's `bit`, else list order.
+  const byBit = (kind) => {
+    const list = (rt.propositions ?? d.propositions ?? []).filter((p) => (p.kind ?? '').startsWith(kind));
+    const names = [];
+    list.forEach((p, i) => (names[typeof p.bit === 'number' ? p.bit : i] = p.name));
+    return names;
+  };
+  ctx.uncontrollable = byBit('u');
+  ctx.controllable = byBit('c');
+  ctx.reach = new Set(props.filter((p) => p.behaviour === 'reach').map((p) => p.name));
+  for (const b of rt.behaviours ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
   ctx.propNames = props.map((p) => p.name);
   const sources = new Set(props.map((p) => p.source));
   const events = [];
@@ -50,8 +57,10 @@ export function normDescription(d) {
     events,
     stains: sources.has('stain_camera'),
     scene: normScene(rt.scene ?? d.scene),
-    automaton: d.automaton,
+    automaton: d.automaton ?? rt.automaton,
     board: rt.scene?.board,
+    analysis: normAnalysis(rt.analysis),
+    safety: Array.isArray(rt.safety) ? rt.safety : [],
   };
 }
 
@@ -144,9 +153,10 @@ function normReach(rt, s) {
   const r = rt.reach;
   if (r && vec3(r.center_m) && num(r.radius_m) !== undefined) return { center: vec3(r.center_m), radius_m: r.radius_m };
   if (s.target && s.tcp && s.stl_b !== undefined && s.stl_b !== 0 && ctx.reach.has(s.behaviour)) {
-    // Barrier of the distance form b = ρ(t) − ‖x − x*‖, so the ball radius is ρ = b + ‖x − x*‖.
-    const d = Math.hypot(s.tcp[0] - s.target[0], s.tcp[1] - s.target[1], s.tcp[2] - s.target[2]);
-    return { center: s.target, radius_m: Math.max(0, s.stl_b + d) };
+    // The motion planner's barrier B = ε² − ‖x − x*‖² + γ(t) (server/motion/src/stl.rs): the
+    // ball it keeps the TCP in has radius √(ε² + γ(t)) = √(B + ‖x − x*‖²).
+    const d2 = (s.tcp[0] - s.target[0]) ** 2 + (s.tcp[1] - s.target[1]) ** 2 + (s.tcp[2] - s.target[2]) ** 2;
+    return { center: s.target, radius_m: Math.sqrt(Math.max(0, s.stl_b + d2)) };
   }
   return undefined;
 }
@@ -399,6 +409,30 @@ function stainTemplate(sc) {
   return `${b.center_m[0].toFixed(2)} ${b.center_m[1].toFixed(2)} ${(b.surface_z_m ?? 0).toFixed(2)} 0.03`;
 }
 
+/**
+ * Assumption-1 report, from the planner's Analysis ({assumption1, violations: [{state, env,
+ * witness}], reachable_states, pairs_deadlock, unused_propositions, never_chosen, ...}) or the
+ * protocol's {holds, violations}.
+ */
+export function normAnalysis(a) {
+  if (!a || typeof a !== 'object') return undefined;
+  const ok = !!(a.holds ?? a.assumption1 ?? a.ok);
+  const violations = (a.violations ?? []).map((v) => {
+    if (typeof v !== 'object' || v === null) return String(v);
+    const env = Array.isArray(v.env) ? `{${v.env.join(', ')}}` : '';
+    const path = Array.isArray(v.witness) ? v.witness.map((w) => `${w.behaviour}→q${w.state}`).join(' ') : '';
+    return `q${v.state} deadlocks under σ_u=${env}${path ? `; reached by ${path}` : ''}`;
+  });
+  const facts = [];
+  if (a.reachable_states !== undefined) facts.push(`${a.reachable_states} reachable states`);
+  if (a.pairs_plan !== undefined) facts.push(`${a.pairs_plan} (state, σ_u) pairs with a plan, ${a.pairs_deadlock ?? 0} without`);
+  if (a.unsatisfiable) facts.push('UNSATISFIABLE');
+  if (a.unsatisfiable_one_hot) facts.push('unsatisfiable with one behaviour at a time');
+  if (a.unused_propositions?.length) facts.push(`unused: ${a.unused_propositions.join(', ')}`);
+  if (a.never_chosen?.length) facts.push(`never chosen: ${a.never_chosen.join(', ')}`);
+  return { ok, violations, summary: facts.join(' · ') };
+}
+
 /** Normalised check result: {rtl, diagnostics:[{from_byte,to_byte,message,severity,code}], assumption1, stats, automaton}. */
 export function normCheck(raw) {
   const r = raw ?? {};
@@ -411,12 +445,11 @@ export function normCheck(raw) {
     message: d.message ?? String(d),
     severity: d.severity ?? 'error',
   }));
-  const a1 = r.assumption1;
   return {
     ok: r.ok,
     rtl: r.rtl,
     diagnostics,
-    assumption1: a1 ? { ok: !!(a1.holds ?? a1.ok), violations: a1.violations ?? [], summary: a1.summary } : undefined,
+    assumption1: normAnalysis(r.assumption1 ?? r.analysis),
     stats: r.stats,
     automaton: r.automaton,
   };

@@ -20,12 +20,14 @@ const EVENT_LABELS = {
 export function mountEnvironment(root, { bus, actions }) {
   const body = panel(root, 'Environment', [h('span', { class: 'muted' }, 'σ_u')]);
   const toggles = h('div', { class: 'env-grid', id: 'env-toggles' });
+  const sensed = h('div', { class: 'env-row', id: 'env-sensed', title: 'uncontrollable propositions the simulated world sets (camera, gripper, presence...)' });
   const events = h('div', { class: 'env-row', id: 'env-events' });
   const size = h('input', { type: 'number', id: 'stain-size', min: 1, max: 20, step: 0.5, value: 3, title: 'stain radius [cm]' });
   const stainRow = h('div', { class: 'env-row' }, h('label', { for: 'stain-size' }, 'stain radius'), size, h('span', { class: 'muted' }, 'cm — click the board in 3D'));
-  body.append(toggles, h('div', { class: 'subhead' }, 'events'), events, stainRow);
+  body.append(toggles, sensed, h('div', { class: 'subhead' }, 'events'), events, stainRow);
 
   const buttons = new Map(); // prop → button
+  const badges = new Map(); // sensed prop → badge
   const keys = new Map(); // key → prop
   let values = {};
 
@@ -42,6 +44,13 @@ export function mountEnvironment(root, { bus, actions }) {
       return b;
     }));
     if (!userProps.length) toggles.append(h('span', { class: 'muted' }, 'no user-set propositions in this scenario'));
+    badges.clear();
+    const sensedProps = (sc?.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && !p.user_settable);
+    sensed.replaceChildren(...sensedProps.map((p) => {
+      const b = h('span', { class: 'badge', dataset: { prop: p.name }, title: `set by ${p.source}` }, p.name);
+      badges.set(p.name, b);
+      return b;
+    }));
     const evs = sc?.events ?? [];
     events.replaceChildren(...evs.map((ev) => h('button', { dataset: { event: ev.kind ?? ev }, onclick: () => actions.event(ev.kind ?? ev) }, ev.label ?? EVENT_LABELS[ev.kind ?? ev] ?? String(ev.kind ?? ev).replace(/_/g, ' '))));
     if (!evs.length) events.append(h('span', { class: 'muted' }, 'none'));
@@ -53,13 +62,14 @@ export function mountEnvironment(root, { bus, actions }) {
     const u = f.sigma_u;
     if (!u) return;
     let changed = false;
-    for (const k of buttons.keys()) if (!!u[k] !== !!values[k]) changed = true;
+    for (const k of [...buttons.keys(), ...badges.keys()]) if (!!u[k] !== !!values[k]) changed = true;
     values = u;
     if (changed) paint();
   });
 
   function paint() {
     for (const [name, b] of buttons) b.classList.toggle('on', !!values[name]);
+    for (const [name, b] of badges) b.classList.toggle('live', !!values[name]);
   }
 
   function toggle(name) {

@@ -117,7 +117,38 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     .catch((err) => notify(`3D: could not load the robot URDF (${err.message})`, { key: 'urdf' }));
 
   // --- scenario objects -------------------------------------------------------------------
-  bus.on('scenario', (sc) => buildWorld(sc?.scene ?? []));
+  bus.on('scenario', (sc) => {
+    buildWorld(sc?.scene ?? []);
+    buildSafety(sc?.safety ?? []);
+  });
+
+  // Safety sets (their CBFs are plotted): workspace boxes as wireframes, keep-out spheres
+  // as translucent balls. Planes are the board surfaces already drawn.
+  const safety = new THREE.Group();
+  scene.add(safety);
+  const safetyBtn = h('button', { class: 'on', title: 'show the safety sets' }, 'safety');
+  followBtn.before(safetyBtn);
+  safetyBtn.onclick = () => {
+    safety.visible = !safety.visible;
+    safetyBtn.classList.toggle('on', safety.visible);
+    dirty = true;
+  };
+  function buildSafety(sets) {
+    safety.clear();
+    for (const st of sets) {
+      if (st.kind === 'box' && vec3(st.min_m) && vec3(st.max_m)) {
+        const size = st.max_m.map((v, i) => v - st.min_m[i]);
+        const box = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.BoxGeometry(...size)), new THREE.LineBasicMaterial({ color: 0x3ecf8e, transparent: true, opacity: 0.35 }));
+        box.position.set(...st.min_m.map((v, i) => v + size[i] / 2));
+        safety.add(box);
+      } else if (st.kind === 'sphere' && vec3(st.center_m)) {
+        const b = new THREE.Mesh(new THREE.SphereGeometry(st.radius_m ?? 0.1, 20, 12), new THREE.MeshBasicMaterial({ color: 0xff5d5d, transparent: true, opacity: 0.12, depthWrite: false }));
+        b.position.set(...st.center_m);
+        safety.add(b);
+      }
+    }
+    dirty = true;
+  }
 
   function buildWorld(objects) {
     dirty = true;

@@ -96,8 +96,10 @@ export function mountSpec(root, { bus, actions }) {
     }
     const items = rep.violations ?? [];
     a1.replaceChildren(
-      h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}` }, rep.ok ? `holds: ${rep.summary ?? 'every reachable state keeps a successor for every σ_u'}` : `${items.length} violation${items.length === 1 ? '' : 's'}${rep.summary ? `: ${rep.summary}` : ''}`),
-      ...items.slice(0, 8).map((v) => h('div', { class: 'diag warn mono' }, typeof v === 'string' ? v : JSON.stringify(v))),
+      h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}`, id: 'a1-verdict' }, rep.ok ? 'holds: from every reachable state, every constant σ_u has an accepting plan' : `violated: ${items.length} deadlocking (state, σ_u) pair${items.length === 1 ? '' : 's'}`),
+      rep.summary ? h('div', { class: 'muted mono', style: { fontSize: '10.5px' } }, rep.summary) : '',
+      ...items.slice(0, 6).map((v) => h('div', { class: 'diag warn mono' }, v)),
+      items.length > 6 ? h('div', { class: 'muted' }, `… ${items.length - 6} more`) : '',
     );
   }
 
@@ -132,6 +134,7 @@ export function mountSpec(root, { bus, actions }) {
     const editedAway = view.state.doc.toString() !== state.running && view.state.doc.length > 0;
     state.running = sc.spec ?? '';
     if (!editedAway) setText(state.running);
+    if (sc.analysis && !state.lastCheck) renderA1(sc.analysis);
     valueCells.clear();
     tbody.replaceChildren(...(sc.propositions ?? []).map((p) => {
       const v = h('td', { class: 'v-false' }, '—');
