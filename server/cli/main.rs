@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod check;
+mod plan;
 mod translate;
 
 #[derive(Parser)]
@@ -21,6 +22,8 @@ enum Command {
     Translate(translate::Args),
     /// Check a specification against the RTL grammar and report automaton statistics.
     Check(check::Args),
+    /// Plan from every (reachable state, environment valuation), or analyse the specification.
+    Plan(plan::Args),
 }
 
 fn main() -> ExitCode {
@@ -28,6 +31,7 @@ fn main() -> ExitCode {
     match cli.command {
         Some(Command::Translate(args)) => translate::run(args),
         Some(Command::Check(args)) => check::run(args),
+        Some(Command::Plan(args)) => plan::run(args),
         None => {
             eprintln!("rtlplan: no subcommand given (the dashboard `serve` arrives with the server); see --help");
             ExitCode::from(2)

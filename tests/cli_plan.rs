@@ -1,0 +1,189 @@
+//! `rtlplan plan`: the planner's black-box interface, run through the real
+//! binary on the authors' mannequin automaton and on a formula.
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+use rtlplan_automaton::parse_hoa;
+use serde_json::Value;
+
+fn plan(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_rtlplan"))
+        .arg("plan")
+        .args(args)
+        .output()
+        .expect("run rtlplan")
+}
+
+fn mannequin_path() -> PathBuf {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/automata/mannequin.hoa");
+    assert!(
+        p.is_file(),
+        "reference automaton {} missing: tests need ../shared/data next to the repo",
+        p.display()
+    );
+    p
+}
+
+#[test]
+fn all_pairs_of_the_mannequin_automaton() {
+    let path = mannequin_path();
+    let o = plan(&[
+        path.to_str().unwrap(),
+        "--uncontrollable",
+        "w,x,y,z",
+        "--controllable",
+        "a,b,c,d,e",
+        "--all",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let aut = parse_hoa(&std::fs::read_to_string(&path).unwrap()).unwrap();
+    let names = ["a", "b", "c", "d", "e", "w", "x", "y", "z"];
+    let bit = |n: &str| 1u64 << aut.ap_index(n).unwrap();
+    let lines: Vec<&str> = out.lines().collect();
+    assert_eq!(lines.len(), 64 * 16);
+    let (mut plans, mut deadlocks) = (0, 0);
+    let mut seen = std::collections::HashSet::new();
+    for line in &lines {
+        let v: Value = serde_json::from_str(line).unwrap_or_else(|e| panic!("{e}: {line}"));
+        let state = v["state"].as_u64().unwrap() as u32;
+        let env = v["env"].as_object().unwrap();
+        assert_eq!(env.keys().collect::<Vec<_>>(), ["w", "x", "y", "z"]);
+        let sigma_u = env
+            .iter()
+            .filter(|(_, b)| b.as_bool().unwrap())
+            .fold(0, |m, (k, _)| m | bit(k));
+        assert!(seen.insert((state, sigma_u)), "duplicate line {line}");
+        let prefix: Vec<u32> = v["prefix"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap() as u32)
+            .collect();
+        let cycle: Vec<u32> = v["cycle"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_u64().unwrap() as u32)
+            .collect();
+        let behaviour = v["behaviour"].as_str().unwrap();
+        match v["status"].as_str().unwrap() {
+            "plan" => {
+                plans += 1;
+                assert_eq!(prefix[0], state, "{line}");
+                let acc = *prefix.last().unwrap();
+                assert!(aut.states[acc as usize].accepting, "{line}");
+                assert!(
+                    cycle.len() >= 2 && cycle[0] == acc && *cycle.last().unwrap() == acc,
+                    "{line}"
+                );
+                // Every planned edge is enabled under σ_u with at most one controllable.
+                for w in prefix.windows(2).chain(cycle.windows(2)) {
+                    let ok = aut.states[w[0] as usize].edges.iter().any(|e| {
+                        e.dst == w[1]
+                            && std::iter::once(0)
+                                .chain(names[..5].iter().map(|c| bit(c)))
+                                .any(|c| e.label.eval(sigma_u | c))
+                    });
+                    assert!(ok, "{line}: edge {} -> {} not enabled", w[0], w[1]);
+                }
+                // The behaviour is true on the first planned edge.
+                let next = *prefix.get(1).unwrap_or(&cycle[1]);
+                let c = if behaviour == "idle" {
+                    0
+                } else {
+                    bit(behaviour)
+                };
+                assert!(
+                    names[..5].contains(&behaviour) || behaviour == "idle",
+                    "{line}"
+                );
+                let first = aut.states[state as usize]
+                    .edges
+                    .iter()
+                    .find(|e| e.dst == next)
+                    .unwrap();
+                assert!(first.label.eval(sigma_u | c), "{line}");
+            }
+            "deadlock" => {
+                deadlocks += 1;
+                assert!(
+                    prefix.is_empty() && cycle.is_empty() && behaviour == "hold",
+                    "{line}"
+                );
+            }
+            s => panic!("status {s}"),
+        }
+    }
+    assert_eq!((plans, deadlocks), (846, 178));
+}
+
+#[test]
+fn formula_input_and_analysis() {
+    let o = plan(&["G(h -> s) & G(!h -> F p)", "-u", "h", "-c", "s,p", "--all"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<Value> = out
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    // h = 1 always means stir; exactly one deadlock (owing p while h holds).
+    for v in &lines {
+        if v["env"]["h"] == true && v["status"] == "plan" {
+            assert_eq!(v["behaviour"], "s");
+        }
+    }
+    assert_eq!(
+        lines.iter().filter(|v| v["status"] == "deadlock").count(),
+        1
+    );
+    assert!(
+        lines
+            .iter()
+            .any(|v| v["env"]["h"] == false && v["behaviour"] == "p")
+    );
+
+    let o = plan(&["G(h -> s) & G(!h -> F p)", "-u", "h", "-c", "s,p"]);
+    assert_eq!(o.status.code(), Some(0));
+    let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(a["assumption1"], false);
+    assert_eq!(a["pairs_plan"], 3);
+    assert_eq!(a["pairs_deadlock"], 1);
+    assert_eq!(a["violations"][0]["env"], serde_json::json!(["h"]));
+}
+
+#[test]
+fn errors_have_exit_codes() {
+    let o = plan(&["/nonexistent/x.hoa", "-u", "w", "-c", "a"]);
+    assert_eq!(o.status.code(), Some(1));
+    let dir = std::env::temp_dir().join(format!("rtlplan-cli-plan-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.hoa");
+    std::fs::write(&bad, "HOA: v1\nStates: 1\nStart: 0\nAP: 1 \"a\"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[0 & ] 0\n--END--\n").unwrap();
+    let o = plan(&[bad.to_str().unwrap(), "-u", "w", "-c", "a"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("8:6"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let path = mannequin_path();
+    let o = plan(&[path.to_str().unwrap(), "-u", "w,x,y", "-c", "a,b,c,d,e"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("`z`"));
+    let o = plan(&[path.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let _ = std::fs::remove_dir_all(&dir);
+}
