@@ -32,7 +32,13 @@ pub fn body_inertias_from_kinematics(model: &Model, data: &mut Data) {
 
 /// RNEA on the poses and inertias already in `data` with gravity vector `gravity`
 /// (pass zero to drop gravity). Result in `data.tau_nm`.
-pub fn rnea_from_kinematics(model: &Model, data: &mut Data, v: &Vector7, a: &Vector7, gravity: &Vector3<f64>) {
+pub fn rnea_from_kinematics(
+    model: &Model,
+    data: &mut Data,
+    v: &Vector7,
+    a: &Vector7,
+    gravity: &Vector3<f64>,
+) {
     // The base accelerates upward by −g: gravity acts on every body with no extra term.
     let mut acc = -gravity;
     let mut omega = Vector3::zeros();
@@ -69,7 +75,13 @@ pub fn rnea_from_kinematics(model: &Model, data: &mut Data, v: &Vector7, a: &Vec
 }
 
 /// Inverse dynamics τ = M(q) q̈ + C(q, q̇) q̇ + g(q).
-pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &Vector7, v: &Vector7, a: &Vector7) -> &'d Vector7 {
+pub fn rnea<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &Vector7,
+    v: &Vector7,
+    a: &Vector7,
+) -> &'d Vector7 {
     update_body_inertias(model, data, q);
     rnea_from_kinematics(model, data, v, a, &model.gravity_m_per_s2);
     &data.tau_nm
@@ -78,7 +90,13 @@ pub fn rnea<'d>(model: &Model, data: &'d mut Data, q: &Vector7, v: &Vector7, a: 
 /// Gravity torque g(q).
 pub fn gravity_torque(model: &Model, data: &mut Data, q: &Vector7) -> Vector7 {
     update_body_inertias(model, data, q);
-    rnea_from_kinematics(model, data, &Vector7::zeros(), &Vector7::zeros(), &model.gravity_m_per_s2);
+    rnea_from_kinematics(
+        model,
+        data,
+        &Vector7::zeros(),
+        &Vector7::zeros(),
+        &model.gravity_m_per_s2,
+    );
     data.tau_nm
 }
 
@@ -106,11 +124,16 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
         let mi = model.body_inertia[i].mass_kg;
         let ci = data.com_world_m[i];
         let m_new = mass + mi;
-        let c_new = if m_new > 0.0 { (com * mass + ci * mi) / m_new } else { ci };
+        let c_new = if m_new > 0.0 {
+            (com * mass + ci * mi) / m_new
+        } else {
+            ci
+        };
         let d_old = com - c_new;
         let d_i = ci - c_new;
         let shift = |d: &Vector3<f64>, m: f64| {
-            let mut s = nalgebra::Matrix3::from_diagonal_element(d.norm_squared()) - d * d.transpose();
+            let mut s =
+                nalgebra::Matrix3::from_diagonal_element(d.norm_squared()) - d * d.transpose();
             s *= m;
             s
         };

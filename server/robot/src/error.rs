@@ -17,9 +17,13 @@ pub enum ModelError {
     SeveralParents { link: String },
     #[error("duplicate {kind} name `{name}`")]
     Duplicate { kind: &'static str, name: String },
-    #[error("joint `{joint}` has type {kind}; only revolute, continuous, fixed and prismatic (gripper, locked) are supported")]
+    #[error(
+        "joint `{joint}` has type {kind}; only revolute, continuous, fixed and prismatic (gripper, locked) are supported"
+    )]
     UnsupportedJoint { joint: String, kind: String },
-    #[error("revolute joint `{joint}` branches off link `{parent}`; the actuated joints must form one serial chain")]
+    #[error(
+        "revolute joint `{joint}` branches off link `{parent}`; the actuated joints must form one serial chain"
+    )]
     Branch { joint: String, parent: String },
     #[error("found {found} actuated joints, expected {expected}")]
     JointCount { found: usize, expected: usize },

@@ -24,15 +24,15 @@ pub mod sim;
 pub mod spatial;
 pub mod torque_filter;
 
-
+pub use controller::{Command, CommandError, Controller, ControllerConfig, Mode};
 pub use data::Data;
 pub use error::ModelError;
-
-
+pub use gripper::{GripperCommand, GripperState, ObjectPhase, ObjectState};
+pub use ik::{IkConfig, IkError};
 pub use model::{LoadOptions, Model, PANDA_URDF};
-
-
-
+pub use robot::{Robot, RobotConfig, RobotError, RobotState};
+pub use scene::{ObjectKind, ObjectSpec, Scene, Shape, Solid, SolidRole};
+pub use sim::{Integrator, Sim, SimConfig, SimError};
 
 /// Number of actuated arm joints.
 pub const NJ: usize = 7;

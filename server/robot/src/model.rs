@@ -125,7 +125,9 @@ fn inertia_of(link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
     ] {
         check_finite(&name, field, v)?;
     }
-    let tensor = Matrix3::new(t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz);
+    let tensor = Matrix3::new(
+        t.ixx, t.ixy, t.ixz, t.ixy, t.iyy, t.iyz, t.ixz, t.iyz, t.izz,
+    );
     if m > 0.0 {
         // Physical consistency: positive semi-definite with the triangle inequality.
         let eig = tensor.symmetric_eigenvalues();
@@ -162,7 +164,8 @@ impl Model {
 
     /// Parse and validate a URDF text.
     pub fn from_urdf_str(text: &str, options: &LoadOptions) -> Result<Model, ModelError> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse(e.to_string()))?;
+        let robot =
+            urdf_rs::read_from_string(text).map_err(|e| ModelError::Parse(e.to_string()))?;
         Model::from_urdf(&robot, options)
     }
 
@@ -188,10 +191,13 @@ impl Model {
                 });
             }
             let find = |name: &str| {
-                link_index.get(name).copied().ok_or_else(|| ModelError::UnknownLink {
-                    joint: j.name.clone(),
-                    link: name.to_string(),
-                })
+                link_index
+                    .get(name)
+                    .copied()
+                    .ok_or_else(|| ModelError::UnknownLink {
+                        joint: j.name.clone(),
+                        link: name.to_string(),
+                    })
             };
             let p = find(&j.parent.link)?;
             let c = find(&j.child.link)?;
@@ -203,7 +209,9 @@ impl Model {
             parent_joint[c] = Some(ji);
             children[p].push(ji);
         }
-        let roots: Vec<usize> = (0..robot.links.len()).filter(|&i| parent_joint[i].is_none()).collect();
+        let roots: Vec<usize> = (0..robot.links.len())
+            .filter(|&i| parent_joint[i].is_none())
+            .collect();
         let root = match roots.as_slice() {
             [] => return Err(ModelError::NoRoot),
             [r] => *r,
@@ -222,7 +230,11 @@ impl Model {
             body: Option<usize>,
             pose_in_body: Pose,
         }
-        let excluded: HashSet<&str> = options.exclude_subtrees.iter().map(String::as_str).collect();
+        let excluded: HashSet<&str> = options
+            .exclude_subtrees
+            .iter()
+            .map(String::as_str)
+            .collect();
         let mut stack = vec![Visit {
             link: root,
             body: None,
@@ -327,7 +339,11 @@ impl Model {
                         if vel <= 0.0 || eff <= 0.0 {
                             return Err(ModelError::InvalidValue {
                                 element: jname,
-                                field: if vel <= 0.0 { "limit.velocity" } else { "limit.effort" },
+                                field: if vel <= 0.0 {
+                                    "limit.velocity"
+                                } else {
+                                    "limit.effort"
+                                },
                                 value: if vel <= 0.0 { vel } else { eff },
                                 expected: "a positive limit",
                             });
@@ -361,11 +377,12 @@ impl Model {
                 expected: NJ,
             });
         }
-        let (tip_body, tip_placement) = *frame_of
-            .get(options.tip_frame.as_str())
-            .ok_or_else(|| ModelError::MissingFrame {
-                frame: options.tip_frame.clone(),
-            })?;
+        let (tip_body, tip_placement) =
+            *frame_of
+                .get(options.tip_frame.as_str())
+                .ok_or_else(|| ModelError::MissingFrame {
+                    frame: options.tip_frame.clone(),
+                })?;
         if tip_body != Some(NJ - 1) {
             return Err(ModelError::FrameNotOnLastBody {
                 frame: options.tip_frame.clone(),
@@ -394,7 +411,8 @@ impl Model {
     pub fn with_payload(&self, payload_in_tip: &Inertia) -> Model {
         let mut m = self.clone();
         let last = NJ - 1;
-        m.body_inertia[last] = m.body_inertia[last].combined(&payload_in_tip.transformed(&self.tip_placement));
+        m.body_inertia[last] =
+            m.body_inertia[last].combined(&payload_in_tip.transformed(&self.tip_placement));
         m
     }
 
@@ -405,12 +423,22 @@ impl Model {
 
     /// Clamp a configuration into the joint position limits.
     pub fn clamp_configuration(&self, q: &Vector7) -> Vector7 {
-        q.zip_zip_map(&self.q_min_rad, &self.q_max_rad, |x, lo, hi| x.clamp(lo, hi))
+        q.zip_zip_map(&self.q_min_rad, &self.q_max_rad, |x, lo, hi| {
+            x.clamp(lo, hi)
+        })
     }
 
     /// The usual "home" configuration `[0, −π/4, 0, −3π/4, 0, π/2, π/4]`.
     pub fn home_configuration() -> Vector7 {
         use std::f64::consts::PI;
-        Vector7::from_column_slice(&[0.0, -PI / 4.0, 0.0, -3.0 * PI / 4.0, 0.0, PI / 2.0, PI / 4.0])
+        Vector7::from_column_slice(&[
+            0.0,
+            -PI / 4.0,
+            0.0,
+            -3.0 * PI / 4.0,
+            0.0,
+            PI / 2.0,
+            PI / 4.0,
+        ])
     }
 }

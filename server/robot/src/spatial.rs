@@ -101,7 +101,8 @@ impl Inertia {
         let c = (self.com_m * self.mass_kg + other.com_m * other.mass_kg) / m;
         let shift = |b: &Inertia| {
             let d = b.com_m - c;
-            b.inertia_com_kg_m2 + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass_kg
+            b.inertia_com_kg_m2
+                + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass_kg
         };
         Inertia {
             mass_kg: m,
@@ -130,13 +131,18 @@ mod tests {
 
     #[test]
     fn combined_inertia_matches_direct_sum_about_origin() {
-        let a = Inertia::solid_box(1.0, Vector3::new(0.1, 0.0, 0.0), Vector3::new(0.1, 0.2, 0.3));
+        let a = Inertia::solid_box(
+            1.0,
+            Vector3::new(0.1, 0.0, 0.0),
+            Vector3::new(0.1, 0.2, 0.3),
+        );
         let b = Inertia::point(2.0, Vector3::new(0.0, 0.3, -0.1));
         let ab = a.combined(&b);
         // Inertia about the origin computed two ways.
         let about_origin = |i: &Inertia| {
             let d = i.com_m;
-            i.inertia_com_kg_m2 + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * i.mass_kg
+            i.inertia_com_kg_m2
+                + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * i.mass_kg
         };
         let lhs = about_origin(&ab);
         let rhs = about_origin(&a) + about_origin(&b);
