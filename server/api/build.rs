@@ -15,11 +15,19 @@ use std::process::Command;
 use std::time::SystemTime;
 
 /// Web inputs whose change must rebuild `web/dist` (relative to `web/`).
-const WEB_INPUTS: &[&str] = &["src", "public", "index.html", "package.json", "package-lock.json", "vite.config.js"];
+const WEB_INPUTS: &[&str] = &[
+    "src",
+    "public",
+    "index.html",
+    "package.json",
+    "package-lock.json",
+    "vite.config.js",
+];
 
 fn main() {
     println!("cargo:rerun-if-env-changed=RTLPLAN_SKIP_WEB_BUILD");
-    let manifest_dir = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let manifest_dir =
+        PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
     let web = manifest_dir.join("../../web");
     for input in WEB_INPUTS {
         let p = web.join(input);
@@ -37,7 +45,9 @@ fn main() {
         return;
     }
     if let Err(msg) = build_web(&web) {
-        warn(&format!("dashboard not built: {msg} (set RTLPLAN_SKIP_WEB_BUILD=1 to silence)"));
+        warn(&format!(
+            "dashboard not built: {msg} (set RTLPLAN_SKIP_WEB_BUILD=1 to silence)"
+        ));
     }
 }
 
@@ -47,12 +57,19 @@ fn warn(msg: &str) {
 
 fn build_web(web: &Path) -> Result<(), String> {
     // One build at a time in this working tree.
-    let lock = File::create(web.join(".build.lock")).map_err(|e| format!("cannot create web/.build.lock: {e}"))?;
-    lock.lock().map_err(|e| format!("cannot lock web/.build.lock: {e}"))?;
+    let lock = File::create(web.join(".build.lock"))
+        .map_err(|e| format!("cannot create web/.build.lock: {e}"))?;
+    lock.lock()
+        .map_err(|e| format!("cannot lock web/.build.lock: {e}"))?;
 
     let dist = web.join("dist");
-    let newest_input = WEB_INPUTS.iter().filter_map(|i| newest_mtime(&web.join(i))).max();
-    let built = fs::metadata(dist.join("index.html")).and_then(|m| m.modified()).ok();
+    let newest_input = WEB_INPUTS
+        .iter()
+        .filter_map(|i| newest_mtime(&web.join(i)))
+        .max();
+    let built = fs::metadata(dist.join("index.html"))
+        .and_then(|m| m.modified())
+        .ok();
     let stale = match (built, newest_input) {
         (Some(b), Some(i)) => i > b,
         (None, _) => true,
@@ -68,15 +85,26 @@ fn build_web(web: &Path) -> Result<(), String> {
         return Err("npm is not installed".into());
     }
     if !have_modules {
-        run(Command::new(npm).args(["ci", "--no-audit", "--no-fund"]).current_dir(web), "npm ci")?;
+        run(
+            Command::new(npm)
+                .args(["ci", "--no-audit", "--no-fund"])
+                .current_dir(web),
+            "npm ci",
+        )?;
     }
     let tmp = format!("dist.tmp-{}", std::process::id());
-    run(Command::new(npm).args(["run", "build", "--", "--outDir", &tmp, "--emptyOutDir"]).current_dir(web), "npm run build")?;
+    run(
+        Command::new(npm)
+            .args(["run", "build", "--", "--outDir", &tmp, "--emptyOutDir"])
+            .current_dir(web),
+        "npm run build",
+    )?;
     let old = web.join(format!("dist.old-{}", std::process::id()));
     if dist.exists() {
         fs::rename(&dist, &old).map_err(|e| format!("cannot move old web/dist aside: {e}"))?;
     }
-    fs::rename(web.join(&tmp), &dist).map_err(|e| format!("cannot move the new build to web/dist: {e}"))?;
+    fs::rename(web.join(&tmp), &dist)
+        .map_err(|e| format!("cannot move the new build to web/dist: {e}"))?;
     let _ = fs::remove_dir_all(old);
     Ok(())
 }
@@ -88,7 +116,11 @@ fn run(cmd: &mut Command, what: &str) -> Result<(), String> {
     }
     let stderr = String::from_utf8_lossy(&out.stderr);
     let tail: Vec<&str> = stderr.lines().rev().take(6).collect();
-    Err(format!("{what} failed ({}): {}", out.status, tail.into_iter().rev().collect::<Vec<_>>().join(" | ")))
+    Err(format!(
+        "{what} failed ({}): {}",
+        out.status,
+        tail.into_iter().rev().collect::<Vec<_>>().join(" | ")
+    ))
 }
 
 /// Newest modification time of a file or of any file below a directory.

@@ -1,0 +1,27 @@
+//! What the real-time runner steps, as a trait, so the runner is tested on its own.
+//!
+//! Owns [`LiveSim`] only. The server's implementation is `rtlplan_runtime::Session`
+//! (see `session_sim.rs`); unit tests use a toy. Implementations must not allocate in
+//! `step`, `apply` or `frame`: they run on the real-time thread.
+
+/// A simulation the runner advances one fixed tick at a time.
+pub trait LiveSim: Send + 'static {
+    /// Fixed-size telemetry snapshot (copied into a ring buffer, so no heap data).
+    type Frame: Copy + Default + Send + 'static;
+    /// A command for the simulated world (already validated by the caller).
+    type Event: Copy + Send + 'static;
+    /// A rare, variable-size notification, moved out to the host.
+    type Note: Send + 'static;
+
+    /// Advance one tick of `tick_s()` simulated seconds.
+    fn step(&mut self);
+    /// Apply an event at the current sim time.
+    fn apply(&mut self, event: Self::Event);
+    /// Write the current state into `out`.
+    fn frame(&self, out: &mut Self::Frame);
+    /// Take the oldest pending notification.
+    fn pop_note(&mut self) -> Option<Self::Note>;
+    fn sim_time_s(&self) -> f64;
+    /// Simulated seconds per `step` (1 ms for the runtime).
+    fn tick_s(&self) -> f64;
+}
