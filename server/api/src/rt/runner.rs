@@ -428,7 +428,7 @@ mod tests {
                 panic!("toy panics on purpose");
             }
             self.x += self.v * 1e-3;
-            if self.ticks % 100 == 0 {
+            if self.ticks.is_multiple_of(100) {
                 self.notes.push_back(self.ticks);
             }
         }
