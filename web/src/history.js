@@ -14,9 +14,11 @@ export class History {
     this.version = 0; // bumps on every push/clear, lets drawers skip unchanged data
   }
 
+  /** Forget every sample and channel (a new session or replay may have other channels). */
   clear() {
     this.head = 0;
     this.len = 0;
+    this.channels.clear();
     this.version++;
   }
 

@@ -391,6 +391,8 @@ export function makeActions() {
       ...(sc?.events ?? []).map((e) => ({ label: e.label ?? e.kind, template: e.kind })),
     ],
     teach: {
+      // Probe the OpenAPI document rather than the endpoint, so an older server costs no 404.
+      available: () => get('/api/openapi.json').then((doc) => Object.keys(doc?.paths ?? {}).some((p) => p.startsWith('/api/teach'))),
       state: () => get('/api/teach'),
       mode: (on) => post('/api/teach/mode', { on }),
       startRecording: () => post('/api/teach/demos/start'),

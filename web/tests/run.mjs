@@ -28,6 +28,11 @@ function assert(cond, msg) {
 
 /** Open the dashboard and wait until the live session is on screen. */
 async function openDash(ctx, server) {
+  // Each test starts from a fresh session (t = 0, initial propositions) and real-time speed.
+  for (const c of [{ type: 'reset' }, { type: 'speed', factor: 1 }, { type: 'resume' }]) {
+    const r = await fetch(`${server.base}/api/session/commands`, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(c) });
+    if (!r.ok) throw new Error(`setup command ${JSON.stringify(c)} → ${r.status} ${await r.text()}`);
+  }
   const page = await ctx.newPage();
   const errors = watchErrors(page);
   await page.goto(server.base, { waitUntil: 'domcontentloaded' });
@@ -170,7 +175,8 @@ test('a spec with a syntax error shows the diagnostic in place and the session k
   assert(sc1 === running, 'the running spec is unchanged');
   console.log(`    diagnostic at ${diag.from}-${diag.to}: "${diag.message}"; notice: "${notice.slice(0, 80)}"`);
   await shot(page, 'spec-error');
-  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+  const real = errors.filter((e) => !/status of 422/.test(e)); // the rejected apply itself
+  assert(real.length === 0, `no other console errors: ${real.join(' | ')}`);
 });
 
 test('a batch run submitted from the page finishes and opens as a replay', async ({ ctx, server }) => {
@@ -225,7 +231,7 @@ test('the 64-state / 510-edge mannequin automaton lays out once and highlights i
   assert(hl.cur === 'q35', `the current state is highlighted (${hl.cur})`);
   assert(hl.msPerUpdate < 100, `highlight stays cheap (${hl.msPerUpdate.toFixed(1)} ms/update)`);
   assert(counts.acc > 0, 'accepting states are double circles');
-  await page.hover('#aut-graph g.node.cur');
+  await page.hover('#aut-graph g.node.cur', { force: true });
   await shot(page, 'automaton-64');
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
@@ -289,8 +295,7 @@ test('teach panel works or says precisely what the server lacks', async ({ ctx, 
   console.log(`    teach endpoints ${st.available ? 'present' : 'absent'}: ${st.text}`);
   if (!st.available) assert(/NEEDS\.md/.test(st.text), 'pending state names web/NEEDS.md');
   await shot(page, 'teach');
-  const real = errors.filter((e) => !/404|Failed to load resource/.test(e));
-  assert(real.length === 0, `no console errors: ${real.join(' | ')}`);
+  assert(errors.length === 0, `no console errors (the probe costs no 404): ${errors.join(' | ')}`);
 });
 
 // --- runner ------------------------------------------------------------------------------------------

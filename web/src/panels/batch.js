@@ -82,11 +82,11 @@ export function mountBatch(root, { bus, actions }) {
       const done = r.status === 'done';
       return h('tr', { dataset: { run: r.id, status: r.status } },
         h('td', { class: 'mono' }, String(r.id).slice(0, 8)),
-        h('td', {}, r.scenario ?? ''),
+        h('td', {}, r.scenario ?? r.request?.scenario ?? (r.request?.scenario_toml ? 'inline' : '')),
         h('td', { class: `st-${r.status}` }, r.status),
         h('td', {}, h('div', { class: 'progress' }, h('div', { style: { width: `${(p * 100).toFixed(0)}%` } }))),
         h('td', { class: `verdict-${verdict}`, title: r.error ?? JSON.stringify(r.summary ?? {}) }, verdict || (r.error ? 'error' : '')),
-        h('td', {},
+        h('td', { style: { whiteSpace: 'nowrap' } },
           h('button', { disabled: !done, class: 'open-replay', onclick: () => actions.openReplay(r.id) }, 'replay'), ' ',
           done ? h('a', { href: actions.traceUrl(r.id, 'csv'), download: `run-${r.id}.csv`, style: { color: 'var(--accent)' } }, 'csv') : '', ' ',
           done ? h('a', { href: actions.traceUrl(r.id, 'json'), download: `run-${r.id}.json`, style: { color: 'var(--accent)' } }, 'json') : '',

@@ -86,12 +86,18 @@ export function mountSpec(root, { bus, actions }) {
       const { line, col } = lineCol(text, d.from);
       return h('div', { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to } }, `${line}:${col}  ${d.message}`);
     }));
-    renderA1(res.assumption1);
+    // An edit that does not compile has no report of its own: keep the running spec's.
+    renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length);
   }
 
-  function renderA1(rep) {
+  function renderA1(rep, ofRunning = false) {
     if (!rep) {
       a1.replaceChildren(h('div', { class: 'muted' }, '—'));
+      return;
+    }
+    if (ofRunning) {
+      renderA1(rep);
+      a1.prepend(h('div', { class: 'muted' }, 'of the running spec (the edit does not compile):'));
       return;
     }
     const items = rep.violations ?? [];
@@ -134,6 +140,7 @@ export function mountSpec(root, { bus, actions }) {
     const editedAway = view.state.doc.toString() !== state.running && view.state.doc.length > 0;
     state.running = sc.spec ?? '';
     if (!editedAway) setText(state.running);
+    state.runningAnalysis = sc.analysis;
     if (sc.analysis && !state.lastCheck) renderA1(sc.analysis);
     valueCells.clear();
     tbody.replaceChildren(...(sc.propositions ?? []).map((p) => {

@@ -29,9 +29,12 @@ export function mountTeach(root, { bus, actions }) {
   const recInfo = body.querySelector('#teach-rec-info');
   const jobInfo = body.querySelector('#teach-job');
 
+  let probed = null;
   async function refresh() {
     let res;
     try {
+      probed ??= await actions.teach.available().catch(() => false);
+      if (!probed) throw Object.assign(new Error('no /api/teach paths in /api/openapi.json'), { status: 404 });
       res = await actions.teach.state();
       if (!res || typeof res !== 'object' || !('teach_mode' in res)) throw Object.assign(new Error('unexpected reply to GET /api/teach'), { status: 404 });
     } catch (err) {
