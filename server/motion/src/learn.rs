@@ -95,7 +95,11 @@ pub fn learn(
             )));
         }
     }
-    if !(options.gain_per_s > 0.0) || !(options.smoothing >= 0.0) {
+    let ok = options.gain_per_s.is_finite()
+        && options.gain_per_s > 0.0
+        && options.smoothing.is_finite()
+        && options.smoothing >= 0.0;
+    if !ok {
         return Err(MotionError::Learn(
             "gain must be > 0 and smoothing ≥ 0".into(),
         ));
@@ -304,9 +308,10 @@ fn align_phases(reference: &Curve, demo: &Demo, shift: f64, kind: MotionKind) ->
     for i in 1..n {
         for j in 0..m {
             let mut best = (f64::INFINITY, 0usize);
-            for jp in j.saturating_sub(max_step)..=j {
-                if cost[jp] < best.0 {
-                    best = (cost[jp], jp);
+            let from = j.saturating_sub(max_step);
+            for (jp, &c) in cost.iter().enumerate().take(j + 1).skip(from) {
+                if c < best.0 {
+                    best = (c, jp);
                 }
             }
             next[j] = best.0 + (pts[j] - demo.pos_m[i]).norm_squared();

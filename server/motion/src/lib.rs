@@ -5,15 +5,22 @@
 //! dynamics or the runtime's clocks; it is stepped with the measured position and time.
 
 pub mod barrier;
+pub mod coverage;
 pub mod curve;
 pub mod demo;
 mod error;
 pub mod learn;
 pub mod motion;
+pub mod planner;
 pub mod qp;
 pub mod stl;
 
+pub use barrier::{Plane, Scene, Sphere, Workspace};
+pub use coverage::CoverRegion;
 pub use demo::{Demo, parse_demos_csv, read_demos_csv, write_demos_csv};
 pub use error::MotionError;
 pub use learn::{LearnOptions, LearnReport, learn};
 pub use motion::{LearnedMotion, MotionKind};
+pub use planner::{
+    Behaviour, Events, MotionId, MotionLibrary, MotionPlanner, PlannerParams, StepOutput,
+};

@@ -34,6 +34,9 @@ pub const TABLE_LEN: usize = 2048;
 /// stays continuous at the end point, which becomes an attractor).
 pub const OPEN_END_TAPER: f64 = 0.01;
 
+/// Saturation of the field's contraction term.
+pub const MAX_CONTRACTION_MPS: f64 = 0.25;
+
 /// Coupling c of the roll-out's phase dynamics (1/s).
 pub const PHASE_COUPLING_PER_S: f64 = 2.0;
 
@@ -115,6 +118,18 @@ impl LearnedMotion {
         }
     }
 
+    /// The contraction term K (x*(φ) − x), saturated at [`MAX_CONTRACTION_MPS`] so the field
+    /// stays bounded far from the demonstrations (unchanged within 2.5 cm at K = 10/s).
+    pub fn contraction(&self, towards: &Vector3<f64>) -> Vector3<f64> {
+        let v = towards * self.gain_per_s;
+        let n = v.norm();
+        if n > MAX_CONTRACTION_MPS {
+            v * (MAX_CONTRACTION_MPS / n)
+        } else {
+            v
+        }
+    }
+
     /// Normalises a phase: wrapped into [0, 1) for loops, clamped to [0, 1] for strokes.
     pub fn wrap(&self, tau: f64) -> f64 {
         match self.kind {
@@ -133,7 +148,7 @@ impl LearnedMotion {
         let p = self.curve.eval(phase);
         let xdot_ref = p.d1 * self.phase_rate(phase, rate_scale);
         FieldSample {
-            velocity_mps: xdot_ref + (p.pos_m - x) * self.gain_per_s,
+            velocity_mps: xdot_ref + self.contraction(&(p.pos_m - x)),
             reference_m: p.pos_m,
             reference_velocity_mps: xdot_ref,
         }
@@ -174,16 +189,27 @@ impl LearnedMotion {
             }
         }
         let mut tau = self.wrap(best.1);
-        // Restrict to the window even after projection (a stroke's end is clamped).
-        if self.kind == MotionKind::Open {
-            tau = tau.clamp((lo.max(0) as f64) * step, ((hi.min(n - 1)) as f64) * step);
+        // Keep the result inside the window (the table's rounding may step a little behind).
+        match self.kind {
+            MotionKind::Periodic => {
+                let delta = (tau - from + 0.5).rem_euclid(1.0) - 0.5;
+                if delta < -back {
+                    tau = self.wrap(from - back);
+                }
+            }
+            MotionKind::Open => {
+                tau = tau.clamp((from - back).max(0.0), (from + ahead).min(1.0));
+            }
         }
         tau
     }
 
     /// Global closest-point phase (whole reference).
     pub fn project_global(&self, x: &Vector3<f64>) -> f64 {
-        self.project(x, 0.0, 0.0, 1.0)
+        match self.kind {
+            MotionKind::Periodic => self.project(x, 0.5, 0.5, 0.5),
+            MotionKind::Open => self.project(x, 0.0, 0.0, 1.0),
+        }
     }
 
     /// Integrates the augmented autonomous system from `(x0, φ0)` (explicit Euler, 1 ms
@@ -213,7 +239,7 @@ impl LearnedMotion {
                 let rate = self.phase_rate(phase, rate_scale);
                 let tangent2 = p.d1.norm_squared().max(1e-12);
                 let dphase = rate + PHASE_COUPLING_PER_S * p.d1.dot(&(x - p.pos_m)) / tangent2;
-                x += (p.d1 * rate + (p.pos_m - x) * self.gain_per_s) * dt;
+                x += (p.d1 * rate + self.contraction(&(p.pos_m - x))) * dt;
                 phase = self.wrap(phase + dphase * dt);
                 t += dt;
             }

@@ -1,0 +1,514 @@
+//! Closed-loop behaviour tests on a kinematic (single-integrator, 1 ms) simulation:
+//! safety under pushes, STL deadlines, tracking after a perturbation, coverage, mixing.
+
+#![allow(clippy::field_reassign_with_default)]
+
+mod common;
+
+use nalgebra::Vector3;
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rtlplan_motion::planner::Events;
+use rtlplan_motion::{
+    Behaviour, CoverRegion, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
+};
+
+const DT: f64 = 1e-3;
+
+fn library(params: PlannerParams) -> MotionLibrary {
+    let a = common::ellipse_motion("left", Vector3::new(0.45, -0.28, 0.02), 0.12, 0.16, 6.0);
+    let b = common::ellipse_motion("right", Vector3::new(0.45, 0.28, 0.02), 0.10, 0.15, 5.0);
+    MotionLibrary::new(vec![a, b], params).unwrap()
+}
+
+fn rand_vec(rng: &mut ChaCha8Rng, lo: Vector3<f64>, hi: Vector3<f64>) -> Vector3<f64> {
+    Vector3::new(
+        rng.random_range(lo.x..hi.x),
+        rng.random_range(lo.y..hi.y),
+        rng.random_range(lo.z..hi.z),
+    )
+}
+
+/// Over 1000 random starts with random pushes (velocity disturbances up to the robust margin
+/// δ), every safety barrier — board plane, workspace faces, a static and a moving sphere —
+/// stays ≥ −1e-6 at every 1 ms tick. (Discrete-time argument: see `barrier` module docs.)
+#[test]
+fn safety_barriers_hold_under_random_pushes() {
+    let push = 0.3;
+    let mut params = PlannerParams::default();
+    params.safety.disturbance_bound_mps = push;
+    let lib = library(params);
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let ws = common::workspace();
+    let plane = common::board_plane();
+    let mut worst = f64::INFINITY;
+    let mut ticks = 0usize;
+    for trial in 0..1000 {
+        let mut planner = MotionPlanner::new();
+        let mut spheres = [
+            Sphere {
+                centre_m: rand_vec(
+                    &mut rng,
+                    Vector3::new(0.35, -0.4, 0.0),
+                    Vector3::new(0.6, 0.4, 0.1),
+                ),
+                radius_m: 0.06,
+                velocity_mps: Vector3::zeros(),
+            },
+            Sphere {
+                centre_m: rand_vec(
+                    &mut rng,
+                    Vector3::new(0.35, -0.4, 0.15),
+                    Vector3::new(0.6, 0.4, 0.3),
+                ),
+                radius_m: 0.08,
+                velocity_mps: rand_vec(
+                    &mut rng,
+                    Vector3::new(-0.1, -0.1, -0.05),
+                    Vector3::new(0.1, 0.1, 0.05),
+                ),
+            },
+        ];
+        let safe = |x: &Vector3<f64>, sp: &[Sphere]| {
+            let mut b = (x - plane.point_m).dot(&plane.normal) + plane.depth_m;
+            for i in 0..3 {
+                b = b.min(x[i] - ws.min_m[i]).min(ws.max_m[i] - x[i]);
+            }
+            for s in sp {
+                b = b.min((x - s.centre_m).norm_squared() - s.radius_m * s.radius_m);
+            }
+            b
+        };
+        let mut x;
+        loop {
+            x = rand_vec(
+                &mut rng,
+                Vector3::new(0.25, -0.55, 0.0),
+                Vector3::new(0.75, 0.55, 0.4),
+            );
+            if safe(&x, &spheres) > 1e-3 {
+                break;
+            }
+        }
+        let behaviour = match trial % 4 {
+            0 => Behaviour::Hold,
+            1 => Behaviour::Track(0),
+            2 => Behaviour::Track(1),
+            _ => Behaviour::Reach {
+                target_m: rand_vec(
+                    &mut rng,
+                    Vector3::new(0.3, -0.5, -0.1),
+                    Vector3::new(0.7, 0.5, 0.1),
+                ),
+                drift: None,
+            },
+        };
+        let mut d = Vector3::zeros();
+        for k in 0..250 {
+            if k % 25 == 0 {
+                let dir = rand_vec(&mut rng, Vector3::repeat(-1.0), Vector3::repeat(1.0));
+                d = dir.normalize() * rng.random_range(0.0..push);
+            }
+            let t = k as f64 * DT;
+            let scene = Scene {
+                plane: Some(plane),
+                workspace: Some(ws),
+                spheres: &spheres,
+            };
+            let out = planner.step(&lib, behaviour, x, t, &scene).unwrap();
+            x += (out.xdot_ref_mps + d) * DT;
+            for s in spheres.iter_mut() {
+                s.centre_m += s.velocity_mps * DT;
+            }
+            let b = safe(&x, &spheres);
+            worst = worst.min(b);
+            ticks += 1;
+            assert!(
+                b >= -1e-6,
+                "trial {trial} tick {k}: barrier {b} (behaviour {behaviour:?}, x {x:?})"
+            );
+        }
+    }
+    eprintln!("{ticks} ticks, smallest barrier {worst:.3e}");
+}
+
+/// Every feasible random reach task (target in the workspace, v_u ≤ the speed limit) ends
+/// within ε by its deadline, with the behaviour reporting true; infeasible ones are reported.
+#[test]
+fn reach_tasks_meet_their_deadlines() {
+    let mut rng = ChaCha8Rng::seed_from_u64(3);
+    let ws = common::workspace();
+    let plane = common::board_plane();
+    let mut infeasible = 0;
+    for task in 0..150 {
+        let mut params = PlannerParams::default();
+        params.reach.v_u_mps = rng.random_range(0.05..0.35);
+        if task % 3 == 0 {
+            params.reach.gamma = rtlplan_motion::stl::Gamma::Linear;
+        }
+        let lib = library(params);
+        let mut planner = MotionPlanner::new();
+        let x0 = rand_vec(
+            &mut rng,
+            Vector3::new(0.3, -0.5, 0.02),
+            Vector3::new(0.7, 0.5, 0.4),
+        );
+        let target = rand_vec(
+            &mut rng,
+            Vector3::new(0.3, -0.5, 0.02),
+            Vector3::new(0.7, 0.5, 0.4),
+        );
+        let drift = if task % 2 == 0 {
+            Some(task % 4 / 2)
+        } else {
+            None
+        };
+        let behaviour = Behaviour::Reach {
+            target_m: target,
+            drift,
+        };
+        let scene = Scene {
+            plane: Some(plane),
+            workspace: Some(ws),
+            spheres: &[],
+        };
+        let mut x = x0;
+        let deadline = ((x0 - target).norm() / params.reach.v_u_mps).max(1e-3);
+        let steps = (deadline / DT).ceil() as usize + 1;
+        let mut reached_at = None;
+        let first = planner.step(&lib, behaviour, x, 0.0, &scene).unwrap();
+        if first.events.contains(Events::REACH_INFEASIBLE) {
+            infeasible += 1;
+            continue;
+        }
+        for k in 0..=steps {
+            let out = planner
+                .step(&lib, behaviour, x, k as f64 * DT, &scene)
+                .unwrap();
+            assert!(
+                !out.events.contains(Events::DEADLINE_MISSED),
+                "task {task} missed its deadline {deadline:.3} s"
+            );
+            if let Some(b) = out.stl_barrier {
+                // concave barrier: up to dt²‖ẋ‖² per tick below the continuous bound (stl docs)
+                assert!(b >= -1e-5, "task {task} tick {k}: STL barrier {b}");
+            }
+            if out.truth && reached_at.is_none() {
+                reached_at = Some(k as f64 * DT);
+            }
+            x += out.xdot_ref_mps * DT;
+        }
+        let t = reached_at.unwrap_or_else(|| {
+            panic!(
+                "task {task} not reached (distance {:.3} m, t* {deadline:.2} s)",
+                (x - target).norm()
+            )
+        });
+        assert!(
+            t <= deadline + DT,
+            "task {task}: reached at {t} after deadline {deadline}"
+        );
+        assert!((x - target).norm() <= params.reach.epsilon_m + 1e-6);
+    }
+    eprintln!("{infeasible} of 150 random tasks reported infeasible");
+    assert!(
+        infeasible < 30,
+        "{infeasible} of 150 tasks judged infeasible"
+    );
+    // infeasible: faster than the speed limit, or a target outside the workspace
+    let mut params = PlannerParams::default();
+    params.max_speed_mps = 0.5;
+    params.reach.v_u_mps = 0.8;
+    let lib = library(params);
+    let scene = Scene {
+        plane: Some(plane),
+        workspace: Some(ws),
+        spheres: &[],
+    };
+    let mut planner = MotionPlanner::new();
+    let out = planner
+        .step(
+            &lib,
+            Behaviour::Reach {
+                target_m: Vector3::new(0.5, 0.0, 0.2),
+                drift: None,
+            },
+            Vector3::new(0.4, 0.0, 0.2),
+            0.0,
+            &scene,
+        )
+        .unwrap();
+    assert!(out.events.contains(Events::REACH_INFEASIBLE));
+    let lib = library(PlannerParams::default());
+    let mut planner = MotionPlanner::new();
+    let out = planner
+        .step(
+            &lib,
+            Behaviour::Reach {
+                target_m: Vector3::new(0.5, 0.0, -0.3),
+                drift: None,
+            },
+            Vector3::new(0.4, 0.0, 0.2),
+            0.0,
+            &scene,
+        )
+        .unwrap();
+    assert!(out.events.contains(Events::REACH_INFEASIBLE));
+}
+
+/// After a 5 cm push off the cycle, the state is back within 1 cm of the nominal cycle
+/// within one period; the phase never runs backwards.
+#[test]
+fn tracking_recovers_from_a_5cm_perturbation_within_one_period() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &[],
+    };
+    let mut rng = ChaCha8Rng::seed_from_u64(9);
+    for (trial, id) in [0usize, 1, 0, 1, 0, 1].into_iter().enumerate() {
+        let m = lib.motion(id).unwrap();
+        let mut planner = MotionPlanner::new();
+        let mut x = m.reference(rng.random_range(0.0..1.0)).pos_m;
+        let mut t = 0.0;
+        let mut last_phase = None::<f64>;
+        let mut step = |planner: &mut MotionPlanner, x: &mut Vector3<f64>, t: &mut f64| {
+            let out = planner
+                .step(&lib, Behaviour::Track(id), *x, *t, &scene)
+                .unwrap();
+            if let Some(lp) = last_phase {
+                let dp = (out.phase - lp).rem_euclid(1.0);
+                assert!(dp < 0.5, "phase went backwards: {lp} → {}", out.phase);
+            }
+            last_phase = Some(out.phase);
+            *x += out.xdot_ref_mps * DT;
+            *t += DT;
+        };
+        for _ in 0..1500 {
+            step(&mut planner, &mut x, &mut t);
+        }
+        let dist = |x: &Vector3<f64>| (m.reference(m.project_global(x)).pos_m - x).norm();
+        assert!(
+            dist(&x) < 2e-3,
+            "not on the cycle before the push: {}",
+            dist(&x)
+        );
+        // a 5 cm push in a random direction (kept above the board)
+        let mut dir = rand_vec(&mut rng, Vector3::repeat(-1.0), Vector3::repeat(1.0));
+        dir.z = dir.z.abs();
+        x += dir.normalize() * 0.05;
+        let mut back_at = None;
+        for k in 0..(m.period_s / DT) as usize {
+            step(&mut planner, &mut x, &mut t);
+            if back_at.is_none() && dist(&x) <= 0.01 {
+                back_at = Some(k as f64 * DT);
+            }
+        }
+        assert!(
+            dist(&x) <= 0.01,
+            "trial {trial}: {:.1} mm from the cycle one period after the push",
+            dist(&x) * 1e3
+        );
+        eprintln!(
+            "trial {trial}: back within 1 cm after {:.2} s",
+            back_at.unwrap()
+        );
+    }
+}
+
+/// The commanded velocity is continuous across switches: with mixing the per-tick jump is
+/// bounded by ‖ẋ_b − ẋ_a‖·dt/Δt; without mixing (Δt = 0) the same switch jumps.
+#[test]
+fn mixing_keeps_the_command_continuous() {
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &[],
+    };
+    let run = |mix: f64, to: Behaviour| -> f64 {
+        let mut params = PlannerParams::default();
+        params.mix_duration_s = mix;
+        let lib = library(params);
+        let mut planner = MotionPlanner::new();
+        let mut x = lib.motion(0).unwrap().reference(0.3).pos_m;
+        let mut prev: Option<Vector3<f64>> = None;
+        let mut max_jump: f64 = 0.0;
+        for k in 0..4000 {
+            let t = k as f64 * DT;
+            let b = if k < 2000 { Behaviour::Track(0) } else { to };
+            let out = planner.step(&lib, b, x, t, &scene).unwrap();
+            if let Some(p) = prev
+                && k > 1000
+            {
+                max_jump = max_jump.max((out.xdot_ref_mps - p).norm());
+            }
+            prev = Some(out.xdot_ref_mps);
+            x += out.xdot_ref_mps * DT;
+        }
+        max_jump
+    };
+    for to in [
+        Behaviour::Track(1),
+        Behaviour::Hold,
+        Behaviour::Reach {
+            target_m: Vector3::new(0.6, 0.3, 0.1),
+            drift: None,
+        },
+        Behaviour::Cover(CoverRegion {
+            x_min_m: 0.4,
+            x_max_m: 0.5,
+            y_min_m: 0.0,
+            y_max_m: 0.15,
+            z_m: 0.02,
+        }),
+    ] {
+        let mixed = run(0.67, to);
+        let abrupt = run(0.0, to);
+        eprintln!("{to:?}: max per-tick jump mixed {mixed:.4} m/s, unmixed {abrupt:.4} m/s");
+        assert!(
+            mixed < 0.01,
+            "{to:?}: jump {mixed} m/s in one tick with mixing"
+        );
+        assert!(
+            abrupt > 5.0 * mixed,
+            "{to:?}: the unmixed switch should jump ({abrupt})"
+        );
+    }
+}
+
+/// Coverage: starting at the raster's first point the box is covered (every point of it
+/// within a stripe of the executed path) and the behaviour turns true.
+#[test]
+fn coverage_covers_the_region_and_reports_it() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &[],
+    };
+    let region = CoverRegion {
+        x_min_m: 0.40,
+        x_max_m: 0.52,
+        y_min_m: -0.30,
+        y_max_m: -0.12,
+        z_m: 0.02,
+    };
+    let mut planner = MotionPlanner::new();
+    let mut x = Vector3::new(0.40, -0.28, 0.02);
+    let mut path = vec![];
+    let mut done_at = None;
+    for k in 0..40_000 {
+        let out = planner
+            .step(&lib, Behaviour::Cover(region), x, k as f64 * DT, &scene)
+            .unwrap();
+        if out.truth {
+            done_at = Some(k as f64 * DT);
+            break;
+        }
+        x += out.xdot_ref_mps * DT;
+        if k % 10 == 0 {
+            path.push(x);
+        }
+    }
+    let len = planner.raster().length_m();
+    let t = done_at.expect("coverage never reported covered");
+    assert!(
+        t < 1.5 * len / 0.1 + 1.0,
+        "covered after {t} s for a {len} m raster"
+    );
+    for i in 0..=12 {
+        for j in 0..=18 {
+            let p = Vector3::new(0.40 + 0.01 * i as f64, -0.30 + 0.01 * j as f64, 0.02);
+            let d = path
+                .iter()
+                .map(|q| (q - p).norm())
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                d <= 0.04,
+                "({:.2}, {:.2}) left uncovered ({d:.3} m from the path)",
+                p.x,
+                p.y
+            );
+        }
+    }
+}
+
+#[test]
+fn bad_inputs_are_errors_not_panics() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene::default();
+    let mut planner = MotionPlanner::new();
+    assert!(
+        planner
+            .step(
+                &lib,
+                Behaviour::Hold,
+                Vector3::new(f64::NAN, 0.0, 0.0),
+                0.0,
+                &scene
+            )
+            .is_err()
+    );
+    assert!(
+        planner
+            .step(
+                &lib,
+                Behaviour::Hold,
+                Vector3::zeros(),
+                f64::INFINITY,
+                &scene
+            )
+            .is_err()
+    );
+    assert!(
+        planner
+            .step(&lib, Behaviour::Track(7), Vector3::zeros(), 0.0, &scene)
+            .is_err()
+    );
+    assert!(
+        planner
+            .step(
+                &lib,
+                Behaviour::Reach {
+                    target_m: Vector3::new(0.0, f64::NAN, 0.0),
+                    drift: None
+                },
+                Vector3::zeros(),
+                0.0,
+                &scene
+            )
+            .is_err()
+    );
+    let bad = [Sphere {
+        centre_m: Vector3::zeros(),
+        radius_m: -1.0,
+        velocity_mps: Vector3::zeros(),
+    }];
+    assert!(
+        planner
+            .step(
+                &lib,
+                Behaviour::Hold,
+                Vector3::zeros(),
+                0.0,
+                &Scene {
+                    spheres: &bad,
+                    ..Scene::default()
+                }
+            )
+            .is_err()
+    );
+    planner
+        .step(&lib, Behaviour::Hold, Vector3::zeros(), 1.0, &scene)
+        .unwrap();
+    assert!(
+        planner
+            .step(&lib, Behaviour::Hold, Vector3::zeros(), 0.5, &scene)
+            .is_err(),
+        "time going backwards"
+    );
+    let mut p = PlannerParams::default();
+    p.max_speed_mps = f64::NAN;
+    assert!(MotionLibrary::new(vec![], p).is_err());
+}
