@@ -10,7 +10,7 @@
 
 use std::collections::HashMap;
 use std::fmt;
-use std::hash::{Hash, Hasher};
+use std::hash::{BuildHasherDefault, Hash, Hasher};
 use std::sync::{Arc, Mutex, OnceLock, Weak};
 
 /// A hash-consed LTL formula.
@@ -67,8 +67,41 @@ impl Drop for Node {
     }
 }
 
+/// A fast non-cryptographic hasher (FxHash's multiply-rotate) for maps keyed
+/// by formulas, whose hash is just their id: SipHash showed up as the top
+/// cost of the simplifier's memo tables.
+#[derive(Default, Clone, Copy)]
+pub struct FxHasher(u64);
+
+const FX_K: u64 = 0x517c_c1b7_2722_0a95;
+
+impl Hasher for FxHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        for chunk in bytes.chunks(8) {
+            let mut w = [0u8; 8];
+            w[..chunk.len()].copy_from_slice(chunk);
+            self.write_u64(u64::from_le_bytes(w));
+        }
+    }
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(FX_K);
+    }
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
+    fn write_u8(&mut self, x: u8) {
+        self.write_u64(u64::from(x));
+    }
+    fn finish(&self) -> u64 {
+        self.0
+    }
+}
+
+/// `HashMap` with [`FxHasher`].
+pub type FxHashMap<K, V> = HashMap<K, V, BuildHasherDefault<FxHasher>>;
+
 struct Table {
-    nodes: HashMap<Kind, Weak<Node>>,
+    nodes: FxHashMap<Kind, Weak<Node>>,
     next_id: u64,
 }
 
@@ -76,7 +109,7 @@ fn table() -> &'static Mutex<Table> {
     static TABLE: OnceLock<Mutex<Table>> = OnceLock::new();
     TABLE.get_or_init(|| {
         Mutex::new(Table {
-            nodes: HashMap::new(),
+            nodes: FxHashMap::default(),
             next_id: 0,
         })
     })

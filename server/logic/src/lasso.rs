@@ -7,9 +7,7 @@
 //! `U`, `F`, `M` as least and `R`, `G`, `W` as greatest fixpoints of their
 //! one-step expansions, iterated until nothing changes.
 
-use std::collections::HashMap;
-
-use crate::formula::{Formula, Kind};
+use crate::formula::{Formula, FxHashMap as HashMap, Kind};
 
 /// Does `prefix · cycle^ω` satisfy `f` at position 0?
 ///
@@ -19,7 +17,7 @@ use crate::formula::{Formula, Kind};
 /// rather than panicking.
 pub fn holds(f: &Formula, aps: &[String], prefix: &[u64], cycle: &[u64]) -> bool {
     let word = Word::new(prefix, cycle);
-    let mut memo = HashMap::new();
+    let mut memo = HashMap::default();
     eval(f, aps, &word, &mut memo)[0]
 }
 
@@ -28,7 +26,7 @@ pub fn holds(f: &Formula, aps: &[String], prefix: &[u64], cycle: &[u64]) -> bool
 /// positions `i + k·c`).
 pub fn truth_table(f: &Formula, aps: &[String], prefix: &[u64], cycle: &[u64]) -> Vec<bool> {
     let word = Word::new(prefix, cycle);
-    let mut memo = HashMap::new();
+    let mut memo = HashMap::default();
     eval(f, aps, &word, &mut memo)
 }
 

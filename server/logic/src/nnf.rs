@@ -6,9 +6,7 @@
 //! `<->` and `xor` expand into both polarities of their operands, so nested
 //! equivalences can grow the tree (the DAG stays shared by hash-consing).
 
-use std::collections::HashMap;
-
-use crate::formula::{Formula, Kind};
+use crate::formula::{Formula, FxHashMap as HashMap, Kind};
 
 /// `f` in negation normal form: only `true false`, propositions, `!` applied
 /// to propositions, `& | X F G U R W M`.

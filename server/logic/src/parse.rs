@@ -33,11 +33,10 @@
 //! right-associative operators) is limited to [`MAX_DEPTH`] so that hostile
 //! input ends with an error, not a stack overflow.
 
-use std::collections::HashMap;
 use std::fmt;
 use std::ops::Range;
 
-use crate::formula::Formula;
+use crate::formula::{Formula, FxHashMap as HashMap};
 
 /// Deepest nesting the parser accepts.
 pub const MAX_DEPTH: usize = 256;

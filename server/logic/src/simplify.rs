@@ -34,9 +34,7 @@
 //! Bloem, "Efficient Büchi automata from LTL formulae" (CAV 2000), extended to
 //! `W` and `M`.
 
-use std::collections::HashMap;
-
-use crate::formula::{Formula, Kind};
+use crate::formula::{Formula, FxHashMap as HashMap, Kind};
 use crate::nnf::{negate, nnf};
 
 /// Rewrites allowed in one [`simplify`] call: a guard against rule cycles,
@@ -48,8 +46,9 @@ const IMPLIES_DEPTH: usize = 24;
 /// Simplify `f`: an equivalent formula in negation normal form, usually smaller.
 pub fn simplify(f: &Formula) -> Formula {
     let mut s = Simplifier {
-        memo: HashMap::new(),
-        imp: HashMap::new(),
+        memo: HashMap::with_capacity_and_hasher(64, Default::default()),
+        imp: HashMap::with_capacity_and_hasher(256, Default::default()),
+        neg: HashMap::with_capacity_and_hasher(64, Default::default()),
         fuel: FUEL,
     };
     let mut cur = nnf(f);
@@ -66,7 +65,7 @@ pub fn simplify(f: &Formula) -> Formula {
 /// Syntactic implication `f ⊑ g` between NNF formulas: when true, every word
 /// satisfying `f` satisfies `g`; false means "not shown".
 pub fn implies(f: &Formula, g: &Formula) -> bool {
-    let mut memo = HashMap::new();
+    let mut memo = HashMap::default();
     imp(f, g, IMPLIES_DEPTH, &mut memo)
 }
 
@@ -79,8 +78,12 @@ fn imp(
     if f == g || matches!(g.kind(), Kind::True) || matches!(f.kind(), Kind::False) {
         return true;
     }
-    if depth == 0 {
+    if depth == 0 || (is_literal(f) && is_literal(g)) {
         return false;
+    }
+    // Small questions are cheaper to answer again than to memoize.
+    if f.size() + g.size() <= 6 {
+        return imp_step(f, g, depth - 1, memo);
     }
     let key = (f.clone(), g.clone());
     if let Some(&r) = memo.get(&key) {
@@ -88,9 +91,28 @@ fn imp(
     }
     // Provisional "no" breaks cycles; overwritten below.
     memo.insert(key.clone(), false);
-    let d = depth - 1;
+    let r = imp_step(f, g, depth - 1, memo);
+    memo.insert(key, r);
+    r
+}
+
+fn is_literal(f: &Formula) -> bool {
+    match f.kind() {
+        Kind::Ap(_) => true,
+        Kind::Not(a) => a.as_ap().is_some(),
+        _ => false,
+    }
+}
+
+/// The rules of `f ⊑ g`, recursing with budget `d`.
+fn imp_step(
+    f: &Formula,
+    g: &Formula,
+    d: usize,
+    memo: &mut HashMap<(Formula, Formula), bool>,
+) -> bool {
     let mut i = |x: &Formula, y: &Formula| imp(x, y, d, memo);
-    let r = (|| {
+    (|| {
         // Decompose g first where that is exact (∧ on the right), then f.
         match g.kind() {
             Kind::And(v) => return v.iter().all(|gi| i(f, gi)),
@@ -140,9 +162,7 @@ fn imp(
             (Kind::Globally(f1), Kind::Release(_, g2)) => i(f1, g2),
             _ => false,
         }
-    })();
-    memo.insert(key, r);
-    r
+    })()
 }
 
 /// True at one position iff true at every position: built from `GF _`,
@@ -161,10 +181,21 @@ fn invariant(f: &Formula) -> bool {
 struct Simplifier {
     memo: HashMap<Formula, Formula>,
     imp: HashMap<(Formula, Formula), bool>,
+    neg: HashMap<Formula, Formula>,
     fuel: usize,
 }
 
 impl Simplifier {
+    /// NNF of `!f`, cached (the implication checks ask for it repeatedly).
+    fn neg(&mut self, f: &Formula) -> Formula {
+        if let Some(n) = self.neg.get(f) {
+            return n.clone();
+        }
+        let n = negate(f);
+        self.neg.insert(f.clone(), n.clone());
+        n
+    }
+
     fn implies(&mut self, f: &Formula, g: &Formula) -> bool {
         imp(f, g, IMPLIES_DEPTH, &mut self.imp)
     }
@@ -185,6 +216,11 @@ impl Simplifier {
                 _ => break,
             }
         }
+        // `node` is a fixpoint (operands simplified, no rule applies), so a
+        // later round or a shared subformula finds it at once.
+        if self.fuel > 0 {
+            self.memo.insert(node.clone(), node.clone());
+        }
         self.memo.insert(f.clone(), node.clone());
         node
     }
@@ -200,7 +236,7 @@ impl Simplifier {
                 Kind::True => Some(F::ff()),
                 Kind::False => Some(F::tt()),
                 Kind::Ap(_) => None,
-                _ => Some(negate(a)),
+                _ => Some(self.neg(a)),
             },
             Kind::And(v) => self.nary(v, true),
             Kind::Or(v) => self.nary(v, false),
@@ -250,7 +286,10 @@ impl Simplifier {
                 if self.implies(a, b) {
                     return Some(b.clone());
                 }
-                if self.implies(&negate(a), b) {
+                if {
+                    let na = self.neg(a);
+                    self.implies(&na, b)
+                } {
                     return Some(F::finally(b.clone()));
                 }
                 None
@@ -274,7 +313,10 @@ impl Simplifier {
                 if self.implies(b, a) {
                     return Some(b.clone());
                 }
-                if self.implies(a, &negate(b)) {
+                if {
+                    let nb = self.neg(b);
+                    self.implies(a, &nb)
+                } {
                     return Some(F::globally(b.clone()));
                 }
                 None
@@ -299,7 +341,10 @@ impl Simplifier {
                 if self.implies(a, b) {
                     return Some(b.clone());
                 }
-                if self.implies(&negate(a), b) {
+                if {
+                    let na = self.neg(a);
+                    self.implies(&na, b)
+                } {
                     return Some(F::tt());
                 }
                 None
@@ -324,7 +369,10 @@ impl Simplifier {
                 if self.implies(b, a) {
                     return Some(b.clone());
                 }
-                if self.implies(a, &negate(b)) {
+                if {
+                    let nb = self.neg(b);
+                    self.implies(a, &nb)
+                } {
                     return Some(F::ff());
                 }
                 None
@@ -381,9 +429,11 @@ impl Simplifier {
         for i in 0..ops.len() {
             for j in i + 1..ops.len() {
                 let clash = if conj {
-                    self.implies(&ops[i], &negate(&ops[j]))
+                    let nj = self.neg(&ops[j]);
+                    self.implies(&ops[i], &nj)
                 } else {
-                    self.implies(&negate(&ops[i]), &ops[j])
+                    let ni = self.neg(&ops[i]);
+                    self.implies(&ni, &ops[j])
                 };
                 if clash {
                     return Some(F::constant(!conj));
@@ -426,7 +476,7 @@ impl Simplifier {
             let kept: Vec<Formula> = inner
                 .iter()
                 .filter(|d| {
-                    let nd = negate(d);
+                    let nd = self.neg(d);
                     !siblings.iter().any(|c| {
                         if conj {
                             self.implies(c, &nd)
