@@ -199,6 +199,16 @@ impl Simplifier {
     fn implies(&mut self, f: &Formula, g: &Formula) -> bool {
         imp(f, g, IMPLIES_DEPTH, &mut self.imp)
     }
+    /// `!f ⊑ g`: `f | g` is valid.
+    fn neg_implies(&mut self, f: &Formula, g: &Formula) -> bool {
+        let nf = self.neg(f);
+        self.implies(&nf, g)
+    }
+    /// `f ⊑ !g`: `f & g` is unsatisfiable.
+    fn implies_neg(&mut self, f: &Formula, g: &Formula) -> bool {
+        let ng = self.neg(g);
+        self.implies(f, &ng)
+    }
 
     fn simp(&mut self, f: &Formula) -> Formula {
         if let Some(r) = self.memo.get(f) {
@@ -286,10 +296,7 @@ impl Simplifier {
                 if self.implies(a, b) {
                     return Some(b.clone());
                 }
-                if {
-                    let na = self.neg(a);
-                    self.implies(&na, b)
-                } {
+                if self.neg_implies(a, b) {
                     return Some(F::finally(b.clone()));
                 }
                 None
@@ -313,10 +320,7 @@ impl Simplifier {
                 if self.implies(b, a) {
                     return Some(b.clone());
                 }
-                if {
-                    let nb = self.neg(b);
-                    self.implies(a, &nb)
-                } {
+                if self.implies_neg(a, b) {
                     return Some(F::globally(b.clone()));
                 }
                 None
@@ -341,10 +345,7 @@ impl Simplifier {
                 if self.implies(a, b) {
                     return Some(b.clone());
                 }
-                if {
-                    let na = self.neg(a);
-                    self.implies(&na, b)
-                } {
+                if self.neg_implies(a, b) {
                     return Some(F::tt());
                 }
                 None
@@ -369,10 +370,7 @@ impl Simplifier {
                 if self.implies(b, a) {
                     return Some(b.clone());
                 }
-                if {
-                    let nb = self.neg(b);
-                    self.implies(a, &nb)
-                } {
+                if self.implies_neg(a, b) {
                     return Some(F::ff());
                 }
                 None
