@@ -91,7 +91,7 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
 test('toggling right switches the behaviour and the automaton highlight', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const before = await frame(page);
-  const hlBefore = await page.evaluate(() => document.querySelector('#aut-graph g.node.cur')?.id);
+  const hlBefore = await page.evaluate(() => document.querySelector('#aut-graph g.node.cur')?.dataset.state);
   assert(!before.sigma_u?.right, 'right starts false');
   await page.locator('#env-toggles button[data-prop="right"]').waitFor();
   await page.keyboard.press('r'); // the keyboard shortcut shown on the toggle
@@ -99,7 +99,7 @@ test('toggling right switches the behaviour and the automaton highlight', async 
   await waitFrame(page, () => /right/.test(window.__dash.bus.get('frame')?.behaviour ?? ''), null, 15_000, 'a right-wiping behaviour');
   const after = await frame(page);
   await page.waitForTimeout(300);
-  const hl = await page.evaluate(() => ({ cur: document.querySelector('#aut-graph g.node.cur')?.id, state: window.__dash.bus.get('frame').state, marked: document.querySelectorAll('#aut-graph .cur, #aut-graph .out, #aut-graph .prefix, #aut-graph .cycle').length }));
+  const hl = await page.evaluate(() => ({ cur: `q${document.querySelector('#aut-graph g.node.cur')?.dataset.state}`, state: window.__dash.bus.get('frame').state, marked: document.querySelectorAll('#aut-graph .cur, #aut-graph .out, #aut-graph .prefix, #aut-graph .cycle').length }));
   assert(hl.cur === `q${hl.state}`, `highlighted node ${hl.cur} is the current state q${hl.state}`);
   assert(hl.marked > 0, 'the plan is highlighted');
   assert(await page.locator('#env-toggles button[data-prop="right"].on').count() === 1, 'toggle shows on');
@@ -215,21 +215,29 @@ test('the 64-state / 510-edge mannequin automaton lays out once and highlights i
   await page.waitForFunction((n) => window.__dash.automaton.st.layouts > n && window.__dash.automaton.st.aut.states.length === 64, layouts0, { timeout: 60_000 });
   const counts = await page.evaluate(() => ({ nodes: document.querySelectorAll('#aut-graph g.node').length, edges: document.querySelectorAll('#aut-graph g.edge').length, ms: window.__dash.automaton.st.layoutMs, acc: document.querySelectorAll('#aut-graph g.node ellipse + ellipse').length }));
   assert(counts.nodes >= 64 && counts.edges >= 510, `SVG has all states and edges (${counts.nodes} nodes, ${counts.edges} edges)`);
-  // Highlight updates: 100 state changes, each awaited with a frame.
+  // Highlight updates: 100 state changes, each awaited with a frame (the automaton panel alone:
+  // a frame on the bus would also re-render the 3D scene); an empty frame for comparison.
   const hl = await page.evaluate(async () => {
     const d = window.__dash;
-    const t0 = performance.now();
+    const raf = () => new Promise((r) => requestAnimationFrame(r));
+    let t0 = performance.now();
+    for (let i = 0; i < 30; i++) await raf();
+    const emptyMs = (performance.now() - t0) / 30;
+    t0 = performance.now();
     for (let i = 0; i < 100; i++) {
-      d.bus.emit('frame', { t_s: 1000 + i * 0.1, state: i % 64, behaviour: 'x', plan: { prefix: [i % 64, (i + 1) % 64], cycle: [(i + 2) % 64, (i + 3) % 64] } });
-      await new Promise((r) => requestAnimationFrame(r));
+      d.automaton.highlight(i % 64, { prefix: [i % 64, (i + 1) % 64], cycle: [(i + 2) % 64, (i + 3) % 64] });
+      await raf();
     }
-    return { msPerUpdate: (performance.now() - t0) / 100, layouts: d.automaton.st.layouts, cur: document.querySelector('#aut-graph g.node.cur')?.id };
+    const msPerUpdate = (performance.now() - t0) / 100;
+    d.bus.emit('frame', { t_s: 1000, state: 35, behaviour: 'x', plan: { prefix: [35], cycle: [36] } });
+    await raf();
+    return { msPerUpdate, emptyMs, layouts: d.automaton.st.layouts, cur: `q${document.querySelector('#aut-graph g.node.cur')?.dataset.state}` };
   });
   report.automaton64 = { layoutMs: counts.ms, ...hl };
-  console.log(`    layout ${counts.ms.toFixed(0)} ms (once), highlight ${hl.msPerUpdate.toFixed(1)} ms per update incl. frame, ${counts.acc} accepting double circles`);
+  console.log(`    layout ${counts.ms.toFixed(0)} ms (once), highlight ${hl.msPerUpdate.toFixed(1)} ms per update incl. frame (empty frame ${hl.emptyMs.toFixed(1)} ms), ${counts.acc} accepting double circles`);
   assert(hl.layouts === layouts0 + 1, 'laid out exactly once for the new automaton');
   assert(hl.cur === 'q35', `the current state is highlighted (${hl.cur})`);
-  assert(hl.msPerUpdate < 100, `highlight stays cheap (${hl.msPerUpdate.toFixed(1)} ms/update)`);
+  assert(hl.msPerUpdate < 2.5 * hl.emptyMs + 10, `highlight costs about a frame (${hl.msPerUpdate.toFixed(1)} ms/update, empty frame ${hl.emptyMs.toFixed(1)} ms)`);
   assert(counts.acc > 0, 'accepting states are double circles');
   await page.hover('#aut-graph g.node.cur', { force: true });
   await shot(page, 'automaton-64');

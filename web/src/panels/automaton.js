@@ -57,7 +57,8 @@ export function mountAutomaton(root, { bus, timebase }) {
     st.cur = null;
     st.planKey = '';
     info.textContent = `${aut.states.length} states · ${aut.edges.length} edges · laying out…`;
-    graph.querySelector('svg')?.remove();
+    graph.querySelector('.stage')?.remove();
+    st.svg = null;
     let busy = graph.querySelector('.busy');
     if (!busy) graph.append((busy = h('div', { class: 'busy' })));
     busy.textContent = `laying out ${aut.states.length} states / ${aut.edges.length} edges…`;
@@ -71,9 +72,21 @@ export function mountAutomaton(root, { bus, timebase }) {
     svg.querySelectorAll('a').forEach((a) => a.replaceWith(...a.childNodes));
     svg.querySelector('polygon[fill="white"], g.graph > polygon')?.remove();
     graph.querySelector('.busy')?.remove();
-    graph.querySelector('svg')?.remove();
-    graph.prepend(svg);
+    graph.querySelector('.stage')?.remove();
+    // Two layers: the laid-out SVG, painted once, and an overlay holding copies of the few
+    // highlighted elements. A state change repaints only the overlay; re-styling elements of
+    // the 574-element base SVG cost 25-55 ms per change in software raster (measured).
+    svg.classList.add('base');
+    const overlay = svg.cloneNode(false);
+    overlay.setAttribute('class', 'ov');
+    const ovRoot = document.createElementNS('http://www.w3.org/2000/svg', 'g');
+    ovRoot.setAttribute('transform', svg.querySelector('g.graph')?.getAttribute('transform') ?? '');
+    overlay.append(ovRoot);
+    const stage = h('div', { class: 'stage' }, svg, overlay);
+    graph.prepend(stage);
     st.svg = svg;
+    st.stage = stage;
+    st.ov = ovRoot;
     svg.classList.toggle('focus', focus ?? st.aut.edges.length > 300);
     focusBtn.classList.toggle('on', svg.classList.contains('focus'));
     st.nodes.clear();
@@ -96,10 +109,8 @@ export function mountAutomaton(root, { bus, timebase }) {
         st.nodes.set(s.id, el);
       }
     }
-    const labels = document.createElementNS('http://www.w3.org/2000/svg', 'g');
-    labels.setAttribute('class', 'elabels');
-    svg.querySelector('g.graph')?.append(labels);
-    st.labels = labels;
+    st.labels = document.createElementNS('http://www.w3.org/2000/svg', 'g');
+    st.labels.setAttribute('class', 'elabels');
     info.textContent = `${st.aut.states.length} q · ${st.aut.edges.length} e · ${layoutEngine(st.aut)} ${st.layoutMs.toFixed(0)} ms`;
     info.title = `${st.aut.states.length} states, ${st.aut.edges.length} edges, laid out once by Graphviz ${layoutEngine(st.aut)} in ${st.layoutMs.toFixed(0)} ms`;
     st.marked.clear();
@@ -108,7 +119,7 @@ export function mountAutomaton(root, { bus, timebase }) {
     if (f) highlight(f.state, f.plan, true);
   }
 
-  // --- highlighting: class toggles on the few elements that change ------------------------------
+  // --- highlighting: the overlay gets class-marked copies of the few elements that change ------
   function highlight(cur, plan, force = false) {
     if (!st.svg) return;
     const planKey = plan ? `${(plan.prefix ?? []).join(',')}|${(plan.cycle ?? []).join(',')}` : '';
@@ -141,14 +152,20 @@ export function mountAutomaton(root, { bus, timebase }) {
         add(st.nodes.get(st.aut.edges[ei].dst), 'near');
       }
     }
-    for (const el of st.marked) {
-      if (!want.has(el)) el.classList.remove('cur', 'out', 'prefix', 'cycle', 'near');
+    // Edges first, nodes on top, then the guard labels.
+    const copies = [];
+    for (const kind of ['edge', 'node']) {
+      for (const [el, cls] of want) {
+        if (!el.classList.contains(kind)) continue;
+        const c = el.cloneNode(true);
+        c.removeAttribute('id');
+        c.setAttribute('class', `${kind} ${[...cls].join(' ')}`);
+        copies.push(c);
+      }
     }
-    for (const [el, cls] of want) {
-      for (const c of ['cur', 'out', 'prefix', 'cycle', 'near']) el.classList.toggle(c, cls.has(c));
-    }
-    st.marked = new Set(want.keys());
     if (cur !== st.cur || force) labelOutEdges(cur);
+    st.ov.replaceChildren(...copies, st.labels);
+    st.marked = new Set(want.keys());
     st.cur = cur;
     st.planKey = planKey;
   }
@@ -175,7 +192,7 @@ export function mountAutomaton(root, { bus, timebase }) {
   // --- pan / zoom / hover ------------------------------------------------------------------------
   const view = { s: 1, x: 0, y: 0 };
   const applyView = () => {
-    if (st.svg) st.svg.style.transform = `translate(${view.x}px, ${view.y}px) scale(${view.s})`;
+    if (st.stage) st.stage.style.transform = `translate(${view.x}px, ${view.y}px) scale(${view.s})`;
   };
   function fit() {
     if (!st.svg) return;
@@ -316,7 +333,7 @@ export function mountAutomaton(root, { bus, timebase }) {
     stripVersion++;
   });
 
-  return { st, show, segs, fit };
+  return { st, show, segs, fit, highlight };
 }
 
 function shorten(label) {
