@@ -1,1 +1,180 @@
-fn main() {}
+//! Planner hot paths: one tick following the plan (goal < 1 µs) and one tick
+//! that replans (goal < 10 µs), on the authors' 64-state nondeterministic
+//! mannequin automaton, their two other automata and the ANCHORS.md / §4.1
+//! formulas translated natively.
+//!
+//! Each workload replays a recorded closed-loop trace (σ_u from a seeded
+//! random walk over valuations that keep a plan; σ_c = the planner's choice).
+//! Criterion reports the mean per tick of a trace with rare σ_u changes
+//! (`step_*`) and of one where σ_u changes every tick (`replan_*`); before that,
+//! a timing loop prints per-tick p50 / p99 / max by status (criterion gives no
+//! percentiles).
+
+use std::hint::black_box;
+use std::path::PathBuf;
+use std::time::Instant;
+
+use criterion::{Criterion, criterion_group};
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rtlplan_automaton::translate::anchors;
+use rtlplan_automaton::{Automaton, TranslateOptions, Valuation, parse_hoa, translate};
+use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status};
+
+const CONTROLLABLE: [&str; 17] = [
+    "s", "p", "wl", "wr", "ws", "sp", "ep", "wleg", "whand", "wback", "dp", "bp", "a", "b", "c",
+    "d", "e",
+];
+
+fn model_of(aut: Automaton) -> PlannerModel {
+    let ctrl: Vec<&str> = aut
+        .aps
+        .iter()
+        .map(String::as_str)
+        .filter(|a| CONTROLLABLE.contains(a))
+        .collect();
+    let unc: Vec<&str> = aut
+        .aps
+        .iter()
+        .map(String::as_str)
+        .filter(|a| !CONTROLLABLE.contains(a))
+        .collect();
+    PlannerModel::new(aut.clone(), &unc, &ctrl).expect("partition")
+}
+
+fn workloads() -> Vec<(String, PlannerModel)> {
+    let mut out = Vec::new();
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/automata");
+    for name in ["mannequin", "two_DS", "cooking"] {
+        let p = dir.join(format!("{name}.hoa"));
+        let text = std::fs::read_to_string(&p)
+            .unwrap_or_else(|e| panic!("{}: {e} (benches need ../shared/data)", p.display()));
+        out.push((
+            format!("hoa_{name}"),
+            model_of(parse_hoa(&text).expect("HOA")),
+        ));
+    }
+    for a in anchors::anchors().into_iter().chain(anchors::authors()) {
+        let f = rtlplan_logic::parse(&a.formula).expect("anchor parses");
+        let aut = translate(&f, &TranslateOptions::default()).expect("anchor translates");
+        out.push((format!("ltl_{}", a.name), model_of(aut)));
+    }
+    out
+}
+
+/// A closed-loop trace of letters (σ_u, σ_c): σ_u changes with probability
+/// `p_change` per tick, to a valuation under which the planner has a plan.
+fn trace(m: &PlannerModel, p_change: f64, len: usize) -> Vec<(Valuation, Valuation)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let mut st = PlannerState::new(m);
+    let envs: Vec<Valuation> = (0..m.num_envs()).map(|e| m.env_valuation(e)).collect();
+    let mut sigma_u = envs[0];
+    let mut out = Vec::with_capacity(len);
+    for tick in 0..len {
+        if tick == 0 || rng.random_bool(p_change) || st.choose(m, sigma_u) == Behaviour::Hold {
+            let ok: Vec<Valuation> = envs
+                .iter()
+                .copied()
+                .filter(|&v| st.choose(m, v) != Behaviour::Hold)
+                .collect();
+            if let Some(&v) = ok.get(rng.random_range(0..ok.len().max(1))) {
+                sigma_u = v;
+            }
+        }
+        let c = m.behaviour_letter(st.choose(m, sigma_u));
+        st.step(m, sigma_u, c);
+        out.push((sigma_u, c));
+    }
+    out
+}
+
+fn percentiles(name: &str, m: &PlannerModel, tr: &[(Valuation, Valuation)]) {
+    let mut st = PlannerState::new(m);
+    let (mut follow, mut replan) = (Vec::new(), Vec::new());
+    // Overhead of the timer itself, subtracted (median of empty measurements).
+    let mut empty: Vec<u64> = (0..10_000)
+        .map(|_| {
+            let t = Instant::now();
+            black_box(());
+            t.elapsed().as_nanos() as u64
+        })
+        .collect();
+    empty.sort_unstable();
+    let overhead = empty[empty.len() / 2];
+    for _ in 0..20 {
+        st.reset(m);
+        for &(u, c) in tr {
+            let t = Instant::now();
+            let out = black_box(st.step(m, black_box(u), black_box(c)));
+            let ns = (t.elapsed().as_nanos() as u64).saturating_sub(overhead);
+            match out.status {
+                Status::Following => follow.push(ns),
+                _ => replan.push(ns),
+            }
+        }
+    }
+    let stat = |v: &mut Vec<u64>| -> String {
+        if v.is_empty() {
+            return "-".into();
+        }
+        v.sort_unstable();
+        let q = |p: f64| v[((v.len() - 1) as f64 * p) as usize];
+        format!(
+            "p50 {} ns, p99 {} ns, max {} ns (n={})",
+            q(0.5),
+            q(0.99),
+            v[v.len() - 1],
+            v.len()
+        )
+    };
+    println!(
+        "{name:<16} {:>3} states {:>5} σ_u | follow {} | replan {}",
+        m.num_states(),
+        m.num_envs(),
+        stat(&mut follow),
+        stat(&mut replan)
+    );
+}
+
+fn bench(c: &mut Criterion) {
+    for (name, m) in workloads() {
+        let steady = trace(&m, 0.005, 20_000);
+        let busy = trace(&m, 1.0, 20_000);
+        percentiles(&format!("{name} steady"), &m, &steady);
+        percentiles(&format!("{name} busy"), &m, &busy);
+        for (kind, tr) in [("step_under_1us", &steady), ("replan_under_10us", &busy)] {
+            let mut st = PlannerState::new(&m);
+            let mut i = 0;
+            c.bench_function(&format!("{kind}/{name}"), |b| {
+                b.iter(|| {
+                    if i == tr.len() {
+                        i = 0;
+                        st.reset(&m);
+                    }
+                    let (u, ctl) = tr[i];
+                    i += 1;
+                    black_box(st.step(&m, u, ctl))
+                })
+            });
+        }
+    }
+    let m = workloads().swap_remove(0).1;
+    c.bench_function("compile_model/hoa_mannequin", |b| {
+        b.iter(|| {
+            PlannerModel::new(
+                black_box(m.automaton().clone()),
+                &["w", "x", "y", "z"],
+                &["a", "b", "c", "d", "e"],
+            )
+        })
+    });
+}
+
+criterion_group!(benches, bench);
+
+fn main() {
+    benches();
+    criterion::Criterion::default()
+        .configure_from_args()
+        .final_summary();
+}
