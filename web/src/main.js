@@ -33,14 +33,27 @@ const conn = new Connection(`${proto.WS_PATH}?rate_hz=${proto.RATE_HZ}`, (msg) =
 }, (c) => c.send({ op: 'subscribe', rate_hz: proto.RATE_HZ }));
 
 const actions = wrapErrors(proto.makeActions());
+let liveScenario = null; // the live description, to decode and draw replays of the same scenario
+bus.on('scenario', (sc) => {
+  if (source === 'live') liveScenario = sc;
+});
 actions.openReplay = (id) => guarded('open replay', async () => {
+  const run = await actions.getRun(id);
+  const name = run?.request?.scenario;
+  // Trace rows carry σ as bitmasks and the behaviour as an index: decode them with the run's
+  // scenario (the live description when it is the same scenario, else the scenario's list).
+  let scenario = name && liveScenario?.name === name ? liveScenario : null;
+  if (!scenario && name) {
+    const detail = await actions.getScenario(name);
+    scenario = proto.normDescription({ scenario: detail.name, formula: detail.formula, description: detail.description, propositions: detail.propositions });
+    notify(`replay of ${name}: the server sends no automaton or scene for it, only its propositions`, { level: 'info', key: 'replay' });
+  } else if (scenario) proto.normDescription(scenario.raw);
   const trace = await actions.fetchTrace(id);
-  const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.samples ?? trace.trace ?? trace.rows ?? [];
+  const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.rows ?? [];
   const frames = rows.map(proto.normSample).filter(Boolean);
   if (!frames.length) throw new Error(`run ${id} has an empty trace`);
   source = 'replay';
-  const desc = trace.description ? proto.normDescription(trace.description) : undefined;
-  replay.open(id, frames, { automaton: desc?.automaton ?? trace.automaton, scenario: desc });
+  replay.open(id, frames, { automaton: scenario?.automaton, scenario: scenario ?? undefined });
 });
 actions.goLive = () => {
   replay.stop();
@@ -77,7 +90,8 @@ scenarioSel.title = 'load another scenario into the live session';
 document.getElementById('scenario-name').replaceWith(scenarioSel);
 bus.on('scenarios', (list) => {
   const cur = bus.get('scenario')?.name;
-  scenarioSel.replaceChildren(...list.map((x) => new Option(x.title ? `${x.name} — ${x.title}` : x.name, x.name, false, x.name === cur)));
+  scenarioSel.replaceChildren(...list.map((x) => new Option(x.name, x.name, false, x.name === cur)));
+  scenarioSel.title = list.map((x) => `${x.name}: ${x.description ?? x.title ?? ''}`).join('\n');
 });
 bus.on('scenario', (sc) => {
   if (!sc?.name || source !== 'live') return;
@@ -107,7 +121,7 @@ timebase.emit();
 
 /** Every command reports its failure in the page; callers get undefined instead of a throw. */
 function wrapErrors(a) {
-  const quiet = new Set(['loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
+  const quiet = new Set(['getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
   const out = {};
   for (const [k, fn] of Object.entries(a)) {
     if (typeof fn !== 'function' || quiet.has(k)) out[k] = fn;

@@ -30,7 +30,9 @@ export function normDescription(d) {
     user_settable: (p.source ?? '') === 'user',
     group: p.group,
   }));
-  const rt = d.runtime ?? {};
+  // The server sends the runtime's Description itself (docs/protocol.md first nested it under
+  // `runtime`; both are read).
+  const rt = { ...d, ...(d.runtime ?? {}) };
   // Bit order of σ_u / σ_c bitmasks (trace rows): the runtime's `bit`, else list order.
   const byBit = (kind) => {
     const list = (rt.propositions ?? d.propositions ?? []).filter((p) => (p.kind ?? '').startsWith(kind));
@@ -45,13 +47,14 @@ export function normDescription(d) {
   ctx.propNames = props.map((p) => p.name);
   const sources = new Set(props.map((p) => p.source));
   const events = [];
-  if (sources.has('gripper_object')) events.push({ kind: 'drop_eraser', label: rt.scene?.object?.kind === 'towel' ? 'drop towel' : 'drop eraser' });
+  if (sources.has('gripper_object')) events.push({ kind: 'drop_object', label: rt.scene?.object?.kind === 'towel' ? 'drop towel' : 'drop eraser' });
   if (sources.has('gesture')) events.push({ kind: 'gesture', label: 'back gesture' });
+  if (sources.has('stain_camera')) events.push({ kind: 'clear_stain', label: 'clear stain by hand' });
   if (sources.has('presence')) events.push({ kind: 'person_enters', label: 'person enters' }, { kind: 'person_leaves', label: 'person leaves' });
   if (sources.has('towel')) events.push({ kind: 'towel_dries', label: 'towel dries now' });
   return {
     name: d.scenario ?? d.name ?? '',
-    title: d.title ?? '',
+    title: d.title ?? (typeof d.description === 'string' ? d.description : ''),
     spec: d.formula ?? '',
     propositions: props,
     events,
@@ -61,6 +64,7 @@ export function normDescription(d) {
     board: rt.scene?.board,
     analysis: normAnalysis(rt.analysis),
     safety: Array.isArray(rt.safety) ? rt.safety : [],
+    raw: d,
   };
 }
 
@@ -109,8 +113,9 @@ export function normSample(raw) {
   const tcp = vec3(rt.tcp_pos_m);
   const v = vec3(rt.tcp_vel_mps);
   const xr = vec3(rt.xdot_ref_mps);
-  let behaviour = rt.behaviour;
-  if (typeof behaviour === 'number') behaviour = behaviour < 0 ? 'hold' : ctx.controllable[behaviour] ?? `#${behaviour}`;
+  // Names from the server when it resolved them, else from the description's bit order.
+  let behaviour = 'behaviour_name' in rt ? rt.behaviour_name ?? 'idle' : rt.behaviour;
+  if (typeof behaviour === 'number') behaviour = behaviour < 0 ? 'idle' : ctx.controllable[behaviour] ?? `#${behaviour}`;
   const target = vec3(rt.target_m);
   const stl = num(rt.stl_barrier ?? rt.stl_b);
   const s = {
@@ -126,8 +131,9 @@ export function normSample(raw) {
     behaviour: behaviour ?? undefined,
     state: num(rt.automaton_state),
     plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
-    sigma_u: setOf(rt.sigma_u, ctx.uncontrollable),
-    sigma_c: setOf(rt.sigma_c, ctx.controllable),
+    sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, ctx.uncontrollable),
+    sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, ctx.controllable),
+    flags: Array.isArray(rt.status_flags) ? rt.status_flags : undefined,
     cbf: rt.cbf && typeof rt.cbf === 'object' ? rt.cbf : num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined,
     clf_v: num(rt.clf_v ?? rt.clf),
     stl_b: stl,
@@ -136,7 +142,7 @@ export function normSample(raw) {
     session: raw.paused !== undefined ? { paused: !!raw.paused, speed: raw.speed } : undefined,
     stains: normStains(rt),
     eraser: normObject(rt),
-    force_n: vec3(rt.external_force_n),
+    force_n: vec3(rt.external_force_n ?? rt.force_n),
     status: num(rt.status),
   };
   s.reach = normReach(rt, s);
@@ -185,6 +191,7 @@ export function setBoardZ(z) {
 function normObject(rt) {
   const o = rt.eraser ?? rt.object;
   if (o && typeof o === 'object' && vec3(o.position_m)) return { position: vec3(o.position_m), held: !!o.held };
+  // The runtime's object_state: 0 none, 1 held, 2 falling, 3 resting.
   if (num(rt.object_state) !== undefined && vec3(rt.object_pos_m)) return { position: vec3(rt.object_pos_m), held: rt.object_state === 1, none: rt.object_state === 0 };
   return undefined;
 }
@@ -253,7 +260,7 @@ function emitDescription(d, bus) {
 export function parseTimeline(text) {
   const trimmed = text.trim();
   if (!trimmed) return [];
-  if (/^\s*\[\[event\]\]/m.test(trimmed)) return parseTomlTimeline(trimmed);
+  if (/^\s*(\[\[event\]\]|[A-Za-z_]+\s*=)/m.test(trimmed)) return parseTomlTimeline(trimmed);
   if (trimmed.startsWith('[') || trimmed.startsWith('{')) {
     let j;
     try {
@@ -276,10 +283,12 @@ export function parseTimeline(text) {
   }).filter(Boolean);
 }
 
+const KINDS = ['set', 'clear', 'stain', 'clear_stain', 'drop', 'push', 'gesture', 'person_enters', 'person_leaves', 'towel_dries'];
+
 /**
- * The runtime's TOML timeline (`rtlplan run --events`, `[[event]]` tables with `at_s`, `kind`
- * and parameters) → the same command-shaped events, so an uploaded file can be submitted.
- * Only the flat `key = value` subset that format uses is read.
+ * The runtime's TOML timeline (`rtlplan run --events`: `[[event]]` tables with `at_s`, `kind`
+ * and parameters), read into the JSON events `POST /api/runs` takes (same keys). Only the flat
+ * `key = value` subset that format uses is read.
  */
 function parseTomlTimeline(text) {
   const events = [];
@@ -302,34 +311,14 @@ function parseTomlTimeline(text) {
     }
     cur[m[1]] = v;
   });
-  return events.map((e) => {
-    if (typeof e.at_s !== 'number' || !(e.at_s >= 0)) throw new Error(`line ${e.line}: event needs at_s >= 0`);
-    const base = { at_s: e.at_s };
-    switch (e.kind) {
-      case 'set':
-      case 'clear':
-        if (typeof e.prop !== 'string') throw new Error(`line ${e.line}: ${e.kind} needs prop`);
-        return { ...base, type: 'set', prop: e.prop, value: e.kind === 'set' };
-      case 'stain': {
-        const c = e.center_m ?? [];
-        const sz = e.size_m ?? [0.06, 0.06];
-        if (c.length < 2) throw new Error(`line ${e.line}: stain needs center_m = [x, y]`);
-        return { ...base, type: 'place_stain', position_m: [c[0], c[1], boardZ ?? 0], radius_m: Math.max(sz[0], sz[1]) / 2 };
-      }
-      case 'push':
-        return { ...base, type: 'push', force_n: e.force_n, duration_s: e.duration_s ?? 0.3 };
-      case 'drop':
-        return { ...base, type: 'drop_eraser' };
-      case 'gesture':
-        return { ...base, type: 'gesture', name: 'back' };
-      case undefined:
-        throw new Error(`line ${e.line}: event needs kind`);
-      default:
-        return { ...base, type: e.kind };
-    }
+  return events.map(({ line, ...e }) => {
+    if (typeof e.at_s !== 'number' || !(e.at_s >= 0)) throw new Error(`line ${line}: event needs at_s >= 0`);
+    if (!KINDS.includes(e.kind)) throw new Error(`line ${line}: kind must be one of ${KINDS.join(', ')}`);
+    return e;
   });
 }
 
+/** One composer line `<t_s> <kind> [args]` → an event in the runtime's timeline shape. */
 function commandOf(kind, args, line) {
   const nums = args.map(Number);
   const need = (n, what) => {
@@ -339,20 +328,16 @@ function commandOf(kind, args, line) {
     case 'set':
     case 'clear':
       if (!args[0]) throw new Error(`line ${line}: ${kind} needs a proposition name`);
-      return { type: 'set', prop: args[0], value: kind === 'set' };
-    case 'place_stain':
+      return { kind, prop: args[0] };
     case 'stain':
-      need(3, 'x y z [radius_m]');
-      return { type: 'place_stain', position_m: nums.slice(0, 3), radius_m: Number.isFinite(nums[3]) ? nums[3] : 0.03 };
+      need(2, 'x y [size_x size_y] (m)');
+      return { kind, center_m: nums.slice(0, 2), size_m: Number.isFinite(nums[2]) ? [nums[2], Number.isFinite(nums[3]) ? nums[3] : nums[2]] : [0.06, 0.06] };
     case 'push':
       need(3, 'fx fy fz [duration_s]');
-      return { type: 'push', force_n: nums.slice(0, 3), duration_s: Number.isFinite(nums[3]) ? nums[3] : 0.3 };
-    case 'gesture':
-      return { type: 'gesture', name: args[0] ?? 'back' };
-    case 'drop':
-      return { type: 'drop_eraser' };
+      return { kind, force_n: nums.slice(0, 3), duration_s: Number.isFinite(nums[3]) ? nums[3] : 0.3 };
     default:
-      return { type: kind };
+      if (!KINDS.includes(kind)) throw new Error(`line ${line}: unknown event "${kind}" (one of ${KINDS.join(', ')})`);
+      return { kind };
   }
 }
 
@@ -362,8 +347,9 @@ export function makeActions() {
   const command = (c) => post('/api/session/commands', c);
   return {
     setProp: (prop, value) => command({ type: 'set', prop, value }),
-    event: (kind) => command(kind === 'gesture' ? { type: 'gesture', name: 'back' } : { type: kind }),
-    placeStain: (position_m, radius_m) => command({ type: 'place_stain', position_m, radius_m }),
+    event: (kind) => command({ type: kind }),
+    // The runtime's stain: a box on the board plane (centre x, y and extent), here a square.
+    placeStain: (position_m, radius_m) => command({ type: 'place_stain', center_m: [position_m[0], position_m[1]], size_m: [2 * radius_m, 2 * radius_m] }),
     push: (force_n, duration_s) => command({ type: 'push', force_n, duration_s }),
     control: (what) => command(what === 'step' ? { type: 'step', ticks: 10 } : { type: what }),
     speed: (factor) => command({ type: 'speed', factor: factor === 0 ? 'max' : factor }),
@@ -380,15 +366,16 @@ export function makeActions() {
     traceUrl: (id, format) => `/api/runs/${encodeURIComponent(id)}/trace?format=${format}`,
     fetchTrace: (id) => get(`/api/runs/${encodeURIComponent(id)}/trace?format=json`, { timeoutMs: 60000 }),
     getRun: (id) => get(`/api/runs/${encodeURIComponent(id)}`),
+    getScenario: (name) => get(`/api/scenarios/${encodeURIComponent(name)}`),
     parseTimeline,
     timelineKinds: (sc) => [
       ...(sc?.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).flatMap((p) => [
         { label: `set ${p.name}`, template: `set ${p.name}` },
         { label: `clear ${p.name}`, template: `clear ${p.name}` },
       ]),
-      ...(sc?.stains ? [{ label: 'place stain', template: `place_stain ${stainTemplate(sc)}` }] : []),
+      ...(sc?.stains ? [{ label: 'stain', template: `stain ${stainTemplate(sc)}` }, { label: 'clear stain', template: 'clear_stain' }] : []),
       { label: 'push', template: 'push 0 30 0 0.3' },
-      ...(sc?.events ?? []).map((e) => ({ label: e.label ?? e.kind, template: e.kind })),
+      ...(sc?.events ?? []).filter((e) => e.kind !== 'clear_stain').map((e) => ({ label: e.label ?? e.kind, template: e.kind === 'drop_object' ? 'drop' : e.kind })),
     ],
     teach: {
       // Probe the OpenAPI document rather than the endpoint, so an older server costs no 404.
@@ -407,8 +394,8 @@ export function makeActions() {
 
 function stainTemplate(sc) {
   const b = sc.board;
-  if (!b) return '0.5 0 0.3 0.03';
-  return `${b.center_m[0].toFixed(2)} ${b.center_m[1].toFixed(2)} ${(b.surface_z_m ?? 0).toFixed(2)} 0.03`;
+  if (!b) return '0.5 0 0.06 0.06';
+  return `${b.center_m[0].toFixed(2)} ${b.center_m[1].toFixed(2)} 0.06 0.06`;
 }
 
 /**

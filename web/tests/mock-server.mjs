@@ -23,9 +23,13 @@ const FORMULA = 'G(left -> F wipe_left) & G(right -> F wipe_right) & G(stain -> 
 const aut = { aps: [...U, ...C], initial: 0, deterministic: false, states: [0, 1, 2, 3].map((id) => ({ id, accepting: id > 0 })),
   edges: [[0, 1, 'left & wipe_left'], [0, 2, 'right & wipe_right'], [1, 2, 'right & wipe_right'], [2, 1, 'left & wipe_left'], [1, 3, 'stain & reach_stain'], [2, 3, 'stain & reach_stain'], [3, 1, '!stain & left'], [3, 2, '!stain & right'], [1, 1, 'left'], [2, 2, 'right'], [3, 3, 'stain']].map(([src, dst, label]) => ({ src, dst, label, cubes: [] })) };
 const board = { center_m: [0.5, 0.0], size_m: [0.5, 0.8], surface_z_m: 0.2 };
-const description = () => ({ scenario: 'whiteboard', title: 'mock', formula, automaton: aut,
-  propositions: [...U.map((name, bit) => ({ name, kind: 'uncontrollable', bit, source: bit < 2 ? 'user' : bit === 2 ? 'stain_camera' : 'gripper_object' })), ...C.map((name, bit) => ({ name, kind: 'controllable', bit, behaviour: name === 'reach_stain' ? 'reach' : name === 'wipe_stain' ? 'cover' : 'track' }))],
-  runtime: { scene: { board, solid: [{ name: 'table', shape: 'box', center_m: [0.5, 0, 0.09], size_m: [0.8, 1.2, 0.18] }], points: {} }, analysis: { assumption1: true, violations: [], reachable_states: 4 } } });
+// The runtime's Description (server/runtime/src/describe.rs), as the real server sends it.
+const description = () => ({ scenario: 'whiteboard', description: 'mock whiteboard', formula, automaton: aut,
+  propositions: [...U.map((name, bit) => ({ name, kind: 'uncontrollable', bit, source: bit < 2 ? 'user' : bit === 2 ? 'stain_camera' : 'gripper_object', group: bit < 2 ? 'side' : null })), ...C.map((name, bit) => ({ name, kind: 'controllable', bit, behaviour: name === 'reach_stain' ? 'reach' : name === 'wipe_stain' ? 'cover' : 'track' }))],
+  behaviours: C.map((name) => ({ name, kind: { type: name === 'reach_stain' ? 'reach' : 'track' } })),
+  scene: { board, floor_z_m: 0, solid: [{ name: 'table', shape: 'box', center_m: [0.5, 0, 0.09], size_m: [0.8, 1.2, 0.18], radius_m: 0 }], points: {}, object: { kind: 'eraser', held: true, position_m: [0, 0, 0] } },
+  safety: [{ kind: 'box', name: 'workspace', min_m: [0.2, -0.5, 0.15], max_m: [0.8, 0.5, 0.8] }],
+  analysis: { states: 4, reachable_states: 4, env_valuations: 4, pairs_plan: 16, pairs_deadlock: 0, assumption1: true, violations: [], unsatisfiable: false, unsatisfiable_one_hot: false, unused_propositions: [], never_chosen: [] } });
 
 let formula = FORMULA;
 let st = null;
@@ -60,14 +64,17 @@ function step(dt) {
   st.target = target;
   st.state = b === 'reach_stain' || b === 'wipe_stain' ? 3 : st.sigma.right ? 2 : 1;
 }
+// The runtime Frame plus resolved names, as server/api/src/wire.rs frame_json renders it.
 function frame() {
   const b = behaviour();
-  return { op: 'frame', seq: st.seq++, sim_time_s: st.t, paused: st.paused, speed: st.speed, q_rad: [0, -0.3 + 0.2 * st.tcp[1], 0, -2.2, 0, 2.0, 0.8],
-    tcp_pos_m: st.tcp, tcp_vel_mps: st.vel ?? [0, 0, 0], xdot_ref_mps: st.vel ?? [0, 0, 0], target_m: st.target ?? null, behaviour: b, automaton_state: st.state,
-    plan: { prefix: [st.state], cycle: [st.state] }, sigma_u: [...(st.sigma.left ? ['left'] : []), ...(st.sigma.right ? ['right'] : []), ...(st.stain ? ['stain'] : [])], sigma_c: [b],
-    cbf: { board: st.tcp[2] - board.surface_z_m + 0.01 }, clf_v: 0.01, qp_time_us: 40 + 10 * Math.random(),
-    runtime: { stl_barrier: b === 'reach_stain' ? 0.01 : 0, stain_present: !!st.stain, stain_detected: !!st.stain, stain_box_m: st.stain ? [st.stain.c[0] - st.stain.r, st.stain.c[1] - st.stain.r, st.stain.c[0] + st.stain.r, st.stain.c[1] + st.stain.r] : [0, 0, 0, 0], stain_covered: st.stain?.covered ?? 0 },
-    loop: { lateness_p50_us: 3, lateness_p99_us: 50, lateness_max_us: 200, overruns: 0, ticks: Math.round(st.t * 1000), real_time_factor: st.speed } };
+  const su = [...(st.sigma.left ? ['left'] : []), ...(st.sigma.right ? ['right'] : []), ...(st.stain ? ['stain'] : [])];
+  return { op: 'frame', seq: st.seq++, tick: Math.round(st.t * 1000), sim_time_s: st.t, paused: st.paused, faulted: false, speed: st.speed, q_rad: [0, -0.3 + 0.2 * st.tcp[1], 0, -2.2, 0, 2.0, 0.8], dq_rad_s: [0, 0, 0, 0, 0, 0, 0],
+    tcp_pos_m: st.tcp, tcp_quat: [0, 1, 0, 0], tcp_vel_mps: st.vel ?? [0, 0, 0], xdot_ref_mps: st.vel ?? [0, 0, 0], target_m: st.target ?? [0, 0, 0], behaviour: C.indexOf(b), behaviour_name: b, automaton_state: st.state,
+    sigma_u: su.reduce((m, n) => m | (1 << U.indexOf(n)), 0), sigma_u_names: su, sigma_c: 1 << C.indexOf(b), sigma_c_names: [b], status_flags: st.stain ? ['replanned'] : [],
+    plan: { prefix: [st.state], cycle: [st.state] }, clf: 0.01, cbf_min: st.tcp[2] - board.surface_z_m + 0.01, stl_barrier: b === 'reach_stain' ? 0.01 : 0, mixing_beta: 1, qp_time_us: 40 + 10 * Math.random(), status: 0,
+    gripper_width_m: 0.02, object_state: 1, object_pos_m: st.tcp, stain_present: !!st.stain, stain_detected: !!st.stain, stain_box_m: st.stain ? [st.stain.c[0] - st.stain.r, st.stain.c[1] - st.stain.r, st.stain.c[0] + st.stain.r, st.stain.c[1] + st.stain.r] : [0, 0, 0, 0], stain_covered: st.stain?.covered ?? 0,
+    external_force_n: [0, 0, 0], env_value: 0,
+    loop: { lateness_p50_us: 3, lateness_p99_us: 50, lateness_max_us: 200, overruns: 0, skipped_ticks: 0, ticks: Math.round(st.t * 1000), real_time_factor: st.speed, step_mean_us: 20, step_max_us: 80 } };
 }
 setInterval(() => {
   if (!st.paused) for (let i = 0; i < 33 * st.speed; i++) step(0.001);
@@ -78,13 +85,13 @@ setInterval(() => {
 function apply(c) {
   switch (c?.type) {
     case 'set': if (!['left', 'right'].includes(c.prop)) return 'unknown_proposition'; st.sigma[c.prop] = !!c.value; if (c.value) st.sigma[c.prop === 'left' ? 'right' : 'left'] = false; return null;
-    case 'place_stain': st.stain = { c: c.position_m, r: c.radius_m ?? 0.03, covered: 0 }; return null;
+    case 'place_stain': st.stain = { c: c.center_m, r: Math.max(...c.size_m) / 2, covered: 0 }; return null;
     case 'pause': st.paused = true; return null;
     case 'resume': st.paused = false; return null;
     case 'reset': reset(); return null;
     case 'step': for (let i = 0; i < (c.ticks ?? 1); i++) step(0.001); return null;
     case 'speed': st.speed = c.factor === 'max' ? 10 : c.factor; return null;
-    case 'push': case 'drop_eraser': return null;
+    case 'push': case 'drop_object': case 'drop_eraser': case 'clear_stain': return null;
     default: return 'invalid_command';
   }
 }
@@ -107,7 +114,8 @@ const server = http.createServer(async (req, res) => {
   if (p === '/api/health') return json(res, 200, { status: 'ok' });
   if (p === '/api/openapi.json') return json(res, 200, { openapi: '3.1.0', paths: { '/api/health': {} } });
   if (p === '/api/robot/urdf') { res.writeHead(200, { 'content-type': 'application/xml' }); return res.end(readFileSync(urdf)); }
-  if (p === '/api/scenarios') return json(res, 200, [{ name: 'whiteboard', title: 'mock' }]);
+  if (p === '/api/scenarios') return json(res, 200, [{ name: 'whiteboard', description: 'mock', formula }]);
+  if (p === '/api/scenarios/whiteboard') return json(res, 200, { name: 'whiteboard', description: 'mock', formula, source: '', propositions: description().propositions });
   if (p === '/api/specs/check') return json(res, 200, check(b.formula ?? ''));
   if (p === '/api/session/commands') { const e = apply(b); return e ? json(res, 422, { code: e, message: e, details: [] }) : json(res, 200, { applied: true, sim_time_s: st.t }); }
   if (p === '/api/session/load') {
@@ -130,8 +138,8 @@ const server = http.createServer(async (req, res) => {
     if (req.method === 'DELETE') { runs.delete(m[1]); res.writeHead(204); return res.end(); }
     if (!m[2]) return json(res, 200, run);
     const frames = [];
-    for (let t = 0; t < (run.request.duration_s ?? 5); t += 0.01) frames.push({ sim_time_s: t, tcp_pos_m: [0.5, 0.2 * Math.sin(t), 0.2], tcp_vel_mps: [0, 0.2 * Math.cos(t), 0], behaviour: t > 1 ? 1 : 0, automaton_state: t > 1 ? 2 : 1, sigma_u: t > 1 ? 2 : 1, sigma_c: t > 1 ? 2 : 1, q_rad: [0, -0.3, 0, -2.2, 0, 2, 0.8], clf: 0.01, cbf_min: 0.02, qp_time_us: 30 });
-    return json(res, 200, { description: description(), frames });
+    for (let t = 0; t < (run.request.duration_s ?? 5); t += 0.01) frames.push({ t_s: t, tcp_pos_m: [0.5, 0.2 * Math.sin(t), 0.2], tcp_vel_mps: [0, 0.2 * Math.cos(t), 0], behaviour: t > 1 ? 1 : 0, automaton_state: t > 1 ? 2 : 1, sigma_u: t > 1 ? 2 : 1, sigma_c: t > 1 ? 2 : 1, q_rad: [0, -0.3, 0, -2.2, 0, 2, 0.8], clf: 0.01, cbf_min: 0.02, qp_time_us: 30 });
+    return json(res, 200, frames); // the runtime's TraceRow array
   }
   if (p.startsWith('/api/')) return json(res, 404, { code: 'not_found', message: `no route ${p}`, details: [] });
   const f = join(dist, p === '/' ? 'index.html' : p);

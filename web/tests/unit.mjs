@@ -93,13 +93,13 @@ export const unitTests = [
       assert(byteToChar(text, bytes) === text.length, 'end maps to end');
     }
   }],
-  ['timeline: lines parse into protocol events; bad lines name their line', () => {
-    const ev = parseTimeline('1 set right\n# comment\n2.5 clear right\n3 place_stain 0.5 0.1 0.2 0.04\n4 push 0 30 0\n5 gesture\n6 drop');
+  ['timeline: lines parse into the runtime event shape; bad lines name their line', () => {
+    const ev = parseTimeline('1 set right\n# comment\n2.5 clear right\n3 stain 0.5 0.1 0.1 0.15\n4 push 0 30 0\n5 gesture\n6 drop');
     assert(ev.length === 6, `6 events, got ${ev.length}`);
-    assert(JSON.stringify(ev[0]) === '{"at_s":1,"type":"set","prop":"right","value":true}', JSON.stringify(ev[0]));
-    assert(ev[1].value === false && ev[2].type === 'place_stain' && ev[2].radius_m === 0.04, 'clear / stain');
-    assert(ev[3].duration_s === 0.3 && ev[4].name === 'back' && ev[5].type === 'drop_eraser', 'defaults');
-    for (const [bad, re] of [['x set right', /line 1: "x" is not a time/], ['1 set', /line 1: set needs a proposition/], ['1 set a\n2 place_stain 1 2', /line 2: place_stain needs x y z/], ['[1,', /not valid JSON/], ['{"a":1}', /array of events/]]) {
+    assert(JSON.stringify(ev[0]) === '{"at_s":1,"kind":"set","prop":"right"}', JSON.stringify(ev[0]));
+    assert(ev[1].kind === 'clear' && ev[2].kind === 'stain' && ev[2].size_m[1] === 0.15 && ev[2].center_m[0] === 0.5, JSON.stringify(ev[2]));
+    assert(ev[3].duration_s === 0.3 && ev[4].kind === 'gesture' && ev[5].kind === 'drop', 'defaults');
+    for (const [bad, re] of [['x set right', /line 1: "x" is not a time/], ['1 set', /line 1: set needs a proposition/], ['1 set a\n2 stain 1', /line 2: stain needs x y/], ['1 fly', /line 1: unknown event "fly"/], ['[1,', /not valid JSON/], ['{"a":1}', /array of events/]]) {
       let msg = '';
       try {
         parseTimeline(bad);
@@ -109,28 +109,33 @@ export const unitTests = [
       assert(re.test(msg), `${JSON.stringify(bad)} → ${msg}`);
     }
   }],
-  ['timeline: the runtime TOML format converts to the same events', () => {
+  ['timeline: the runtime TOML format reads into the same events', () => {
     const ev = parseTimeline('[[event]]\nat_s = 2.0\nkind = "set"   # comment\nprop = "left"\n\n[[event]]\nat_s = 5.0\nkind = "stain"\ncenter_m = [0.45, -0.25]\nsize_m = [0.10, 0.15]\n[[event]]\nat_s = 12.0\nkind = "push"\nforce_n = [0.0, 30.0, 0.0]\nduration_s = 0.3');
     assert(ev.length === 3, `3 events, got ${ev.length}`);
-    assert(ev[0].type === 'set' && ev[0].prop === 'left' && ev[0].value === true && ev[0].at_s === 2, JSON.stringify(ev[0]));
-    assert(ev[1].type === 'place_stain' && ev[1].position_m[0] === 0.45 && ev[1].radius_m === 0.075, JSON.stringify(ev[1]));
+    assert(JSON.stringify(ev[0]) === '{"at_s":2,"kind":"set","prop":"left"}', JSON.stringify(ev[0]));
+    assert(ev[1].center_m[1] === -0.25 && ev[1].size_m[1] === 0.15, JSON.stringify(ev[1]));
     assert(ev[2].force_n[1] === 30 && ev[2].duration_s === 0.3, JSON.stringify(ev[2]));
-    let msg = '';
-    try {
-      parseTimeline('[[event]]\nkind = "set"\nprop = "x"');
-    } catch (e) {
-      msg = e.message;
+    for (const [bad, re] of [['[[event]]\nkind = "set"\nprop = "x"', /line 1: event needs at_s/], ['[[event]]\nat_s = 1\nkind = "fly"', /line 1: kind must be one of/], ['at_s = 1', /line 1: expected `key = value` inside/]]) {
+      let msg = '';
+      try {
+        parseTimeline(bad);
+      } catch (e) {
+        msg = e.message;
+      }
+      assert(re.test(msg), `${JSON.stringify(bad)} → ${msg}`);
     }
-    assert(/line 1: event needs at_s/.test(msg), msg);
   }],
   ['protocol: WS frames and runtime trace rows normalise to the same sample', () => {
     normDescription({ scenario: 'w', propositions: [{ name: 'left', kind: 'uncontrollable', source: 'user' }, { name: 'right', kind: 'uncontrollable', source: 'user' }, { name: 'wipe_left', kind: 'controllable' }, { name: 'wipe_right', kind: 'controllable' }] });
-    const ws = normSample({ op: 'frame', seq: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 'wipe_right', automaton_state: 2, sigma_u: ['right'], sigma_c: ['wipe_right'], qp_time_us: 5 });
-    const row = normSample({ tick: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 1, automaton_state: 2, sigma_u: 2, sigma_c: 2, qp_time_us: 5 });
+    // A WS frame: the runtime Frame plus resolved names (server/api/src/wire.rs frame_json).
+    const ws = normSample({ op: 'frame', seq: 3, sim_time_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 1, behaviour_name: 'wipe_right', automaton_state: 2, sigma_u: 2, sigma_u_names: ['right'], sigma_c: 2, sigma_c_names: ['wipe_right'], qp_time_us: 5 });
+    // A trace row (runtime TraceRow): bitmasks and the behaviour index only.
+    const row = normSample({ t_s: 1.5, q_rad: [0, 1, 2, 3, 4, 5, 6], tcp_pos_m: [1, 2, 3], tcp_vel_mps: [3, 4, 0], behaviour: 1, automaton_state: 2, sigma_u: 2, sigma_c: 2, qp_time_us: 5 });
     for (const k of ['t_s', 'behaviour', 'state', 'speed_mps', 'qp_us']) assert(ws[k] === row[k], `${k}: ${ws[k]} vs ${row[k]}`);
     assert(ws.speed_mps === 5, 'speed from velocity');
     assert(JSON.stringify(ws.sigma_u) === JSON.stringify(row.sigma_u) && ws.sigma_u.right === true && ws.sigma_u.left === false, JSON.stringify(row.sigma_u));
-    assert(normSample({ behaviour: -1, sim_time_s: 0 }).behaviour === 'hold', 'index -1 is hold');
+    assert(normSample({ behaviour: -1, sim_time_s: 0 }).behaviour === 'idle', 'index -1 is idle');
+    assert(normSample({ behaviour: -1, behaviour_name: null, sim_time_s: 0 }).behaviour === 'idle', 'null name is idle');
     for (const bad of [null, 1, 'x', {}, { sim_time_s: 'a' }, { sim_time_s: NaN }]) assert(normSample(bad) === null, `rejects ${JSON.stringify(bad)}`);
     const odd = normSample({ sim_time_s: 1, tcp_pos_m: [NaN, 1, 2], target_m: 'x', cbf: 3, plan: 5 });
     assert(odd.tcp === undefined && odd.target === undefined && odd.cbf === undefined && odd.plan === undefined, 'malformed fields dropped');

@@ -12,7 +12,7 @@ export function mountBatch(root, { bus, actions }) {
   const scenarioSel = h('select', { id: 'batch-scenario' });
   const duration = h('input', { type: 'number', id: 'batch-duration', value: 20, min: 1, max: 600, step: 1, title: 'sim seconds' });
   const seed = h('input', { type: 'number', id: 'batch-seed', value: 1, min: 0, step: 1 });
-  const timeline = h('textarea', { class: 'timeline', id: 'batch-timeline', spellcheck: 'false', placeholder: 'one event per line:  <t_s> <event> [args]\n2 set right\n6 place_stain 0.55 0.1 0.5 0.03\n12 clear right' });
+  const timeline = h('textarea', { class: 'timeline', id: 'batch-timeline', spellcheck: 'false', placeholder: 'one event per line:  <t_s> <kind> [args]  (or upload a TOML/JSON timeline)\n2 set right\n6 stain 0.45 -0.25 0.10 0.15\n9 push 0 30 0 0.3\n12 clear right' });
   const upload = h('input', { type: 'file', accept: '.json,.toml,.txt,.events,.csv', style: { display: 'none' } });
   const uploadBtn = h('button', { onclick: () => upload.click(), title: 'load a timeline file' }, 'upload…');
   const addBtn = h('button', { title: 'append an event at the given time' }, '+ event');

@@ -17,8 +17,9 @@ export function mountRunControl(root, { bus, actions }) {
   const late = h('span', { class: 'stat', id: 'lateness', title: 'loop tick lateness p50 / p99 / max, overruns' }, 'late ', h('b', {}, '—'));
   const rate = h('span', { class: 'stat', id: 'frame-rate', title: 'telemetry frames per second; dropped frames' }, h('b', {}, '—'), ' Hz');
   const source = h('span', { class: 'badge live', id: 'source' }, 'live');
+  const flags = h('span', { id: 'status-flags', class: 'row' });
   const backLive = h('button', { style: { display: 'none' }, onclick: () => actions.goLive() }, 'back to live');
-  root.append(h('div', { class: 'group' }, pauseBtn, stepBtn, resetBtn, speed), simT, rtf, late, rate, source, backLive, conn);
+  root.append(h('div', { class: 'group' }, pauseBtn, stepBtn, resetBtn, speed), simT, rtf, late, rate, flags, source, backLive, conn);
 
   let paused = false;
   let count = 0;
@@ -52,6 +53,17 @@ export function mountRunControl(root, { bus, actions }) {
     source.className = `badge ${replay ? 'replay' : 'live'}`;
     backLive.style.display = replay ? '' : 'none';
     for (const b of [pauseBtn, stepBtn, resetBtn, speed]) b.disabled = replay;
+  });
+  // Status flags of the loop (server/runtime frame.rs): alarming ones red, others muted.
+  const ALARM = new Set(['deadlock', 'unsafe', 'qp_fallback', 'deadline_missed', 'non_finite']);
+  let flagKey = '';
+  bus.on('frame', (f) => {
+    const fl = (f.flags ?? []).filter((x) => x !== 'gripper_closed' && x !== 'replanned');
+    const k = fl.join();
+    if (k !== flagKey) {
+      flagKey = k;
+      flags.replaceChildren(...fl.map((x) => h('span', { class: 'badge', style: ALARM.has(x) ? { borderColor: 'var(--bad)', color: 'var(--bad)' } : {} }, x.replace(/_/g, ' '))));
+    }
   });
   bus.on('frame', (f) => {
     count++;
