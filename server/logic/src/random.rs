@@ -87,12 +87,18 @@ pub fn lasso_word(
 
 /// A random specification inside the RTL grammar (paper eq. (6)) in the
 /// patterns the paper and the authors' notebooks use: a conjunction of about
-/// `size` reactions `G(env -> X c)`, `G(env -> F c)`, `G(env -> c)`,
-/// `G(env -> (c U d))`, occasionally a top-level `G(c -> X !d)`, plus (usually)
-/// an at-most-one-behaviour constraint `G(!(c_i & c_j) & ...)`, so that many
-/// draws satisfy the paper's Assumption 1. `env` is a conjunction of 1–2
-/// literals over `uncontrollable`. With no `uncontrollable`, reactions are
-/// unconditional; with no `controllable`, the result is `true`.
+/// `size` reactions `G(env -> c)`, `G(env -> X c)`, `G(env -> F c)`,
+/// `G(env -> (c U d))`, `G(env -> X F c)`, sometimes a sequencing constraint
+/// `G(c -> X !d)`, and (usually) the at-most-one-behaviour constraint
+/// `G(!(c_i & c_j) & ...)`.
+///
+/// The guards `env` are distinct full cubes over 1–3 uncontrollable
+/// "selector" propositions, so at most one reaction fires at a time and
+/// immediate obligations never clash: many draws satisfy the paper's
+/// Assumption 1 (not all: pending `F`/`X` obligations can still be starved by
+/// an adversarial environment, as in the paper's own cooking example). With no
+/// `uncontrollable`, reactions are unconditional obligations `F c` /
+/// `G(c -> X !d)`; with no `controllable`, the result is `true`.
 pub fn rtl_spec(
     rng: &mut impl Rng,
     uncontrollable: &[&str],
@@ -102,39 +108,58 @@ pub fn rtl_spec(
     if controllable.is_empty() {
         return Formula::tt();
     }
+    let size = size.max(1);
     let mut conj = Vec::new();
-    for _ in 0..size.max(1) {
-        let c = pick(&mut *rng, controllable);
-        let reaction = match rng.random_range(0..5) {
-            0 => Formula::next(c),
-            1 => Formula::finally(c),
-            2 => c,
-            3 => Formula::until(c, pick(&mut *rng, controllable)),
-            _ => Formula::next(Formula::finally(c)),
-        };
-        let guard = if !uncontrollable.is_empty() && rng.random_range(0..8) != 0 {
-            let n_lits = rng.random_range(1..=2usize.min(uncontrollable.len()));
-            let lits = (0..n_lits)
-                .map(|_| {
-                    let a = pick(&mut *rng, uncontrollable);
-                    if rng.random_bool(0.5) {
-                        a
+    // Selectors: a random subset of 1..=3 uncontrollable propositions.
+    let mut pool: Vec<&str> = uncontrollable.to_vec();
+    let m = pool.len().min(3).min(1 + size / 2);
+    let mut selectors = Vec::with_capacity(m);
+    for _ in 0..m {
+        selectors.push(pool.swap_remove(rng.random_range(0..pool.len())));
+    }
+    // Their full cubes, shuffled (Fisher–Yates).
+    let mut cubes: Vec<u32> = (0..1u32 << m).collect();
+    for i in (1..cubes.len()).rev() {
+        cubes.swap(i, rng.random_range(0..=i));
+    }
+    let n_reactions = if m == 0 { 0 } else { size.min(cubes.len()) };
+    for &cube in &cubes[..n_reactions] {
+        let guard = Formula::and(
+            selectors
+                .iter()
+                .enumerate()
+                .map(|(i, a)| {
+                    let lit = Formula::ap(a);
+                    if cube >> i & 1 == 1 {
+                        lit
                     } else {
-                        Formula::not(a)
+                        Formula::not(lit)
                     }
                 })
-                .collect();
-            Formula::and(lits)
+                .collect(),
+        );
+        let c = pick(&mut *rng, controllable);
+        let obligation = match rng.random_range(0..10) {
+            0..=3 => c,
+            4 => Formula::next(c),
+            5..=7 => Formula::finally(c),
+            8 => Formula::until(c, pick(&mut *rng, controllable)),
+            _ => Formula::next(Formula::finally(c)),
+        };
+        conj.push(Formula::globally(Formula::implies(guard, obligation)));
+    }
+    // Fill up to `size` with guard-free parts.
+    for _ in n_reactions..size {
+        let c = pick(&mut *rng, controllable);
+        if rng.random_bool(0.5) {
+            conj.push(Formula::globally(Formula::finally(c)));
         } else {
-            // A controllable guard: `G(c -> X !d)`-style sequencing.
             let d = pick(&mut *rng, controllable);
             conj.push(Formula::globally(Formula::implies(
-                d,
-                Formula::next(Formula::not(pick(&mut *rng, controllable))),
+                c,
+                Formula::next(Formula::not(d)),
             )));
-            continue;
-        };
-        conj.push(Formula::globally(Formula::implies(guard, reaction)));
+        }
     }
     if controllable.len() >= 2 && rng.random_range(0..4) != 0 {
         let mut pairs = Vec::new();
@@ -153,4 +178,63 @@ pub fn rtl_spec(
 
 fn pick(rng: &mut impl Rng, set: &[&str]) -> Formula {
     Formula::ap(set[rng.random_range(0..set.len())])
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::{Kind, lasso::holds};
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    #[test]
+    fn rtl_spec_guards_are_mutually_exclusive_and_reproducible() {
+        let u = ["u1", "u2", "u3", "u4"];
+        let c = ["c1", "c2", "c3"];
+        let names: Vec<String> = u.iter().map(|s| s.to_string()).collect();
+        for seed in 0..300u64 {
+            let f = rtl_spec(
+                &mut ChaCha8Rng::seed_from_u64(seed),
+                &u,
+                &c,
+                1 + seed as usize % 7,
+            );
+            assert_eq!(
+                f,
+                rtl_spec(
+                    &mut ChaCha8Rng::seed_from_u64(seed),
+                    &u,
+                    &c,
+                    1 + seed as usize % 7
+                )
+            );
+            let parts: Vec<Formula> = match f.kind() {
+                Kind::And(v) => v.clone(),
+                _ => vec![f.clone()],
+            };
+            let guards: Vec<Formula> = parts
+                .iter()
+                .filter_map(|p| match p.kind() {
+                    Kind::Globally(b) => match b.kind() {
+                        Kind::Implies(g, _) if g.aps().iter().all(|a| a.starts_with('u')) => {
+                            Some(g.clone())
+                        }
+                        _ => None,
+                    },
+                    _ => None,
+                })
+                .collect();
+            assert!(!guards.is_empty() || seed % 7 == 0, "seed {seed}: {f}");
+            for letter in 0..16u64 {
+                let firing = guards
+                    .iter()
+                    .filter(|g| holds(g, &names, &[], &[letter]))
+                    .count();
+                assert!(
+                    firing <= 1,
+                    "seed {seed}: {firing} guards fire on {letter:04b} in {f}"
+                );
+            }
+        }
+    }
 }

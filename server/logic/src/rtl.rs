@@ -850,6 +850,37 @@ mod tests {
     }
 
     proptest! {
+        #![proptest_config(ProptestConfig::with_cases(1500))]
+        #[test]
+        fn any_formula_gets_a_consistent_verdict(seed in any::<u64>(), size in 1usize..25, general in any::<bool>()) {
+            let aps = ["u1", "u2", "c1", "c2", "zz"];
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            let f = random::formula(&mut rng, &aps, size);
+            let s = sig(&["u1", "u2"], &["c1", "c2"]);
+            let r = check(&f, &s, &CheckOptions { allow_general_ltl: general });
+            prop_assert_eq!(r.valid, r.errors().count() == 0);
+            prop_assert!(!r.strict || r.valid);
+            if f.aps().iter().any(|a| a == "zz") {
+                prop_assert!(!r.valid, "unknown `zz` must be an error: {}", f);
+            } else if general {
+                prop_assert!(r.valid, "general LTL over declared APs is accepted: {}", f);
+            }
+            if !f.aps().iter().any(|a| a.starts_with('u')) && !f.aps().iter().any(|a| a == "zz") {
+                prop_assert!(r.valid && r.strict, "ψ over A_c is RTL: {}", f);
+            }
+            // With spans, every span lies inside the printed source.
+            let src = f.to_string();
+            let r = check_source(&src, &s, &CheckOptions::default()).unwrap();
+            for d in &r.diagnostics {
+                if let Some(sp) = &d.span {
+                    prop_assert!(sp.start <= sp.end && sp.end <= src.len());
+                    let _ = d.render(Some(&src));
+                }
+            }
+        }
+    }
+
+    proptest! {
         #![proptest_config(ProptestConfig::with_cases(500))]
         #[test]
         fn random_rtl_specs_are_in_the_grammar(seed in any::<u64>(), size in 1usize..8) {
