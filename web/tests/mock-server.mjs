@@ -73,7 +73,7 @@ function frame() {
     sigma_u: su.reduce((m, n) => m | (1 << U.indexOf(n)), 0), sigma_u_names: su, sigma_c: 1 << C.indexOf(b), sigma_c_names: [b], status_flags: st.stain ? ['replanned'] : [],
     plan: { prefix: [st.state], cycle: [st.state] }, clf: 0.01, cbf_min: st.tcp[2] - board.surface_z_m + 0.01, stl_barrier: b === 'reach_stain' ? 0.01 : 0, mixing_beta: 1, qp_time_us: 40 + 10 * Math.random(), status: 0,
     gripper_width_m: 0.02, object_state: 1, object_pos_m: st.tcp, stain_present: !!st.stain, stain_detected: !!st.stain, stain_box_m: st.stain ? [st.stain.c[0] - st.stain.r, st.stain.c[1] - st.stain.r, st.stain.c[0] + st.stain.r, st.stain.c[1] + st.stain.r] : [0, 0, 0, 0], stain_covered: st.stain?.covered ?? 0,
-    external_force_n: [0, 0, 0], env_value: 0,
+    external_force_n: st.push && st.push.until > st.t ? st.push.f : [0, 0, 0], env_value: 0,
     loop: { lateness_p50_us: 3, lateness_p99_us: 50, lateness_max_us: 200, overruns: 0, skipped_ticks: 0, ticks: Math.round(st.t * 1000), real_time_factor: st.speed, step_mean_us: 20, step_max_us: 80 } };
 }
 setInterval(() => {
@@ -91,7 +91,8 @@ function apply(c) {
     case 'reset': reset(); return null;
     case 'step': for (let i = 0; i < (c.ticks ?? 1); i++) step(0.001); return null;
     case 'speed': st.speed = c.factor === 'max' ? 10 : c.factor; return null;
-    case 'push': case 'drop_object': case 'drop_eraser': case 'clear_stain': return null;
+    case 'push': st.push = { f: c.force_n, until: st.t + c.duration_s }; return null;
+    case 'drop_object': case 'drop_eraser': case 'clear_stain': return null;
     default: return 'invalid_command';
   }
 }

@@ -146,6 +146,39 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
 
+test('dragging the robot in 3D pushes it through the API', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const pushes = [];
+  page.on('response', async (r) => {
+    if (!r.url().endsWith('/api/session/commands')) return;
+    const body = r.request().postDataJSON();
+    if (body?.type === 'push') pushes.push({ status: r.status(), force: body.force_n });
+  });
+  const p = await page.evaluate(() => window.__dash.scene.linkPosition('panda_link4'));
+  const xy = await page.evaluate((pt) => window.__dash.scene.project(pt), p);
+  assert(xy.visible, 'link 4 is in view');
+  await page.mouse.move(xy.x, xy.y);
+  await page.mouse.down();
+  for (let i = 1; i <= 10; i++) {
+    await page.mouse.move(xy.x + 8 * i, xy.y - 3 * i);
+    await page.waitForTimeout(60);
+  }
+  await page.waitForTimeout(400);
+  const during = await page.evaluate(() => ({ force: window.__dash.bus.get('frame').force_n, flags: window.__dash.bus.get('frame').flags }));
+  await page.mouse.up();
+  await page.waitForTimeout(300);
+  const ok = pushes.filter((x) => x.status === 200);
+  const maxF = Math.max(0, ...ok.map((x) => Math.hypot(...x.force)));
+  console.log(`    ${pushes.length} push commands (${ok.length} accepted, max ${maxF.toFixed(1)} N); frame force ${JSON.stringify(during.force)} flags ${JSON.stringify(during.flags)}`);
+  assert(ok.length >= 3, `push commands were sent and accepted (${pushes.length} sent, statuses ${pushes.map((x) => x.status).join(',')})`);
+  assert(maxF > 5, `the drag made a force (${maxF.toFixed(1)} N)`);
+  assert(pushes.some((x) => Math.hypot(...x.force) === 0), 'releasing ends the push');
+  const sawForce = (during.force && Math.hypot(...during.force) > 1) || (during.flags ?? []).includes('pushing');
+  assert(sawForce, 'the robot felt the push (frame force or the pushing flag)');
+  await shot(page, 'push');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('a spec with a syntax error shows the diagnostic in place and the session keeps running', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const running = await page.evaluate(() => window.__dash.spec.state.running);

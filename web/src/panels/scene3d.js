@@ -459,7 +459,15 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height, visible: Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z < 1 };
   }
 
-  return { stats, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
+  /** World position of a robot link's frame (tests aim pointer drags at links). */
+  function linkPosition(name) {
+    const l = robot?.links?.[name];
+    if (!l) return null;
+    l.updateWorldMatrix(true, false);
+    return new THREE.Vector3().setFromMatrixPosition(l.matrixWorld).toArray();
+  }
+
+  return { stats, linkPosition, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
 }
 
 function vec3(v) {
