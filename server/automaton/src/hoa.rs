@@ -17,6 +17,13 @@ use std::fmt::{self, Write};
 use crate::buchi::{Automaton, StateId};
 use crate::label::{Cube, Label, MAX_APS};
 
+/// Most states a HOA input may declare or mention.
+pub const MAX_HOA_STATES: u64 = 1 << 20;
+/// Most cubes of one label's cover (labels are converted to DNF).
+pub const MAX_LABEL_CUBES: usize = 1 << 10;
+/// Deepest nesting of `!` and parentheses in a label.
+const MAX_LABEL_DEPTH: usize = 200;
+
 /// A HOA input error: where (1-based line and column) and what was expected.
 #[derive(Clone, PartialEq, Eq, Debug, thiserror::Error)]
 #[error("HOA {line}:{column}: {message}")]
@@ -117,6 +124,7 @@ pub fn parse_hoa(text: &str) -> Result<Automaton, HoaError> {
         toks: &tokens,
         pos: 0,
         end: end_position(text),
+        depth: 0,
     }
     .automaton()
 }
@@ -287,9 +295,10 @@ enum Expr {
 }
 
 impl Expr {
-    /// Cube cover of the expression (negated when `neg`), via negation normal form.
-    fn to_label(&self, neg: bool) -> Label {
-        match (self, neg) {
+    /// Cube cover of the expression (negated when `neg`), via negation normal
+    /// form; `None` when a cover would exceed [`MAX_LABEL_CUBES`].
+    fn to_label(&self, neg: bool) -> Option<Label> {
+        let l = match (self, neg) {
             (Expr::Const(b), _) => {
                 if *b != neg {
                     Label::tt()
@@ -298,14 +307,19 @@ impl Expr {
                 }
             }
             (Expr::Ap(i), _) => Label::from_cubes([Cube::literal(*i, !neg)]),
-            (Expr::Not(e), _) => e.to_label(!neg),
+            (Expr::Not(e), _) => e.to_label(!neg)?,
             (Expr::And(a, b), false) | (Expr::Or(a, b), true) => {
-                a.to_label(neg).and(&b.to_label(neg))
+                let (x, y) = (a.to_label(neg)?, b.to_label(neg)?);
+                if x.cubes().len().saturating_mul(y.cubes().len()) > MAX_LABEL_CUBES {
+                    return None;
+                }
+                x.and(&y)
             }
             (Expr::Or(a, b), false) | (Expr::And(a, b), true) => {
-                a.to_label(neg).or(&b.to_label(neg))
+                a.to_label(neg)?.or(&b.to_label(neg)?)
             }
-        }
+        };
+        (l.cubes().len() <= MAX_LABEL_CUBES).then_some(l)
     }
 }
 
@@ -316,6 +330,8 @@ struct Parser<'a> {
     toks: &'a [(Tok, Pos)],
     pos: usize,
     end: Pos,
+    /// Current nesting of `!` / `(` in a label.
+    depth: usize,
 }
 
 impl Parser<'_> {
@@ -566,6 +582,12 @@ impl Parser<'_> {
         }
         let (start, start_pos) =
             start.ok_or_else(|| err(self.here(), "missing `Start:` header"))?;
+        if start >= MAX_HOA_STATES {
+            return Err(err(
+                start_pos,
+                format!("initial state {start} too large (at most {MAX_HOA_STATES} states)"),
+            ));
+        }
         let declared = states.map(|s| s.0);
         if let Some(n) = declared {
             if n == 0 {
@@ -582,9 +604,12 @@ impl Parser<'_> {
             }
         }
         if let Some((n, np)) = states
-            && n > 1 << 24
+            && n > MAX_HOA_STATES
         {
-            return Err(err(np, "too many states (at most 2^24)"));
+            return Err(err(
+                np,
+                format!("too many states (at most {MAX_HOA_STATES})"),
+            ));
         }
 
         // Body: `State: n ["name"] [{0}]` followed by `[label] dst` edges.
@@ -614,8 +639,11 @@ impl Parser<'_> {
                     format!("state {id} out of range 0..{}", declared.unwrap()),
                 ));
             }
-            if id > 1 << 24 {
-                return Err(err(idp, "state number too large (at most 2^24)"));
+            if id >= MAX_HOA_STATES {
+                return Err(err(
+                    idp,
+                    format!("state number too large (at most {MAX_HOA_STATES} states)"),
+                ));
             }
             if !seen.insert(id) {
                 return Err(err(idp, format!("state {id} defined twice")));
@@ -641,6 +669,7 @@ impl Parser<'_> {
             let mut edges = Vec::new();
             while self.peek() == Some(&Tok::Punct('[')) {
                 self.pos += 1;
+                let lp = self.here();
                 let e = self.label_or(aps.len())?;
                 self.punct(']')?;
                 let (dst, dp) = self.int("a destination state number after the label")?;
@@ -656,7 +685,19 @@ impl Parser<'_> {
                         "transition-based acceptance marks are not supported (state-based only)",
                     ));
                 }
-                edges.push((e.to_label(false), dst, dp));
+                if dst >= MAX_HOA_STATES {
+                    return Err(err(
+                        dp,
+                        format!("state number too large (at most {MAX_HOA_STATES} states)"),
+                    ));
+                }
+                let label = e.to_label(false).ok_or_else(|| {
+                    err(
+                        lp,
+                        format!("label too complex: its cover exceeds {MAX_LABEL_CUBES} cubes"),
+                    )
+                })?;
+                edges.push((label, dst, dp));
             }
             if matches!(self.peek(), Some(Tok::Int(_))) {
                 return Err(err(
@@ -718,10 +759,24 @@ impl Parser<'_> {
 
     fn label_atom(&mut self, naps: usize) -> Result<Expr, HoaError> {
         let p = self.here();
+        if self.depth >= MAX_LABEL_DEPTH {
+            return Err(err(
+                p,
+                format!("label nested deeper than {MAX_LABEL_DEPTH}"),
+            ));
+        }
         match self.bump() {
-            Some((Tok::Punct('!'), _)) => Ok(Expr::Not(Box::new(self.label_atom(naps)?))),
+            Some((Tok::Punct('!'), _)) => {
+                self.depth += 1;
+                let e = self.label_atom(naps);
+                self.depth -= 1;
+                Ok(Expr::Not(Box::new(e?)))
+            }
             Some((Tok::Punct('('), _)) => {
-                let e = self.label_or(naps)?;
+                self.depth += 1;
+                let e = self.label_or(naps);
+                self.depth -= 1;
+                let e = e?;
                 self.punct(')')?;
                 Ok(e)
             }

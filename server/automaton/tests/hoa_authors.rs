@@ -240,3 +240,94 @@ fn random_automata_round_trip() {
         assert_eq!(a, b, "case {case}\n{text}");
     }
 }
+
+/// Mutated HOA text (the authors' files with random deletions, duplications,
+/// insertions and replacements) never panics: it parses, and then round-trips,
+/// or it is an error with a position inside the input.
+#[test]
+fn mutated_inputs_never_panic() {
+    let texts: Vec<String> = ["two_DS.hoa", "mannequin.hoa", "cooking.hoa"]
+        .iter()
+        .map(|f| data(f))
+        .collect();
+    let alphabet: Vec<char> = "0123456789 \n[]{}()!&|\"tfHOA:v1StaeBODYEND-/*Inf"
+        .chars()
+        .collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(99);
+    let (mut ok, mut errors) = (0, 0);
+    for case in 0..900 {
+        let mut t: Vec<char> = texts[case % 3].chars().collect();
+        for _ in 0..rng.random_range(1..6) {
+            let i = rng.random_range(0..t.len());
+            let j = (i + rng.random_range(0..40)).min(t.len());
+            match rng.random_range(0..4) {
+                0 => {
+                    t.drain(i..j);
+                }
+                1 => {
+                    let dup: Vec<char> = t[i..j].to_vec();
+                    t.splice(i..i, dup);
+                }
+                2 => t.insert(i, alphabet[rng.random_range(0..alphabet.len())]),
+                _ => t[i] = alphabet[rng.random_range(0..alphabet.len())],
+            }
+            if t.is_empty() {
+                t.push('H');
+            }
+        }
+        let text: String = t.into_iter().collect();
+        match parse_hoa(&text) {
+            Ok(a) => {
+                ok += 1;
+                assert_eq!(parse_hoa(&to_hoa(&a, None)).unwrap(), a, "case {case}");
+            }
+            Err(e) => {
+                errors += 1;
+                assert!(
+                    e.line >= 1 && e.line <= text.lines().count() + 1,
+                    "case {case}: {e}"
+                );
+                assert!(!e.message.is_empty());
+            }
+        }
+    }
+    assert!(ok > 20 && errors > 300, "{ok} parsed, {errors} errors");
+}
+
+/// Pathological inputs end in errors, not in stack overflows or huge allocations.
+#[test]
+fn pathological_inputs_are_bounded() {
+    let head = "HOA: v1\nStart: 0\nAP: 64";
+    let aps: String = (0..64).map(|i| format!(" \"p{i}\"")).collect();
+    let deep = format!(
+        "{head}{aps}\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[{}0{}] 0\n--END--\n",
+        "(".repeat(100_000),
+        ")".repeat(100_000)
+    );
+    assert!(parse_hoa(&deep).unwrap_err().message.contains("nested"));
+    let blowup: String = (0..32)
+        .map(|i| format!("({} | {})", 2 * i, 2 * i + 1))
+        .collect::<Vec<_>>()
+        .join(" & ");
+    let wide =
+        format!("{head}{aps}\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[{blowup}] 0\n--END--\n");
+    assert!(
+        parse_hoa(&wide)
+            .unwrap_err()
+            .message
+            .contains("too complex")
+    );
+    for text in [
+        "HOA: v1\nStart: 0\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0\n[t] 99999999999\n--END--\n",
+        "HOA: v1\nStart: 99999999999\nAcceptance: 1 Inf(0)\n--BODY--\n--END--\n",
+        "HOA: v1\nStates: 99999999999\nStart: 0\nAcceptance: 1 Inf(0)\n--BODY--\n--END--\n",
+        "HOA: v1\nStart: 0\nAcceptance: 1 Inf(0)\n--BODY--\nState: 99999999999\n--END--\n",
+        "HOA: v1\nStart: 0\nAP: 65\nAcceptance: 1 Inf(0)\n--BODY--\n--END--\n",
+    ] {
+        let e = parse_hoa(text).unwrap_err();
+        assert!(
+            e.message.contains("large") || e.message.contains("at most"),
+            "{e}"
+        );
+    }
+}
