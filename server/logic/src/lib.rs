@@ -4,6 +4,14 @@
 //! negation normal form, the RTL grammar check (paper eq. (6)) and a direct
 //! evaluator of formulas on ultimately periodic (lasso) words, the independent
 //! oracle that automata are tested against. Knows nothing of automata.
+//!
+//! - [`Formula`] / [`Kind`]: hash-consed formulas (clone = refcount bump, `==` = pointer).
+//! - [`parse()`], [`parse_spanned`] (+ [`Spans`]), `str::parse::<Formula>`, and
+//!   `Display` (Spot syntax, minimal parentheses; parses back to the same formula).
+//! - [`nnf`], [`negate`], [`simplify`], [`implies`] (syntactic implication).
+//! - [`rtl::check`], [`rtl::check_spanned`], [`rtl::check_source`]: the RTL grammar.
+//! - [`lasso::holds`]: LTL on `prefix · cycle^ω`, the oracle.
+//! - [`random`]: seeded formulas, lasso words and RTL specifications.
 
 mod formula;
 pub mod lasso;

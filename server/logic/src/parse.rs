@@ -147,6 +147,13 @@ impl Spans {
     }
 }
 
+impl std::str::FromStr for Formula {
+    type Err = ParseError;
+    fn from_str(s: &str) -> Result<Formula, ParseError> {
+        parse(s)
+    }
+}
+
 /// Parse an LTL formula in Spot's syntax.
 pub fn parse(src: &str) -> Result<Formula, ParseError> {
     parse_spanned(src).map(|(f, _)| f)
@@ -575,6 +582,10 @@ mod tests {
             Formula::and2(ap("hot pan"), ap("a\"b"))
         );
         assert_eq!(p("((a))"), a);
+        assert_eq!(
+            "a U b".parse::<Formula>(),
+            Ok(Formula::until(a.clone(), b.clone()))
+        );
     }
 
     #[test]
