@@ -99,11 +99,18 @@ impl Label {
 
     /// A label from cubes; cubes implied by another cube of the list are dropped.
     pub fn from_cubes(cubes: impl IntoIterator<Item = Cube>) -> Label {
-        let mut l = Label::ff();
-        for c in cubes {
-            l.add_cube(c);
+        let mut v: Vec<Cube> = cubes.into_iter().collect();
+        // Fewer literals first: a cube can only be implied by one with fewer or equal.
+        v.sort_unstable_by_key(|c| (c.support().count_ones(), *c));
+        v.dedup();
+        let mut kept: Vec<Cube> = Vec::with_capacity(v.len());
+        for c in v {
+            if !kept.iter().any(|d| c.implies(*d)) {
+                kept.push(c);
+            }
         }
-        l
+        kept.sort_unstable();
+        Label { cubes: kept }
     }
 
     /// The cubes of the cover, in a stable order.
@@ -207,36 +214,37 @@ impl Label {
     }
 
     /// Same function, fewer cubes: merges pairs `c & x | c & !x` into `c`
-    /// (and `c & x | c` absorption) until no pair merges.
+    /// (dropping cubes the merged one implies) until no pair merges.
     pub fn compact(&mut self) {
+        use std::collections::HashSet;
+        if self.cubes.len() < 2 {
+            return;
+        }
         loop {
-            let mut merged = None;
-            'outer: for (i, a) in self.cubes.iter().enumerate() {
-                for b in &self.cubes[i + 1..] {
-                    if a.support() != b.support() {
-                        continue;
-                    }
-                    let diff = a.pos ^ b.pos;
-                    if diff.count_ones() == 1 && (a.neg ^ b.neg) == diff {
-                        merged = Some((
-                            *a,
-                            *b,
-                            Cube {
-                                pos: a.pos & !diff,
-                                neg: a.neg & !diff,
-                            },
-                        ));
-                        break 'outer;
+            let set: HashSet<Cube> = self.cubes.iter().copied().collect();
+            let mut merged: Vec<Cube> = Vec::new();
+            for c in &self.cubes {
+                let mut lits = c.pos;
+                while lits != 0 {
+                    let bit = lits & lits.wrapping_neg();
+                    lits &= lits - 1;
+                    let twin = Cube {
+                        pos: c.pos & !bit,
+                        neg: c.neg | bit,
+                    };
+                    if set.contains(&twin) {
+                        merged.push(Cube {
+                            pos: c.pos & !bit,
+                            neg: c.neg,
+                        });
                     }
                 }
             }
-            match merged {
-                Some((a, b, c)) => {
-                    self.cubes.retain(|x| *x != a && *x != b);
-                    self.add_cube(c);
-                }
-                None => return,
+            if merged.is_empty() {
+                return;
             }
+            let all = self.cubes.iter().copied().chain(merged);
+            *self = Label::from_cubes(all);
         }
     }
 

@@ -48,9 +48,12 @@ pub struct TranslateOptions {
     pub max_states: usize,
     /// Wall-clock budget for the whole translation (default 10 s).
     pub time_budget: Duration,
-    /// Try the breakpoint determinization when the reduced automaton is
+    /// Try the deterministic constructions when the reduced automaton is
     /// nondeterministic (default true).
     pub determinize: bool,
+    /// Run `rtlplan_logic::simplify` (implication-based rewriting) first
+    /// (default true).
+    pub simplify: bool,
 }
 
 impl Default for TranslateOptions {
@@ -62,6 +65,7 @@ impl Default for TranslateOptions {
             max_states: 20_000,
             time_budget: Duration::from_secs(10),
             determinize: true,
+            simplify: true,
         }
     }
 }
@@ -143,6 +147,13 @@ pub fn translate_with_stats(
         });
     }
 
+    let simplified;
+    let f = if opts.simplify {
+        simplified = rtlplan_logic::simplify(f);
+        &simplified
+    } else {
+        f
+    };
     let nnf = normal::Normalizer::default().nnf(f, false);
     let n_ev = count_eventualities(&nnf);
     if n_ev > 64 {
@@ -183,6 +194,13 @@ pub fn translate_with_stats(
         // Candidates in order: formula progression, breakpoint subset construction.
         let mut candidates = Vec::new();
         if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline) {
+            if debug {
+                eprintln!(
+                    "progression built: {} states ({:?})",
+                    d.states.len(),
+                    start.elapsed()
+                );
+            }
             candidates.push(("progression", d));
         } else if debug {
             eprintln!("progression: gave up");

@@ -87,6 +87,8 @@ struct Prog<'a> {
     ap_index: HashMap<&'a str, usize>,
     af_memo: HashMap<(Formula, u64), Dnf>,
     support_memo: HashMap<Formula, u64>,
+    /// `af` of a conjunction of atoms, keyed by the letter restricted to its support.
+    conj_memo: HashMap<(Conj, u64), Dnf>,
 }
 
 impl Prog<'_> {
@@ -202,17 +204,29 @@ impl Prog<'_> {
         Some(d)
     }
 
+    /// `af` of the conjunction `c`, memoised.
+    fn af_conj(&mut self, c: &Conj, v: u64) -> Option<Dnf> {
+        let support = c.iter().fold(0, |m, a| m | self.support(a));
+        let key = (c.clone(), v & support);
+        if let Some(d) = self.conj_memo.get(&key) {
+            return Some(d.clone());
+        }
+        let mut x = dnf_true();
+        for a in c {
+            let y = self.af(a, v)?;
+            x = and(&x, &y, MAX_CUBES)?;
+            if x.is_empty() {
+                break;
+            }
+        }
+        self.conj_memo.insert(key, x.clone());
+        Some(x)
+    }
+
     fn af_dnf(&mut self, d: &Dnf, v: u64) -> Option<Dnf> {
         let mut acc = Vec::new();
         for c in d {
-            let mut x = dnf_true();
-            for a in c {
-                let y = self.af(a, v)?;
-                x = and(&x, &y, MAX_CUBES)?;
-                if x.is_empty() {
-                    break;
-                }
-            }
+            let x = self.af_conj(c, v)?;
             acc = or(&acc, &x);
         }
         Some(acc)
@@ -260,6 +274,7 @@ pub fn progression_dba(
             .collect(),
         af_memo: HashMap::new(),
         support_memo: HashMap::new(),
+        conj_memo: HashMap::new(),
     };
     let mut k0 = Vec::new();
     let old0 = extract_globals(&mut k0, p.dnf(f)?);
@@ -294,24 +309,21 @@ pub fn progression_dba(
         if bits.len() > MAX_SUPPORT {
             return None;
         }
-        let mut targets: Vec<(u32, bool, Label)> = Vec::new();
+        let mut targets: Vec<(u32, bool, Vec<Cube>)> = Vec::new();
         for m in 0..1u64 << bits.len() {
             let v = bits
                 .iter()
                 .enumerate()
                 .filter(|(j, _)| m & (1 << j) != 0)
                 .fold(0u64, |acc, (_, &b)| acc | (1u64 << b));
-            let mut spawned = dnf_true();
-            for g in &k {
-                let Kind::Globally(body) = g.kind() else {
-                    unreachable!("K holds G formulas")
-                };
-                let x = p.af(body, v)?;
-                spawned = and(&spawned, &x, MAX_CUBES)?;
-                if spawned.is_empty() {
-                    break;
-                }
-            }
+            let bodies: Conj = k
+                .iter()
+                .map(|g| match g.kind() {
+                    Kind::Globally(body) => body.clone(),
+                    _ => unreachable!("K holds G formulas"),
+                })
+                .collect();
+            let spawned = p.af_conj(&bodies, v)?;
             if spawned.is_empty() {
                 continue;
             }
@@ -358,11 +370,12 @@ pub fn progression_dba(
                 .iter_mut()
                 .find(|(d, a, _)| *d == dst && *a == accepting)
             {
-                Some((_, _, l)) => l.add_cube(cube),
-                None => targets.push((dst, accepting, Label::from_cubes([cube]))),
+                Some((_, _, l)) => l.push(cube),
+                None => targets.push((dst, accepting, vec![cube])),
             }
         }
-        for (dst, accepting, mut label) in targets {
+        for (dst, accepting, cubes) in targets {
+            let mut label = Label::from_cubes(cubes);
             label.compact();
             out.add_edge(i as u32, dst, label, u64::from(accepting));
         }
