@@ -3,7 +3,7 @@
 // Prints one closing line `N passed, N failed` (CI reads it) and exits non-zero on failure.
 //   node tests/run.mjs [name-filter]
 
-import { mkdirSync, readFileSync, writeFileSync, existsSync } from 'node:fs';
+import { mkdirSync, readFileSync, writeFileSync, existsSync, readdirSync, rmSync } from 'node:fs';
 import { join, dirname, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { launch, watchErrors } from './browser.mjs';
@@ -15,6 +15,8 @@ const here = dirname(fileURLToPath(import.meta.url));
 const repo = resolve(here, '../..');
 const out = join(here, '../test-results');
 mkdirSync(out, { recursive: true });
+// Artifacts of this run only.
+for (const f of readdirSync(out)) if (/\.(png|log)$|^report\.json$/.test(f)) rmSync(join(out, f));
 const filter = process.argv[2] ?? '';
 const MANNEQUIN_HOA = join(repo, '../shared/data/automata/mannequin.hoa');
 

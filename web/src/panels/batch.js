@@ -24,7 +24,7 @@ export function mountBatch(root, { bus, actions }) {
     h('div', { class: 'row' }, h('label', { class: 'muted' }, 'scenario'), scenarioSel, h('label', { class: 'muted' }, 'dur [s]'), duration, h('label', { class: 'muted' }, 'seed'), seed),
     h('div', { class: 'row' }, h('label', { class: 'muted' }, 'at'), evT, evKind, addBtn, uploadBtn, upload, h('span', { style: { flex: 1 } }), submit),
     timeline,
-    h('table', { class: 'grid' }, h('thead', {}, h('tr', {}, ...['run', 'scenario', 'status', 'progress', 'verdict', ''].map((t) => h('th', {}, t)))), listBody),
+    h('table', { class: 'grid' }, h('thead', {}, h('tr', {}, ...['run', 'scenario', 'status', '', 'verdict', ''].map((t) => h('th', {}, t)))), listBody),
   );
 
   bus.on('scenarios', (list) => {
@@ -87,7 +87,7 @@ export function mountBatch(root, { bus, actions }) {
         h('td', {}, h('div', { class: 'progress' }, h('div', { style: { width: `${(p * 100).toFixed(0)}%` } }))),
         h('td', { class: `verdict-${verdict}`, title: r.error ?? JSON.stringify(r.summary ?? {}) }, verdict || (r.error ? 'error' : '')),
         h('td', { style: { whiteSpace: 'nowrap' } },
-          h('button', { disabled: !done, class: 'open-replay', onclick: () => actions.openReplay(r.id) }, 'replay'), ' ',
+          h('button', { disabled: !done, class: 'open-replay', title: 'open in the plots, 3D and automaton views', onclick: () => actions.openReplay(r.id) }, '▶ replay'), ' ',
           done ? h('a', { href: actions.traceUrl(r.id, 'csv'), download: `run-${r.id}.csv`, style: { color: 'var(--accent)' } }, 'csv') : '', ' ',
           done ? h('a', { href: actions.traceUrl(r.id, 'json'), download: `run-${r.id}.json`, style: { color: 'var(--accent)' } }, 'json') : '',
           ' ', h('button', { title: 'delete', onclick: () => guarded('delete run', async () => { await actions.deleteRun(r.id); refresh(); }) }, '×')));
