@@ -116,6 +116,24 @@ for (const tab of document.querySelectorAll('.tab')) {
   });
 }
 
+// Keyboard help (the shortcuts each panel registers).
+const help = document.createElement('button');
+help.textContent = '?';
+help.title = 'keyboard shortcuts';
+help.id = 'help';
+document.getElementById('topbar').append(help);
+help.onclick = () => notify([
+  'Keyboard shortcuts (outside text fields):',
+  '  letter shown on a toggle   set / clear that proposition',
+  '  Space                      pause / resume the simulation',
+  '  S                          single step while paused',
+  '  P                          pause / follow the plot view',
+  '  F                          follow the TCP in 3D',
+  '  Ctrl-Enter (in the editor) apply the specification',
+  'Mouse: click the board = place a stain; drag the robot = push it;',
+  'drag across a plot = zoom all plots (double-click: back to live).',
+].join('\n'), { level: 'info', key: 'help', ttlMs: 20000 });
+
 conn.start();
 timebase.emit();
 
