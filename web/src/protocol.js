@@ -45,6 +45,7 @@ export function normDescription(d) {
   ctx.reach = new Set(props.filter((p) => p.behaviour === 'reach').map((p) => p.name));
   for (const b of rt.behaviours ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
   ctx.propNames = props.map((p) => p.name);
+  if (rt.scene?.board) boardZ = rt.scene.board.surface_z_m ?? 0;
   const sources = new Set(props.map((p) => p.source));
   const events = [];
   if (sources.has('gripper_object')) events.push({ kind: 'drop_object', label: rt.scene?.object?.kind === 'towel' ? 'drop towel' : 'drop eraser' });
@@ -175,7 +176,9 @@ function normStains(rt) {
     if (Array.isArray(st.box_m)) return [boxStain(st.box_m, st.detected, st.covered)];
     if (vec3(st.center_m ?? st.position_m)) return [{ center: vec3(st.center_m ?? st.position_m), radius_m: st.radius_m, detected: st.detected, covered: st.covered }];
   }
-  if (rt.stain_present && Array.isArray(rt.stain_box_m)) return [boxStain(rt.stain_box_m, rt.stain_detected, rt.stain_covered)];
+  // The box is the camera's detection: before the camera latency has passed there is a stain
+  // but no box yet (the 3D view draws it where it was placed).
+  if (rt.stain_present && Array.isArray(rt.stain_box_m)) return [rt.stain_detected ? boxStain(rt.stain_box_m, true, rt.stain_covered) : { detected: false }];
   return [];
 }
 
@@ -183,10 +186,8 @@ function boxStain(b, detected, covered) {
   const z = boardZ ?? 0;
   return { center: [(b[0] + b[2]) / 2, (b[1] + b[3]) / 2, z], size: [Math.abs(b[2] - b[0]), Math.abs(b[3] - b[1])], detected, covered };
 }
+/** Height of the board (stain boxes are on it), from the latest description. */
 let boardZ = null;
-export function setBoardZ(z) {
-  boardZ = z;
-}
 
 function normObject(rt) {
   const o = rt.eraser ?? rt.object;
@@ -249,7 +250,6 @@ export function decode(msg, bus, stats) {
 function emitDescription(d, bus) {
   const sc = normDescription(d);
   if (!sc) return;
-  if (sc.board) setBoardZ(sc.board.surface_z_m ?? 0);
   bus.emit('scenario', sc);
   if (sc.automaton) bus.emit('automaton', sc.automaton);
 }

@@ -128,6 +128,7 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   await page.fill('#stain-size', '3');
   await page.mouse.click(xy.x, xy.y);
   await waitFrame(page, () => (window.__dash.bus.get('frame')?.stains?.length ?? 0) > 0, null, 10_000, 'the stain to appear');
+  await waitFrame(page, () => Array.isArray(window.__dash.bus.get('frame')?.stains?.[0]?.center), null, 15_000, 'the camera to detect the stain');
   await page.selectOption('#speed', '5'); // the UI's speed control, to keep the test short
   const d0 = await page.evaluate(() => { const f = window.__dash.bus.get('frame'); const s = f.stains[0].center; return Math.hypot(f.tcp[0] - s[0], f.tcp[1] - s[1]); });
   let minD = d0;
@@ -135,7 +136,7 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   let cleared = false;
   while (Date.now() - t0 < 100_000) {
     const f = await frame(page);
-    if (f.stains?.length) minD = Math.min(minD, Math.hypot(f.tcp[0] - f.stains[0].center[0], f.tcp[1] - f.stains[0].center[1]));
+    if (f.stains?.[0]?.center) minD = Math.min(minD, Math.hypot(f.tcp[0] - f.stains[0].center[0], f.tcp[1] - f.stains[0].center[1]));
     else if (Date.now() - t0 > 500) { cleared = true; break; }
     if (Date.now() - t0 > 3000 && Date.now() - t0 < 3300) await shot(page, 'stain-approach');
     await page.waitForTimeout(150);

@@ -140,6 +140,24 @@ export const unitTests = [
     const odd = normSample({ sim_time_s: 1, tcp_pos_m: [NaN, 1, 2], target_m: 'x', cbf: 3, plan: 5 });
     assert(odd.tcp === undefined && odd.target === undefined && odd.cbf === undefined && odd.plan === undefined, 'malformed fields dropped');
   }],
+  ['protocol: the runtime stain fields become a box on the board, pending until detected', () => {
+    normDescription({ scenario: 'w', propositions: [], scene: { board: { center_m: [0.5, 0], size_m: [0.5, 0.8], surface_z_m: 0.2 } } });
+    const none = normSample({ sim_time_s: 1, stain_present: false, stain_detected: false, stain_box_m: [0, 0, 0, 0] });
+    assert(none.stains.length === 0, 'no stain');
+    const pending = normSample({ sim_time_s: 1, stain_present: true, stain_detected: false, stain_box_m: [0, 0, 0, 0] });
+    assert(pending.stains.length === 1 && pending.stains[0].center === undefined && pending.stains[0].detected === false, JSON.stringify(pending.stains));
+    const seen = normSample({ sim_time_s: 1, stain_present: true, stain_detected: true, stain_box_m: [0.4, -0.3, 0.5, -0.15], stain_covered: 0.25 });
+    const st = seen.stains[0];
+    assert(Math.abs(st.center[0] - 0.45) < 1e-12 && Math.abs(st.center[1] + 0.225) < 1e-12 && st.center[2] === 0.2, JSON.stringify(st));
+    assert(Math.abs(st.size[0] - 0.1) < 1e-12 && Math.abs(st.size[1] - 0.15) < 1e-12 && st.covered === 0.25, JSON.stringify(st));
+  }],
+  ['protocol: the STL ball radius inverts the squared barrier', () => {
+    normDescription({ scenario: 'w', propositions: [{ name: 'reach', kind: 'controllable', behaviour: 'reach' }] });
+    // B = ε² − d² + γ: with ε = 0.05, d = 0.3, γ = 0.16 the ball radius is √(ε² + γ) = √0.1625.
+    const s = normSample({ sim_time_s: 2, behaviour_name: 'reach', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.05 ** 2 - 0.09 + 0.16 });
+    assert(Math.abs(s.reach.radius_m - Math.sqrt(0.1625)) < 1e-12, `radius ${s.reach.radius_m}`);
+    assert(normSample({ sim_time_s: 2, behaviour_name: 'other', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.1 }).reach === undefined, 'no ball outside a reach');
+  }],
   ['protocol: decode never throws on unexpected messages', () => {
     const seen = [];
     const bus = { emit: (n, v) => seen.push(n), get: () => undefined };

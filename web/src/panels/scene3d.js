@@ -285,8 +285,10 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
         m = new THREE.Mesh(stainGeom, stainMat);
         stains.add(m);
       }
-      const s = list[i];
-      if (!vec3(s.center)) continue;
+      let s = list[i];
+      if (!vec3(s.center) && lastPlaced) s = { ...lastPlaced, detected: false };
+      m.visible = vec3(s.center);
+      if (!m.visible) continue;
       m.position.set(s.center[0], s.center[1], s.center[2] + 0.002);
       if (Array.isArray(s.size)) {
         m.geometry = stainRect;
@@ -338,6 +340,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   const el = renderer.domElement;
   let down = null;
   let push = null;
+  let lastPlaced = null; // drawn until the camera reports the stain
   const pickAt = (ev, objs) => {
     const r = el.getBoundingClientRect();
     ndc.set(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
@@ -383,7 +386,11 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
       controls.enabled = true;
     } else if (down && down.button === 0 && moved < 4 && boards.length) {
       const hit = pickAt(ev, boards);
-      if (hit) actions.placeStain([hit.point.x, hit.point.y, hit.point.z], getStainRadius());
+      if (hit) {
+        const r = getStainRadius();
+        lastPlaced = { center: [hit.point.x, hit.point.y, hit.point.z], size: [2 * r, 2 * r] };
+        actions.placeStain(lastPlaced.center, r);
+      }
     }
     down = null;
   };
