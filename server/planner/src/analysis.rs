@@ -14,12 +14,16 @@
 //! the planner never deadlocks whatever the environment does (each step keeps
 //! the run in such a state), and the word is accepted once σ_u stops changing.
 
-use std::collections::VecDeque;
+use std::collections::{HashMap, VecDeque};
 
 use rtlplan_automaton::{Cube, Label, StateId};
 use serde::Serialize;
 
 use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
+use crate::state::PlannerState;
+
+/// Most planner configurations the closed-loop search explores.
+pub const MAX_CLOSED_LOOP_CONFIGS: usize = 200_000;
 
 /// Everything the analysis found.
 #[derive(Clone, PartialEq, Eq, Debug, Serialize)]
@@ -44,6 +48,14 @@ pub struct Analysis {
     pub unused_propositions: Vec<String>,
     /// Controllables that no plan from any reachable (state, σ_u) ever uses.
     pub never_chosen: Vec<String>,
+    /// Closed loop: configurations of this planner reachable from the initial
+    /// state when the environment may pick any σ_u at every tick and the
+    /// planner reacts within the tick (choose, then step with its behaviour).
+    pub closed_loop_configs: usize,
+    /// Whether that search covered every configuration (else it hit its bound).
+    pub closed_loop_exhaustive: bool,
+    /// Violations the environment can actually drive this planner into.
+    pub closed_loop_deadlocks: usize,
 }
 
 /// A (state, σ_u) pair with no plan, and how the environment gets there.
@@ -54,6 +66,11 @@ pub struct Violation {
     pub env: Vec<String>,
     /// A shortest sequence of letters from the initial state to `state`.
     pub witness: Vec<WitnessStep>,
+    /// When the planner itself can be driven there: the σ_u of each tick
+    /// (true uncontrollables) from the initial state, the planner choosing
+    /// the behaviours (reacting within the tick); at the last tick, whose σ_u
+    /// is `env`, it is in `state` with no plan and holds.
+    pub planner_witness: Option<Vec<Vec<String>>>,
 }
 
 /// One letter of a witness: the σ_u (true uncontrollables), the behaviour
@@ -131,6 +148,7 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
                     state: q,
                     env: env_names(e),
                     witness: witness(q),
+                    planner_witness: None,
                 });
                 continue;
             }
@@ -171,6 +189,24 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
         }
     }
 
+    let closed = closed_loop(model);
+    let mut closed_loop_deadlocks = 0;
+    for v in &mut violations {
+        let e = model.env_index(
+            model.env_from_bools(
+                &model
+                    .uncontrollables()
+                    .iter()
+                    .map(|u| v.env.contains(u))
+                    .collect::<Vec<_>>(),
+            ),
+        );
+        if let Some(path) = closed.deadlocks.get(&(v.state, e)) {
+            v.planner_witness = Some(path.iter().map(|&e| env_names(e)).collect());
+            closed_loop_deadlocks += 1;
+        }
+    }
+
     Analysis {
         states: n,
         reachable_states: (0..n as StateId).filter(|&q| model.is_reachable(q)).count(),
@@ -183,6 +219,69 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
         unsatisfiable_one_hot,
         unused_propositions: unused,
         never_chosen,
+        closed_loop_configs: closed.configs,
+        closed_loop_exhaustive: closed.exhaustive,
+        closed_loop_deadlocks,
+    }
+}
+
+struct ClosedLoop {
+    configs: usize,
+    exhaustive: bool,
+    /// (committed state, env index) → σ_u index sequence reaching it.
+    deadlocks: HashMap<(StateId, usize), Vec<usize>>,
+}
+
+/// Breadth-first search over the planner's own configurations: at each tick
+/// the environment picks any σ_u, the planner chooses and steps. A
+/// configuration where `choose` holds is a deadlock the environment can force.
+fn closed_loop(model: &PlannerModel) -> ClosedLoop {
+    let envs = model.num_envs();
+    let mut index: HashMap<PlannerState, usize> = HashMap::new();
+    let mut nodes: Vec<(PlannerState, Option<(usize, usize)>)> = Vec::new();
+    let start = PlannerState::new(model);
+    index.insert(start.clone(), 0);
+    nodes.push((start, None));
+    let mut deadlocks = HashMap::new();
+    let mut exhaustive = true;
+    let mut i = 0;
+    while i < nodes.len() {
+        for e in 0..envs {
+            let v = model.env_valuation(e);
+            let st = &nodes[i].0;
+            let b = st.choose(model, v);
+            if b == Behaviour::Hold {
+                let key = (st.state(), e);
+                if !deadlocks.contains_key(&key) {
+                    let mut path = vec![e];
+                    let mut cur = i;
+                    while let Some((p, pe)) = nodes[cur].1 {
+                        path.push(pe);
+                        cur = p;
+                    }
+                    path.reverse();
+                    deadlocks.insert(key, path);
+                }
+                continue;
+            }
+            let mut next = st.clone();
+            next.step(model, v, model.behaviour_letter(b));
+            if index.contains_key(&next) {
+                continue;
+            }
+            if nodes.len() >= MAX_CLOSED_LOOP_CONFIGS {
+                exhaustive = false;
+                continue;
+            }
+            index.insert(next.clone(), nodes.len());
+            nodes.push((next, Some((i, e))));
+        }
+        i += 1;
+    }
+    ClosedLoop {
+        configs: nodes.len(),
+        exhaustive,
+        deadlocks,
     }
 }
 

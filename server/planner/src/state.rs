@@ -85,8 +85,10 @@ impl PlanView<'_> {
 }
 
 /// Per-run planner state (the "Data" to [`PlannerModel`]'s "Model").
-/// Equal states step identically (tests use it to close lasso words).
-#[derive(Clone, PartialEq, Eq, Hash, Debug)]
+/// Equality and hashing cover what determines future ticks (not the scratch
+/// buffer or the last output): equal states step identically, which the
+/// closed-loop analysis and tests use to close lasso words.
+#[derive(Clone, Debug)]
 pub struct PlannerState {
     set: Vec<u64>,
     next: Vec<u64>,
@@ -99,6 +101,34 @@ pub struct PlannerState {
     plan: PlanBuf,
     pos: usize,
     last: StepOutput,
+}
+
+impl PlannerState {
+    fn key(&self) -> impl PartialEq + std::hash::Hash + '_ {
+        let plan = self.has_plan.then_some(&self.plan);
+        (
+            &self.set,
+            self.committed,
+            self.has_env.then_some(self.env),
+            plan,
+            self.running,
+            self.pos,
+        )
+    }
+}
+
+impl PartialEq for PlannerState {
+    fn eq(&self, other: &Self) -> bool {
+        self.key() == other.key()
+    }
+}
+
+impl Eq for PlannerState {}
+
+impl std::hash::Hash for PlannerState {
+    fn hash<H: std::hash::Hasher>(&self, h: &mut H) {
+        self.key().hash(h)
+    }
 }
 
 impl PlannerState {

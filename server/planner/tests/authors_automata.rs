@@ -212,15 +212,44 @@ fn exhaustive(file: &str) -> (usize, usize) {
             viol.state
         );
     }
+    // Closed-loop witnesses: σ_u sequences under which the planner itself
+    // reaches the deadlock (choosing its own behaviours).
+    let mut closed = 0;
+    for viol in an.violations.iter().filter(|v| v.planner_witness.is_some()) {
+        let seq = viol.planner_witness.as_ref().unwrap();
+        let env_of = |names: &Vec<String>| {
+            m.env_from_bools(
+                &m.uncontrollables()
+                    .iter()
+                    .map(|u| names.contains(u))
+                    .collect::<Vec<_>>(),
+            )
+        };
+        let mut st = PlannerState::new(&m);
+        for names in &seq[..seq.len() - 1] {
+            let v = env_of(names);
+            let b = st.choose(&m, v);
+            assert_ne!(b, Behaviour::Hold);
+            st.step(&m, v, m.behaviour_letter(b));
+        }
+        assert_eq!(seq.last().unwrap(), &viol.env);
+        assert_eq!(st.state(), viol.state);
+        assert_eq!(st.choose(&m, env_of(&viol.env)), Behaviour::Hold);
+        closed += 1;
+    }
+    assert_eq!(closed, an.closed_loop_deadlocks);
+    assert!(an.closed_loop_exhaustive);
     eprintln!(
         "{file}: {} reachable states x {} σ_u: {plan} plan, {deadlock} deadlock; {multi_option} pairs where the running behaviour changes the first choice; \
-         unsatisfiable {} / one-hot {}; unused {:?}; never chosen {:?}",
+         unsatisfiable {} / one-hot {}; unused {:?}; never chosen {:?}; closed loop: {} configurations, {} deadlocks reachable",
         an.reachable_states,
         an.env_valuations,
         an.unsatisfiable,
         an.unsatisfiable_one_hot,
         an.unused_propositions,
-        an.never_chosen
+        an.never_chosen,
+        an.closed_loop_configs,
+        an.closed_loop_deadlocks
     );
     (plan, deadlock)
 }

@@ -74,6 +74,11 @@ fn fig3_by_hand() {
     assert_eq!(v.witness.len(), 1);
     assert!(v.witness[0].env.is_empty());
     assert_eq!(v.witness[0].behaviour, "idle");
+    // ... but this planner never goes there: under !h it presses p from state 0
+    // (the accepting self-loop) instead of idling into state 1.
+    assert!(v.planner_witness.is_none());
+    assert_eq!(a.closed_loop_deadlocks, 0);
+    assert!(a.closed_loop_exhaustive && a.closed_loop_configs >= 2);
     let mut st = PlannerState::new(&m);
     st.step(&m, 0, 0);
     let out = st.step(&m, H, S);
@@ -189,6 +194,10 @@ fn deadlock_is_reported_with_hold_and_a_witness() {
     assert_eq!(v1.witness[0].env, vec!["h".to_string()]);
     let v0 = an.violations.iter().find(|v| v.state == 0).unwrap();
     assert!(v0.witness.is_empty());
+    // In closed loop the planner holds at once under h (it never takes 0 -> 1).
+    assert_eq!(v0.planner_witness, Some(vec![vec!["h".to_string()]]));
+    assert!(v1.planner_witness.is_none());
+    assert_eq!(an.closed_loop_deadlocks, 1);
 }
 
 #[test]
