@@ -20,7 +20,7 @@
 use std::collections::HashMap;
 use std::time::Instant;
 
-use super::tgba::{Tgba, accepting_scc_exists, reachable_from, scc_ids};
+use super::tgba::{Tgba, accepting_scc_exists, scc_ids};
 use crate::buchi::Automaton;
 use crate::label::Label;
 use crate::reduce::Simulation;
@@ -137,31 +137,45 @@ pub fn determinize(
 /// Searches the product for a reachable cycle through an accepting NBA state
 /// that avoids the DBA's accepting transitions.
 pub fn includes(dba: &Tgba, nba: &Automaton, max_nodes: usize) -> Option<bool> {
-    let nd = dba.states.len();
-    let total = nba.num_states() * nd;
-    if total > max_nodes {
-        return None;
-    }
-    let node = |q: usize, d: usize| q * nd + d;
-    let mut full: Vec<Vec<(usize, u64)>> = vec![Vec::new(); total];
-    let mut kept: Vec<Vec<(usize, u64)>> = vec![Vec::new(); total];
-    for (q, st) in nba.states.iter().enumerate() {
-        let mark = u64::from(st.accepting);
-        for e in &st.edges {
-            for d in 0..nd {
-                for f in &dba.states[d] {
-                    if e.label.intersects(&f.label) {
-                        let w = node(e.dst as usize, f.dst as usize);
-                        full[node(q, d)].push((w, mark));
-                        if f.marks & 1 == 0 {
-                            kept[node(q, d)].push((w, mark));
+    // Explore the reachable product only (every node found is reachable); keep
+    // the edges that avoid the DBA's accepting transitions.
+    let mut id: HashMap<(u32, u32), usize> = HashMap::new();
+    let mut nodes: Vec<(u32, u32)> = Vec::new();
+    let mut kept: Vec<Vec<(usize, u64)>> = Vec::new();
+    let root = (nba.initial, dba.initial);
+    id.insert(root, 0);
+    nodes.push(root);
+    let mut i = 0;
+    while i < nodes.len() {
+        let (q, d) = nodes[i];
+        let mark = u64::from(nba.states[q as usize].accepting);
+        let mut k_out = Vec::new();
+        for e in &nba.states[q as usize].edges {
+            for f in &dba.states[d as usize] {
+                if !e.label.intersects(&f.label) {
+                    continue;
+                }
+                let key = (e.dst, f.dst);
+                let w = match id.get(&key) {
+                    Some(&w) => w,
+                    None => {
+                        if nodes.len() >= max_nodes {
+                            return None;
                         }
+                        id.insert(key, nodes.len());
+                        nodes.push(key);
+                        nodes.len() - 1
                     }
+                };
+                if f.marks & 1 == 0 {
+                    k_out.push((w, mark));
                 }
             }
         }
+        kept.push(k_out);
+        i += 1;
     }
-    let reach = reachable_from(&full, node(nba.initial as usize, dba.initial as usize));
+    let reach = vec![true; nodes.len()];
     let sccs = scc_ids(&kept);
     Some(!accepting_scc_exists(&kept, &sccs, &reach, 1, |_| true))
 }

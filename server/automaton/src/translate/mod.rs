@@ -19,6 +19,7 @@
 pub mod anchors;
 pub mod degeneralize;
 pub mod determinize;
+mod fxhash;
 pub mod normal;
 pub mod progression;
 pub mod tableau;
@@ -193,6 +194,13 @@ pub fn translate_with_stats(
         let cap = opts.max_states.min(4 * ba.num_states() + 256);
         // Candidates in order: formula progression, breakpoint subset construction.
         let mut candidates = Vec::new();
+        if debug {
+            eprintln!(
+                "reduced nba {} states ({:?})",
+                ba.num_states(),
+                start.elapsed()
+            );
+        }
         if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline) {
             if debug {
                 eprintln!(

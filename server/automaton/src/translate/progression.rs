@@ -20,7 +20,7 @@
 //! the planner's specifications. The caller checks completeness exactly
 //! (`determinize::includes`) and falls back otherwise.
 
-use std::collections::HashMap;
+use super::fxhash::FxHashMap as HashMap;
 use std::time::Instant;
 
 use rtlplan_logic::{Formula, Kind};
@@ -28,8 +28,8 @@ use rtlplan_logic::{Formula, Kind};
 use super::tgba::Tgba;
 use crate::label::{Cube, Label};
 
-/// A conjunction of atoms (sorted, no duplicates).
-type Conj = Vec<Formula>;
+/// A conjunction of atoms (indices into `Prog::atoms`; sorted, no duplicates).
+type Conj = Vec<u32>;
 /// A disjunction of conjunctions: minimal, sorted. `[]` = false, `[[]]` = true.
 type Dnf = Vec<Conj>;
 
@@ -53,7 +53,7 @@ fn minimize(mut d: Dnf) -> Dnf {
     out
 }
 
-fn is_subset(a: &[Formula], b: &[Formula]) -> bool {
+fn is_subset(a: &[u32], b: &[u32]) -> bool {
     a.iter().all(|x| b.binary_search(x).is_ok())
 }
 
@@ -85,8 +85,12 @@ type Key = (Conj, Dnf, Dnf);
 
 struct Prog<'a> {
     ap_index: HashMap<&'a str, usize>,
-    af_memo: HashMap<(Formula, u64), Dnf>,
-    support_memo: HashMap<Formula, u64>,
+    /// Temporal atoms by index, and the index of each (keyed by formula id:
+    /// every formula involved stays alive during the construction).
+    atoms: Vec<Formula>,
+    atom_ids: HashMap<u64, u32>,
+    af_memo: HashMap<(u64, u64), Dnf>,
+    support_memo: HashMap<u64, u64>,
     /// `af` of a conjunction of atoms, keyed by the letter restricted to its support.
     conj_memo: HashMap<(Conj, u64), Dnf>,
 }
@@ -104,9 +108,23 @@ impl Prog<'_> {
         1u64 << self.ap_index[&**name]
     }
 
+    fn atom(&mut self, f: &Formula) -> u32 {
+        if let Some(&i) = self.atom_ids.get(&f.id()) {
+            return i;
+        }
+        let i = self.atoms.len() as u32;
+        self.atoms.push(f.clone());
+        self.atom_ids.insert(f.id(), i);
+        i
+    }
+
+    fn is_globally(&self, a: u32) -> bool {
+        matches!(self.atoms[a as usize].kind(), Kind::Globally(_))
+    }
+
     /// APs read by `f` at the current position.
     fn support(&mut self, f: &Formula) -> u64 {
-        if let Some(&s) = self.support_memo.get(f) {
+        if let Some(&s) = self.support_memo.get(&f.id()) {
             return s;
         }
         let s = match f.kind() {
@@ -117,12 +135,17 @@ impl Prog<'_> {
                 cs.iter().fold(0, |m, c| m | self.support(c))
             }
         };
-        self.support_memo.insert(f.clone(), s);
+        self.support_memo.insert(f.id(), s);
         s
     }
 
+    fn atom_support(&mut self, a: u32) -> u64 {
+        let f = self.atoms[a as usize].clone();
+        self.support(&f)
+    }
+
     /// DNF of `f` over atoms (no progression).
-    fn dnf(&self, f: &Formula) -> Option<Dnf> {
+    fn dnf(&mut self, f: &Formula) -> Option<Dnf> {
         Some(match f.kind() {
             Kind::True => dnf_true(),
             Kind::False => Vec::new(),
@@ -140,17 +163,17 @@ impl Prog<'_> {
                 }
                 acc
             }
-            _ => vec![vec![f.clone()]],
+            _ => vec![vec![self.atom(f)]],
         })
     }
 
     /// `af(f, σ)` as a DNF; `v` is the letter.
     fn af(&mut self, f: &Formula, v: u64) -> Option<Dnf> {
-        let key = (f.clone(), v & self.support(f));
+        let key = (f.id(), v & self.support(f));
         if let Some(d) = self.af_memo.get(&key) {
             return Some(d.clone());
         }
-        let atom = |f: &Formula| vec![vec![f.clone()]];
+        let me = vec![vec![self.atom(f)]];
         let d = match f.kind() {
             Kind::True => dnf_true(),
             Kind::False => Vec::new(),
@@ -188,14 +211,14 @@ impl Prog<'_> {
                 acc
             }
             Kind::Next(a) => self.dnf(a)?,
-            Kind::Finally(a) => or(&self.af(a, v)?, &atom(f)),
-            Kind::Globally(a) => and(&self.af(a, v)?, &atom(f), MAX_CUBES)?,
+            Kind::Finally(a) => or(&self.af(a, v)?, &me),
+            Kind::Globally(a) => and(&self.af(a, v)?, &me, MAX_CUBES)?,
             Kind::Until(a, b) | Kind::WeakUntil(a, b) => {
-                let keep = and(&self.af(a, v)?, &atom(f), MAX_CUBES)?;
+                let keep = and(&self.af(a, v)?, &me, MAX_CUBES)?;
                 or(&self.af(b, v)?, &keep)
             }
             Kind::Release(a, b) | Kind::StrongRelease(a, b) => {
-                let alt = or(&self.af(a, v)?, &atom(f));
+                let alt = or(&self.af(a, v)?, &me);
                 and(&self.af(b, v)?, &alt, MAX_CUBES)?
             }
             Kind::Implies(..) | Kind::Equiv(..) | Kind::Xor(..) => return None,
@@ -206,14 +229,15 @@ impl Prog<'_> {
 
     /// `af` of the conjunction `c`, memoised.
     fn af_conj(&mut self, c: &Conj, v: u64) -> Option<Dnf> {
-        let support = c.iter().fold(0, |m, a| m | self.support(a));
+        let support = c.iter().fold(0, |m, &a| m | self.atom_support(a));
         let key = (c.clone(), v & support);
         if let Some(d) = self.conj_memo.get(&key) {
             return Some(d.clone());
         }
         let mut x = dnf_true();
-        for a in c {
-            let y = self.af(a, v)?;
+        for &a in c {
+            let f = self.atoms[a as usize].clone();
+            let y = self.af(&f, v)?;
             x = and(&x, &y, MAX_CUBES)?;
             if x.is_empty() {
                 break;
@@ -234,18 +258,21 @@ impl Prog<'_> {
 }
 
 /// Move `G` atoms common to every cube of `d` into `k`, and drop atoms already in `k`.
-fn extract_globals(k: &mut Conj, d: Dnf) -> Dnf {
+fn extract_globals(p: &Prog, k: &mut Conj, d: Dnf) -> Dnf {
     if d.is_empty() {
         return d;
     }
-    let common: Vec<Formula> = d[0]
+    let common: Vec<u32> = d[0]
         .iter()
-        .filter(|a| matches!(a.kind(), Kind::Globally(_)))
+        .copied()
+        .filter(|&a| p.is_globally(a))
         .filter(|a| d.iter().all(|c| c.binary_search(a).is_ok()))
-        .cloned()
         .collect();
+    if common.is_empty() && !d.iter().flatten().any(|a| k.binary_search(a).is_ok()) {
+        return d;
+    }
     k.extend(common);
-    k.sort();
+    k.sort_unstable();
     k.dedup();
     minimize(
         d.into_iter()
@@ -272,17 +299,20 @@ pub fn progression_dba(
             .enumerate()
             .map(|(i, a)| (a.as_str(), i))
             .collect(),
-        af_memo: HashMap::new(),
-        support_memo: HashMap::new(),
-        conj_memo: HashMap::new(),
+        atoms: Vec::new(),
+        atom_ids: HashMap::default(),
+        af_memo: HashMap::default(),
+        support_memo: HashMap::default(),
+        conj_memo: HashMap::default(),
     };
     let mut k0 = Vec::new();
-    let old0 = extract_globals(&mut k0, p.dnf(f)?);
+    let d0 = p.dnf(f)?;
+    let old0 = extract_globals(&p, &mut k0, d0);
     if old0.is_empty() {
         return None;
     }
     let init: Key = (k0, old0, dnf_true());
-    let mut index: HashMap<Key, u32> = HashMap::new();
+    let mut index: HashMap<Key, u32> = HashMap::default();
     let mut keys = vec![init.clone()];
     index.insert(init, 0);
     let mut out = Tgba {
@@ -298,35 +328,59 @@ pub fn progression_dba(
         }
         let (k, old, new) = keys[i].clone();
         let mut support = 0u64;
-        for a in k
+        for &a in k
             .iter()
             .chain(old.iter().flatten())
             .chain(new.iter().flatten())
         {
-            support |= p.support(a);
+            support |= p.atom_support(a);
         }
         let bits: Vec<usize> = (0..64).filter(|b| support & (1u64 << b) != 0).collect();
         if bits.len() > MAX_SUPPORT {
             return None;
         }
-        let mut targets: Vec<(u32, bool, Vec<Cube>)> = Vec::new();
-        for m in 0..1u64 << bits.len() {
-            let v = bits
-                .iter()
+        let bodies: Vec<Formula> = k
+            .iter()
+            .map(|&g| match p.atoms[g as usize].kind() {
+                Kind::Globally(body) => body.clone(),
+                _ => unreachable!("K holds G formulas"),
+            })
+            .collect();
+        let mut bodies: Conj = bodies.iter().map(|b| p.atom(b)).collect();
+        bodies.sort_unstable();
+        bodies.dedup();
+        // Letters: first the APs K reads (most letters die there, e.g. one-hot
+        // constraints), then the rest of the support.
+        let k_support = bodies.iter().fold(0, |m, &a| m | p.atom_support(a)) & support;
+        let k_bits: Vec<usize> = bits
+            .iter()
+            .copied()
+            .filter(|b| k_support & (1u64 << b) != 0)
+            .collect();
+        let r_bits: Vec<usize> = bits
+            .iter()
+            .copied()
+            .filter(|b| k_support & (1u64 << b) == 0)
+            .collect();
+        let compose = |bits: &[usize], m: u64| {
+            bits.iter()
                 .enumerate()
                 .filter(|(j, _)| m & (1 << j) != 0)
-                .fold(0u64, |acc, (_, &b)| acc | (1u64 << b));
-            let bodies: Conj = k
-                .iter()
-                .map(|g| match g.kind() {
-                    Kind::Globally(body) => body.clone(),
-                    _ => unreachable!("K holds G formulas"),
-                })
-                .collect();
-            let spawned = p.af_conj(&bodies, v)?;
+                .fold(0u64, |acc, (_, &b)| acc | (1u64 << b))
+        };
+        let mut letters = Vec::new();
+        for mk in 0..1u64 << k_bits.len() {
+            let vk = compose(&k_bits, mk);
+            let spawned = p.af_conj(&bodies, vk)?;
             if spawned.is_empty() {
                 continue;
             }
+            for mr in 0..1u64 << r_bits.len() {
+                letters.push((vk | compose(&r_bits, mr), spawned.clone()));
+            }
+        }
+        let mut targets: Vec<(u32, bool, Vec<Cube>)> = Vec::new();
+        for (v, spawned) in letters {
             let mut k2 = k.clone();
             let old2 = p.af_dnf(&old, v)?;
             if old2.is_empty() {
@@ -336,10 +390,10 @@ pub fn progression_dba(
             if new2.is_empty() {
                 continue;
             }
-            let old2 = extract_globals(&mut k2, old2);
-            let mut new2 = extract_globals(&mut k2, new2);
+            let old2 = extract_globals(&p, &mut k2, old2);
+            let mut new2 = extract_globals(&p, &mut k2, new2);
             // Atoms moved to K by the second extraction may sit in old2 too.
-            let mut old2 = extract_globals(&mut k2, old2);
+            let mut old2 = extract_globals(&p, &mut k2, old2);
             if new2 == old2 {
                 new2 = dnf_true();
             }

@@ -19,7 +19,7 @@
 //!
 //! Must not: simplify the automaton afterwards (the reduction passes do that).
 
-use std::collections::HashMap;
+use super::fxhash::FxHashMap as HashMap;
 use std::rc::Rc;
 use std::time::Instant;
 
@@ -167,8 +167,8 @@ impl<'a> Tableau<'a> {
                 .enumerate()
                 .map(|(i, a)| (a.as_str(), i))
                 .collect(),
-            eventualities: HashMap::new(),
-            memo: HashMap::new(),
+            eventualities: HashMap::default(),
+            memo: HashMap::default(),
             max_states,
             deadline,
             budget,
@@ -296,7 +296,7 @@ impl<'a> Tableau<'a> {
     /// Build the TGBA of `f` (in NNF, see `normal.rs`) over `aps`.
     pub fn build(mut self, f: &Formula, aps: &[String]) -> Result<TableauResult, TranslateError> {
         let init = obligations(f);
-        let mut index: HashMap<Vec<Formula>, u32> = HashMap::new();
+        let mut index: HashMap<Vec<Formula>, u32> = HashMap::default();
         let mut sets: Vec<Vec<Formula>> = vec![init.clone()];
         index.insert(init, 0);
         let mut edges: Vec<Vec<(Vec<Formula>, Label, u64)>> = Vec::new();
