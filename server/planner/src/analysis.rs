@@ -252,7 +252,7 @@ fn closed_loop(model: &PlannerModel) -> ClosedLoop {
             let b = st.choose(model, v);
             if b == Behaviour::Hold {
                 let key = (st.state(), e);
-                if !deadlocks.contains_key(&key) {
+                if let std::collections::hash_map::Entry::Vacant(slot) = deadlocks.entry(key) {
                     let mut path = vec![e];
                     let mut cur = i;
                     while let Some((p, pe)) = nodes[cur].1 {
@@ -260,7 +260,7 @@ fn closed_loop(model: &PlannerModel) -> ClosedLoop {
                         cur = p;
                     }
                     path.reverse();
-                    deadlocks.insert(key, path);
+                    slot.insert(path);
                 }
                 continue;
             }
