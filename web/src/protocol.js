@@ -431,12 +431,14 @@ export function normCheck(raw) {
     line: d.line,
     column: d.column,
     code: d.code,
-    message: d.message ?? String(d),
-    severity: d.severity ?? 'error',
+    message: d.code && !String(d.message ?? '').includes(`[${d.code}]`) ? `${d.message} [${d.code}]` : d.message ?? String(d),
+    // CodeMirror knows error / warning / info; the server also says note.
+    severity: d.severity === 'note' ? 'info' : d.severity ?? 'error',
   }));
   return {
     ok: r.ok,
     rtl: r.rtl,
+    strict: r.strict,
     diagnostics,
     assumption1: normAnalysis(r.assumption1 ?? r.analysis),
     stats: r.stats,

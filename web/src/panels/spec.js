@@ -79,7 +79,9 @@ export function mountSpec(root, { bus, actions }) {
     } else {
       status.className = 'diag ok';
       const st = res.stats ?? {};
-      status.textContent = `${res.rtl === false ? 'not RTL' : 'RTL ✓'} · ${st.states ?? '?'} states, ${st.edges ?? '?'} edges${text === state.running ? ' · running' : ' · not applied'}`;
+      const rtl = res.rtl === false ? 'not RTL' : res.strict === false ? 'RTL ✓ (with extensions)' : 'RTL ✓';
+      const ms = st.translate_ms !== undefined ? ` in ${st.translate_ms.toFixed(1)} ms` : '';
+      status.textContent = `${rtl} · ${st.states ?? '?'} states, ${st.edges ?? '?'} edges${ms}${text === state.running ? ' · running' : ' · not applied'}`;
       if (res.rtl === false) status.className = 'diag warn';
     }
     diagList.replaceChildren(...state.diagnostics.map((d) => {
