@@ -46,22 +46,26 @@ fn anchors() -> Vec<(&'static str, String)> {
 
 fn bench(c: &mut Criterion) {
     let all = anchors();
+    // Spot's whole translation takes 0.5-4 ms per formula (ANCHORS.md): the
+    // front end must be a small part of that.
+    let mut g = c.benchmark_group("anchors_vs_spot_0.5-4ms");
     for (name, src) in &all {
-        c.bench_function(&format!("parse/anchor_{name}"), |b| {
+        g.bench_function(format!("parse_{name}"), |b| {
             b.iter(|| parse(black_box(src)).unwrap())
         });
         let f = parse(src).unwrap();
-        c.bench_function(&format!("simplify/anchor_{name}"), |b| {
+        g.bench_function(format!("simplify_{name}"), |b| {
             b.iter(|| simplify(black_box(&f)))
         });
     }
-    c.bench_function("parse+simplify/all_6_anchors", |b| {
+    g.bench_function("parse+simplify_all_6", |b| {
         b.iter(|| {
             for (_, src) in &all {
                 black_box(simplify(&parse(black_box(src)).unwrap()));
             }
         })
     });
+    g.finish();
 }
 
 criterion_group! {

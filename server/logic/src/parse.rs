@@ -398,28 +398,27 @@ impl<'s> Parser<'s> {
         }
         let rest = &self.src[i..];
         let sym = |n: usize, t: Tok| Ok((t, i..i + n));
-        for (text, tok) in [
-            ("<->", Tok::Bin(Bin::Equiv)),
-            ("<=>", Tok::Bin(Bin::Equiv)),
-            ("->", Tok::Bin(Bin::Implies)),
-            ("=>", Tok::Bin(Bin::Implies)),
-            ("<>", Tok::Un(Un::F)),
-            ("[]", Tok::Un(Un::G)),
-            ("&&", Tok::Bin(Bin::And)),
-            ("||", Tok::Bin(Bin::Or)),
-            ("/\\", Tok::Bin(Bin::And)),
-            ("\\/", Tok::Bin(Bin::Or)),
-            ("&", Tok::Bin(Bin::And)),
-            ("|", Tok::Bin(Bin::Or)),
-            ("^", Tok::Bin(Bin::Xor)),
-            ("!", Tok::Un(Un::Not)),
-            ("~", Tok::Un(Un::Not)),
-            ("(", Tok::Open),
-            (")", Tok::Close),
-        ] {
-            if rest.starts_with(text) {
-                return sym(text.len(), tok);
-            }
+        let next = bytes.get(i + 1).copied();
+        let third = bytes.get(i + 2).copied();
+        let symbol = match (bytes[i], next, third) {
+            (b'<', Some(b'-' | b'='), Some(b'>')) => Some((3, Tok::Bin(Bin::Equiv))),
+            (b'<', Some(b'>'), _) => Some((2, Tok::Un(Un::F))),
+            (b'-' | b'=', Some(b'>'), _) => Some((2, Tok::Bin(Bin::Implies))),
+            (b'[', Some(b']'), _) => Some((2, Tok::Un(Un::G))),
+            (b'&', Some(b'&'), _) => Some((2, Tok::Bin(Bin::And))),
+            (b'|', Some(b'|'), _) => Some((2, Tok::Bin(Bin::Or))),
+            (b'/', Some(b'\\'), _) => Some((2, Tok::Bin(Bin::And))),
+            (b'\\', Some(b'/'), _) => Some((2, Tok::Bin(Bin::Or))),
+            (b'&', ..) => Some((1, Tok::Bin(Bin::And))),
+            (b'|', ..) => Some((1, Tok::Bin(Bin::Or))),
+            (b'^', ..) => Some((1, Tok::Bin(Bin::Xor))),
+            (b'!' | b'~', ..) => Some((1, Tok::Un(Un::Not))),
+            (b'(', ..) => Some((1, Tok::Open)),
+            (b')', ..) => Some((1, Tok::Close)),
+            _ => None,
+        };
+        if let Some((n, tok)) = symbol {
+            return sym(n, tok);
         }
         let c = bytes[i];
         if c == b'"' {
