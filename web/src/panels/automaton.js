@@ -318,7 +318,35 @@ export function mountAutomaton(root, { bus, timebase }) {
       ctx.fillStyle = '#0d1014';
       if (xb - xa > 40) ctx.fillText(String(s.behaviour).slice(0, Math.floor((xb - xa) / 6)), xa + 2, 42);
     }
+    if (cursorT != null && cursorT >= t0 && cursorT <= t1) {
+      const cx = x(cursorT);
+      ctx.strokeStyle = '#e6edf5';
+      ctx.beginPath();
+      ctx.moveTo(cx, 2);
+      ctx.lineTo(cx, H - 2);
+      ctx.stroke();
+      let k = segs.length - 1;
+      while (k > 0 && segs[k].t > cursorT) k--;
+      const sg = segs[k];
+      if (sg) {
+        const label = `q${sg.state} ${sg.behaviour}`;
+        ctx.font = '10px monospace';
+        const w = ctx.measureText(label).width + 6;
+        const lx = Math.min(cx + 4, W - w - 2);
+        ctx.fillStyle = '#000c';
+        ctx.fillRect(lx, H - 14, w, 12);
+        ctx.fillStyle = '#e6edf5';
+        ctx.fillText(label, lx + 3, H - 4);
+      }
+    }
   }
+  // The plots' cursor, shared: a line on the strip and the state / behaviour at that time.
+  let cursorT = null;
+  bus.on('cursor', (t) => {
+    cursorT = t;
+    drawnKey = '';
+    drawStrip();
+  });
   setInterval(drawStrip, 100);
 
   bus.on('automaton', (a) => show(a));

@@ -85,6 +85,7 @@ export function mountPlots(root, { bus, history, timebase }) {
         setCursor: [(u) => {
           const idx = u.cursor.idx;
           cursorT = idx == null ? null : u.data[0][idx];
+          bus.emit('cursor', cursorT);
           updateReadouts();
         }],
         draw: [(u) => drawGuides(u, ch.def)],
