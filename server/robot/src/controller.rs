@@ -349,6 +349,23 @@ impl Controller {
         v: &Vector7,
         cmd: &Command,
     ) -> Result<Vector7, CommandError> {
+        if !q.iter().all(|x| x.is_finite()) {
+            return Err(CommandError::NonFiniteState);
+        }
+        kinematics_and_jacobian(model, data, q);
+        self.step_from_kinematics(model, data, q, v, cmd)
+    }
+
+    /// [`Controller::step`] when `data` already holds the forward kinematics and tip
+    /// Jacobian at `q` (the simulator keeps them current), saving one FK pass per tick.
+    pub fn step_from_kinematics(
+        &mut self,
+        model: &Model,
+        data: &mut Data,
+        q: &Vector7,
+        v: &Vector7,
+        cmd: &Command,
+    ) -> Result<Vector7, CommandError> {
         for (axis, value) in cmd.xdot_ref_m_per_s.iter().enumerate() {
             if !value.is_finite() {
                 return Err(CommandError::NonFiniteVelocity {
@@ -366,7 +383,6 @@ impl Controller {
             return Err(CommandError::NonFiniteState);
         }
         let c = &self.config;
-        kinematics_and_jacobian(model, data, q);
         let coriolis = if c.coriolis_compensation {
             body_inertias_from_kinematics(model, data);
             rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());

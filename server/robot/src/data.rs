@@ -23,6 +23,8 @@ pub struct Data {
     pub mass_matrix: Matrix7,
     /// Last RNEA output (N·m).
     pub tau_nm: Vector7,
+    /// Gravity torque g(q) computed alongside the mass matrix by CRBA (N·m).
+    pub gravity_nm: Vector7,
     // Scratch: world CoM / inertia per body (depend on q only), composite bodies for CRBA.
     pub(crate) com_world_m: [Vector3<f64>; NJ],
     pub(crate) inertia_world: [Matrix3<f64>; NJ],
@@ -49,6 +51,7 @@ impl Data {
             jacobian: Matrix6x7::zeros(),
             mass_matrix: Matrix7::identity(),
             tau_nm: Vector7::zeros(),
+            gravity_nm: Vector7::zeros(),
             com_world_m: [z3; NJ],
             inertia_world: [Matrix3::zeros(); NJ],
             link_force: [z3; NJ],

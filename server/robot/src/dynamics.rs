@@ -114,9 +114,19 @@ pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &Vector7, v: &Vector
     data.tau_nm
 }
 
-/// Composite-rigid-body algorithm on the poses and inertias already in `data`.
+/// Composite-rigid-body algorithm on the poses and inertias already in `data`: M(q) into
+/// `data.mass_matrix` and, from the same composite masses and CoMs, g(q) into
+/// `data.gravity_nm`.
+///
+/// Column i is the spatial force F_i = [N_i; f_i] (moment about the base origin, force)
+/// that gives composite body i..6 a unit acceleration of joint i; M_ji = S_j · F_i with the
+/// Plücker joint axis S_j = [z_j; p_j × z_j].
 pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    // Composite body i = bodies i..6: mass, world CoM, world inertia about that CoM.
+    let mut moment_arm = [Vector3::zeros(); NJ];
+    for j in 0..NJ {
+        moment_arm[j] = data.body_pos_m[j].cross(&data.axis_world[j]);
+    }
+    let up = -model.gravity_m_per_s2;
     let mut mass = 0.0;
     let mut com = Vector3::zeros();
     let mut inertia = nalgebra::Matrix3::zeros();
@@ -142,10 +152,12 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
         com = c_new;
 
         let z = data.axis_world[i];
-        let f = z.cross(&(com - data.body_pos_m[i])) * mass;
-        let n = inertia * z;
+        let p = data.body_pos_m[i];
+        data.gravity_nm[i] = z.dot(&(com - p).cross(&(up * mass)));
+        let f = z.cross(&(com - p)) * mass;
+        let n = inertia * z + com.cross(&f);
         for j in 0..=i {
-            let mji = data.axis_world[j].dot(&(n + (com - data.body_pos_m[j]).cross(&f)));
+            let mji = data.axis_world[j].dot(&n) + moment_arm[j].dot(&f);
             data.mass_matrix[(j, i)] = mji;
             data.mass_matrix[(i, j)] = mji;
         }
@@ -165,7 +177,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &Vector7) -> &'d crate::Ma
 pub struct SingularMassMatrix;
 
 /// Joint acceleration q̈ = M⁻¹ (τ − C q̇ − g) with the poses already in `data` (call
-/// [`update_body_inertias`] first). Leaves M in `data.mass_matrix`.
+/// [`update_body_inertias`] first). Leaves M, g and C q̇ in `data.mass_matrix`,
+/// `data.gravity_nm` and `data.tau_nm`.
 pub fn forward_dynamics_from_kinematics(
     model: &Model,
     data: &mut Data,
@@ -173,8 +186,20 @@ pub fn forward_dynamics_from_kinematics(
     tau: &Vector7,
 ) -> Result<Vector7, SingularMassMatrix> {
     crba_from_kinematics(model, data);
-    rnea_from_kinematics(model, data, v, &Vector7::zeros(), &model.gravity_m_per_s2);
-    let rhs = tau - data.tau_nm;
+    forward_dynamics_after_crba(model, data, v, tau)
+}
+
+/// The rest of [`forward_dynamics_from_kinematics`] when M and g are already in `data`
+/// (from [`crba_from_kinematics`] at the same q).
+pub fn forward_dynamics_after_crba(
+    model: &Model,
+    data: &mut Data,
+    v: &Vector7,
+    tau: &Vector7,
+) -> Result<Vector7, SingularMassMatrix> {
+    // Coriolis only; gravity came with the CRBA pass.
+    rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
+    let rhs = tau - data.tau_nm - data.gravity_nm;
     let chol = data.mass_matrix.cholesky().ok_or(SingularMassMatrix)?;
     Ok(chol.solve(&rhs))
 }

@@ -107,9 +107,15 @@ impl Robot {
     /// One 1 ms tick: controller on the current state, then the plant step.
     pub fn step(&mut self, cmd: &Command) -> Result<(), RobotError> {
         let (q, v) = (*self.sim.q(), *self.sim.v());
-        let tau = self
-            .controller
-            .step(self.sim.control_model(), &mut self.data, &q, &v, cmd)?;
+        // Kinematics at q are current in the plant's workspace; reuse them.
+        self.data.clone_from(self.sim.data());
+        let tau = self.controller.step_from_kinematics(
+            self.sim.control_model(),
+            &mut self.data,
+            &q,
+            &v,
+            cmd,
+        )?;
         self.sim.step(&tau)?;
         Ok(())
     }

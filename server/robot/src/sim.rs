@@ -16,13 +16,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::Data;
 use crate::dynamics::{
-    SingularMassMatrix, forward_dynamics_from_kinematics, kinetic_energy, potential_energy,
-    rnea_from_kinematics, update_body_inertias,
+    SingularMassMatrix, body_inertias_from_kinematics, crba_from_kinematics,
+    forward_dynamics_after_crba, forward_dynamics_from_kinematics, kinetic_energy,
+    potential_energy, update_body_inertias,
 };
 use crate::gripper::{
     Gripper, GripperCommand, GripperEvent, GripperState, ObjectPhase, ObjectState,
 };
-use crate::kinematics::{kinematics_and_jacobian, tip_jacobian};
+use crate::kinematics::kinematics_and_jacobian;
 use crate::model::Model;
 use crate::scene::{Scene, SceneError};
 use crate::spatial::{Inertia, Pose};
@@ -337,6 +338,7 @@ impl Sim {
         &self.objects
     }
 
+    /// q̈ at (q, q̇); `fresh` = M and g at this q are already in `data` (first stage).
     fn acceleration(
         model: &Model,
         data: &mut Data,
@@ -344,12 +346,15 @@ impl Sim {
         v: &Vector7,
         tau: &Vector7,
         damping: &Vector7,
-        fresh_kinematics: bool,
+        fresh: bool,
     ) -> Result<Vector7, SingularMassMatrix> {
-        if !fresh_kinematics {
+        let tau = tau - damping.component_mul(v);
+        if fresh {
+            forward_dynamics_after_crba(model, data, v, &tau)
+        } else {
             update_body_inertias(model, data, q);
+            forward_dynamics_from_kinematics(model, data, v, &tau)
         }
-        forward_dynamics_from_kinematics(model, data, v, &(tau - damping.component_mul(v)))
     }
 
     /// Advance one step `dt_s` under commanded torque `tau_cmd_nm` (without gravity, as sent
@@ -363,29 +368,25 @@ impl Sim {
         } else {
             &self.model
         };
+        // `data` holds the kinematics and Jacobian at q (invariant kept by every state change).
         let data = &mut self.data;
-        update_body_inertias(dynamics_model, data, &self.q);
+        body_inertias_from_kinematics(dynamics_model, data);
+        crba_from_kinematics(dynamics_model, data);
         let mut tau = *tau_cmd_nm;
         if self.config.gravity_compensation {
-            if !std::ptr::eq(comp_model, dynamics_model) {
-                update_body_inertias(comp_model, data, &self.q);
-            }
-            rnea_from_kinematics(
-                comp_model,
-                data,
-                &Vector7::zeros(),
-                &Vector7::zeros(),
-                &comp_model.gravity_m_per_s2,
-            );
-            tau += data.tau_nm;
-            if !std::ptr::eq(comp_model, dynamics_model) {
-                update_body_inertias(dynamics_model, data, &self.q);
+            if std::ptr::eq(comp_model, dynamics_model) {
+                tau += data.gravity_nm;
+            } else {
+                // Payload not compensated: the robot's g(q) is the bare model's (rare path).
+                let mut scratch = data.clone();
+                body_inertias_from_kinematics(comp_model, &mut scratch);
+                crba_from_kinematics(comp_model, &mut scratch);
+                tau += scratch.gravity_nm;
             }
         }
         tau = tau.zip_map(&self.model.tau_max_nm, |t, l| t.clamp(-l, l));
         self.tau_motor = tau;
         if let Some(w) = &mut self.wrench {
-            tip_jacobian(data);
             tau += data.jacobian.transpose() * w.wrench;
             w.remaining_ticks -= 1;
             if w.remaining_ticks == 0 {

@@ -45,8 +45,11 @@ proptest! {
         let mut d = Data::new();
         let tau = *rnea(&m, &mut d, &q, &v, &a);
         let mm = *crba(&m, &mut d, &q);
+        let g_crba = d.gravity_nm;
         let c = coriolis_torque(&m, &mut d, &q, &v);
         let g = gravity_torque(&m, &mut d, &q);
+        // The CRBA pass's composite-body gravity equals RNEA's.
+        prop_assert!((g_crba - g).amax() < 1e-10);
         let err = (tau - (mm * a + c + g)).amax();
         prop_assert!(err < 1e-10, "|RNEA − (M a + c + g)| = {err}");
     }
