@@ -122,10 +122,8 @@ pub fn nonlinear_effects(model: &Model, data: &mut Data, q: &Vector7, v: &Vector
 /// that gives composite body i..6 a unit acceleration of joint i; M_ji = S_j · F_i with the
 /// Plücker joint axis S_j = [z_j; p_j × z_j].
 pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
-    let mut moment_arm = [Vector3::zeros(); NJ];
-    for j in 0..NJ {
-        moment_arm[j] = data.body_pos_m[j].cross(&data.axis_world[j]);
-    }
+    let moment_arm: [Vector3<f64>; NJ] =
+        std::array::from_fn(|j| data.body_pos_m[j].cross(&data.axis_world[j]));
     let up = -model.gravity_m_per_s2;
     let mut mass = 0.0;
     let mut com = Vector3::zeros();
@@ -156,8 +154,8 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
         data.gravity_nm[i] = z.dot(&(com - p).cross(&(up * mass)));
         let f = z.cross(&(com - p)) * mass;
         let n = inertia * z + com.cross(&f);
-        for j in 0..=i {
-            let mji = data.axis_world[j].dot(&n) + moment_arm[j].dot(&f);
+        for (j, arm) in moment_arm.iter().enumerate().take(i + 1) {
+            let mji = data.axis_world[j].dot(&n) + arm.dot(&f);
             data.mass_matrix[(j, i)] = mji;
             data.mass_matrix[(i, j)] = mji;
         }
