@@ -6,6 +6,7 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod check;
+mod learn;
 mod plan;
 mod translate;
 
@@ -22,6 +23,8 @@ enum Command {
     Translate(translate::Args),
     /// Check a specification against the RTL grammar and report automaton statistics.
     Check(check::Args),
+    /// Learn a nominal motion from demonstrations (or generate the shipped ones first).
+    Learn(learn::Args),
     /// Plan from every (reachable state, environment valuation), or analyse the specification.
     Plan(plan::Args),
 }
@@ -31,6 +34,7 @@ fn main() -> ExitCode {
     match cli.command {
         Some(Command::Translate(args)) => translate::run(args),
         Some(Command::Check(args)) => check::run(args),
+        Some(Command::Learn(args)) => learn::run(args),
         Some(Command::Plan(args)) => plan::run(args),
         None => {
             eprintln!("rtlplan: no subcommand given (the dashboard `serve` arrives with the server); see --help");

@@ -56,6 +56,9 @@ pub struct LearnReport {
     pub rms_m: Vec<f64>,
     /// Fit residual RMS over all aligned samples (m).
     pub fit_rms_m: f64,
+    /// Timing-free shape error: RMS distance of each demonstration's samples to the closest
+    /// point of the reference (m).
+    pub path_rms_m: Vec<f64>,
     pub train_seconds: f64,
 }
 
@@ -174,12 +177,32 @@ pub fn learn(
             r * 1e3
         ));
     }
+    let path_rms_m: Vec<f64> = demos
+        .iter()
+        .map(|d| {
+            let s: f64 = d
+                .pos_m
+                .iter()
+                .map(|p| (motion.reference(motion.project_global(p)).pos_m - p).norm_squared())
+                .sum();
+            (s / d.pos_m.len() as f64).sqrt()
+        })
+        .collect();
+    progress(&format!(
+        "{name}: shape (closest-point) RMS per demonstration: {} mm",
+        path_rms_m
+            .iter()
+            .map(|r| format!("{:.2}", r * 1e3))
+            .collect::<Vec<_>>()
+            .join(", ")
+    ));
     let train_seconds = start.elapsed().as_secs_f64();
     Ok((
         motion,
         LearnReport {
             rms_m,
             fit_rms_m,
+            path_rms_m,
             train_seconds,
         },
     ))
