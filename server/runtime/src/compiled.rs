@@ -12,6 +12,7 @@ use rtlplan_automaton::{Automaton, AutomatonJson, TranslateOptions, translate};
 use rtlplan_logic::rtl::{self, CheckOptions, Signature};
 use rtlplan_planner::{Analysis, PlannerModel, analyze};
 
+use crate::behaviours::MotionModel;
 use crate::error::Error;
 use crate::scenario::Scenario;
 
@@ -21,6 +22,8 @@ pub struct CompiledScenario {
     pub automaton: Automaton,
     pub planner: PlannerModel,
     pub analysis: Analysis,
+    /// Learned motions, per-behaviour motion libraries and safety sets.
+    pub motion: MotionModel,
     /// Bit of each uncontrollable / controllable proposition in automaton letters.
     u_bits: Vec<u64>,
     c_bits: Vec<u64>,
@@ -77,6 +80,7 @@ impl CompiledScenario {
         let planner = PlannerModel::new(automaton.clone(), &un, &cn)
             .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
         let analysis = analyze(&planner);
+        let motion = MotionModel::new(scenario)?;
         let bit = |name: &str| automaton.ap_index(name).map_or(0, |i| 1u64 << i);
         let u_bits = un.iter().map(|n| bit(n)).collect();
         let c_bits = cn.iter().map(|n| bit(n)).collect();
@@ -85,6 +89,7 @@ impl CompiledScenario {
             automaton,
             planner,
             analysis,
+            motion,
             u_bits,
             c_bits,
             ap_names,

@@ -9,7 +9,7 @@ use serde::Serialize;
 use rtlplan_automaton::AutomatonJson;
 use rtlplan_planner::Analysis;
 
-use crate::scenario::{Behaviour, MotionParams, SafetySet, SceneSpec, Source};
+use crate::scenario::{Behaviour, MotionParams, RobotSpec, SafetySet, SceneSpec, Source};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Description {
@@ -25,7 +25,7 @@ pub struct Description {
     pub safety: Vec<SafetySet>,
     pub motion: MotionParams,
     pub rates: RatesInfo,
-    pub q0_rad: [f64; 7],
+    pub robot: RobotSpec,
 }
 
 #[derive(Clone, Debug, Serialize)]

@@ -11,6 +11,8 @@
 //! their outputs. The batch runner and the real-time server drive the very same [`Session`],
 //! only clocked differently (as fast as possible vs. one `step` per wall-clock millisecond).
 
+pub mod batch;
+pub mod behaviours;
 pub mod compiled;
 pub mod describe;
 pub mod env;
@@ -23,6 +25,7 @@ pub mod scenario;
 pub mod session;
 pub mod summary;
 pub mod timeline;
+pub mod verify;
 
 pub use compiled::CompiledScenario;
 pub use describe::Description;

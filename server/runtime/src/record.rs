@@ -67,7 +67,17 @@ pub struct RunStats {
     pub planner_violations: u32,
     pub events: u32,
     pub reaches: u32,
+    /// Reach deadlines missed, measured by the session from x(t).
     pub deadline_misses: u32,
+    /// Deadline misses the motion planner itself reported.
+    pub motion_deadline_misses: u32,
+    /// Every reach episode (closed ones), and the one running.
+    pub reach_log: Vec<ReachEpisode>,
+    #[serde(skip)]
+    pub open_reach: Option<ReachEpisode>,
+    /// Smallest safety margin on the last tick.
+    #[serde(skip)]
+    pub current_margin: f64,
     pub qp_failures: u64,
     pub non_finite: bool,
     /// Smallest value per safety set over the run.
@@ -93,6 +103,10 @@ impl RunStats {
             events: 0,
             reaches: 0,
             deadline_misses: 0,
+            motion_deadline_misses: 0,
+            reach_log: Vec::with_capacity(64),
+            open_reach: None,
+            current_margin: f64::INFINITY,
             qp_failures: 0,
             non_finite: false,
             min_cbf: vec![f64::INFINITY; n_safety],
@@ -113,6 +127,17 @@ impl RunStats {
     pub fn record_event(&mut self, t_s: f64, e: EventKind) {
         self.applied.push((t_s, e));
     }
+}
+
+/// One execution of a reach behaviour: started at the switch, with deadline t* (relative).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct ReachEpisode {
+    pub behaviour: u16,
+    pub start_s: f64,
+    pub deadline_s: f64,
+    /// First time within ε of the target.
+    pub reached_s: Option<f64>,
+    pub missed: bool,
 }
 
 /// One trace row (a subset of the frame, at the trace rate).

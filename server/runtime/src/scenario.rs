@@ -153,7 +153,7 @@ pub enum ReachTarget {
     Stain,
     /// The scenario's object where it rests (to pick it up).
     Object,
-    /// A named point of `[scene.points]`.
+    /// A named point of `[points]`.
     Point(String),
 }
 
@@ -202,42 +202,6 @@ impl SafetySet {
     }
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct Solid {
-    pub name: String,
-    /// `box` (with `size_m`), `sphere` (with `radius_m`) or `cylinder` (vertical axis,
-    /// `radius_m` and `size_m[2]` as height).
-    pub shape: String,
-    pub center_m: [f64; 3],
-    #[serde(default)]
-    pub size_m: [f64; 3],
-    #[serde(default)]
-    pub radius_m: f64,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ObjectSpec {
-    /// `eraser` or `towel`.
-    pub kind: String,
-    #[serde(default = "default_object_mass")]
-    pub mass_kg: f64,
-    /// Held by the gripper at t = 0.
-    #[serde(default = "yes")]
-    pub held: bool,
-    /// Where it rests when not held at t = 0.
-    #[serde(default)]
-    pub position_m: [f64; 3],
-}
-
-fn default_object_mass() -> f64 {
-    0.1
-}
-fn yes() -> bool {
-    true
-}
-
 /// The board the stain appears on: a horizontal rectangle at height `surface_z_m`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -247,16 +211,14 @@ pub struct BoardSpec {
     pub surface_z_m: f64,
 }
 
-#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
+/// Where things are: the robot crate's scene (support and obstacle solids, graspable objects,
+/// floor; simulated, drawn and used for safety), the board the stain appears on, and named
+/// points that reach targets and environment models refer to.
+#[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SceneSpec {
+    pub world: rtlplan_robot::Scene,
     pub board: Option<BoardSpec>,
-    /// Height of the surface dropped objects come to rest on.
-    pub floor_z_m: f64,
-    pub solid: Vec<Solid>,
-    /// Named points reach behaviours and environment models refer to.
     pub points: BTreeMap<String, [f64; 3]>,
-    pub object: Option<ObjectSpec>,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -288,6 +250,8 @@ pub struct StainParams {
     pub contact_height_m: f64,
     /// The stain is gone once this fraction of its cells is wiped.
     pub clear_fraction: f64,
+    /// Height of the tool above the board surface while covering (eraser half-height).
+    pub tool_height_m: f64,
 }
 
 impl Default for StainParams {
@@ -297,6 +261,7 @@ impl Default for StainParams {
             wipe_radius_m: 0.03,
             contact_height_m: 0.04,
             clear_fraction: 0.95,
+            tool_height_m: 0.02,
         }
     }
 }
@@ -460,8 +425,12 @@ impl Default for MotionParams {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
-    /// Initial joint configuration (rad), within the Panda's limits.
-    pub q0_rad: [f64; 7],
+    /// Initial joint configuration (rad), within the Panda's limits...
+    pub q0_rad: Option<[f64; 7]>,
+    /// ...or the initial TCP position, tool pointing down (solved by IK).
+    pub tcp_start_m: Option<[f64; 3]>,
+    /// Name of the scene object held in the gripper at t = 0.
+    pub holding: Option<String>,
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -482,8 +451,10 @@ struct RawScenario {
     controllable: Vec<RawBehaviour>,
     #[serde(default)]
     safety: Vec<RawSafety>,
+    scene: rtlplan_robot::Scene,
+    board: Option<BoardSpec>,
     #[serde(default)]
-    scene: SceneSpec,
+    points: BTreeMap<String, [f64; 3]>,
     #[serde(default)]
     environment: EnvironmentSpec,
     #[serde(default)]
@@ -797,7 +768,7 @@ impl Scenario {
             check_name(&b.name, p.key("name"))?;
             controllable.push(Behaviour {
                 name: b.name.clone(),
-                kind: behaviour_kind(&loc, &p, b, &raw.scene, base_dir)?,
+                kind: behaviour_kind(&loc, &p, b, &raw.points, base_dir)?,
             });
         }
         if controllable.is_empty() {
@@ -842,45 +813,31 @@ impl Scenario {
         }
 
         // Scene.
-        let sp = FieldPath::root("scene");
-        for (name, pt) in &raw.scene.points {
+        for (name, pt) in &raw.points {
             if !finite3(pt) {
                 return Err(loc.err(
-                    &sp.key("points").key(name),
+                    &FieldPath::root("points").key(name),
                     "point coordinates must be finite",
                 ));
             }
         }
-        for (i, s) in raw.scene.solid.iter().enumerate() {
-            let p = sp.key("solid").index(i);
-            match s.shape.as_str() {
-                "box" | "sphere" | "cylinder" => {}
-                other => {
-                    return Err(loc.err(
-                        &p.key("shape"),
-                        format!("unknown shape `{other}`; expected box, sphere or cylinder"),
-                    ));
-                }
-            }
-            if !finite3(&s.center_m) || !finite3(&s.size_m) || !s.radius_m.is_finite() {
-                return Err(loc.err(&p, "solid dimensions must be finite"));
-            }
-        }
-        if let Some(o) = &raw.scene.object {
-            if o.kind != "eraser" && o.kind != "towel" {
-                return Err(loc.err(
-                    &sp.key("object").key("kind"),
-                    format!("unknown object `{}`; expected eraser or towel", o.kind),
-                ));
-            }
-            positive(&loc, &sp.key("object").key("mass_kg"), o.mass_kg, "mass_kg")?;
-        }
-        if let Some(b) = &raw.scene.board
+        raw.scene
+            .validate()
+            .map_err(|e| loc.err(&FieldPath::root("scene"), e.to_string()))?;
+        if let Some(b) = &raw.board
             && (b.size_m.iter().any(|s| !(s.is_finite() && *s > 0.0)) || !b.surface_z_m.is_finite())
         {
             return Err(loc.err(
-                &sp.key("board"),
+                &FieldPath::root("board"),
                 "board size must be positive and its height finite",
+            ));
+        }
+        if let Some(h) = &raw.robot.holding
+            && !raw.scene.objects.iter().any(|o| &o.name == h)
+        {
+            return Err(loc.err(
+                &FieldPath::root("robot").key("holding"),
+                format!("`{h}` is not an object of [[scene.objects]]"),
             ));
         }
 
@@ -888,12 +845,12 @@ impl Scenario {
         let env = &raw.environment;
         let ep = FieldPath::root("environment");
         let need_point = |name: &str, path: FieldPath| -> Result<(), Error> {
-            if raw.scene.points.contains_key(name) {
+            if raw.points.contains_key(name) {
                 Ok(())
             } else {
                 Err(loc.err(
                     &path,
-                    format!("names point `{name}`, which is not in [scene.points]"),
+                    format!("names point `{name}`, which is not in [points]"),
                 ))
             }
         };
@@ -901,8 +858,8 @@ impl Scenario {
             let up = FieldPath::root("uncontrollable").index(i).key("source");
             match u.source {
                 Source::StainCamera => {
-                    if raw.scene.board.is_none() {
-                        return Err(loc.err(&up, "a stain_camera source needs a [scene.board]"));
+                    if raw.board.is_none() {
+                        return Err(loc.err(&up, "a stain_camera source needs a [board]"));
                     }
                     positive(
                         &loc,
@@ -917,8 +874,11 @@ impl Scenario {
                     }
                 }
                 Source::GripperObject => {
-                    if raw.scene.object.is_none() {
-                        return Err(loc.err(&up, "a gripper_object source needs a [scene.object]"));
+                    if raw.robot.holding.is_none() {
+                        return Err(loc.err(
+                            &up,
+                            "a gripper_object source needs [robot] holding = \"<object>\"",
+                        ));
                     }
                 }
                 Source::Towel => {
@@ -969,15 +929,18 @@ impl Scenario {
                     ..
                 }
                 | BehaviourKind::Cover { .. }
-                    if raw.scene.board.is_none() =>
+                    if raw.board.is_none() =>
                 {
-                    return Err(loc.err(&p, "stain behaviours need a [scene.board]"));
+                    return Err(loc.err(&p, "stain behaviours need a [board]"));
                 }
                 BehaviourKind::Reach {
                     target: ReachTarget::Object,
                     ..
-                } if raw.scene.object.is_none() => {
-                    return Err(loc.err(&p.key("target"), "target `object` needs a [scene.object]"));
+                } if raw.robot.holding.is_none() => {
+                    return Err(loc.err(
+                        &p.key("target"),
+                        "target `object` needs [robot] holding = \"<object>\"",
+                    ));
                 }
                 _ => {}
             }
@@ -1003,29 +966,34 @@ impl Scenario {
         )?;
         positive(&loc, &mp.key("lambda"), m.lambda, "lambda")?;
         positive(&loc, &mp.key("v_max_mps"), m.v_max_mps, "v_max_mps")?;
-        if raw.robot.q0_rad.iter().any(|q| !q.is_finite()) {
-            return Err(loc.err(
-                &FieldPath::root("robot").key("q0_rad"),
-                "joint angles must be finite",
-            ));
-        }
-        // Panda joint limits (PANDA.md §2).
-        const Q_MIN: [f64; 7] = [
-            -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
-        ];
-        const Q_MAX: [f64; 7] = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973];
-        for (j, q) in raw.robot.q0_rad.iter().enumerate() {
-            if *q < Q_MIN[j] || *q > Q_MAX[j] {
-                return Err(loc.err(
-                    &FieldPath::root("robot").key("q0_rad").index(j),
-                    format!(
-                        "joint {} at {q} rad is outside [{}, {}]",
-                        j + 1,
-                        Q_MIN[j],
-                        Q_MAX[j]
-                    ),
-                ));
+        let rp = FieldPath::root("robot");
+        match (&raw.robot.q0_rad, &raw.robot.tcp_start_m) {
+            (Some(q0), None) => {
+                // Panda joint limits (PANDA.md §2).
+                const Q_MIN: [f64; 7] = [
+                    -2.8973, -1.7628, -2.8973, -3.0718, -2.8973, -0.0175, -2.8973,
+                ];
+                const Q_MAX: [f64; 7] = [2.8973, 1.7628, 2.8973, -0.0698, 2.8973, 3.7525, 2.8973];
+                for (j, q) in q0.iter().enumerate() {
+                    if !q.is_finite() || *q < Q_MIN[j] || *q > Q_MAX[j] {
+                        return Err(loc.err(
+                            &rp.key("q0_rad").index(j),
+                            format!(
+                                "joint {} at {q} rad is outside [{}, {}]",
+                                j + 1,
+                                Q_MIN[j],
+                                Q_MAX[j]
+                            ),
+                        ));
+                    }
+                }
             }
+            (None, Some(x)) => {
+                if !finite3(x) {
+                    return Err(loc.err(&rp.key("tcp_start_m"), "must be finite"));
+                }
+            }
+            _ => return Err(loc.err(&rp, "give exactly one of q0_rad and tcp_start_m")),
         }
 
         Ok(Scenario {
@@ -1039,7 +1007,11 @@ impl Scenario {
             uncontrollable,
             controllable,
             safety,
-            scene: raw.scene,
+            scene: SceneSpec {
+                world: raw.scene,
+                board: raw.board,
+                points: raw.points,
+            },
             environment: raw.environment,
             motion: raw.motion,
             robot: raw.robot,
@@ -1084,7 +1056,8 @@ impl Scenario {
 
 /// The repository's `specs/` directory.
 pub fn specs_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../../specs")
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../specs");
+    p.canonicalize().unwrap_or(p)
 }
 
 /// Offset of the first character of a TOML string's content given the offset of its quote.
@@ -1108,7 +1081,7 @@ fn behaviour_kind(
     loc: &Locator<'_>,
     p: &FieldPath,
     b: &RawBehaviour,
-    scene: &SceneSpec,
+    points: &BTreeMap<String, [f64; 3]>,
     base_dir: &Path,
 ) -> Result<BehaviourKind, Error> {
     let unexpected = |field: &str, present: bool| -> Result<(), Error> {
@@ -1160,11 +1133,11 @@ fn behaviour_kind(
             let target = match t {
                 "stain" => ReachTarget::Stain,
                 "object" => ReachTarget::Object,
-                name if scene.points.contains_key(name) => ReachTarget::Point(name.to_string()),
+                name if points.contains_key(name) => ReachTarget::Point(name.to_string()),
                 name => {
                     return Err(loc.err(
                         &p.key("target"),
-                        format!("unknown target `{name}`: expected stain, object, or a name from [scene.points]"),
+                        format!("unknown target `{name}`: expected stain, object, or a name from [points]"),
                     ));
                 }
             };
@@ -1314,8 +1287,14 @@ name = "press"
 behaviour = "reach"
 target = "button"
 
-[scene.points]
+[points]
 button = [0.5, 0.2, 0.1]
+
+[scene]
+name = "tiny"
+solids = []
+objects = []
+floor_z_m = -0.9
 
 [robot]
 q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
@@ -1418,6 +1397,6 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
     #[test]
     fn nan_in_numbers_is_rejected() {
         let l = located(&MINIMAL.replace("button = [0.5, 0.2, 0.1]", "button = [0.5, nan, 0.1]"));
-        assert_eq!(l.field, "scene.points.button");
+        assert_eq!(l.field, "points.button");
     }
 }

@@ -25,9 +25,16 @@
 
 use std::sync::Arc;
 
+use nalgebra::Vector3;
+use rtlplan_motion::{
+    Behaviour as MotionBehaviour, Events, MotionPlanner, Sphere, StepOutput as MotionOutput,
+};
 use rtlplan_planner::{Behaviour as PlannedBehaviour, PlannerState, Status};
+use rtlplan_robot::gripper::ObjectPhase;
+use rtlplan_robot::{Command, GripperCommand, Robot, RobotConfig, Vector7};
 
 use crate::TICK_S;
+use crate::behaviours::{World, resolve};
 use crate::compiled::CompiledScenario;
 use crate::describe::{Description, PropositionInfo, RatesInfo};
 use crate::env::{EnvInput, EnvOutput, Environment};
@@ -35,9 +42,10 @@ use crate::error::Error;
 use crate::event::EventKind;
 use crate::frame::{Frame, status};
 use crate::notify::{Notification, NotificationQueue};
-use crate::record::{LetterLog, RunStats, Trace, TraceRow};
-use crate::scenario::{BehaviourKind, Scenario};
+use crate::record::{LetterLog, ReachEpisode, RunStats, Trace, TraceRow};
+use crate::scenario::{BehaviourKind, GripperAction, Scenario};
 use crate::timeline::Timeline;
+use crate::verify::safety_margins;
 
 /// Notifications kept when the host does not drain them.
 pub const NOTIFICATION_CAPACITY: usize = 1024;
@@ -52,6 +60,8 @@ pub struct Session {
     // Blocks.
     env: Environment,
     planner: PlannerState,
+    motion: MotionPlanner,
+    robot: Robot,
     // Signals between blocks (the diagram's wires), as of the last tick.
     env_out: EnvOutput,
     sigma_u: u64,
@@ -60,6 +70,15 @@ pub struct Session {
     executed: Option<u16>,
     tcp_m: [f64; 3],
     holding_object: bool,
+    /// Index of the scenario's held object among the robot scene's objects.
+    object_index: Option<usize>,
+    motion_out: MotionOutput,
+    motion_behaviour: MotionBehaviour,
+    spheres: [Sphere; rtlplan_motion::barrier::MAX_SPHERES],
+    n_spheres: usize,
+    /// Last stain box the camera reported (kept while a stain behaviour finishes).
+    stain_box_m: Option<[f64; 4]>,
+    behaviour_started: bool,
     // Host-facing state.
     schedule: Timeline,
     next_event: usize,
@@ -81,7 +100,17 @@ impl Session {
         let s = &model.scenario;
         let planner = PlannerState::new(&model.planner);
         let env = Environment::new(s, seed);
-        let holding_object = s.scene.object.as_ref().is_some_and(|o| o.held);
+        let (robot, object_index) = start_robot(s)?;
+        let mut spheres = [Sphere {
+            centre_m: Vector3::zeros(),
+            radius_m: 0.0,
+            velocity_mps: Vector3::zeros(),
+        }; rtlplan_motion::barrier::MAX_SPHERES];
+        for (i, sp) in model.motion.spheres.iter().enumerate() {
+            spheres[i] = *sp;
+        }
+        let tcp_m: [f64; 3] = robot.tcp_position().into();
+        let holding_object = object_index.is_some() && robot.gripper().held_object == object_index;
         let mut session = Session {
             planner_every: s.rates.planner_every_ticks(),
             trace_every: s.rates.trace_every_ticks(),
@@ -89,13 +118,22 @@ impl Session {
             tick: 0,
             env,
             planner,
+            motion: MotionPlanner::new(),
+            robot,
             env_out: EnvOutput::default(),
             sigma_u: 0,
             sigma_c: 0,
             planned: PlannedBehaviour::Hold,
             executed: None,
-            tcp_m: [0.0; 3],
+            tcp_m,
             holding_object,
+            object_index,
+            motion_out: MotionOutput::default(),
+            motion_behaviour: MotionBehaviour::Hold,
+            spheres,
+            n_spheres: model.motion.spheres.len(),
+            stain_box_m: None,
+            behaviour_started: false,
             schedule: Timeline::default(),
             next_event: 0,
             frame: Frame::default(),
@@ -150,6 +188,20 @@ impl Session {
     fn apply_now(&mut self, event: EventKind) {
         let t = self.sim_time_s();
         let n = self.model.scenario.uncontrollable.len();
+        if let EventKind::Push {
+            force_n,
+            duration_s,
+        } = event
+        {
+            let f = Vector3::new(force_n[0], force_n[1], force_n[2]);
+            if self
+                .robot
+                .apply_wrench(f, Vector3::zeros(), duration_s)
+                .is_err()
+            {
+                return;
+            }
+        }
         if self.env.apply(t, &event, n) {
             self.stats.events += 1;
             self.stats.record_event(t, event);
@@ -240,11 +292,143 @@ impl Session {
                     to: next,
                 });
                 self.executed = next;
+                self.behaviour_started = false;
             }
         }
 
-        // Motion planner, controller and robot: wired as their crates land.
-        self.sigma_c = 0;
+        // Motion planner: behaviour + measured x → ẋ_ref and the behaviour's truth value.
+        if let Some(bx) = self.env.stain.as_ref().and_then(|st| st.detected()) {
+            self.stain_box_m = Some(bx);
+        }
+        let object_m = self
+            .object_index
+            .and_then(|i| self.robot.objects().get(i))
+            .map(|o| o.position_m.into());
+        let mb = resolve(
+            &self.model.motion,
+            self.executed,
+            &World {
+                stain_box_m: self.stain_box_m,
+                object_m,
+                scenario: &self.model.scenario,
+            },
+        );
+        self.motion_behaviour = mb;
+        let x = Vector3::from(self.tcp_m);
+        if let (Some((k, r)), Some(h)) = (self.model.motion.person_sphere, self.env.hand_m()) {
+            self.spheres[k] = Sphere {
+                centre_m: Vector3::from(h),
+                radius_m: r,
+                velocity_mps: Vector3::zeros(),
+            };
+        } else if let Some((k, _)) = self.model.motion.person_sphere {
+            // Nobody there: park the sphere far away.
+            self.spheres[k].centre_m = Vector3::new(0.0, 0.0, -100.0);
+        }
+        let scene = rtlplan_motion::Scene {
+            plane: self.model.motion.plane,
+            workspace: self.model.motion.workspace,
+            spheres: &self.spheres[..self.n_spheres],
+        };
+        let lib = self.model.motion.library(self.executed);
+        match self.motion.step(lib, mb, x, t, &scene) {
+            Ok(out) => self.motion_out = *out,
+            Err(_) => {
+                self.motion_out = MotionOutput::default();
+                self.stats.qp_failures += 1;
+            }
+        }
+        let out = self.motion_out;
+        if out.events.contains(Events::QP_FALLBACK) {
+            self.stats.qp_failures += 1;
+            self.notes.push(Notification::QpFailure { t_s: t });
+        }
+        if out.events.contains(Events::DEADLINE_MISSED) {
+            self.stats.motion_deadline_misses += 1;
+            if let Some(b) = self.executed {
+                self.notes.push(Notification::DeadlineMissed {
+                    t_s: t,
+                    behaviour: b,
+                    deadline_s: out.stl_deadline_s.unwrap_or(0.0),
+                });
+            }
+        }
+        // Monitors → σ_c (paper Definition 1): the executed behaviour's own truth value, and
+        // only when the motion planner really runs it (not a hold for a missing target).
+        let model = Arc::clone(&self.model);
+        let kind = self
+            .executed
+            .map(|b| &model.scenario.controllable[usize::from(b)].kind);
+        let runs_it =
+            !matches!(mb, MotionBehaviour::Hold) || matches!(kind, Some(BehaviourKind::Hold));
+        self.sigma_c = match self.executed {
+            Some(b) if runs_it && out.truth => 1 << b,
+            _ => 0,
+        };
+        let reach_params = match kind {
+            Some(BehaviourKind::Reach {
+                epsilon_m, v_u_mps, ..
+            }) => Some((*epsilon_m, *v_u_mps)),
+            _ => None,
+        };
+        self.track_reach(t, x, reach_params, &out);
+
+        // Gripper: part of the reach behaviours (open on approach, close at the target).
+        if let Some(BehaviourKind::Reach { gripper, .. }) = kind {
+            match gripper {
+                GripperAction::Close => {
+                    let g = *self.robot.gripper();
+                    if !self.behaviour_started && !self.holding_object {
+                        self.robot.set_gripper(GripperCommand::Open);
+                    } else if out.truth && g.held_object.is_none() {
+                        if g.command == GripperCommand::Close && g.width_m < 1e-3 {
+                            self.robot.set_gripper(GripperCommand::Open); // missed: open and retry
+                        } else if g.command == GripperCommand::Open && g.width_m >= 0.079
+                            || g.command == GripperCommand::Close
+                        {
+                            self.robot.set_gripper(GripperCommand::Close);
+                        }
+                    }
+                }
+                GripperAction::Open => {
+                    if out.truth {
+                        self.robot.set_gripper(GripperCommand::Open);
+                    }
+                }
+                GripperAction::None => {}
+            }
+        }
+        self.behaviour_started = true;
+        if self.env_out.release_object {
+            self.robot.set_gripper(GripperCommand::Open);
+        }
+
+        // Controller and simulated robot.
+        let xdot = out.xdot_ref_mps;
+        let cmd = if xdot.iter().all(|v| v.is_finite()) {
+            Command::velocity(xdot)
+        } else {
+            Command::hold()
+        };
+        if self.robot.step(&cmd).is_err() {
+            self.stats.non_finite = true;
+            let _ = self.robot.step(&Command::hold());
+        }
+        let p = self.robot.tcp_position();
+        if p.iter().all(|v| v.is_finite()) {
+            self.tcp_m = p.into();
+        } else {
+            self.stats.non_finite = true;
+        }
+        self.holding_object =
+            self.object_index.is_some() && self.robot.gripper().held_object == self.object_index;
+        let hand = self.env.hand_m();
+        self.stats.current_margin = safety_margins(
+            &self.model.scenario.safety,
+            self.tcp_m,
+            hand,
+            &mut self.stats.min_cbf,
+        );
 
         self.tick += 1;
         self.fill_frame();
@@ -263,6 +447,37 @@ impl Session {
         f.tick = self.tick;
         f.sim_time_s = self.tick as f64 * TICK_S;
         f.tcp_pos_m = self.tcp_m;
+        let q = self.robot.q();
+        let v = self.robot.v();
+        for j in 0..7 {
+            f.q_rad[j] = q[j];
+            f.dq_rad_s[j] = v[j];
+        }
+        let o = self.robot.tcp_orientation();
+        f.tcp_quat = [o.w, o.i, o.j, o.k];
+        f.tcp_vel_mps = self.robot.tcp_velocity().into();
+        let out = &self.motion_out;
+        f.xdot_ref_mps = out.xdot_ref_mps.into();
+        f.target_m = out.target_m.into();
+        f.clf = out.clf_v;
+        f.cbf_min = if out.n_safety > 0 {
+            out.min_safety_barrier()
+        } else {
+            0.0
+        };
+        f.stl_barrier = out.stl_barrier.unwrap_or(0.0);
+        f.mixing_beta = out.beta;
+        f.qp_time_us = out.qp.solve_time_s * 1e6;
+        let g = self.robot.gripper();
+        f.gripper_width_m = g.width_m;
+        if let Some(obj) = self.object_index.and_then(|i| self.robot.objects().get(i)) {
+            f.object_state = match obj.phase {
+                ObjectPhase::Held => crate::frame::object::HELD,
+                ObjectPhase::Falling => crate::frame::object::FALLING,
+                ObjectPhase::Resting => crate::frame::object::RESTING,
+            };
+            f.object_pos_m = obj.position_m.into();
+        }
         f.behaviour = self.executed.map_or(-1, i32::from);
         f.automaton_state = self.planner.state();
         f.sigma_u = self.sigma_u;
@@ -278,6 +493,24 @@ impl Session {
         if self.env_out.person_present {
             st |= status::PERSON_PRESENT;
         }
+        if out.beta < 1.0 {
+            st |= status::MIXING;
+        }
+        if out.events.contains(Events::QP_FALLBACK) {
+            st |= status::QP_FALLBACK;
+        }
+        if self.stats.deadline_misses > 0 {
+            st |= status::DEADLINE_MISSED;
+        }
+        if self.stats.non_finite {
+            st |= status::NON_FINITE;
+        }
+        if self.stats.current_margin < -crate::verify::SAFETY_TOLERANCE_M {
+            st |= status::UNSAFE;
+        }
+        if g.command == GripperCommand::Close {
+            st |= status::GRIPPER_CLOSED;
+        }
         if let Some(s) = &self.env.stain {
             f.stain_present = s.present().is_some();
             f.stain_detected = s.detected().is_some();
@@ -291,6 +524,64 @@ impl Session {
             f.env_value = t.remaining_s(f.sim_time_s);
         }
         f.status = st;
+    }
+
+    /// Independent deadline bookkeeping of reach behaviours (paper §V: t* = ‖x(0) − x*‖ / v_u
+    /// from the switch): measured from x(t) here, not taken from the motion planner's flag.
+    fn track_reach(
+        &mut self,
+        t: f64,
+        x: Vector3<f64>,
+        params: Option<(f64, f64)>,
+        out: &MotionOutput,
+    ) {
+        let reach = match (params, self.motion_behaviour) {
+            (Some((epsilon_m, v_u)), MotionBehaviour::Reach { target_m, .. }) => {
+                Some((epsilon_m, v_u, target_m))
+            }
+            _ => None,
+        };
+        let b = self.executed;
+        match (reach, self.stats.open_reach.as_mut()) {
+            (Some((eps, v_u, target)), Some(ep)) if ep.behaviour == b.unwrap_or(u16::MAX) => {
+                if ep.reached_s.is_none() && (x - target).norm() <= eps {
+                    ep.reached_s = Some(t);
+                }
+                if ep.reached_s.is_none() && t - ep.start_s > ep.deadline_s + DEADLINE_TOLERANCE_S {
+                    // Missed: the motion planner restarts the task from here with a new t*.
+                    let mut done = *ep;
+                    done.missed = true;
+                    self.stats.deadline_misses += 1;
+                    self.stats.reach_log.push(done);
+                    let d = (x - target).norm();
+                    self.stats.open_reach = Some(ReachEpisode {
+                        behaviour: done.behaviour,
+                        start_s: t,
+                        deadline_s: out.stl_deadline_s.unwrap_or(d / v_u),
+                        reached_s: None,
+                        missed: false,
+                    });
+                }
+            }
+            (reach, _) => {
+                if let Some(ep) = self.stats.open_reach.take() {
+                    if ep.reached_s.is_some() {
+                        self.stats.reaches += 1;
+                    }
+                    self.stats.reach_log.push(ep);
+                }
+                if let (Some((eps, v_u, target)), Some(bi)) = (reach, b) {
+                    let d = (x - target).norm();
+                    self.stats.open_reach = Some(ReachEpisode {
+                        behaviour: bi,
+                        start_s: t,
+                        deadline_s: (d / v_u).max(1e-3),
+                        reached_s: (d <= eps).then_some(t),
+                        missed: false,
+                    });
+                }
+            }
+        }
     }
 
     /// Simulated time of the next tick (s).
@@ -345,6 +636,64 @@ impl Session {
     pub fn describe(&self) -> Description {
         describe(&self.model)
     }
+}
+
+/// Slack on reach deadlines for the discrete clock and the impedance tracking lag (s).
+pub const DEADLINE_TOLERANCE_S: f64 = 0.05;
+
+/// The simulated Panda at the scenario's start, holding its object if it should.
+fn start_robot(s: &Scenario) -> Result<(Robot, Option<usize>), Error> {
+    let err = |e: rtlplan_robot::robot::RobotError| Error::Block {
+        block: "robot",
+        message: format!("{}: {e}", s.file),
+    };
+    let build = |world: rtlplan_robot::Scene| -> Result<Robot, Error> {
+        match (s.robot.q0_rad, s.robot.tcp_start_m) {
+            (Some(q0), _) => {
+                Robot::new(RobotConfig::default(), world, &Vector7::from(q0)).map_err(err)
+            }
+            (None, Some(x)) => {
+                Robot::at_tcp_position(RobotConfig::default(), world, &Vector3::from(x))
+                    .map_err(err)
+            }
+            (None, None) => Err(Error::Spec(format!(
+                "{}: no initial robot configuration",
+                s.file
+            ))),
+        }
+    };
+    let mut world = s.scene.world.clone();
+    let Some(name) = &s.robot.holding else {
+        return Ok((build(world)?, None));
+    };
+    let idx = world
+        .objects
+        .iter()
+        .position(|o| &o.name == name)
+        .ok_or_else(|| {
+            Error::Spec(format!(
+                "{}: held object `{name}` is not in the scene",
+                s.file
+            ))
+        })?;
+    // Put the object between the fingers and close them before t = 0.
+    let probe = build(world.clone())?;
+    world.objects[idx].position_m = probe.tcp_position().into();
+    let mut robot = build(world)?;
+    robot.set_gripper(GripperCommand::Close);
+    for _ in 0..3000 {
+        if robot.gripper().held_object == Some(idx) {
+            break;
+        }
+        robot.step(&Command::hold()).map_err(err)?;
+    }
+    if robot.gripper().held_object != Some(idx) {
+        return Err(Error::Block {
+            block: "robot",
+            message: format!("{}: could not grasp `{name}` at the start pose", s.file),
+        });
+    }
+    Ok((robot, Some(idx)))
 }
 
 /// Index of the executed behaviour; idle and hold execute no behaviour.
@@ -407,7 +756,7 @@ pub fn describe(model: &CompiledScenario) -> Description {
             sim_hz: 1000,
             trace_hz: s.rates.trace_hz,
         },
-        q0_rad: s.robot.q0_rad,
+        robot: s.robot.clone(),
     }
 }
 

@@ -1,0 +1,72 @@
+//! The batch clock: run a session as fast as the CPU allows.
+//!
+//! Owns [`run`]: schedule a timeline, step the very same [`Session`] the real-time server
+//! steps, for a simulated duration, then verify. Deterministic for (scenario, timeline, seed):
+//! nothing here reads the wall clock except to report the real-time factor.
+
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::compiled::CompiledScenario;
+use crate::error::Error;
+use crate::notify::Notification;
+use crate::record::Trace;
+use crate::session::Session;
+use crate::summary::Summary;
+use crate::timeline::Timeline;
+use crate::verify::summarize;
+
+/// What a batch run produced.
+pub struct RunOutput {
+    pub summary: Summary,
+    pub trace: Option<Trace>,
+    /// Every notification, in order (the batch host drains the queue each tick).
+    pub notifications: Vec<Notification>,
+}
+
+/// Options of a batch run.
+#[derive(Clone, Copy, Debug)]
+pub struct RunOptions {
+    pub duration_s: f64,
+    pub seed: u64,
+    pub record_trace: bool,
+    /// Keep notifications (plans, events) for the output.
+    pub keep_notifications: bool,
+}
+
+/// Run `model` under `timeline` for `duration_s` of simulated time.
+pub fn run(
+    model: &Arc<CompiledScenario>,
+    timeline: &Timeline,
+    opts: &RunOptions,
+) -> Result<RunOutput, Error> {
+    if !(opts.duration_s.is_finite() && opts.duration_s > 0.0 && opts.duration_s <= 24.0 * 3600.0) {
+        return Err(Error::Block {
+            block: "run",
+            message: format!("duration {} s must be within (0, 86400] s", opts.duration_s),
+        });
+    }
+    let mut session = Session::with_model(Arc::clone(model), opts.seed)?;
+    session.schedule(timeline.clone());
+    if opts.record_trace {
+        session.enable_trace(opts.duration_s);
+    }
+    let ticks = (opts.duration_s * 1000.0).round() as u64;
+    let mut notifications = Vec::new();
+    let start = Instant::now();
+    for _ in 0..ticks {
+        session.step();
+        while let Some(n) = session.poll_notification() {
+            if opts.keep_notifications {
+                notifications.push(n);
+            }
+        }
+    }
+    let wall_s = start.elapsed().as_secs_f64();
+    let summary = summarize(&session, wall_s);
+    Ok(RunOutput {
+        summary,
+        trace: session.trace().cloned(),
+        notifications,
+    })
+}

@@ -1,0 +1,244 @@
+//! The scenario's behaviours as the motion planner sees them.
+//!
+//! Owns the static part of the mapping from a scenario's controllable propositions to
+//! `rtlplan-motion` behaviours: loading the learned motion files, one motion library per
+//! behaviour (the motion crate keeps reach / coverage / tracking parameters library-wide, so a
+//! behaviour with its own ε, v_u or stripe gets its own library over the same motions), and
+//! the safety sets converted to the motion crate's barrier types. The per-tick part (resolving
+//! a reach target from the detected stain or the dropped object) is [`resolve`].
+//! Must not plan or solve anything.
+
+use std::path::Path;
+
+use nalgebra::Vector3;
+use rtlplan_motion::{
+    Behaviour as MotionBehaviour, CoverRegion, LearnedMotion, MotionId, MotionLibrary, Plane,
+    PlannerParams, Sphere, Workspace,
+};
+
+use crate::error::Error;
+use crate::scenario::{BehaviourKind, ReachTarget, SafetySet, Scenario};
+
+/// The motion-side model of a scenario (shared by its runs).
+#[derive(Debug)]
+pub struct MotionModel {
+    /// Library used by behaviour i (and by hold / idle: `libraries[n]`).
+    pub libraries: Vec<MotionLibrary>,
+    /// Learned motion of a `track` behaviour.
+    pub motion_ids: Vec<Option<MotionId>>,
+    pub plane: Option<Plane>,
+    pub workspace: Option<Workspace>,
+    /// Static spheres, and the index of the one that follows the person (if any).
+    pub spheres: Vec<Sphere>,
+    pub person_sphere: Option<(usize, f64)>,
+    /// Height of the tool while covering the stain.
+    pub cover_z_m: f64,
+}
+
+/// Read a learned motion model file (`rtlplan-motion`'s versioned JSON format).
+pub fn load_motion(path: &Path) -> Result<LearnedMotion, Error> {
+    rtlplan_motion::model_file::load(path).map_err(|e| Error::Block {
+        block: "motion model",
+        message: e.to_string(),
+    })
+}
+
+fn v3(a: [f64; 3]) -> Vector3<f64> {
+    Vector3::new(a[0], a[1], a[2])
+}
+
+impl MotionModel {
+    pub fn new(s: &Scenario) -> Result<MotionModel, Error> {
+        let block = |e: rtlplan_motion::MotionError| Error::Block {
+            block: "motion planner",
+            message: format!("{}: {e}", s.file),
+        };
+        let mut motions = Vec::new();
+        let mut motion_ids = Vec::new();
+        for b in &s.controllable {
+            match &b.kind {
+                BehaviourKind::Track { motion, .. } => {
+                    motion_ids.push(Some(motions.len()));
+                    motions.push(load_motion(motion)?);
+                }
+                _ => motion_ids.push(None),
+            }
+        }
+        let mut base = PlannerParams::default();
+        let m = &s.motion;
+        base.mix_duration_s = m.mixing_s;
+        base.clf_alpha_per_s = m.alpha_v_per_s;
+        base.clf_slack_weight = m.lambda;
+        base.max_speed_mps = m.v_max_mps.min(1.7);
+        base.reach.alpha_per_s = m.alpha_b_per_s;
+        let mut libraries = Vec::with_capacity(s.controllable.len() + 1);
+        for b in &s.controllable {
+            let mut p = base;
+            match &b.kind {
+                BehaviourKind::Track { tolerance_m, .. } => p.tracking_tolerance_m = *tolerance_m,
+                BehaviourKind::Reach {
+                    epsilon_m, v_u_mps, ..
+                } => {
+                    p.reach.epsilon_m = *epsilon_m;
+                    p.reach.v_u_mps = *v_u_mps;
+                }
+                BehaviourKind::Cover {
+                    stripe_m,
+                    speed_mps,
+                    ..
+                } => {
+                    p.coverage.stripe_m = *stripe_m;
+                    p.coverage.speed_mps = *speed_mps;
+                }
+                BehaviourKind::Hold => {}
+            }
+            libraries.push(MotionLibrary::new(motions.clone(), p).map_err(block)?);
+        }
+        libraries.push(MotionLibrary::new(motions, base).map_err(block)?);
+
+        let (mut plane, mut workspace, mut spheres, mut person_sphere) =
+            (None, None, Vec::new(), None);
+        for set in &s.safety {
+            let dup = |what: &str| {
+                Error::Spec(format!(
+                    "{}: at most one {what} safety set (the motion planner's limit)",
+                    s.file
+                ))
+            };
+            match set {
+                SafetySet::Plane {
+                    point_m,
+                    normal,
+                    depth_m,
+                    ..
+                } => {
+                    if plane.is_some() {
+                        return Err(dup("plane"));
+                    }
+                    plane = Some(Plane {
+                        point_m: v3(*point_m),
+                        normal: v3(*normal),
+                        depth_m: *depth_m,
+                    });
+                }
+                SafetySet::Box { min_m, max_m, .. } => {
+                    if workspace.is_some() {
+                        return Err(dup("box"));
+                    }
+                    workspace = Some(Workspace {
+                        min_m: v3(*min_m),
+                        max_m: v3(*max_m),
+                    });
+                }
+                SafetySet::Sphere {
+                    center_m,
+                    radius_m,
+                    follows_person,
+                    ..
+                } => {
+                    if spheres.len() == rtlplan_motion::barrier::MAX_SPHERES {
+                        return Err(Error::Spec(format!(
+                            "{}: at most {} sphere safety sets",
+                            s.file,
+                            rtlplan_motion::barrier::MAX_SPHERES
+                        )));
+                    }
+                    if *follows_person {
+                        person_sphere = Some((spheres.len(), *radius_m));
+                    }
+                    spheres.push(Sphere {
+                        centre_m: v3(*center_m),
+                        radius_m: *radius_m,
+                        velocity_mps: Vector3::zeros(),
+                    });
+                }
+            }
+        }
+        let cover_z_m = s.scene.board.as_ref().map_or(0.0, |b| b.surface_z_m)
+            + s.environment.stain.tool_height_m;
+        Ok(MotionModel {
+            libraries,
+            motion_ids,
+            plane,
+            workspace,
+            spheres,
+            person_sphere,
+            cover_z_m,
+        })
+    }
+
+    /// The library for an executed behaviour (None = hold / idle).
+    pub fn library(&self, b: Option<u16>) -> &MotionLibrary {
+        match b {
+            Some(i) => &self.libraries[usize::from(i)],
+            None => &self.libraries[self.libraries.len() - 1],
+        }
+    }
+}
+
+/// What a behaviour's targets are resolved from on this tick.
+pub struct World<'a> {
+    /// Detected stain box (min x, min y, max x, max y).
+    pub stain_box_m: Option<[f64; 4]>,
+    /// The object the gripper should hold, where it is now.
+    pub object_m: Option<[f64; 3]>,
+    pub scenario: &'a Scenario,
+}
+
+/// The motion behaviour for the executed controllable `b` (None → hold). A behaviour whose
+/// target does not exist now (no stain detected) holds.
+pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBehaviour {
+    let Some(i) = b else {
+        return MotionBehaviour::Hold;
+    };
+    let i = usize::from(i);
+    match &w.scenario.controllable[i].kind {
+        BehaviourKind::Track { .. } => match model.motion_ids[i] {
+            Some(id) => MotionBehaviour::Track(id),
+            None => MotionBehaviour::Hold,
+        },
+        BehaviourKind::Reach {
+            target, offset_m, ..
+        } => {
+            let base = match target {
+                ReachTarget::Stain => w.stain_box_m.map(|bx| {
+                    let stripe = w
+                        .scenario
+                        .controllable
+                        .iter()
+                        .find_map(|c| match c.kind {
+                            BehaviourKind::Cover { stripe_m, .. } => Some(stripe_m),
+                            _ => None,
+                        })
+                        .unwrap_or(0.04);
+                    // Where the coverage raster starts: its first pass at x_min.
+                    [bx[0], (bx[1] + 0.5 * stripe).min(bx[3]), model.cover_z_m]
+                }),
+                ReachTarget::Object => w.object_m,
+                ReachTarget::Point(name) => w.scenario.point(name),
+            };
+            match base {
+                Some(p) => MotionBehaviour::Reach {
+                    target_m: Vector3::new(
+                        p[0] + offset_m[0],
+                        p[1] + offset_m[1],
+                        p[2] + offset_m[2],
+                    ),
+                    drift: None,
+                },
+                None => MotionBehaviour::Hold,
+            }
+        }
+        BehaviourKind::Cover { .. } => match w.stain_box_m {
+            Some(bx) => MotionBehaviour::Cover(CoverRegion {
+                x_min_m: bx[0],
+                x_max_m: bx[2],
+                y_min_m: bx[1],
+                y_max_m: bx[3],
+                z_m: model.cover_z_m,
+            }),
+            None => MotionBehaviour::Hold,
+        },
+        BehaviourKind::Hold => MotionBehaviour::Hold,
+    }
+}
