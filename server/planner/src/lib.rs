@@ -26,6 +26,33 @@
 //!    member (see [`state`]), never by "first matching edge".
 //! 7. Ties are broken deterministically: idle when allowed, then the running
 //!    behaviour, then declaration order, then lowest state (see [`model`]).
+//! 8. Two tick orders: [`PlannerState::step`] is the paper's (read the letter
+//!    `[σ_c(k), σ_u(k)]`, then plan for the next tick); [`PlannerState::choose`]
+//!    answers within the tick for the σ_u just observed, so that a reaction
+//!    like `G(hot -> stir)` holds at the very step `hot` appears (the closed-loop
+//!    test uses it: choose, then step with the chosen behaviour's letter).
+//! 9. The analysis adds what the paper leaves to future work: Assumption 1
+//!    checked state by state, plus a search of the planner's own closed loop
+//!    for the deadlocks the environment can actually force (σ_u witnesses).
+//!
+//! ```
+//! use rtlplan_automaton::{Automaton, Cube, Label};
+//! use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status};
+//!
+//! // G(hot -> stir): one accepting state, label `!hot | stir`.
+//! let mut aut = Automaton::new(vec!["hot".into(), "stir".into()], 1);
+//! aut.states[0].accepting = true;
+//! aut.add_edge(0, 0, Label::from_cubes([Cube::literal(0, false), Cube::literal(1, true)]));
+//! let model = PlannerModel::new(aut, &["hot"], &["stir"]).unwrap(); // share it (Arc) between runs
+//! let mut run = PlannerState::new(&model);
+//! let hot = model.env_from_bools(&[true]);
+//! assert_eq!(run.choose(&model, hot), Behaviour::Run(0)); // stir now
+//! let out = run.step(&model, hot, model.behaviour_letter(Behaviour::Run(0)));
+//! assert_eq!((out.behaviour, out.status), (Behaviour::Run(0), Status::Replanned));
+//! let out = run.step(&model, hot, model.behaviour_letter(out.behaviour));
+//! assert_eq!(out.status, Status::Following);
+//! assert_eq!(run.choose(&model, 0), Behaviour::Idle); // not hot: nothing to do
+//! ```
 
 mod analysis;
 mod error;
