@@ -69,21 +69,40 @@ export function normDescription(d) {
   };
 }
 
-/** The runtime's SceneSpec → objects for the 3D panel. */
+/**
+ * The runtime's SceneSpec → objects for the 3D panel: the board (clickable, the stain's
+ * plane), the robot crate's solids ({name, role, shape: {type: box|sphere|capsule|cylinder|
+ * plane, ...}}), graspable objects and named points. Older flat solids are read too.
+ */
 export function normScene(s) {
   if (!s || typeof s !== 'object') return [];
   if (Array.isArray(s)) return s;
   const out = [];
-  if (s.board && Array.isArray(s.board.center_m)) {
-    out.push({ kind: 'board', name: 'board', position: [s.board.center_m[0], s.board.center_m[1], s.board.surface_z_m ?? 0], size: [...(s.board.size_m ?? [0.5, 0.5]), 0.02] });
+  const board = s.board;
+  if (board && Array.isArray(board.center_m)) {
+    out.push({ kind: 'board', name: 'board', position: [board.center_m[0], board.center_m[1], board.surface_z_m ?? 0], size: [...(board.size_m ?? [0.5, 0.5]), 0.02] });
   }
-  for (const so of s.solid ?? []) {
-    const nm = String(so.name ?? '').toLowerCase();
-    const kind = /table/.test(nm) ? 'table' : /bowl/.test(nm) ? 'bowl' : /mannequin|torso|body/.test(nm) ? 'mannequin-part' : so.shape === 'sphere' ? 'sphere' : so.shape === 'cylinder' ? 'cylinder' : 'box';
-    out.push({ kind, shape: so.shape, name: so.name, position: so.center_m, size: so.size_m, radius: so.radius_m });
+  const world = s.world ?? s;
+  if (typeof world.floor_z_m === 'number') out.push({ kind: 'floor', z: world.floor_z_m });
+  for (const so of world.solids ?? world.solid ?? []) {
+    if (board && so.name === 'board') continue; // drawn as the clickable board above
+    const shape = typeof so.shape === 'object' && so.shape ? so.shape : oldShape(so);
+    if (!shape) continue;
+    out.push({ kind: 'solid', name: so.name ?? '', role: so.role ?? 'support', shape });
   }
-  for (const [name, p] of Object.entries(s.points ?? {})) out.push({ kind: 'point', name, position: p });
+  for (const ob of world.objects ?? []) {
+    if (vec3(ob.position_m)) out.push({ kind: 'object', name: ob.name, object: ob.kind, shape: { type: 'box', center_m: ob.position_m, half_extents_m: ob.half_extents_m ?? [0.05, 0.02, 0.015] } });
+  }
+  for (const [name, p] of Object.entries(s.points ?? {})) if (vec3(p)) out.push({ kind: 'point', name, position: p });
   return out;
+}
+
+function oldShape(so) {
+  const c = so.center_m;
+  if (!vec3(c)) return null;
+  if (so.shape === 'sphere') return { type: 'sphere', center_m: c, radius_m: so.radius_m };
+  if (so.shape === 'cylinder') return { type: 'cylinder', center_m: c, radius_m: so.radius_m, half_height_m: (so.size_m?.[2] ?? 0.1) / 2 };
+  return { type: 'box', center_m: c, half_extents_m: (so.size_m ?? [0.1, 0.1, 0.1]).map((x) => x / 2) };
 }
 
 // --- frames ------------------------------------------------------------------------------------
@@ -134,7 +153,7 @@ export function normSample(raw) {
     plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
     sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, ctx.uncontrollable),
     sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, ctx.controllable),
-    flags: Array.isArray(rt.status_flags) ? rt.status_flags : undefined,
+    flags: Array.isArray(rt.status_flags) ? (rt.faulted ? [...rt.status_flags, 'faulted'] : rt.status_flags) : undefined,
     cbf: rt.cbf && typeof rt.cbf === 'object' ? rt.cbf : num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined,
     clf_v: num(rt.clf_v ?? rt.clf),
     stl_b: stl,

@@ -27,14 +27,15 @@ const board = { center_m: [0.5, 0.0], size_m: [0.5, 0.8], surface_z_m: 0.2 };
 const description = () => ({ scenario: 'whiteboard', description: 'mock whiteboard', formula, automaton: aut,
   propositions: [...U.map((name, bit) => ({ name, kind: 'uncontrollable', bit, source: bit < 2 ? 'user' : bit === 2 ? 'stain_camera' : 'gripper_object', group: bit < 2 ? 'side' : null })), ...C.map((name, bit) => ({ name, kind: 'controllable', bit, behaviour: name === 'reach_stain' ? 'reach' : name === 'wipe_stain' ? 'cover' : 'track' }))],
   behaviours: C.map((name) => ({ name, kind: { type: name === 'reach_stain' ? 'reach' : 'track' } })),
-  scene: { board, floor_z_m: 0, solid: [{ name: 'table', shape: 'box', center_m: [0.5, 0, 0.09], size_m: [0.8, 1.2, 0.18], radius_m: 0 }], points: {}, object: { kind: 'eraser', held: true, position_m: [0, 0, 0] } },
+  scene: { board, points: { home: [0.4, 0, 0.45] }, world: { name: 'whiteboard', floor_z_m: -0.9, objects: [{ name: 'eraser', kind: 'eraser', mass_kg: 0.1, half_extents_m: [0.06, 0.025, 0.015], position_m: [0.78, 0, 0.2] }],
+    solids: [{ name: 'board', role: 'support', shape: { type: 'box', center_m: [0.5, 0, 0.19], half_extents_m: [0.25, 0.4, 0.01] } }, { name: 'table', role: 'support', shape: { type: 'box', center_m: [0.5, 0, -0.36], half_extents_m: [0.4, 0.6, 0.54] } }, { name: 'bowl', role: 'obstacle', shape: { type: 'cylinder', center_m: [0.3, 0.45, 0.25], radius_m: 0.08, half_height_m: 0.05 } }] } },
   safety: [{ kind: 'box', name: 'workspace', min_m: [0.2, -0.5, 0.15], max_m: [0.8, 0.5, 0.8] }],
   analysis: { states: 4, reachable_states: 4, env_valuations: 4, pairs_plan: 16, pairs_deadlock: 0, assumption1: true, violations: [], unsatisfiable: false, unsatisfiable_one_hot: false, unused_propositions: [], never_chosen: [] } });
 
 let formula = FORMULA;
 let st = null;
 function reset() {
-  st = { t: 0, seq: 0, paused: false, speed: 1, sigma: { left: true, right: false }, tcp: [0.5, 0, 0.3], stain: null, state: 1 };
+  st = { t: 0, seq: 0, paused: false, speed: 1, sigma: { left: false, right: true }, tcp: [0.5, 0, 0.3], stain: null, state: 1 };
 }
 reset();
 const clients = new Set();

@@ -100,13 +100,18 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
 
 test('toggling right switches the behaviour and the automaton highlight', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
+  await page.locator('#env-toggles button[data-prop="right"]').waitFor();
+  // The whiteboard starts on the right: go left first (its key), then toggle right.
+  if ((await frame(page)).sigma_u?.right) {
+    await page.keyboard.press('l');
+    await waitFrame(page, () => window.__dash.bus.get('frame')?.sigma_u?.left === true && !window.__dash.bus.get('frame')?.sigma_u?.right, null, 10_000, 'σ_u.left = true, right = false');
+    await waitFrame(page, () => /left/.test(window.__dash.bus.get('frame')?.behaviour ?? ''), null, 20_000, 'a left-wiping behaviour');
+  }
   const before = await frame(page);
   const hlBefore = await page.evaluate(() => document.querySelector('#aut-graph g.node.cur')?.dataset.state);
-  assert(!before.sigma_u?.right, 'right starts false');
-  await page.locator('#env-toggles button[data-prop="right"]').waitFor();
   await page.keyboard.press('r'); // the keyboard shortcut shown on the toggle
   await waitFrame(page, () => window.__dash.bus.get('frame')?.sigma_u?.right === true, null, 10_000, 'σ_u.right = true');
-  await waitFrame(page, () => /right/.test(window.__dash.bus.get('frame')?.behaviour ?? ''), null, 15_000, 'a right-wiping behaviour');
+  await waitFrame(page, () => /right/.test(window.__dash.bus.get('frame')?.behaviour ?? ''), null, 20_000, 'a right-wiping behaviour');
   const after = await frame(page);
   await page.waitForTimeout(300);
   const hl = await page.evaluate(() => ({ cur: `q${document.querySelector('#aut-graph g.node.cur')?.dataset.state}`, state: window.__dash.bus.get('frame').state, marked: document.querySelectorAll('#aut-graph .cur, #aut-graph .out, #aut-graph .prefix, #aut-graph .cycle').length }));

@@ -55,7 +55,7 @@ export function mountRunControl(root, { bus, actions }) {
     for (const b of [pauseBtn, stepBtn, resetBtn, speed]) b.disabled = replay;
   });
   // Status flags of the loop (server/runtime frame.rs): alarming ones red, others muted.
-  const ALARM = new Set(['deadlock', 'unsafe', 'qp_fallback', 'deadline_missed', 'non_finite']);
+  const ALARM = new Set(['deadlock', 'unsafe', 'qp_fallback', 'deadline_missed', 'non_finite', 'faulted']);
   let flagKey = '';
   bus.on('frame', (f) => {
     const fl = (f.flags ?? []).filter((x) => x !== 'gripper_closed' && x !== 'replanned');

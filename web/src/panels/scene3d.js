@@ -155,20 +155,20 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     world.clear();
     boards.length = 0;
     for (const ob of objects) {
+      if (ob.kind === 'floor') {
+        grid.position.z = ob.z;
+        continue;
+      }
       const m = objectMesh(ob);
       if (!m) continue;
-      const p = ob.position ?? [0, 0, 0];
-      m.position.set(p[0], p[1], p[2]);
-      const r = ob.rpy ?? [0, 0, 0];
-      m.rotation.set(r[0], r[1], r[2], 'ZYX');
       m.userData.object = ob;
       world.add(m);
-      if (ob.kind === 'board' || ob.kind === 'mannequin') boards.push(m);
+      if (ob.kind === 'board') boards.push(m);
     }
     // Aim the home view between the robot base and the board so both are in the picture.
     const b = objects.find((o) => o.kind === 'board');
     if (b) {
-      home.target.set(b.position[0] * 0.6, b.position[1] * 0.6, Math.max(0.2, b.position[2] * 0.8));
+      home.target.set(b.position[0] * 0.6, b.position[1] * 0.6, Math.max(0.2, b.position[2] + 0.25));
       home.pos.set(home.target.x + 1.5, home.target.y - 1.6, home.target.z + 1.1);
       camera.position.copy(home.pos);
       controls.target.copy(home.target);
@@ -176,64 +176,76 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     }
   }
 
-  function objectMesh(ob) {
-    const s = ob.size ?? [0.1, 0.1, 0.1];
-    switch (ob.kind) {
-      case 'board': {
-        // A thin slab; its +Z face is the writing surface a stain sits on.
-        const g = new THREE.Group();
-        const slab = new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2] ?? 0.01), mat(0xf3f5f7, { roughness: 0.35 }));
-        slab.position.z = -(s[2] ?? 0.01) / 2;
-        const frame = new THREE.LineSegments(new THREE.EdgesGeometry(slab.geometry), new THREE.LineBasicMaterial({ color: 0x5a6676 }));
-        frame.position.copy(slab.position);
-        g.add(slab, frame);
-        return g;
-      }
-      case 'table':
-        return new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2]), mat(0x5b4636));
-      case 'mannequin-part':
-      case 'mannequin':
-        return solid(ob, mat(0xd9b89c));
-      case 'bowl': {
-        const r = ob.radius ?? s[0] ?? 0.08;
-        const geo = new THREE.SphereGeometry(r, 24, 12, 0, Math.PI * 2, Math.PI / 2, Math.PI / 2);
-        const b = new THREE.Mesh(geo, mat(0x7aa6c2, { side: THREE.DoubleSide }));
-        b.rotation.x = -Math.PI / 2;
-        b.position.z = r;
-        const g = new THREE.Group();
-        g.add(b);
-        return g;
-      }
-      case 'point': {
-        // Named points behaviours refer to (bowl, squeeze point, home...): a small labelled cross.
-        const g = new THREE.Group();
-        const m = new THREE.LineBasicMaterial({ color: 0x8591a0 });
-        for (const ax of [[1, 0, 0], [0, 1, 0], [0, 0, 1]]) {
-          const geo = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(...ax).multiplyScalar(-0.015), new THREE.Vector3(...ax).multiplyScalar(0.015)]);
-          g.add(new THREE.Line(geo, m));
-        }
-        return g;
-      }
-      case 'sphere':
-      case 'cylinder':
-      case 'box':
-        return solid(ob, mat(0x6d7887, { transparent: true, opacity: 0.55 }));
-      default:
-        return new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2]), mat(ob.color ?? 0x888888));
-    }
+  /** Colour by what a solid is: the tool's support, an obstacle, or a named thing. */
+  function solidColor(ob) {
+    const n = (ob.name ?? '').toLowerCase();
+    if (/bowl|water/.test(n)) return 0x5d8fb5;
+    if (/mannequin|torso|leg|arm|hand|head|body|back/.test(n)) return 0xd9b89c;
+    if (/table|desk/.test(n)) return 0x5b4636;
+    return ob.role === 'obstacle' ? 0xb0675f : 0x6d7887;
   }
 
-  function solid(ob, material) {
-    const s = ob.size ?? [0.1, 0.1, 0.1];
-    if (ob.shape === 'sphere') return new THREE.Mesh(new THREE.SphereGeometry(ob.radius ?? 0.05, 20, 14), material);
-    if (ob.shape === 'cylinder') {
-      const c = new THREE.Mesh(new THREE.CylinderGeometry(ob.radius ?? 0.05, ob.radius ?? 0.05, s[2] || 0.1, 20), material);
-      c.rotation.x = Math.PI / 2; // three's cylinders stand on Y; ours on Z
+  function objectMesh(ob) {
+    if (ob.kind === 'board') {
+      // A thin slab; its +Z face is the writing surface a stain sits on.
+      const s = ob.size;
       const g = new THREE.Group();
-      g.add(c);
+      const slab = new THREE.Mesh(new THREE.BoxGeometry(s[0], s[1], s[2]), mat(0xf3f5f7));
+      slab.position.z = -s[2] / 2;
+      const frame = new THREE.LineSegments(new THREE.EdgesGeometry(slab.geometry), new THREE.LineBasicMaterial({ color: 0x5a6676 }));
+      frame.position.copy(slab.position);
+      g.add(slab, frame);
+      g.position.set(...ob.position);
       return g;
     }
-    return new THREE.Mesh(new THREE.BoxGeometry(s[0] || 0.1, s[1] || 0.1, s[2] || 0.1), material);
+    if (ob.kind === 'point') {
+      // Named points behaviours refer to (bowl, squeeze point, home...): a small cross.
+      const g = new THREE.Group();
+      const m = new THREE.LineBasicMaterial({ color: 0x8591a0 });
+      for (const ax of [[1, 0, 0], [0, 1, 0], [0, 0, 1]]) {
+        const geo = new THREE.BufferGeometry().setFromPoints([new THREE.Vector3(...ax).multiplyScalar(-0.015), new THREE.Vector3(...ax).multiplyScalar(0.015)]);
+        g.add(new THREE.Line(geo, m));
+      }
+      g.position.set(...ob.position);
+      return g;
+    }
+    if (ob.kind === 'object' || !ob.shape) return null; // the eraser / towel follows the frames
+    return shapeMesh(ob.shape, mat(solidColor(ob), ob.role === 'obstacle' ? { transparent: true, opacity: 0.8 } : {}));
+  }
+
+  function shapeMesh(sh, material) {
+    const c = vec3(sh.center_m) ? sh.center_m : [0, 0, 0];
+    let m = null;
+    switch (sh.type) {
+      case 'box': {
+        const he = sh.half_extents_m ?? [0.05, 0.05, 0.05];
+        m = new THREE.Mesh(new THREE.BoxGeometry(2 * he[0], 2 * he[1], 2 * he[2]), material);
+        m.position.set(...c);
+        return m;
+      }
+      case 'sphere':
+        m = new THREE.Mesh(new THREE.SphereGeometry(sh.radius_m ?? 0.05, 20, 14), material);
+        m.position.set(...c);
+        return m;
+      case 'cylinder':
+        material.side = THREE.DoubleSide;
+        m = new THREE.Mesh(new THREE.CylinderGeometry(sh.radius_m ?? 0.05, sh.radius_m ?? 0.05, 2 * (sh.half_height_m ?? 0.05), 24, 1, true), material);
+        m.rotation.x = Math.PI / 2; // three's cylinders stand on Y; ours on Z
+        m.position.set(...c);
+        return m;
+      case 'capsule': {
+        if (!vec3(sh.a_m) || !vec3(sh.b_m)) return null;
+        const a = new THREE.Vector3(...sh.a_m);
+        const b = new THREE.Vector3(...sh.b_m);
+        const len = a.distanceTo(b);
+        m = new THREE.Mesh(new THREE.CapsuleGeometry(sh.radius_m ?? 0.05, len, 6, 16), material);
+        m.position.copy(a).add(b).multiplyScalar(0.5);
+        if (len > 1e-9) m.quaternion.setFromUnitVectors(new THREE.Vector3(0, 1, 0), b.clone().sub(a).normalize());
+        return m;
+      }
+      default:
+        return null; // planes are the board / table surfaces already drawn
+    }
   }
 
   // --- frames -------------------------------------------------------------------------------
