@@ -63,7 +63,11 @@ pub fn run(args: Args) -> ExitCode {
             println!("accepting:      {}", stats.accepting);
             println!(
                 "deterministic:  {}",
-                if stats.deterministic { "yes" } else { "no (the planner tracks a set of states)" }
+                if stats.deterministic {
+                    "yes"
+                } else {
+                    "no (the planner tracks a set of states)"
+                }
             );
             println!("aps:            {}", aut.aps.join(" "));
             println!("time:           {:.3} ms", stats.time.as_secs_f64() * 1e3);
