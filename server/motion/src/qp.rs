@@ -21,7 +21,7 @@ use clarabel::solver::{DefaultSettings, DefaultSolver, IPSolver, NonnegativeCone
 use nalgebra::{Vector3, Vector4};
 
 /// Maximal number of rows (1 CLF/STL + 1 plane + 6 box + spheres).
-pub const MAX_ROWS: usize = 16;
+pub const MAX_ROWS: usize = 12;
 
 /// One linear row `a · z ≤ b`, z = (v, η).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -292,6 +292,11 @@ impl QpSolver {
             },
             Err(status) => fail(status, start),
         }
+    }
+
+    /// Interior-point iterations of the last clarabel solve.
+    pub fn iterations(&self) -> u32 {
+        self.solver.solution.iterations
     }
 
     /// Solves with clarabel only (tests and benches cross-check with this).

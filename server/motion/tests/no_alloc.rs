@@ -1,0 +1,92 @@
+//! The per-tick path allocates nothing (closed-form fast path; clarabel's own solve()
+//! allocates a little internally): a counting global allocator around 4 000 planner
+//! steps over every behaviour type (including a switch, mixing and the safety filter).
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use nalgebra::Vector3;
+use rtlplan_motion::{
+    Behaviour, CoverRegion, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
+};
+
+struct Counting;
+static ALLOCS: AtomicUsize = AtomicUsize::new(0);
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        ALLOCS.fetch_add(1, Ordering::Relaxed);
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        unsafe { System.dealloc(ptr, layout) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> usize {
+    let sphere = [Sphere {
+        centre_m: Vector3::new(0.45, -0.2, 0.05),
+        radius_m: 0.05,
+        velocity_mps: Vector3::new(0.0, 0.01, 0.0),
+    }];
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &sphere,
+    };
+    let behaviours = [
+        Behaviour::Track(0),
+        Behaviour::Reach {
+            target_m: Vector3::new(0.5, 0.2, 0.05),
+            drift: Some(0),
+        },
+        Behaviour::Cover(CoverRegion {
+            x_min_m: 0.4,
+            x_max_m: 0.5,
+            y_min_m: 0.1,
+            y_max_m: 0.25,
+            z_m: 0.02,
+        }),
+        Behaviour::Hold,
+    ];
+    let mut x = lib.motion(0).unwrap().reference(0.0).pos_m;
+    // warm-up tick outside the count (first use of the solver)
+    planner.step(lib, behaviours[0], x, 0.0, &scene).unwrap();
+    let before = ALLOCS.load(Ordering::Relaxed);
+    for k in 1..4000 {
+        let b = behaviours[k / 1000];
+        let out = planner.step(lib, b, x, k as f64 * 1e-3, &scene).unwrap();
+        x += out.xdot_ref_mps * 1e-3;
+    }
+    ALLOCS.load(Ordering::Relaxed) - before
+}
+
+#[test]
+fn planner_steps_allocate_nothing() {
+    let lib = MotionLibrary::new(
+        vec![common::ellipse_motion(
+            "m",
+            Vector3::new(0.45, -0.28, 0.02),
+            0.12,
+            0.16,
+            6.0,
+        )],
+        PlannerParams::default(),
+    )
+    .unwrap();
+    let mut planner = MotionPlanner::new();
+    let n = run(&mut planner, &lib);
+    assert_eq!(n, 0, "{n} allocations in 4 000 closed-form-path steps");
+    let mut planner = MotionPlanner::new();
+    planner.set_closed_form(false);
+    let n = run(&mut planner, &lib);
+    // clarabel's solve() itself allocates a little bookkeeping per call (not our code; the
+    // data updates are in place); bound it so a regression on our side shows.
+    eprintln!("clarabel-only path: {n} allocations in 4 000 steps");
+    assert!(n <= 3 * 4000, "{n} allocations in 4 000 clarabel steps");
+}
