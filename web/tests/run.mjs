@@ -127,9 +127,19 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   const { page, errors } = await openDash(ctx, server);
   const board = await page.evaluate(() => window.__dash.bus.get('scenario').board);
   assert(board, 'the scenario has a board');
-  const p = [board.center_m[0] + 0.05, board.center_m[1] - 0.05, board.surface_z_m];
-  const xy = await page.evaluate((pt) => window.__dash.scene.project(pt), p);
-  assert(xy.visible, `board point ${p} is in view`);
+  // A point of the board that the robot does not hide from the camera (a click on the robot
+  // would push it instead).
+  const cands = [];
+  for (const fx of [0.2, -0.2, 0.3, -0.3, 0]) for (const fy of [0.25, -0.25, 0.35, -0.35, 0.1, -0.1]) cands.push([board.center_m[0] + fx * board.size_m[0], board.center_m[1] + fy * board.size_m[1], board.surface_z_m]);
+  const found = await page.evaluate((list) => {
+    for (const p of list) {
+      const xy = window.__dash.scene.project(p);
+      if (xy.visible && window.__dash.scene.pickKind(xy.x, xy.y) === 'board') return { p, xy };
+    }
+    return null;
+  }, cands);
+  assert(found, 'some board point is visible and not behind the robot');
+  const { p, xy } = found;
   await page.fill('#stain-size', '3');
   await page.mouse.click(xy.x, xy.y);
   await waitFrame(page, () => (window.__dash.bus.get('frame')?.stains?.length ?? 0) > 0, null, 10_000, 'the stain to appear');

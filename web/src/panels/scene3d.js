@@ -478,6 +478,14 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     return { x: r.left + ((v.x + 1) / 2) * r.width, y: r.top + ((1 - v.y) / 2) * r.height, visible: Math.abs(v.x) <= 1 && Math.abs(v.y) <= 1 && v.z < 1 };
   }
 
+  /** What a click at client (x, y) would hit first: 'robot', 'board' or null (tests). */
+  function pickKind(x, y) {
+    const ev = { clientX: x, clientY: y };
+    const r = robot ? pickAt(ev, [robot]) : null;
+    if (r) return 'robot';
+    return pickAt(ev, boards) ? 'board' : null;
+  }
+
   /** World position of a robot link's frame (tests aim pointer drags at links). */
   function linkPosition(name) {
     const l = robot?.links?.[name];
@@ -486,7 +494,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     return new THREE.Vector3().setFromMatrixPosition(l.matrixWorld).toArray();
   }
 
-  return { stats, linkPosition, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
+  return { stats, linkPosition, pickKind, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
 }
 
 function vec3(v) {
