@@ -4,8 +4,26 @@
 //! ([`rt`]), the async bridge that fans its telemetry out, the REST routes, the WebSocket,
 //! the on-disk run store and the batch worker pool. Must not touch the closed loop itself:
 //! sessions, batch runs and spec compilation are the runtime's and the logic crates'.
+//! Protocol: docs/protocol.md; OpenAPI at `/api/openapi.json`.
 
+mod auth;
+pub mod batch;
+pub mod bridge;
+pub mod config;
 pub mod error;
+mod openapi;
+mod routes;
 pub mod rt;
+mod runtime_error;
+pub mod scenarios;
+pub mod server;
+pub mod specs;
+pub mod state;
+pub mod store;
+pub mod wire;
+mod ws;
 
+pub use config::{Limits, ServerConfig};
 pub use error::{ApiError, Detail, ErrorBody, Span};
+pub use openapi::ApiDoc;
+pub use server::{Running, StartError, router, start};

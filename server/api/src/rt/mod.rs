@@ -6,6 +6,7 @@
 
 pub mod live_sim;
 pub mod runner;
+mod session_sim;
 pub mod stats;
 
 pub use live_sim::LiveSim;

@@ -1,0 +1,395 @@
+//! Batch runs: validation of a run request, the bounded worker pool, progress, cancellation.
+//!
+//! Owns [`Runs`]: the in-memory index of run records (mirrored to [`Store`] on every status
+//! change), a semaphore of `workers` permits, and the queue bound (429 past it). A run is the
+//! runtime's closed loop stepped as fast as possible (`Session` + timeline + trace, then
+//! `verify::summarize`: what `rtlplan run` prints), on a blocking thread, never on the
+//! real-time thread.
+
+use std::collections::{BTreeMap, HashMap};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
+use std::time::{Instant, SystemTime, UNIX_EPOCH};
+
+use rtlplan_runtime::{Scenario, Session, TICK_S, Timeline};
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use tokio::sync::Semaphore;
+use utoipa::ToSchema;
+
+use crate::config::Limits;
+use crate::error::{ApiError, Detail};
+use crate::runtime_error::to_api_in;
+use crate::scenarios::resolve_scenario;
+use crate::store::{RunError, RunRecord, RunStatus, Store};
+
+/// One timed event, the JSON form of a `rtlplan run --events` timeline entry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct EventSpec {
+    pub at_s: f64,
+    /// set | clear | stain | clear_stain | drop | push | gesture | person_enters | person_leaves | towel_dries
+    pub kind: String,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub prop: Option<String>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub center_m: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub size_m: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub force_n: Option<[f64; 3]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub duration_s: Option<f64>,
+}
+
+/// `POST /api/runs`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct RunRequest {
+    /// A shipped scenario by name, or...
+    pub scenario: Option<String>,
+    /// ...a whole scenario file inline.
+    pub scenario_toml: Option<String>,
+    #[serde(default)]
+    pub events: Vec<EventSpec>,
+    /// Simulated seconds (default 30, capped by the server's limit).
+    pub duration_s: Option<f64>,
+    pub seed: Option<u64>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct RunAccepted {
+    pub id: String,
+}
+
+struct Prepared {
+    scenario: Scenario,
+    timeline: Timeline,
+    duration_s: f64,
+    seed: u64,
+}
+
+#[derive(Serialize)]
+struct TimelineDoc<'a> {
+    event: &'a [EventSpec],
+}
+
+fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
+    let scenario = resolve_scenario(
+        req.scenario.as_deref(),
+        req.scenario_toml.as_deref(),
+        limits,
+    )?;
+    if req.events.len() > limits.max_events {
+        return Err(ApiError::invalid(
+            "too_many_events",
+            format!("{} events; at most {}", req.events.len(), limits.max_events),
+        )
+        .with_details(vec![Detail::field("events", "too many events")]));
+    }
+    let duration_s = req.duration_s.unwrap_or(30.0);
+    if !duration_s.is_finite() || duration_s <= 0.0 || duration_s > limits.max_run_duration_s {
+        let m = format!(
+            "duration_s {duration_s} must be within (0, {}] s",
+            limits.max_run_duration_s
+        );
+        return Err(ApiError::invalid("invalid_duration", m.clone())
+            .with_details(vec![Detail::field("duration_s", m)]));
+    }
+    for (i, e) in req.events.iter().enumerate() {
+        if !e.at_s.is_finite() || e.at_s < 0.0 {
+            let m = format!(
+                "event time {} must be a finite, non-negative number of seconds",
+                e.at_s
+            );
+            return Err(ApiError::invalid("invalid_event", m.clone())
+                .with_details(vec![Detail::field(format!("events[{i}].at_s"), m)]));
+        }
+    }
+    let src = toml::to_string(&TimelineDoc { event: &req.events })
+        .map_err(|e| ApiError::invalid("invalid_event", format!("events: {e}")))?;
+    let timeline = Timeline::parse(&src, "events", &scenario).map_err(|e| {
+        let mut err = to_api_in(&e, "events");
+        err.body.code = "invalid_event".into();
+        // The runtime names fields `event[i].x`; the request calls the list `events`.
+        for d in err.body.details.iter_mut() {
+            d.path = d.path.replace("events.event[", "events[");
+            d.line = None;
+            d.column = None;
+        }
+        err
+    })?;
+    Ok(Prepared {
+        scenario,
+        timeline,
+        duration_s,
+        seed: req.seed.unwrap_or(0),
+    })
+}
+
+struct RunCtl {
+    progress_bits: AtomicU64,
+    cancel: AtomicBool,
+}
+
+pub struct Runs {
+    store: Store,
+    records: Mutex<BTreeMap<String, RunRecord>>,
+    ctls: Mutex<HashMap<String, Arc<RunCtl>>>,
+    next: AtomicU64,
+    permits: Arc<Semaphore>,
+    waiting: AtomicUsize,
+    limits: Limits,
+    /// Runs finished since start, and their summed sim / wall seconds (throughput metric).
+    pub finished: AtomicU64,
+}
+
+fn now_unix_s() -> f64 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map(|d| d.as_secs_f64())
+        .unwrap_or(0.0)
+}
+
+pub struct Output {
+    summary: Value,
+    csv: String,
+    json: String,
+}
+
+/// Step one run to completion (or cancellation) on the calling thread.
+fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
+    let t0 = Instant::now();
+    let fail = |code: &str, m: String| RunError {
+        code: code.into(),
+        message: m,
+    };
+    let mut s =
+        Session::new(&p.scenario, p.seed).map_err(|e| fail("compile_failed", e.to_string()))?;
+    s.schedule(p.timeline);
+    s.enable_trace(p.duration_s);
+    let ticks = (p.duration_s / TICK_S).round() as u64;
+    for i in 0..ticks {
+        s.step();
+        if i % 500 == 0 {
+            ctl.progress_bits
+                .store((i as f64 / ticks as f64).to_bits(), Ordering::Relaxed);
+            if ctl.cancel.load(Ordering::Relaxed) {
+                return Err(fail("cancelled", "deleted while running".into()));
+            }
+        }
+    }
+    let summary = rtlplan_runtime::verify::summarize(&s, t0.elapsed().as_secs_f64());
+    let summary = serde_json::to_value(&summary).map_err(|e| fail("internal", e.to_string()))?;
+    let trace = s
+        .trace()
+        .ok_or_else(|| fail("internal", "the session recorded no trace".into()))?;
+    let json = serde_json::to_string(&trace.rows).map_err(|e| fail("internal", e.to_string()))?;
+    Ok(Output {
+        summary,
+        csv: trace.to_csv(),
+        json,
+    })
+}
+
+impl Runs {
+    pub fn open(store: Store, recovered: Vec<RunRecord>, limits: Limits) -> Runs {
+        let next = recovered
+            .iter()
+            .filter_map(|r| r.id.strip_prefix('r')?.parse::<u64>().ok())
+            .max()
+            .unwrap_or(0)
+            + 1;
+        Runs {
+            store,
+            records: Mutex::new(recovered.into_iter().map(|r| (r.id.clone(), r)).collect()),
+            ctls: Mutex::new(HashMap::new()),
+            next: AtomicU64::new(next),
+            permits: Arc::new(Semaphore::new(limits.workers.max(1))),
+            waiting: AtomicUsize::new(0),
+            limits,
+            finished: AtomicU64::new(0),
+        }
+    }
+
+    fn save(&self, r: &RunRecord) {
+        if let Err(e) = self.store.write_record(r) {
+            eprintln!("rtlplan serve: could not store run {}: {e}", r.id);
+        }
+    }
+
+    fn update(&self, id: &str, f: impl FnOnce(&mut RunRecord)) -> Option<RunRecord> {
+        let mut recs = self.records.lock().unwrap_or_else(|p| p.into_inner());
+        let r = recs.get_mut(id)?;
+        f(r);
+        Some(r.clone())
+    }
+
+    /// Validate, record as queued, and start when a worker is free.
+    pub fn submit(self: &Arc<Self>, req: RunRequest, raw: Value) -> Result<String, ApiError> {
+        let prepared = prepare(&req, &self.limits)?;
+        if self.waiting.load(Ordering::Acquire) >= self.limits.max_queued {
+            return Err(ApiError::too_many(
+                "queue_full",
+                format!(
+                    "{} runs are already waiting; retry later",
+                    self.limits.max_queued
+                ),
+            ));
+        }
+        self.waiting.fetch_add(1, Ordering::AcqRel);
+        let id = format!("r{:06}", self.next.fetch_add(1, Ordering::Relaxed));
+        let rec = RunRecord {
+            id: id.clone(),
+            status: RunStatus::Queued,
+            progress: 0.0,
+            submitted_unix_s: now_unix_s(),
+            started_unix_s: None,
+            finished_unix_s: None,
+            request: raw,
+            summary: None,
+            error: None,
+        };
+        self.save(&rec);
+        self.records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(id.clone(), rec);
+        let ctl = Arc::new(RunCtl {
+            progress_bits: AtomicU64::new(0),
+            cancel: AtomicBool::new(false),
+        });
+        self.ctls
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(id.clone(), ctl.clone());
+        let me = self.clone();
+        let run_id = id.clone();
+        tokio::spawn(async move { me.drive(run_id, prepared, ctl).await });
+        Ok(id)
+    }
+
+    async fn drive(self: Arc<Self>, id: String, prepared: Prepared, ctl: Arc<RunCtl>) {
+        let permit = self.permits.clone().acquire_owned().await;
+        self.waiting.fetch_sub(1, Ordering::AcqRel);
+        let Ok(_permit) = permit else { return };
+        if ctl.cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        if let Some(r) = self.update(&id, |r| {
+            r.status = RunStatus::Running;
+            r.started_unix_s = Some(now_unix_s());
+        }) {
+            self.save(&r);
+        }
+        let c = ctl.clone();
+        let out = tokio::task::spawn_blocking(move || execute(prepared, &c)).await;
+        let out = out.unwrap_or_else(|_| {
+            Err(RunError {
+                code: "internal".into(),
+                message: "the run panicked".into(),
+            })
+        });
+        self.ctls
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(&id);
+        if ctl.cancel.load(Ordering::Relaxed) {
+            return;
+        }
+        let result = match out {
+            Ok(o) => match self
+                .store
+                .write_traces(&id, o.csv.as_bytes(), o.json.as_bytes())
+            {
+                Ok(()) => Ok(o.summary),
+                Err(e) => Err(RunError {
+                    code: "storage".into(),
+                    message: format!("could not store the trace: {e}"),
+                }),
+            },
+            Err(e) => Err(e),
+        };
+        if let Some(r) = self.update(&id, |r| {
+            r.finished_unix_s = Some(now_unix_s());
+            match result {
+                Ok(summary) => {
+                    r.status = RunStatus::Done;
+                    r.progress = 1.0;
+                    r.summary = Some(summary);
+                }
+                Err(e) => {
+                    r.status = RunStatus::Failed;
+                    r.error = Some(e);
+                }
+            }
+        }) {
+            self.save(&r);
+        }
+        self.finished.fetch_add(1, Ordering::Relaxed);
+    }
+
+    pub fn get(&self, id: &str) -> Option<RunRecord> {
+        let mut r = self
+            .records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .get(id)
+            .cloned()?;
+        if r.status == RunStatus::Running
+            && let Some(c) = self.ctls.lock().unwrap_or_else(|p| p.into_inner()).get(id)
+        {
+            r.progress = f64::from_bits(c.progress_bits.load(Ordering::Relaxed));
+        }
+        Some(r)
+    }
+
+    /// Newest first.
+    pub fn list(&self) -> Vec<RunRecord> {
+        let ids: Vec<String> = self
+            .records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .keys()
+            .rev()
+            .cloned()
+            .collect();
+        ids.iter().filter_map(|id| self.get(id)).collect()
+    }
+
+    pub fn counts(&self) -> [usize; 4] {
+        let mut c = [0; 4];
+        for r in self
+            .records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .values()
+        {
+            c[r.status as usize] += 1;
+        }
+        c
+    }
+
+    pub fn store(&self) -> &Store {
+        &self.store
+    }
+
+    /// Cancel (if queued or running) and delete a run; false if unknown.
+    pub fn delete(&self, id: &str) -> Result<bool, ApiError> {
+        let removed = self
+            .records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .remove(id);
+        if removed.is_none() {
+            return Ok(false);
+        }
+        if let Some(c) = self.ctls.lock().unwrap_or_else(|p| p.into_inner()).get(id) {
+            c.cancel.store(true, Ordering::Relaxed);
+        }
+        self.store
+            .delete(id)
+            .map_err(|e| ApiError::internal(format!("could not delete run files: {e}")))?;
+        Ok(true)
+    }
+}

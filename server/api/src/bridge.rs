@@ -1,0 +1,360 @@
+//! The async side of the real-time runner: commands in, telemetry fanned out.
+//!
+//! Owns [`Live`]: the control ring's producer (behind a mutex only tokio tasks take; the
+//! runner thread never sees it), the pending acks, the atomic session swap, and one bridge
+//! task that drains the runner's rings every 5 ms, publishes the latest frame (serialised
+//! once, at most 60 Hz) through a `watch`, and notifications/descriptions through a
+//! `broadcast`. Slow receivers skip; nothing here ever blocks the runner.
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::{Arc, Mutex, RwLock, Weak};
+use std::time::{Duration, Instant};
+
+use axum::extract::ws::Utf8Bytes;
+use rtlplan_runtime::{Frame, Notification, Scenario, Session};
+use serde_json::{Value, json};
+use tokio::sync::{broadcast, oneshot, watch};
+
+use crate::error::ApiError;
+use crate::rt::runner::{RunnerConfig, RunnerCounters};
+use crate::rt::{Control, Published, Report, RunnerHandle, RunnerPorts, spawn_runner};
+use crate::wire::{Command, Names, Plan, Planned, frame_json, notification_json, plan_command};
+
+/// The answer of the runner to one control.
+#[derive(Clone, Copy, Debug)]
+pub struct Ack {
+    pub ok: bool,
+    pub sim_time_s: f64,
+}
+
+/// The live session's static side: scenario, names and description, per generation.
+pub struct Current {
+    pub generation: u64,
+    pub scenario: Arc<Scenario>,
+    pub seed: u64,
+    pub names: Names,
+    /// The runtime's `describe()` as JSON.
+    pub description: Value,
+    /// `{"op":"description", ...}`, serialised once.
+    pub description_msg: Utf8Bytes,
+}
+
+/// The newest frame, serialised once for every client.
+pub struct Latest {
+    pub seq: u64,
+    pub published: Option<Published<Frame>>,
+    pub json: Utf8Bytes,
+}
+
+pub struct Live {
+    control: Mutex<rtrb::Producer<Control<Session>>>,
+    pending: Mutex<HashMap<u64, oneshot::Sender<Ack>>>,
+    next_id: AtomicU64,
+    next_generation: AtomicU64,
+    latest_tx: watch::Sender<Arc<Latest>>,
+    events_tx: broadcast::Sender<Utf8Bytes>,
+    /// (current, previous): frames of the previous generation may still be in flight.
+    current: RwLock<(Arc<Current>, Arc<Current>)>,
+    load_lock: tokio::sync::Mutex<()>,
+    runner: Mutex<Option<RunnerHandle>>,
+    pub counters: Arc<RunnerCounters>,
+    compile_timeout: Duration,
+}
+
+fn current_of(session: &Session, generation: u64) -> Current {
+    let scenario = Arc::new(session.scenario().clone());
+    let description = serde_json::to_value(session.describe()).unwrap_or(Value::Null);
+    let msg = json!({ "op": "description", "description": description }).to_string();
+    Current {
+        generation,
+        names: Names::of(&scenario),
+        scenario,
+        seed: session.seed(),
+        description,
+        description_msg: msg.into(),
+    }
+}
+
+impl Live {
+    /// Start the runner thread on `session` and the bridge task on the current tokio runtime.
+    pub fn start(
+        session: Session,
+        start_paused: bool,
+        compile_timeout: Duration,
+    ) -> std::io::Result<Arc<Live>> {
+        let cur = Arc::new(current_of(&session, 0));
+        let cfg = RunnerConfig {
+            start_paused,
+            ..RunnerConfig::default()
+        };
+        let (handle, ports) = spawn_runner(Box::new(session), cfg)?;
+        let (latest_tx, _) = watch::channel(Arc::new(Latest {
+            seq: 0,
+            published: None,
+            json: Utf8Bytes::from_static(""),
+        }));
+        let (events_tx, _) = broadcast::channel(1024);
+        let RunnerPorts {
+            control,
+            reports,
+            frames,
+        } = ports;
+        let live = Arc::new(Live {
+            control: Mutex::new(control),
+            pending: Mutex::new(HashMap::new()),
+            next_id: AtomicU64::new(1),
+            next_generation: AtomicU64::new(1),
+            latest_tx,
+            events_tx,
+            current: RwLock::new((cur.clone(), cur)),
+            load_lock: tokio::sync::Mutex::new(()),
+            counters: handle.counters.clone(),
+            runner: Mutex::new(Some(handle)),
+            compile_timeout,
+        });
+        tokio::spawn(bridge_task(Arc::downgrade(&live), reports, frames));
+        Ok(live)
+    }
+
+    pub fn current(&self) -> Arc<Current> {
+        self.current
+            .read()
+            .map(|c| c.0.clone())
+            .unwrap_or_else(|p| p.into_inner().0.clone())
+    }
+
+    fn current_for(&self, generation: u64) -> Arc<Current> {
+        let g = self.current.read().unwrap_or_else(|p| p.into_inner());
+        if g.1.generation == generation {
+            g.1.clone()
+        } else {
+            g.0.clone()
+        }
+    }
+
+    pub fn latest(&self) -> Arc<Latest> {
+        self.latest_tx.borrow().clone()
+    }
+
+    pub fn subscribe_frames(&self) -> watch::Receiver<Arc<Latest>> {
+        self.latest_tx.subscribe()
+    }
+
+    pub fn subscribe_events(&self) -> broadcast::Receiver<Utf8Bytes> {
+        self.events_tx.subscribe()
+    }
+
+    /// Send one control and wait for the runner's ack (2 s).
+    pub async fn control(
+        &self,
+        make: impl FnOnce(u64) -> Control<Session>,
+    ) -> Result<Ack, ApiError> {
+        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
+        let (tx, rx) = oneshot::channel();
+        self.pending
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(id, tx);
+        let pushed = self
+            .control
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(make(id));
+        if pushed.is_err() {
+            self.pending
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .remove(&id);
+            return Err(ApiError::too_many(
+                "busy",
+                "the real-time session's command queue is full; retry",
+            ));
+        }
+        match tokio::time::timeout(Duration::from_secs(2), rx).await {
+            Ok(Ok(ack)) => Ok(ack),
+            _ => {
+                self.pending
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .remove(&id);
+                Err(ApiError::unavailable(
+                    "session_unresponsive",
+                    "the real-time session did not answer within 2 s",
+                ))
+            }
+        }
+    }
+
+    /// Validate and apply a client command.
+    pub async fn command(&self, cmd: &Command) -> Result<Ack, ApiError> {
+        let cur = self.current();
+        match plan_command(cmd, &cur.scenario, 0)? {
+            Planned::Reset => {
+                let scenario = (*cur.scenario).clone();
+                self.replace(scenario, cur.seed).await?;
+                Ok(Ack {
+                    ok: true,
+                    sim_time_s: 0.0,
+                })
+            }
+            Planned::Control(c) => {
+                let ack = self
+                    .control(move |id| match c {
+                        Control::Event { event, .. } => Control::Event { id, event },
+                        Control::Pause { .. } => Control::Pause { id },
+                        Control::Resume { .. } => Control::Resume { id },
+                        Control::Step { ticks, .. } => Control::Step { id, ticks },
+                        Control::Speed { pace, .. } => Control::Speed { id, pace },
+                        Control::Replace {
+                            sim, generation, ..
+                        } => Control::Replace {
+                            id,
+                            sim,
+                            generation,
+                        },
+                    })
+                    .await?;
+                if !ack.ok {
+                    let m = match cmd {
+                        Command::Step { .. } => {
+                            "step only applies while the session is paused (send pause first)"
+                        }
+                        _ => "the session is faulted; load a scenario or reset",
+                    };
+                    return Err(ApiError::conflict("not_applicable", m));
+                }
+                Ok(ack)
+            }
+        }
+    }
+
+    /// Compile `scenario` off the runtime, then swap it in; the old session runs until then.
+    /// A scenario that fails to compile changes nothing.
+    pub async fn replace(&self, scenario: Scenario, seed: u64) -> Result<Arc<Current>, ApiError> {
+        let _serial = self.load_lock.lock().await;
+        let compile = tokio::task::spawn_blocking(move || Session::new(&scenario, seed));
+        let session = match tokio::time::timeout(self.compile_timeout, compile).await {
+            Err(_) => {
+                return Err(ApiError::invalid(
+                    "compile_timeout",
+                    format!(
+                        "compiling the scenario took longer than {:?}",
+                        self.compile_timeout
+                    ),
+                ));
+            }
+            Ok(Err(_)) => {
+                return Err(ApiError::invalid(
+                    "compile_failed",
+                    "the scenario compiler panicked on this input",
+                ));
+            }
+            Ok(Ok(Err(e))) => return Err(crate::runtime_error::to_api(&e)),
+            Ok(Ok(Ok(s))) => s,
+        };
+        let generation = self.next_generation.fetch_add(1, Ordering::Relaxed);
+        let cur = Arc::new(current_of(&session, generation));
+        {
+            let mut g = self.current.write().unwrap_or_else(|p| p.into_inner());
+            let old = g.0.clone();
+            *g = (cur.clone(), old);
+        }
+        let sim = Box::new(session);
+        self.control(move |id| Control::Replace {
+            id,
+            sim,
+            generation,
+        })
+        .await?;
+        let _ = self.events_tx.send(cur.description_msg.clone());
+        Ok(cur)
+    }
+
+    /// Stop the runner thread (joins it).
+    pub fn stop(&self) {
+        if let Some(mut h) = self.runner.lock().unwrap_or_else(|p| p.into_inner()).take() {
+            h.stop();
+        }
+    }
+}
+
+async fn bridge_task(
+    live: Weak<Live>,
+    mut reports: rtrb::Consumer<Report<Session>>,
+    mut frames: rtrb::Consumer<Published<Frame>>,
+) {
+    let mut tick = tokio::time::interval(Duration::from_millis(5));
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Skip);
+    let publish_every = Duration::from_millis(16);
+    let mut last_pub = Instant::now() - publish_every;
+    let mut newest: Option<Published<Frame>> = None;
+    let mut dirty = false;
+    let mut seq = 0u64;
+    let mut plan = Plan::default();
+    let mut plan_generation = 0u64;
+    loop {
+        tick.tick().await;
+        let Some(live) = live.upgrade() else { return };
+        while let Ok(r) = reports.pop() {
+            match r {
+                Report::Ack { id, ok, sim_time_s } => {
+                    let tx = live
+                        .pending
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&id);
+                    if let Some(tx) = tx {
+                        let _ = tx.send(Ack { ok, sim_time_s });
+                    }
+                }
+                Report::Note { generation, note } => {
+                    let cur = live.current_for(generation);
+                    if let Notification::PlanChanged { prefix, cycle, .. } = &note {
+                        plan = Plan {
+                            prefix: prefix.clone(),
+                            cycle: cycle.clone(),
+                        };
+                        plan_generation = generation;
+                    }
+                    let msg = notification_json(&note, &cur.names).to_string();
+                    let _ = live.events_tx.send(msg.into());
+                }
+                Report::Fault {
+                    generation,
+                    sim_time_s,
+                } => {
+                    let msg = json!({"op": "notification", "kind": "fault", "t_s": sim_time_s, "generation": generation,
+                        "message": "the session's step panicked; load a scenario or reset"});
+                    let _ = live.events_tx.send(msg.to_string().into());
+                }
+                Report::Retired(old) => drop(old),
+            }
+        }
+        while let Ok(p) = frames.pop() {
+            newest = Some(p);
+            dirty = true;
+        }
+        if dirty
+            && last_pub.elapsed() >= publish_every
+            && let Some(p) = &newest
+        {
+            {
+                if p.generation != plan_generation {
+                    plan = Plan::default();
+                    plan_generation = p.generation;
+                }
+                seq += 1;
+                let cur = live.current_for(p.generation);
+                let json = frame_json(p, seq, &cur.names, &plan).to_string();
+                live.latest_tx.send_replace(Arc::new(Latest {
+                    seq,
+                    published: Some(*p),
+                    json: json.into(),
+                }));
+                last_pub = Instant::now();
+                dirty = false;
+            }
+        }
+    }
+}

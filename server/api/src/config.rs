@@ -1,0 +1,80 @@
+//! Server configuration: where to listen, what to load, and every limit a client meets.
+//!
+//! Owns [`ServerConfig`] and [`Limits`] with their defaults. Read once at start; nothing
+//! here changes at run time.
+
+use std::net::SocketAddr;
+use std::path::PathBuf;
+use std::time::Duration;
+
+/// Caps on what a client may ask for. All configurable from the command line.
+#[derive(Clone, Debug)]
+pub struct Limits {
+    /// Request body cap (413 above it).
+    pub max_body_bytes: usize,
+    /// Longest formula text accepted by `/api/specs/check` and session loads.
+    pub max_formula_len: usize,
+    /// Most atomic propositions in a formula.
+    pub max_aps: usize,
+    /// Wall-clock budget of one translation (the translator's own time budget).
+    pub translate_timeout: Duration,
+    /// Longest batch run, in simulated seconds.
+    pub max_run_duration_s: f64,
+    /// Most events in one batch-run timeline.
+    pub max_events: usize,
+    /// Timeout of ordinary REST requests (not the WebSocket).
+    pub request_timeout: Duration,
+    /// Batch runs executing at once.
+    pub workers: usize,
+    /// Batch runs waiting beyond the running ones (429 past it).
+    pub max_queued: usize,
+    /// Most WebSocket clients at once (further upgrades get 503).
+    pub max_ws_clients: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Limits {
+            max_body_bytes: 1 << 20,
+            max_formula_len: 4096,
+            max_aps: 32,
+            translate_timeout: Duration::from_secs(10),
+            max_run_duration_s: 600.0,
+            max_events: 10_000,
+            request_timeout: Duration::from_secs(30),
+            workers: 2,
+            max_queued: 32,
+            max_ws_clients: 256,
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct ServerConfig {
+    pub bind: SocketAddr,
+    /// Shipped scenario the live session starts with.
+    pub scenario: String,
+    /// Where batch runs are stored.
+    pub data_dir: PathBuf,
+    /// `RTLPLAN_TOKEN`: required on mutating requests and WS commands when set.
+    pub token: Option<String>,
+    /// Origins allowed by CORS; empty = no CORS headers at all.
+    pub cors_origins: Vec<String>,
+    pub limits: Limits,
+    /// Start the live session paused (tests).
+    pub start_paused: bool,
+}
+
+impl Default for ServerConfig {
+    fn default() -> Self {
+        ServerConfig {
+            bind: SocketAddr::from(([127, 0, 0, 1], 8080)),
+            scenario: "whiteboard".into(),
+            data_dir: PathBuf::from("rtlplan-data"),
+            token: None,
+            cors_origins: Vec::new(),
+            limits: Limits::default(),
+            start_paused: false,
+        }
+    }
+}

@@ -1,0 +1,29 @@
+//! The OpenAPI document served at `/api/openapi.json`, generated from the handlers.
+
+use utoipa::OpenApi;
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "rtlplan",
+        description = "Reactive temporal-logic planning and control of a simulated Franka Panda. WebSocket protocol: docs/protocol.md."
+    ),
+    paths(
+        crate::routes::health::health,
+        crate::routes::health::metrics,
+        crate::routes::robot::urdf,
+        crate::routes::scenarios::list,
+        crate::routes::scenarios::get,
+        crate::routes::specs::check_spec,
+        crate::routes::session::get,
+        crate::routes::session::load,
+        crate::routes::session::command,
+        crate::routes::runs::submit,
+        crate::routes::runs::list,
+        crate::routes::runs::get,
+        crate::routes::runs::trace,
+        crate::routes::runs::delete,
+    ),
+    components(schemas(crate::error::ErrorBody, crate::wire::Command, crate::batch::EventSpec))
+)]
+pub struct ApiDoc;

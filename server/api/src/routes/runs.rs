@@ -1,0 +1,121 @@
+//! Batch runs: `POST /api/runs`, `GET /api/runs`, `GET/DELETE /api/runs/{id}`, traces.
+
+use axum::extract::rejection::{PathRejection, QueryRejection};
+use axum::extract::{Path, Query, State};
+use axum::http::{StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+use utoipa::{IntoParams, ToSchema};
+
+use crate::batch::{RunAccepted, RunRequest};
+use crate::error::ApiError;
+use crate::state::{ApiJson, AppState};
+use crate::store::{RunRecord, RunStatus, TraceFormat};
+
+#[utoipa::path(post, path = "/api/runs", request_body = RunRequest, responses(
+    (status = 202, body = RunAccepted), (status = 404, body = crate::error::ErrorBody),
+    (status = 422, body = crate::error::ErrorBody), (status = 429, body = crate::error::ErrorBody)))]
+pub async fn submit(
+    State(app): State<AppState>,
+    ApiJson(raw): ApiJson<serde_json::Value>,
+) -> Result<Response, ApiError> {
+    let req: RunRequest = serde_json::from_value(raw.clone())
+        .map_err(|e| ApiError::invalid("invalid_body", e.to_string()))?;
+    let runs = app.runs.clone();
+    let id = tokio::task::spawn_blocking(move || {
+        // Validation parses the scenario file: keep it off the async workers.
+        let rt = tokio::runtime::Handle::current();
+        let _g = rt.enter();
+        runs.submit(req, raw)
+    })
+    .await
+    .map_err(|_| {
+        ApiError::invalid(
+            "invalid_body",
+            "the request validator panicked on this input",
+        )
+    })??;
+    Ok((StatusCode::ACCEPTED, axum::Json(RunAccepted { id })).into_response())
+}
+
+#[utoipa::path(get, path = "/api/runs", responses((status = 200, body = Vec<RunRecord>)))]
+pub async fn list(State(app): State<AppState>) -> axum::Json<Vec<RunRecord>> {
+    axum::Json(app.runs.list())
+}
+
+fn run_id(p: Result<Path<String>, PathRejection>) -> Result<String, ApiError> {
+    let Path(id) = p?;
+    Ok(id)
+}
+
+fn unknown(id: &str) -> ApiError {
+    ApiError::not_found("unknown_run", format!("no run with id `{id}`"))
+}
+
+#[utoipa::path(get, path = "/api/runs/{id}", params(("id" = String, Path)), responses(
+    (status = 200, body = RunRecord), (status = 404, body = crate::error::ErrorBody)))]
+pub async fn get(
+    State(app): State<AppState>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<axum::Json<RunRecord>, ApiError> {
+    let id = run_id(id)?;
+    app.runs
+        .get(&id)
+        .map(axum::Json)
+        .ok_or_else(|| unknown(&id))
+}
+
+#[derive(Deserialize, IntoParams, ToSchema)]
+pub struct TraceQuery {
+    /// csv (default) or json
+    pub format: Option<String>,
+}
+
+#[utoipa::path(get, path = "/api/runs/{id}/trace", params(("id" = String, Path), TraceQuery), responses(
+    (status = 200, content_type = "text/csv", body = String), (status = 400, body = crate::error::ErrorBody),
+    (status = 404, body = crate::error::ErrorBody), (status = 409, body = crate::error::ErrorBody)))]
+pub async fn trace(
+    State(app): State<AppState>,
+    id: Result<Path<String>, PathRejection>,
+    q: Result<Query<TraceQuery>, QueryRejection>,
+) -> Result<Response, ApiError> {
+    let id = run_id(id)?;
+    let Query(q) = q?;
+    let (format, ctype) = match q.format.as_deref() {
+        None | Some("csv") => (TraceFormat::Csv, "text/csv"),
+        Some("json") => (TraceFormat::Json, "application/json"),
+        Some(other) => {
+            return Err(ApiError::bad_request(
+                "invalid_query",
+                format!("format `{other}`: expected csv or json"),
+            ));
+        }
+    };
+    let r = app.runs.get(&id).ok_or_else(|| unknown(&id))?;
+    if r.status != RunStatus::Done {
+        return Err(ApiError::conflict(
+            "not_finished",
+            format!("run `{id}` is {:?}; traces exist once it is done", r.status),
+        ));
+    }
+    let path = app.runs.store().trace_path(&id, format);
+    let bytes = tokio::task::spawn_blocking(move || std::fs::read(path))
+        .await
+        .map_err(|_| ApiError::internal("trace reader panicked"))?
+        .map_err(|e| ApiError::internal(format!("trace of `{id}` unreadable: {e}")))?;
+    Ok(([(header::CONTENT_TYPE, ctype)], bytes).into_response())
+}
+
+#[utoipa::path(delete, path = "/api/runs/{id}", params(("id" = String, Path)), responses(
+    (status = 204), (status = 404, body = crate::error::ErrorBody)))]
+pub async fn delete(
+    State(app): State<AppState>,
+    id: Result<Path<String>, PathRejection>,
+) -> Result<StatusCode, ApiError> {
+    let id = run_id(id)?;
+    if app.runs.delete(&id)? {
+        Ok(StatusCode::NO_CONTENT)
+    } else {
+        Err(unknown(&id))
+    }
+}

@@ -1,0 +1,160 @@
+//! The live session: `GET /api/session`, `POST /api/session/load`, `POST /api/session/commands`.
+
+use axum::extract::State;
+use serde::{Deserialize, Serialize};
+use serde_json::Value;
+use utoipa::ToSchema;
+
+use crate::error::{ApiError, Detail};
+use crate::scenarios::{check_formula_limits, resolve_scenario};
+use crate::specs::{Diagnostic, check_formula};
+use crate::state::{ApiJson, AppState};
+use crate::wire::{Command, SessionState, session_state};
+
+#[derive(Serialize, ToSchema)]
+pub struct SessionView {
+    #[serde(flatten)]
+    pub state: SessionState,
+    #[schema(value_type = Object)]
+    pub description: Value,
+}
+
+#[utoipa::path(get, path = "/api/session", responses((status = 200, body = SessionView), (status = 503, body = crate::error::ErrorBody)))]
+pub async fn get(State(app): State<AppState>) -> Result<axum::Json<SessionView>, ApiError> {
+    let latest = app.live.latest();
+    let Some(p) = latest.published else {
+        return Err(ApiError::unavailable(
+            "starting",
+            "the live session has not published a frame yet",
+        ));
+    };
+    let cur = app.live.current();
+    let cur = if cur.generation == p.generation {
+        cur
+    } else {
+        app.live.current()
+    };
+    Ok(axum::Json(SessionView {
+        state: session_state(&p, &cur.scenario.name, &cur.names),
+        description: cur.description.clone(),
+    }))
+}
+
+/// One of: a shipped scenario, a scenario file, or a new formula for the live scenario.
+#[derive(Clone, Debug, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct LoadRequest {
+    pub scenario: Option<String>,
+    pub scenario_toml: Option<String>,
+    pub formula: Option<String>,
+    pub seed: Option<u64>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct Loaded {
+    pub generation: u64,
+    #[schema(value_type = Object)]
+    pub description: Value,
+}
+
+fn spec_error(diags: Vec<Diagnostic>) -> ApiError {
+    let details = diags
+        .iter()
+        .filter(|d| d.severity == "error")
+        .map(|d| Detail {
+            path: d.path.clone(),
+            span: d.span,
+            line: d.line,
+            column: d.column,
+            message: format!("[{}] {}", d.code, d.message),
+        })
+        .collect();
+    ApiError::invalid(
+        "invalid_spec",
+        "the specification does not compile; the live session is unchanged",
+    )
+    .with_details(details)
+}
+
+#[utoipa::path(post, path = "/api/session/load", request_body = LoadRequest, responses(
+    (status = 200, body = Loaded), (status = 404, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
+pub async fn load(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<LoadRequest>,
+) -> Result<axum::Json<Loaded>, ApiError> {
+    let limits = app.config.limits.clone();
+    let cur = app.live.current();
+    let seed = req.seed.unwrap_or(cur.seed);
+    let scenario = match (&req.scenario, &req.scenario_toml, &req.formula) {
+        (None, None, Some(f)) => {
+            let mut s = (*cur.scenario).clone();
+            let sig = rtlplan_logic::rtl::Signature {
+                uncontrollable: s.uncontrollable.iter().map(|u| u.name.clone()).collect(),
+                controllable: s.controllable.iter().map(|b| b.name.clone()).collect(),
+            };
+            check_formula_limits(
+                f,
+                sig.uncontrollable.len() + sig.controllable.len(),
+                &limits,
+                "formula",
+            )?;
+            let src = f.clone();
+            let lim = limits.clone();
+            let report = tokio::task::spawn_blocking(move || {
+                check_formula(&src, &sig, false, &lim, "formula")
+            })
+            .await
+            .map_err(|_| ApiError::invalid("check_failed", "the checker panicked on this input"))?;
+            if !report.ok {
+                return Err(spec_error(report.diagnostics));
+            }
+            s.formula = rtlplan_logic::parse(f)
+                .map_err(|e| ApiError::invalid("invalid_spec", e.to_string()))?;
+            s.formula_text = f.clone();
+            s
+        }
+        (n, t, None) => {
+            let (n, t) = (n.clone(), t.clone());
+            tokio::task::spawn_blocking(move || {
+                resolve_scenario(n.as_deref(), t.as_deref(), &limits)
+            })
+            .await
+            .map_err(|_| {
+                ApiError::invalid(
+                    "invalid_scenario",
+                    "the scenario parser panicked on this input",
+                )
+            })??
+        }
+        _ => {
+            return Err(ApiError::invalid(
+                "invalid_body",
+                "give exactly one of `scenario`, `scenario_toml` or `formula`",
+            ));
+        }
+    };
+    let cur = app.live.replace(scenario, seed).await?;
+    Ok(axum::Json(Loaded {
+        generation: cur.generation,
+        description: cur.description.clone(),
+    }))
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct Applied {
+    pub applied: bool,
+    pub sim_time_s: f64,
+}
+
+#[utoipa::path(post, path = "/api/session/commands", request_body = Command, responses(
+    (status = 200, body = Applied), (status = 409, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
+pub async fn command(
+    State(app): State<AppState>,
+    ApiJson(cmd): ApiJson<Command>,
+) -> Result<axum::Json<Applied>, ApiError> {
+    let ack = app.live.command(&cmd).await?;
+    Ok(axum::Json(Applied {
+        applied: ack.ok,
+        sim_time_s: ack.sim_time_s,
+    }))
+}
