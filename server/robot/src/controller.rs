@@ -487,6 +487,78 @@ mod tests {
     }
 
     #[test]
+    fn linear_force_uses_d_from_the_desired_direction() {
+        let model = Model::panda().unwrap();
+        let mut data = Data::new();
+        let config = ControllerConfig {
+            linear_damping_along_n_s_per_m: 150.0,
+            linear_damping_orthogonal_n_s_per_m: 60.0,
+            ..ControllerConfig::default()
+        };
+        let q = Model::home_configuration();
+        let v = Vector7::from_column_slice(&[0.1, -0.2, 0.05, 0.3, -0.1, 0.2, 0.15]);
+        let mut ctl = Controller::new(config, &q).unwrap();
+        let xd = Vector3::new(0.08, -0.06, 0.02);
+        ctl.step(&model, &mut data, &q, &v, &Command::velocity(xd))
+            .unwrap();
+        let lin_v = (data.jacobian * v).fixed_rows::<3>(0).into_owned();
+        // D = Q diag(λ1, λ2, λ2) Qᵀ with an explicit orthonormal basis (Gram–Schmidt).
+        let e1 = xd.normalize();
+        let e2 = (Vector3::x() - e1 * e1.x).normalize();
+        let e3 = e1.cross(&e2);
+        let qm = Matrix3::from_columns(&[e1, e2, e3]);
+        let d = qm * Matrix3::from_diagonal(&Vector3::new(150.0, 60.0, 60.0)) * qm.transpose();
+        let want = -d * (lin_v - xd);
+        assert!(
+            (ctl.terms().force_n - want).norm() < 1e-9,
+            "{} vs {want}",
+            ctl.terms().force_n
+        );
+        // Below the threshold: isotropic hold damping.
+        ctl.step(
+            &model,
+            &mut data,
+            &q,
+            &v,
+            &Command::velocity(Vector3::new(1e-6, 0.0, 0.0)),
+        )
+        .unwrap();
+        let want = -lin_v * ctl.config().hold_damping_n_s_per_m;
+        assert!((ctl.terms().force_n - want).norm() < 1e-9);
+        // Bad commands are refused with what is wrong.
+        let bad = Command::velocity(Vector3::new(0.0, f64::NAN, 0.0));
+        assert!(matches!(
+            ctl.step(&model, &mut data, &q, &v, &bad),
+            Err(CommandError::NonFiniteVelocity { axis: 1, .. })
+        ));
+    }
+
+    #[test]
+    fn torque_path_limits_rate_and_magnitude() {
+        // A huge demanded torque: the output ramps by at most 1 N·m per tick (after the
+        // low-pass: g·1 N·m) and never exceeds τ_max.
+        let model = Model::panda().unwrap();
+        let mut data = Data::new();
+        let q = Model::home_configuration();
+        let mut ctl = Controller::new(ControllerConfig::default(), &q).unwrap();
+        let v = Vector7::repeat(-2.0);
+        let cmd = Command::velocity(Vector3::new(50.0, 0.0, 0.0));
+        let mut prev = Vector7::zeros();
+        for _ in 0..300 {
+            let tau = ctl.step(&model, &mut data, &q, &v, &cmd).unwrap();
+            assert!((tau - prev).amax() <= 1.0 + 1e-12);
+            for i in 0..NJ {
+                assert!(tau[i].abs() <= ctl.config().torque_limit_nm[i] + 1e-12);
+            }
+            prev = tau;
+        }
+        assert!(
+            prev.iter().any(|t| t.abs() >= 11.99),
+            "limits never reached: {prev}"
+        );
+    }
+
+    #[test]
     fn config_round_trips_through_json_and_rejects_nan() {
         let c = ControllerConfig::default();
         let s = serde_json::to_string(&c).unwrap();

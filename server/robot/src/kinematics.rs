@@ -32,7 +32,19 @@ pub fn forward_kinematics(model: &Model, data: &mut Data, q: &Vector7) {
     for i in 0..NJ {
         let pl = &model.joint_placement[i];
         pos += rot * pl.trans;
-        rot = rot * pl.rot * joint_rotation(&model.joint_axis[i], q[i]);
+        let a = &model.joint_axis[i];
+        let parent = rot * pl.rot;
+        rot = if a.x == 0.0 && a.y == 0.0 && a.z == 1.0 {
+            // Every Panda joint turns about its local z: R·Rz(θ) only mixes two columns.
+            let (s, c) = q[i].sin_cos();
+            let (c0, c1) = (parent.column(0).into_owned(), parent.column(1).into_owned());
+            let mut r = parent;
+            r.set_column(0, &(c0 * c + c1 * s));
+            r.set_column(1, &(c1 * c - c0 * s));
+            r
+        } else {
+            parent * joint_rotation(a, q[i])
+        };
         data.body_rot[i] = rot;
         data.body_pos_m[i] = pos;
         data.axis_world[i] = rot * model.joint_axis[i];

@@ -34,6 +34,8 @@ use crate::{NJ, Vector7};
 pub enum Integrator {
     /// q̇ += h q̈(q, q̇); q += h q̇ — one dynamics evaluation per sub-step.
     SemiImplicitEuler,
+    /// Explicit midpoint (2nd order) — two evaluations per sub-step.
+    Midpoint,
     /// Classic 4-stage Runge–Kutta — four evaluations per sub-step.
     #[default]
     Rk4,
@@ -404,6 +406,15 @@ impl Sim {
                         Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, fresh)?;
                     v += a * h;
                     q += v * h;
+                }
+                Integrator::Midpoint => {
+                    let a1 =
+                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, fresh)?;
+                    let (q2, v2) = (q + v * (0.5 * h), v + a1 * (0.5 * h));
+                    let a2 =
+                        Self::acceleration(dynamics_model, data, &q2, &v2, &tau, &damping, false)?;
+                    q += v2 * h;
+                    v += a2 * h;
                 }
                 Integrator::Rk4 => {
                     let a1 =

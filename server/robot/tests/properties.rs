@@ -157,6 +157,109 @@ fn rk4_conserves_energy_to_1e_4_over_10s_of_free_swinging() {
 }
 
 #[test]
+fn midpoint_energy_error_is_second_order() {
+    // The cheaper option (2 evaluations per step): 6.8e-4 of the exchanged energy at 1 ms over
+    // 10 s of violent free swinging, ~6x less at 0.5 ms.
+    let (_, de, t_max) = free_swing(Integrator::Midpoint, 1, 10.0);
+    let (_, de2, _) = free_swing(Integrator::Midpoint, 2, 10.0);
+    eprintln!(
+        "midpoint 10 s: relative ΔE {:.3e} (1 ms), {:.3e} (0.5 ms)",
+        de / t_max,
+        de2 / t_max
+    );
+    assert!(de / t_max < 2e-3);
+    assert!(de2 < 0.3 * de);
+}
+
+#[test]
+fn joint_stops_and_velocity_limits_hold_in_a_free_fall() {
+    // No gravity compensation: the arm collapses onto its stops; every tick q stays inside
+    // the limits and |q̇| within the velocity limits.
+    let config = SimConfig {
+        gravity_compensation: false,
+        ..SimConfig::default()
+    };
+    let m = model();
+    let mut sim = Sim::new(
+        m.clone(),
+        Scene::whiteboard(),
+        config,
+        &Model::home_configuration(),
+    )
+    .unwrap();
+    let mut touched = [false; 7];
+    for _ in 0..3000 {
+        sim.step(&Vector7::zeros()).unwrap();
+        for (i, t) in touched.iter_mut().enumerate() {
+            let (q, v) = (sim.q()[i], sim.v()[i]);
+            assert!(
+                q >= m.q_min_rad[i] && q <= m.q_max_rad[i],
+                "joint {i} at {q}"
+            );
+            assert!(v.abs() <= m.v_max_rad_per_s[i], "joint {i} speed {v}");
+            *t |= q == m.q_min_rad[i] || q == m.q_max_rad[i];
+        }
+    }
+    assert!(
+        touched.iter().any(|&t| t),
+        "no joint reached a stop: test is vacuous"
+    );
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn ik_recovers_reachable_poses(q in arb_q()) {
+        // Target = FK of a random configuration (inside the limits by 0.1 rad so the IK's
+        // limit margin does not exclude it); seeded from home.
+        let m = model();
+        let q = m.clamp_configuration(&q).zip_zip_map(&m.q_min_rad, &m.q_max_rad, |x, lo, hi| x.clamp(lo + 0.1, hi - 0.1));
+        let mut d = Data::new();
+        forward_kinematics(&m, &mut d, &q);
+        let (p, r) = (d.tip_pos_m, UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(d.tip_rot)));
+        let cfg = rtlplan_robot::IkConfig { max_iterations: 2000, ..Default::default() };
+        match rtlplan_robot::ik::solve_tcp_pose(&m, &mut d, &p, &r, &q, &cfg) {
+            Ok(sol) => {
+                forward_kinematics(&m, &mut d, &sol);
+                prop_assert!((d.tip_pos_m - p).norm() < 1e-5);
+            }
+            Err(e) => prop_assert!(false, "{e}"),
+        }
+    }
+}
+
+#[test]
+fn ik_reports_unreachable_and_non_finite_targets() {
+    let m = model();
+    let mut d = Data::new();
+    let down = rtlplan_robot::controller::tool_down_orientation();
+    let e = rtlplan_robot::ik::solve_tcp_pose(
+        &m,
+        &mut d,
+        &Vector3::new(2.0, 0.0, 0.5),
+        &down,
+        &Model::home_configuration(),
+        &Default::default(),
+    )
+    .unwrap_err();
+    assert!(
+        matches!(e, rtlplan_robot::IkError::NotConverged { position_error_m, .. } if position_error_m > 0.5),
+        "{e}"
+    );
+    let e = rtlplan_robot::ik::solve_tcp_pose(
+        &m,
+        &mut d,
+        &Vector3::new(f64::NAN, 0.0, 0.5),
+        &down,
+        &Model::home_configuration(),
+        &Default::default(),
+    )
+    .unwrap_err();
+    assert!(matches!(e, rtlplan_robot::IkError::NonFinite { .. }));
+}
+
+#[test]
 fn semi_implicit_euler_energy_error_is_bounded_but_first_order() {
     // Semi-implicit Euler with q-dependent M is not symplectic: its energy error is O(h) and
     // large for this fast free swing (~0.16 of the exchanged energy at 1 ms): why RK4 is the
