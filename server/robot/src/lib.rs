@@ -9,6 +9,30 @@
 //! controller and simulator for the runtime's 1 ms tick.
 //!
 //! This crate owns nothing of the planners: it takes a reference velocity and returns states.
+//!
+//! The runtime's 1 ms tick:
+//!
+//! ```
+//! use nalgebra::Vector3;
+//! use rtlplan_robot::{Command, GripperCommand, Robot, RobotConfig, Scene};
+//!
+//! // Start with the TCP 2 cm above the whiteboard, tool pointing down.
+//! let mut robot = Robot::at_tcp_position(
+//!     RobotConfig::default(),
+//!     Scene::whiteboard(),
+//!     &Vector3::new(0.45, -0.2, 0.02),
+//! )?;
+//! robot.apply_wrench(Vector3::new(0.0, 0.0, -30.0), Vector3::zeros(), 0.2)?; // a push
+//! for _ in 0..100 {
+//!     let x = robot.tcp_position();
+//!     let xdot_ref = (Vector3::new(0.45, 0.2, 0.02) - x) * 2.0; // the motion planner's output
+//!     robot.step(&Command::velocity(xdot_ref))?;
+//! }
+//! robot.set_gripper(GripperCommand::Close);
+//! let state = robot.state(); // serde-serialisable snapshot for the web view
+//! assert!((state.time_s - 0.1).abs() < 1e-12);
+//! # Ok::<(), rtlplan_robot::RobotError>(())
+//! ```
 
 pub mod controller;
 pub mod data;

@@ -3,12 +3,16 @@
 //! limits, an external wrench at the TCP for a duration, the gripper and its objects.
 //!
 //! Integrator: classic RK4 on (q, q̇) with the motor torque held over the step (zero-order
-//! hold, as the real robot holds each 1 ms command), optionally sub-stepped. RK4 because its
-//! energy error at 1 ms is ~1e-7 relative over 10 s of free swinging (the property test), so
-//! the passivity of the controller is not masked by integrator energy; semi-implicit Euler is
-//! kept as a cheaper option. Stops and velocity limits are applied after each step as
-//! projections (inelastic stop: the velocity into the stop is zeroed). Deterministic: no
-//! randomness, no time source, identical inputs give bit-identical states.
+//! hold, as the real robot holds each 1 ms command), optionally sub-stepped. Chosen because
+//! at 1 ms its energy error over 10 s of violent free swinging is ~1e-6 of the exchanged
+//! energy (property test), so integrator energy never masks the controller's passivity, and
+//! it is amply stable with the controller's damping; it costs four dynamics evaluations
+//! (~3.9 µs CPU for a full tick incl. the controller). Cheaper options: explicit midpoint
+//! (2 evaluations, ~7e-4 over the same 10 s) and semi-implicit Euler (1 evaluation, ~0.16
+//! over 2 s: not symplectic with a configuration-dependent M). Stops and velocity limits are
+//! applied after each step as projections (inelastic stop: the velocity into the stop is
+//! zeroed). No contact between the arm and the scene is modelled. Deterministic: no
+//! randomness, no clock; identical inputs give bit-identical states.
 //! Owns the plant; must not compute control (that is [`crate::Controller`]).
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
