@@ -116,7 +116,12 @@ fn table() -> &'static Mutex<Table> {
 }
 
 fn intern(kind: Kind) -> Formula {
-    let size = 1 + kind.children().iter().map(|c| c.0.size).sum::<u32>();
+    // Saturating: `<->`/`xor` expansion shares subtrees, so the tree size
+    // (not the DAG size) can exceed any integer.
+    let size = kind
+        .children()
+        .iter()
+        .fold(1u32, |acc, c| acc.saturating_add(c.0.size));
     let mut t = table().lock().unwrap_or_else(|e| e.into_inner());
     if let Some(node) = t.nodes.get(&kind).and_then(Weak::upgrade) {
         drop(t);
@@ -261,10 +266,15 @@ impl Formula {
     }
 
     /// Names of the APs occurring in the formula, sorted and without duplicates.
+    /// Visits each shared subformula once (linear in the DAG, not the tree).
     pub fn aps(&self) -> Vec<String> {
         let mut out = std::collections::BTreeSet::new();
+        let mut seen = std::collections::HashSet::<u64, BuildHasherDefault<FxHasher>>::default();
         let mut stack = vec![self];
         while let Some(f) = stack.pop() {
+            if !seen.insert(f.id()) {
+                continue;
+            }
             if let Some(n) = f.as_ap() {
                 out.insert(n.to_string());
             }

@@ -614,6 +614,26 @@ mod tests {
     }
 
     #[test]
+    fn exponential_expansions_stay_shared() {
+        // nnf of a 28-term xor chain has a tree of ~2^28 nodes but a small DAG.
+        let names: Vec<String> = (0..28).map(|i| format!("p{i}")).collect();
+        let src = names.join(" xor ");
+        let f = p(&src);
+        let t = std::time::Instant::now();
+        let s = simplify(&f);
+        assert!(t.elapsed().as_secs_f64() < 5.0, "took {:?}", t.elapsed());
+        assert_eq!(s.aps().len(), 28);
+        assert!(
+            s.size() > 1 << 20,
+            "tree size saturates instead of overflowing"
+        );
+        for letter in [0u64, 1, 3, 0xff_ffff, 0xabc_def1] {
+            let odd = letter.count_ones() % 2 == 1;
+            assert_eq!(holds(&s, &names, &[letter], &[0]), odd);
+        }
+    }
+
+    #[test]
     fn implication_check() {
         let yes = [
             ("a", "a | b"),
