@@ -19,14 +19,22 @@ pub fn negate(f: &Formula) -> Formula {
     Nnf::default().go(f, false)
 }
 
-/// Is `f` already in negation normal form?
+/// Is `f` already in negation normal form? (Visits shared subformulas once.)
 pub fn is_nnf(f: &Formula) -> bool {
-    match f.kind() {
-        Kind::True | Kind::False | Kind::Ap(_) => true,
-        Kind::Not(a) => a.as_ap().is_some(),
-        Kind::Xor(..) | Kind::Implies(..) | Kind::Equiv(..) => false,
-        _ => f.children().into_iter().all(is_nnf),
+    let mut seen: HashMap<Formula, ()> = HashMap::default();
+    let mut stack = vec![f.clone()];
+    while let Some(g) = stack.pop() {
+        if seen.insert(g.clone(), ()).is_some() {
+            continue;
+        }
+        match g.kind() {
+            Kind::True | Kind::False | Kind::Ap(_) => {}
+            Kind::Not(a) if a.as_ap().is_some() => {}
+            Kind::Not(_) | Kind::Xor(..) | Kind::Implies(..) | Kind::Equiv(..) => return false,
+            _ => stack.extend(g.children().into_iter().cloned()),
+        }
     }
+    true
 }
 
 #[derive(Default)]

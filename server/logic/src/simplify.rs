@@ -623,6 +623,7 @@ mod tests {
         let s = simplify(&f);
         assert!(t.elapsed().as_secs_f64() < 5.0, "took {:?}", t.elapsed());
         assert_eq!(s.aps().len(), 28);
+        assert!(crate::is_nnf(&s));
         assert!(
             s.size() > 1 << 20,
             "tree size saturates instead of overflowing"
