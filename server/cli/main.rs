@@ -8,6 +8,8 @@ use clap::{Parser, Subcommand};
 mod check;
 mod learn;
 mod plan;
+mod run;
+mod serve;
 mod translate;
 
 #[derive(Parser)]
@@ -27,6 +29,10 @@ enum Command {
     Learn(learn::Args),
     /// Plan from every (reachable state, environment valuation), or analyse the specification.
     Plan(plan::Args),
+    /// Run a scenario headless (closed loop, batch clock), verify it, write the trace.
+    Run(run::Args),
+    /// Serve the dashboard: the live session in real time, WebSocket, REST batch runs (the default).
+    Serve(serve::Args),
 }
 
 fn main() -> ExitCode {
@@ -36,9 +42,8 @@ fn main() -> ExitCode {
         Some(Command::Check(args)) => check::run(args),
         Some(Command::Learn(args)) => learn::run(args),
         Some(Command::Plan(args)) => plan::run(args),
-        None => {
-            eprintln!("rtlplan: no subcommand given (the dashboard `serve` arrives with the server); see --help");
-            ExitCode::from(2)
-        }
+        Some(Command::Run(args)) => run::run(args),
+        Some(Command::Serve(args)) => serve::run(args),
+        None => serve::run(serve::Args::default()),
     }
 }
