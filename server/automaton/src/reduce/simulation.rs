@@ -54,6 +54,26 @@ fn simulation_with(a: &Automaton, letters: Option<Letters>) -> Simulation {
             .map(|s| s.edges.iter().map(|e| l.set(&e.label)).collect())
             .collect()
     });
+    // A simulating state enables at least the letters of the simulated one.
+    if let Some(sets) = &sets {
+        let enabled: Vec<Vec<u64>> = sets
+            .iter()
+            .map(|es| {
+                let mut u = vec![0u64; letters.as_ref().map_or(0, |l| l.words)];
+                for e in es {
+                    u.iter_mut().zip(e).for_each(|(w, x)| *w |= x);
+                }
+                u
+            })
+            .collect();
+        for q in 0..n {
+            for p in 0..n {
+                if rel[q][p] && !subset(&enabled[q], &enabled[p]) {
+                    rel[q][p] = false;
+                }
+            }
+        }
+    }
     let mut cover_bits = vec![0u64; letters.as_ref().map_or(0, |l| l.words)];
     let mut changed = true;
     while changed {

@@ -41,18 +41,49 @@ pub fn degeneralize(
     let accepting_scc: Vec<bool> = (0..ncomp)
         .map(|c| cyclic[c] && marks[c] & all == all)
         .collect();
-    let k = t.num_sets as u32;
-    // States all of whose incoming edges inside their SCC carry every set: their
-    // only useful copy is the accepting one, so that is their entry level.
+    // Per accepting SCC, the acceptance sets that matter there (Babiak et al.
+    // 2013 §5.2): a set on every internal edge is always seen, and a set whose
+    // internal edges include those of another set is seen whenever that one is.
+    let mut internal: Vec<Vec<u64>> = vec![Vec::new(); ncomp];
+    for (v, es) in g.iter().enumerate() {
+        for &(w, m) in es {
+            if sccs[v] == sccs[w] {
+                internal[sccs[v]].push(m);
+            }
+        }
+    }
+    let sets_of: Vec<Vec<u32>> = (0..ncomp)
+        .map(|c| {
+            if !accepting_scc[c] {
+                return Vec::new();
+            }
+            let edges = &internal[c];
+            let on = |i: u32| -> Vec<bool> { edges.iter().map(|m| m & (1u64 << i) != 0).collect() };
+            let cols: Vec<Vec<bool>> = (0..t.num_sets as u32).map(on).collect();
+            let included = |i: usize, j: usize| cols[i].iter().zip(&cols[j]).all(|(a, b)| !a || *b);
+            (0..t.num_sets)
+                .filter(|&j| !cols[j].iter().all(|&b| b))
+                .filter(|&j| {
+                    !(0..t.num_sets).any(|i| i != j && included(i, j) && (!included(j, i) || i < j))
+                })
+                .map(|j| j as u32)
+                .collect()
+        })
+        .collect();
+    let k_of = |q: u32| sets_of[sccs[q as usize]].len() as u32;
+    // States all of whose incoming edges inside their SCC carry every relevant
+    // set: their only useful copy is the accepting one, the entry level.
+    let relevant = |c: usize| sets_of[c].iter().fold(0u64, |m, &i| m | (1u64 << i));
     let mut full_in = vec![true; t.states.len()];
     for (v, es) in g.iter().enumerate() {
         for &(w, m) in es {
-            if sccs[v] == sccs[w] && m & all != all {
+            let c = sccs[v];
+            if c == sccs[w] && m & relevant(c) != relevant(c) {
                 full_in[w] = false;
             }
         }
     }
-    let entry_level = |q: u32| if full_in[q as usize] { k } else { 0 };
+    let entry_level = |q: u32| if full_in[q as usize] { k_of(q) } else { 0 };
 
     let mut index: HashMap<(u32, u32), u32> = HashMap::new();
     let mut cache: HashMap<u32, u32> = HashMap::new();
@@ -80,7 +111,7 @@ pub fn degeneralize(
         Ok(id)
     };
     let q0 = t.initial;
-    let l0 = if k > 0 && accepting_scc[sccs[q0 as usize]] {
+    let l0 = if accepting_scc[sccs[q0 as usize]] {
         entry_level(q0)
     } else {
         0
@@ -98,13 +129,14 @@ pub fn degeneralize(
         let cq = sccs[q as usize];
         for e in &t.states[q as usize] {
             let cd = sccs[e.dst as usize];
-            let level = if k == 0 || !accepting_scc[cd] {
+            let level = if !accepting_scc[cd] {
                 0
             } else if cd != cq {
                 *cache.entry(e.dst).or_insert_with(|| entry_level(e.dst))
             } else {
+                let (sets, k) = (&sets_of[cd], k_of(e.dst));
                 let mut lv = if l == k { 0 } else { l };
-                while lv < k && e.marks & (1u64 << lv) != 0 {
+                while lv < k && e.marks & (1u64 << sets[lv as usize]) != 0 {
                     lv += 1;
                 }
                 lv
@@ -117,7 +149,7 @@ pub fn degeneralize(
     let mut a = Automaton::new(t.aps.clone(), order.len());
     for (i, &(q, l)) in order.iter().enumerate() {
         let c = sccs[q as usize];
-        a.states[i].accepting = accepting_scc[c] && (k == 0 || l == k);
+        a.states[i].accepting = accepting_scc[c] && l == k_of(q);
     }
     for (s, d, label) in edges {
         a.add_edge(s, d, label);

@@ -73,9 +73,6 @@ pub fn determinize(
                 }
                 regions = next;
                 if regions.len() > 4096 {
-                    if std::env::var_os("RTLPLAN_DEBUG").is_some() {
-                        eprintln!("determinize: too many regions");
-                    }
                     return None;
                 }
             }
@@ -114,9 +111,6 @@ pub fn determinize(
                 Some(&d) => d,
                 None => {
                     if keys.len() >= max_states {
-                        if std::env::var_os("RTLPLAN_DEBUG").is_some() {
-                            eprintln!("determinize: cap {max_states} reached");
-                        }
                         return None;
                     }
                     let d = keys.len() as u32;

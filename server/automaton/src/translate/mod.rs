@@ -170,79 +170,37 @@ pub fn translate_with_stats(
         return Ok((a, stats));
     };
     check()?;
-    if std::env::var_os("RTLPLAN_DEBUG").is_some() {
-        eprintln!(
-            "tgba {} states {} sets nondet {} ({:?})",
-            tgba.states.len(),
-            tgba.num_sets,
-            !tgba.is_deterministic(),
-            start.elapsed()
-        );
-    }
     let dl = deadline.map(|d| (d, budget));
     let tgba = tgba_sim::reduce_tgba(&tgba);
     let ba = degeneralize::degeneralize(&tgba, opts.max_states, dl)?;
     check()?;
-    if std::env::var_os("RTLPLAN_DEBUG").is_some() {
-        eprintln!("degen {} states ({:?})", ba.num_states(), start.elapsed());
-    }
     let (mut ba, sim) = reduce_all(&ba);
     check()?;
     let mut determinized = false;
-    if !ba.is_deterministic() && opts.determinize {
-        let debug = std::env::var_os("RTLPLAN_DEBUG").is_some();
+    let nondet = !ba.is_deterministic();
+    // A nondeterministic result gets both deterministic attempts; a larger
+    // deterministic one gets the progression DBA too, which is often smaller
+    // (one acceptance set, so degeneralization at most doubles it).
+    if opts.determinize
+        && ba.num_states() <= MAX_DETERMINIZE_STATES
+        && (nondet || ba.num_states() > LARGE_DBA)
+    {
         let cap = opts.max_states.min(4 * ba.num_states() + 256);
-        // Candidates in order: formula progression, breakpoint subset construction.
-        let mut candidates = Vec::new();
-        if debug {
-            eprintln!(
-                "reduced nba {} states ({:?})",
-                ba.num_states(),
-                start.elapsed()
-            );
-        }
-        if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline) {
-            if debug {
-                eprintln!(
-                    "progression built: {} states ({:?})",
-                    d.states.len(),
-                    start.elapsed()
-                );
-            }
-            candidates.push(("progression", d));
-        } else if debug {
-            eprintln!("progression: gave up");
+        if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline)
+            && let Some(dba) = verified_dba(&d, &ba, opts, dl)?
+            && (nondet || dba.num_states() < ba.num_states())
+        {
+            ba = dba;
+            determinized = true;
         }
         check()?;
-        for (name, d) in candidates.into_iter().chain(std::iter::from_fn({
-            let mut once = Some(());
-            let (ba, sim) = (&ba, &sim);
-            move || {
-                once.take()?;
-                determinize::determinize(ba, sim, cap, deadline).map(|d| ("breakpoint", d))
-            }
-        })) {
-            let ok = determinize::includes(&d, &ba, opts.max_states * 16);
-            if debug {
-                eprintln!(
-                    "{name}: nba {} dba {} complete {:?} ({:?})",
-                    ba.num_states(),
-                    d.states.len(),
-                    ok,
-                    start.elapsed()
-                );
-            }
-            check()?;
-            if ok == Some(true) {
-                let d = tgba_sim::reduce_tgba(&d);
-                let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
-                let (dba, _) = reduce_all(&dba);
-                if dba.is_deterministic() {
-                    ba = dba;
-                    determinized = true;
-                    break;
-                }
-            }
+        if !ba.is_deterministic()
+            && let Some(sim) = &sim
+            && let Some(d) = determinize::determinize(&ba, sim, cap, deadline)
+            && let Some(dba) = verified_dba(&d, &ba, opts, dl)?
+        {
+            ba = dba;
+            determinized = true;
         }
         check()?;
     }
@@ -250,17 +208,47 @@ pub fn translate_with_stats(
     Ok((ba, stats))
 }
 
+/// Simulation is quadratic in states (and iterated): larger automata are only
+/// cleaned of useless states.
+const MAX_SIMULATION_STATES: usize = 400;
+/// Nondeterministic automata above this size are not determinized.
+const MAX_DETERMINIZE_STATES: usize = 120;
+
+/// Deterministic results above this many states also try the progression DBA.
+const LARGE_DBA: usize = 16;
+
+/// The reduced state-based form of the transition-based DBA `d` when it
+/// accepts everything `nba` accepts (it never accepts more: both
+/// constructions are sound), else `None`.
+fn verified_dba(
+    d: &tgba::Tgba,
+    nba: &Automaton,
+    opts: &TranslateOptions,
+    dl: Option<(Instant, Duration)>,
+) -> Result<Option<Automaton>, TranslateError> {
+    if determinize::includes(d, nba, opts.max_states * 16) != Some(true) {
+        return Ok(None);
+    }
+    let d = tgba_sim::reduce_tgba(d);
+    let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
+    let (dba, _) = reduce_all(&dba);
+    Ok(dba.is_deterministic().then_some(dba))
+}
+
 /// Useless states, direct-simulation quotient, little brothers, useless states
 /// again. Returns the simulation of the result's states too.
-fn reduce_all(a: &Automaton) -> (Automaton, reduce::Simulation) {
+fn reduce_all(a: &Automaton) -> (Automaton, Option<reduce::Simulation>) {
     let a = reduce::remove_useless(a);
+    if a.num_states() > MAX_SIMULATION_STATES {
+        return (a, None);
+    }
     let sim = reduce::direct_simulation(&a);
     let a = reduce::quotient(&a, &sim);
     let sim = reduce::direct_simulation(&a);
     let a = reduce::prune_little_brothers(&a, &sim);
     let a = reduce::remove_useless(&a);
     let sim = reduce::direct_simulation(&a);
-    (a, sim)
+    (a, Some(sim))
 }
 
 fn stats_of(

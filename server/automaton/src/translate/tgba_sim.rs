@@ -27,6 +27,22 @@ fn simulation(t: &Tgba) -> Option<Vec<Vec<bool>>> {
         .map(|es| es.iter().map(|e| letters.set(&e.label)).collect())
         .collect();
     let mut rel = vec![vec![true; n]; n];
+    // A simulating state enables at least the letters of the simulated one.
+    let enabled: Vec<Vec<u64>> = sets
+        .iter()
+        .map(|es| {
+            let mut u = vec![0u64; letters.words];
+            for e in es {
+                u.iter_mut().zip(e).for_each(|(w, x)| *w |= x);
+            }
+            u
+        })
+        .collect();
+    for q in 0..n {
+        for p in 0..n {
+            rel[q][p] = subset(&enabled[q], &enabled[p]);
+        }
+    }
     let mut cover = vec![0u64; letters.words];
     let mut changed = true;
     while changed {
