@@ -3,6 +3,18 @@
 //! Owns everything between "which behaviour" (from the task planner) and "which Cartesian
 //! reference velocity" (to the impedance controller). Knows nothing of automata, the robot's
 //! dynamics or the runtime's clocks; it is stepped with the measured position and time.
+//!
+//! - Learning (`learn`, `curve`, `motion`): demonstrations → reference x*(τ) (penalised
+//!   Fourier / Chebyshev fit of phase-aligned demos) → the phase-based DS
+//!   `f̂(x) = ṡ x*'(φ) + K (x*(φ) − x)`. Files: `model_file` (JSON v1); demos: `demo` (CSV),
+//!   `generate` (seeded, human-like demos of the shipped patterns).
+//! - Runtime (Model/Data): [`MotionLibrary`] (motions + [`PlannerParams`]) and
+//!   [`MotionPlanner`]; `planner.step(&lib, behaviour, x_m, t_s, &scene) -> &StepOutput`
+//!   at 1 kHz, allocation-free on the closed-form path. Behaviours: [`Behaviour::Track`]
+//!   (CLF-CBF QP, paper eq. (safety_opt)), [`Behaviour::Reach`] (time-varying CBF, eq.
+//!   (CBF_opt), `stl`), [`Behaviour::Cover`] (online raster, `coverage`), [`Behaviour::Hold`].
+//!   Safety CBFs (`barrier`): support plane, workspace box, moving spheres. QP (`qp`): exact
+//!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN.
 
 pub mod barrier;
 pub mod coverage;

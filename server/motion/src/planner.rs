@@ -282,6 +282,7 @@ enum Active {
     Hold,
     Track {
         id: MotionId,
+        completed: bool,
     },
     Reach {
         task: ReachTask,
@@ -563,11 +564,21 @@ impl MotionPlanner {
         self.mixing = true;
         self.mix_from = self.last_cmd;
         self.mix_start_s = t_s;
+        // a behaviour without a DS forgets the phase: the next DS re-projects globally
+        if matches!(
+            b,
+            Behaviour::Hold | Behaviour::Cover(_) | Behaviour::Reach { drift: None, .. }
+        ) {
+            self.phase_motion = None;
+        }
         self.active = match b {
             Behaviour::Hold => Active::Hold,
             Behaviour::Track(id) => {
                 self.init_phase(lib, id, &x);
-                Active::Track { id }
+                Active::Track {
+                    id,
+                    completed: false,
+                }
             }
             Behaviour::Reach { target_m, drift } => {
                 if let Some(id) = drift {
@@ -640,7 +651,7 @@ impl MotionPlanner {
                 phase: 0.0,
                 clf_v: 0.0,
             },
-            Active::Track { id } => {
+            Active::Track { id, .. } => {
                 let m = &lib.motions[id];
                 let phase = self.advance_phase(m, &x, p.search_ahead_s);
                 let f = m.field(&x, phase);
@@ -727,10 +738,14 @@ impl MotionPlanner {
         match &mut self.active {
             Active::None => false,
             Active::Hold => true,
-            Active::Track { id } => {
+            Active::Track { id, completed } => {
                 let m = &lib.motions[*id];
                 let on = (m.reference(self.phase).pos_m - x).norm() <= p.tracking_tolerance_m;
-                if m.kind == MotionKind::Open && self.phase >= 1.0 - 1e-9 && on {
+                // a stroke is complete once in its end taper and within tolerance of its end point
+                let at_end = self.phase >= 1.0 - 0.5 * crate::motion::OPEN_END_TAPER
+                    && (m.reference(1.0).pos_m - x).norm() <= p.tracking_tolerance_m;
+                if m.kind == MotionKind::Open && at_end && !*completed {
+                    *completed = true;
                     events.insert(Events::COMPLETED);
                 }
                 on

@@ -56,3 +56,61 @@ fn shipped_demos_and_models_are_reproducible() {
         assert!(report.train_seconds < 30.0);
     }
 }
+
+/// Every shipped motion, loaded from its file, is tracked by the planner from its start: after
+/// the mixing ramp the behaviour is true on ≥ 95 % of ticks, the robot stays within 1 cm of
+/// the reference at its phase, and the open stroke reports completion once.
+#[test]
+fn shipped_motions_are_tracked_by_the_planner() {
+    use nalgebra::Vector3;
+    use rtlplan_motion::planner::Events;
+    use rtlplan_motion::{
+        Behaviour, MotionKind, MotionLibrary, MotionPlanner, PlannerParams, Scene,
+    };
+    let motions: Vec<_> = ALL_PATTERNS
+        .iter()
+        .map(|p| model_file::load(&motions_dir().join(format!("{}.json", p.name()))).unwrap())
+        .collect();
+    let lib = MotionLibrary::new(motions, PlannerParams::default()).unwrap();
+    for (id, m) in lib.motions().iter().enumerate() {
+        let mut planner = MotionPlanner::new();
+        let mut x: Vector3<f64> = m.reference(0.0).pos_m;
+        let ticks = (1.2 * m.period_s / 1e-3) as usize;
+        let (mut true_ticks, mut counted, mut completions) = (0, 0, 0);
+        let mut worst: f64 = 0.0;
+        for k in 0..ticks {
+            let out = planner
+                .step(
+                    &lib,
+                    Behaviour::Track(id),
+                    x,
+                    k as f64 * 1e-3,
+                    &Scene::default(),
+                )
+                .unwrap();
+            if out.events.contains(Events::COMPLETED) {
+                completions += 1;
+            }
+            if k as f64 * 1e-3 > 1.0 {
+                counted += 1;
+                true_ticks += out.truth as usize;
+                worst = worst.max((m.reference(out.phase).pos_m - x).norm());
+            }
+            x += out.xdot_ref_mps * 1e-3;
+        }
+        assert!(
+            true_ticks as f64 >= 0.95 * counted as f64,
+            "{}: true on {true_ticks}/{counted} ticks",
+            m.name
+        );
+        assert!(
+            worst < 0.01,
+            "{}: {:.1} mm from the reference",
+            m.name,
+            worst * 1e3
+        );
+        if m.kind == MotionKind::Open {
+            assert_eq!(completions, 1, "{}: completion events", m.name);
+        }
+    }
+}
