@@ -1,7 +1,7 @@
 //! Planner hot paths: one tick following the plan (goal < 1 µs) and one tick
 //! that replans (goal < 10 µs), on the authors' 64-state nondeterministic
-//! mannequin automaton, their two other automata and the ANCHORS.md / §4.1
-//! formulas translated natively.
+//! mannequin automaton, their two other automata, the shipped scenarios
+//! (specs/*.toml) and the ANCHORS.md / §4.1 formulas translated natively.
 //!
 //! Each workload replays a recorded closed-loop trace (σ_u from a seeded
 //! random walk over valuations that keep a plan; σ_c = the planner's choice).
@@ -52,6 +52,38 @@ fn workloads() -> Vec<(String, PlannerModel)> {
         out.push((
             format!("hoa_{name}"),
             model_of(parse_hoa(&text).expect("HOA")),
+        ));
+    }
+    // The shipped scenarios (specs/*.toml): formula and proposition lists.
+    let specs = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../specs");
+    for name in ["whiteboard", "mannequin", "cooking"] {
+        let Ok(text) = std::fs::read_to_string(specs.join(format!("{name}.toml"))) else {
+            continue;
+        };
+        let v: toml::Table = text.parse().expect("scenario TOML");
+        let list = |key: &str| -> Vec<String> {
+            v.get(key)
+                .and_then(|x| x.as_array())
+                .map(|a| {
+                    a.iter()
+                        .filter_map(|p| p.get("name")?.as_str().map(String::from))
+                        .collect()
+                })
+                .unwrap_or_default()
+        };
+        let (unc, ctrl) = (list("uncontrollable"), list("controllable"));
+        let f = rtlplan_logic::parse(v["formula"].as_str().expect("formula"))
+            .expect("scenario formula");
+        let opts = TranslateOptions {
+            aps: Some(unc.iter().chain(&ctrl).cloned().collect()),
+            ..TranslateOptions::default()
+        };
+        let aut = translate(&f, &opts).expect("scenario translates");
+        let u: Vec<&str> = unc.iter().map(String::as_str).collect();
+        let c: Vec<&str> = ctrl.iter().map(String::as_str).collect();
+        out.push((
+            format!("spec_{name}"),
+            PlannerModel::new(aut, &u, &c).expect("partition"),
         ));
     }
     for a in anchors::anchors().into_iter().chain(anchors::authors()) {
