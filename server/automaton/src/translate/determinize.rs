@@ -173,3 +173,57 @@ pub fn includes(dba: &Tgba, nba: &Automaton, max_nodes: usize) -> Option<bool> {
     let sccs = scc_ids(&kept);
     Some(!accepting_scc_exists(&kept, &sccs, &reach, 1, |_| true))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reduce::direct_simulation;
+    use crate::{TranslateOptions, translate};
+    use rand::{RngExt, SeedableRng};
+    use rtlplan_logic::random;
+
+    /// The breakpoint construction alone is sound (accepts a subset of the
+    /// NBA's language), and `includes` detects when it is not complete.
+    #[test]
+    fn breakpoint_dba_is_sound_and_inclusion_is_decided() {
+        let names = ["a", "b", "c"];
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
+        let opts = TranslateOptions {
+            determinize: false,
+            aps: Some(names.iter().map(|s| s.to_string()).collect()),
+            ..Default::default()
+        };
+        let (mut tried, mut complete, mut incomplete) = (0, 0, 0);
+        for _ in 0..300 {
+            let size = rng.random_range(2..=12);
+            let f = random::formula(&mut rng, &names, size);
+            let nba = translate(&f, &opts).unwrap();
+            if nba.is_deterministic() {
+                continue;
+            }
+            let sim = direct_simulation(&nba);
+            let Some(d) = determinize(&nba, &sim, 400, None) else {
+                continue;
+            };
+            tried += 1;
+            let mut missed = false;
+            for _ in 0..30 {
+                let (u, v) = random::lasso_word(&mut rng, 3, 3, 3);
+                let (x, y) = (d.accepts_lasso(&u, &v), nba.accepts_lasso(&u, &v));
+                assert!(!x || y, "{f}: DBA accepts {u:?} {v:?}, NBA does not");
+                missed |= y && !x;
+            }
+            match includes(&d, &nba, 1 << 20) {
+                Some(true) => {
+                    complete += 1;
+                    assert!(!missed, "{f}: inclusion claimed but a word is missed");
+                }
+                _ => incomplete += 1,
+            }
+        }
+        assert!(
+            tried > 50 && complete > 10 && incomplete > 10,
+            "{tried} {complete} {incomplete}"
+        );
+    }
+}

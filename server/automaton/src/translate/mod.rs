@@ -314,3 +314,47 @@ pub(crate) fn degeneralized_for_tests(f: &Formula, opts: &TranslateOptions) -> A
         None => Automaton::new(aps, 1),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rtlplan_logic::{lasso, random};
+
+    /// Each pass on its own against the lasso evaluator: the tableau's TGBA,
+    /// useless-state removal, TGBA simulation reduction, degeneralization.
+    #[test]
+    fn every_pass_preserves_the_language() {
+        let names = ["a", "b", "c", "d"];
+        let aps: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for _ in 0..250 {
+            let size = rng.random_range(2..=14);
+            let f = random::formula(&mut rng, &names, size);
+            let nnf = normal::Normalizer::default().nnf(&f, false);
+            let tab = tableau::Tableau::new(&aps, 5000, None, Duration::from_secs(5))
+                .build(&nnf, &aps)
+                .unwrap();
+            let useful = tgba::remove_useless(&tab.tgba).map(|(t, _)| t);
+            let reduced = useful.as_ref().map(tgba_sim::reduce_tgba);
+            let ba = reduced
+                .as_ref()
+                .map(|t| degeneralize::degeneralize(t, 50_000, None).unwrap());
+            for _ in 0..20 {
+                let (u, v) = random::lasso_word(&mut rng, 4, 3, 3);
+                let want = lasso::holds(&f, &aps, &u, &v);
+                assert_eq!(
+                    tab.tgba.accepts_lasso(&u, &v),
+                    want,
+                    "tableau: {f} {u:?} {v:?}"
+                );
+                let got = useful.as_ref().is_some_and(|t| t.accepts_lasso(&u, &v));
+                assert_eq!(got, want, "useless: {f} {u:?} {v:?}");
+                let got = reduced.as_ref().is_some_and(|t| t.accepts_lasso(&u, &v));
+                assert_eq!(got, want, "tgba simulation: {f} {u:?} {v:?}");
+                let got = ba.as_ref().is_some_and(|a| a.accepts_lasso(&u, &v));
+                assert_eq!(got, want, "degeneralization: {f} {u:?} {v:?}");
+            }
+        }
+    }
+}

@@ -437,3 +437,64 @@ pub fn progression_dba(
     }
     Some(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::translate::normal::Normalizer;
+    use rand::{RngExt, SeedableRng};
+    use rtlplan_logic::{lasso, random};
+
+    /// Soundness on its own, without the completeness check the pipeline adds:
+    /// every word the progression DBA accepts satisfies the formula.
+    #[test]
+    fn progression_dba_accepts_only_models() {
+        let names = ["a", "b", "c", "d"];
+        let aps: Vec<String> = names.iter().map(|s| s.to_string()).collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let (mut built, mut accepted) = (0, 0);
+        for _ in 0..400 {
+            let size = rng.random_range(2..=14);
+            let f = random::formula(&mut rng, &names, size);
+            let nnf = Normalizer::default().nnf(&f, false);
+            let Some(d) = progression_dba(&nnf, &aps, 500, None) else {
+                continue;
+            };
+            built += 1;
+            assert!(d.is_deterministic(), "{f}");
+            for _ in 0..25 {
+                let (u, v) = random::lasso_word(&mut rng, 4, 3, 3);
+                if d.accepts_lasso(&u, &v) {
+                    accepted += 1;
+                    assert!(lasso::holds(&f, &aps, &u, &v), "{f} accepts {u:?} {v:?}");
+                }
+            }
+        }
+        assert!(
+            built > 300 && accepted > 1000,
+            "{built} built, {accepted} accepted"
+        );
+    }
+
+    #[test]
+    fn response_formulas_are_complete() {
+        // G(a -> F b): two obligations overlap, yet every word with infinitely
+        // many b is accepted.
+        let aps: Vec<String> = vec!["a".into(), "b".into()];
+        let f = rtlplan_logic::parse("G(a -> X F b)").unwrap();
+        let nnf = Normalizer::default().nnf(&f, false);
+        let d = progression_dba(&nnf, &aps, 100, None).unwrap();
+        for (u, v) in [
+            (vec![], vec![0b11]),
+            (vec![0b01], vec![0b01, 0b10]),
+            (vec![], vec![0b01]),
+            (vec![0b01], vec![0b00]),
+        ] {
+            assert_eq!(
+                d.accepts_lasso(&u, &v),
+                lasso::holds(&f, &aps, &u, &v),
+                "{u:?} {v:?}"
+            );
+        }
+    }
+}
