@@ -52,6 +52,14 @@ fn main() {
     per_call("forward_dynamics", n, || {
         black_box(forward_dynamics(&model, &mut data, black_box(&q), &v, &v).unwrap());
     });
+    let mut ctl = rtlplan_robot::Controller::new(Default::default(), &q).unwrap();
+    let cmd = Command::velocity(Vector3::new(0.1, 0.05, 0.0));
+    per_call("controller (incl. FK + J)", n, || {
+        black_box(
+            ctl.step(&model, &mut data, black_box(&q), &v, &cmd)
+                .unwrap(),
+        );
+    });
     for (name, integ) in [
         ("full_step rk4", Integrator::Rk4),
         ("full_step midpoint", Integrator::Midpoint),
