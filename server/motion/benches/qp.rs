@@ -62,6 +62,31 @@ fn percentiles(label: &str, mut ns: Vec<f64>) {
     );
 }
 
+/// CPU time of this thread in ns (/proc/thread-self/schedstat, first field): unlike wall
+/// time it excludes the time other processes hold the core (the shared machine's load).
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
+fn cpu_mean_us(label: &str, n: usize, mut f: impl FnMut(usize)) {
+    if let Some(start) = cpu_ns() {
+        for i in 0..n {
+            f(i);
+        }
+        if let Some(end) = cpu_ns() {
+            println!(
+                "{label}: mean CPU time {:.3} µs per solve ({n} solves)",
+                (end - start) as f64 / n as f64 / 1e3
+            );
+        }
+    }
+}
+
 fn main() {
     let probs = instances(20_000);
     let mut solver = QpSolver::new();
@@ -85,6 +110,13 @@ fn main() {
     );
     percentiles("qp_clarabel", clar);
     percentiles("qp_closed_form", closed);
+    cpu_mean_us("qp_clarabel", probs.len(), |i| {
+        black_box(solver.solve_clarabel(black_box(&probs[i]))).ok();
+    });
+    // 50 passes: schedstat only advances at scheduler ticks, too coarse for one pass
+    cpu_mean_us("qp_closed_form", 50 * probs.len(), |i| {
+        black_box(solve_closed_form(black_box(&probs[i % probs.len()])));
+    });
 
     let mut c = Criterion::default().configure_from_args();
     let mut i = 0;

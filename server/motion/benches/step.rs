@@ -21,6 +21,16 @@ fn library() -> MotionLibrary {
     MotionLibrary::new(motions, PlannerParams::default()).unwrap()
 }
 
+/// CPU time of this thread in ns (excludes the time other processes hold the core).
+fn cpu_ns() -> Option<u64> {
+    std::fs::read_to_string("/proc/thread-self/schedstat")
+        .ok()?
+        .split_whitespace()
+        .next()?
+        .parse()
+        .ok()
+}
+
 fn main() {
     let lib = library();
     let plane = Plane {
@@ -102,10 +112,17 @@ fn main() {
             } else {
                 format!("{name}_clarabel_only")
             };
+            let cpu = cpu_ns().map(|a| {
+                for _ in 0..20_000 {
+                    tick(&mut planner, &mut x, &mut t, &mut sphere);
+                }
+                (cpu_ns().unwrap_or(a) - a) as f64 / 20_000.0 / 1e3
+            });
             println!(
-                "{label}: p50 {:.2} µs, p99 {:.2} µs",
+                "{label}: wall p50 {:.2} µs, p99 {:.2} µs; mean CPU {:.2} µs per step",
                 ns[10_000] * 1e6,
-                ns[19_800] * 1e6
+                ns[19_800] * 1e6,
+                cpu.unwrap_or(f64::NAN)
             );
             c.bench_function(&label, |bch| {
                 bch.iter(|| tick(black_box(&mut planner), &mut x, &mut t, &mut sphere))
