@@ -61,21 +61,36 @@ fn report_random(set: &[Formula], opts: &TranslateOptions) {
     );
 }
 
+fn bench_formula(
+    g: &mut criterion::BenchmarkGroup<'_, criterion::measurement::WallTime>,
+    a: &anchors::Anchor,
+    opts: &TranslateOptions,
+) {
+    let (_, s) = translate_with_stats(&parse(&a.formula).unwrap(), opts).unwrap();
+    println!(
+        "{}: {} states (reference {}), deterministic {}",
+        a.name, s.states, a.reference_states, s.deterministic
+    );
+    g.bench_function(a.name, |b| {
+        b.iter(|| {
+            let f = parse(black_box(&a.formula)).unwrap();
+            translate(&f, opts).unwrap()
+        })
+    });
+}
+
 fn benches(c: &mut Criterion) {
     let opts = TranslateOptions::default();
     let mut g = c.benchmark_group("parse_translate_anchor_spot_0.5-4ms");
-    for a in anchors::anchors().into_iter().chain(anchors::authors()) {
-        let (_, s) = translate_with_stats(&parse(&a.formula).unwrap(), &opts).unwrap();
-        println!(
-            "{}: {} states (reference {}), deterministic {}",
-            a.name, s.states, a.reference_states, s.deterministic
-        );
-        g.bench_function(a.name, |b| {
-            b.iter(|| {
-                let f = parse(black_box(&a.formula)).unwrap();
-                translate(&f, &opts).unwrap()
-            })
-        });
+    for a in anchors::anchors() {
+        bench_formula(&mut g, &a, &opts);
+    }
+    g.finish();
+    // The §4.1 reconstructions take tens of milliseconds: fewer samples.
+    let mut g = c.benchmark_group("parse_translate_authors_spot_45_64_43_states");
+    g.sample_size(10);
+    for a in anchors::authors() {
+        bench_formula(&mut g, &a, &opts);
     }
     g.finish();
 

@@ -7,11 +7,17 @@
 //!    dominance and on-the-fly state merging;
 //! 3. [`tgba::remove_useless`]: drop states that cannot reach an accepting cycle;
 //! 4. [`degeneralize`]: SCC-aware degeneralization (Babiak et al. 2013);
-//! 5. [`crate::reduce`]: useless states, direct-simulation quotient and
-//!    little-brother pruning (Etessami & Holzmann 2000, Somenzi & Bloem 2000);
-//! 6. [`determinize`]: when the result is still nondeterministic, a breakpoint
-//!    subset construction, kept only if an exact inclusion check proves it
-//!    equivalent (then reduced again).
+//! 5. [`tgba_sim`] before and [`crate::reduce`] after degeneralization: useless
+//!    states, direct-simulation quotient and little-brother pruning (Etessami &
+//!    Holzmann 2000, Somenzi & Bloem 2000); skipped above 400 states;
+//! 6. when the result is still nondeterministic (and at most 120 states), two
+//!    deterministic constructions, each kept only if an exact inclusion check
+//!    ([`determinize::includes`]) proves it complete (both are sound by
+//!    construction), then reduced like the NBA:
+//!    [`progression`] (formula progression with a breakpoint on obligations,
+//!    after Esparza–Křetínský–Sickert 2018) and [`determinize`] (breakpoint
+//!    subset construction with a simulation antichain, Miyano–Hayashi 1984).
+//!    Where both fail the NBA stays, and [`TranslateStats::deterministic`] says so.
 //!
 //! Must not: parse text or print automata (see `rtlplan_logic` and the
 //! `hoa` / `dot` / `json` modules).
@@ -178,17 +184,13 @@ pub fn translate_with_stats(
     check()?;
     let mut determinized = false;
     let nondet = !ba.is_deterministic();
-    // A nondeterministic result gets both deterministic attempts; a larger
-    // deterministic one gets the progression DBA too, which is often smaller
-    // (one acceptance set, so degeneralization at most doubles it).
-    if opts.determinize
-        && ba.num_states() <= MAX_DETERMINIZE_STATES
-        && (nondet || ba.num_states() > LARGE_DBA)
-    {
+    // A nondeterministic result gets both deterministic attempts. (Trying the
+    // progression DBA on large deterministic results too was measured: it never
+    // came out smaller on the anchors or the random set, so it is not done.)
+    if opts.determinize && nondet && ba.num_states() <= MAX_DETERMINIZE_STATES {
         let cap = opts.max_states.min(4 * ba.num_states() + 256);
         if let Some(d) = progression::progression_dba(&nnf, &aps, cap, deadline)
             && let Some(dba) = verified_dba(&d, &ba, opts, dl)?
-            && (nondet || dba.num_states() < ba.num_states())
         {
             ba = dba;
             determinized = true;
@@ -213,9 +215,6 @@ pub fn translate_with_stats(
 const MAX_SIMULATION_STATES: usize = 400;
 /// Nondeterministic automata above this size are not determinized.
 const MAX_DETERMINIZE_STATES: usize = 120;
-
-/// Deterministic results above this many states also try the progression DBA.
-const LARGE_DBA: usize = 16;
 
 /// The reduced state-based form of the transition-based DBA `d` when it
 /// accepts everything `nba` accepts (it never accepts more: both
