@@ -70,7 +70,8 @@ impl Default for Args {
 }
 
 fn secs(s: f64, name: &str) -> Result<Duration, String> {
-    Duration::try_from_secs_f64(s).map_err(|_| format!("--{name} {s}: expected a non-negative number of seconds"))
+    Duration::try_from_secs_f64(s)
+        .map_err(|_| format!("--{name} {s}: expected a non-negative number of seconds"))
 }
 
 pub fn run(args: Args) -> ExitCode {
@@ -93,7 +94,9 @@ pub fn run(args: Args) -> ExitCode {
             return ExitCode::from(2);
         }
     };
-    let token = std::env::var("RTLPLAN_TOKEN").ok().filter(|t| !t.is_empty());
+    let token = std::env::var("RTLPLAN_TOKEN")
+        .ok()
+        .filter(|t| !t.is_empty());
     let config = ServerConfig {
         bind: args.bind,
         scenario: args.scenario,
@@ -103,7 +106,11 @@ pub fn run(args: Args) -> ExitCode {
         limits,
         start_paused: false,
     };
-    let rt = match tokio::runtime::Builder::new_multi_thread().worker_threads(2).enable_all().build() {
+    let rt = match tokio::runtime::Builder::new_multi_thread()
+        .worker_threads(2)
+        .enable_all()
+        .build()
+    {
         Ok(rt) => rt,
         Err(e) => {
             eprintln!("rtlplan serve: cannot start the async runtime: {e}");
@@ -118,7 +125,11 @@ pub fn run(args: Args) -> ExitCode {
                 return ExitCode::from(1);
             }
         };
-        eprintln!("rtlplan serve: listening on http://{} (scenario `{}`)", running.addr, running.app.live.current().scenario.name);
+        eprintln!(
+            "rtlplan serve: listening on http://{} (scenario `{}`)",
+            running.addr,
+            running.app.live.current().scenario.name
+        );
         shutdown_signal().await;
         eprintln!("rtlplan serve: shutting down");
         running.stop().await;
@@ -130,7 +141,9 @@ pub fn run(args: Args) -> ExitCode {
 async fn shutdown_signal() {
     #[cfg(unix)]
     {
-        if let Ok(mut term) = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+        if let Ok(mut term) =
+            tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate())
+        {
             tokio::select! {
                 _ = tokio::signal::ctrl_c() => {}
                 _ = term.recv() => {}

@@ -136,6 +136,12 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
         ws_frames_dropped: AtomicU64::new(0),
         ws_frames_sent: AtomicU64::new(0),
     });
+    // Health answers 200 once the session runs: wait for its first frame (5 s at most).
+    let t0 = std::time::Instant::now();
+    while app.live.latest().published.is_none() && t0.elapsed() < std::time::Duration::from_secs(5)
+    {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
     let (tx, rx) = oneshot::channel::<()>();
     let service = router(app.clone());
     let join = tokio::spawn(async move {

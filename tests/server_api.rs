@@ -1,0 +1,754 @@
+//! The server over real loopback sockets: every REST endpoint and error path, the WebSocket
+//! (hello, frame rate, commands changing behaviour), batch runs, and restart safety.
+//! Servers start in-process on port 0, each with its own data directory.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use futures_util::{SinkExt, StreamExt};
+use rtlplan_api::{Limits, ServerConfig};
+use serde_json::{Value, json};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+use tokio_tungstenite::tungstenite::Message;
+
+fn data_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rtlplan-server-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn config(tag: &str) -> ServerConfig {
+    ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: data_dir(tag),
+        limits: Limits {
+            max_body_bytes: 64 * 1024,
+            ..Limits::default()
+        },
+        ..ServerConfig::default()
+    }
+}
+
+struct Resp {
+    status: u16,
+    headers: String,
+    body: Vec<u8>,
+}
+
+impl Resp {
+    fn json(&self) -> Value {
+        serde_json::from_slice(&self.body)
+            .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&self.body)))
+    }
+    fn text(&self) -> String {
+        String::from_utf8_lossy(&self.body).into_owned()
+    }
+}
+
+/// A minimal HTTP/1.1 client (one request per connection) over a real socket.
+async fn http(
+    addr: std::net::SocketAddr,
+    method: &str,
+    path: &str,
+    body: Option<&[u8]>,
+    extra: &str,
+) -> Resp {
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let body = body.unwrap_or(b"");
+    let head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: test\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n{extra}\r\n",
+        body.len()
+    );
+    s.write_all(head.as_bytes()).await.unwrap();
+    s.write_all(body).await.unwrap();
+    let mut raw = Vec::new();
+    tokio::time::timeout(Duration::from_secs(30), s.read_to_end(&mut raw))
+        .await
+        .expect("response within 30 s")
+        .unwrap();
+    let split = raw
+        .windows(4)
+        .position(|w| w == b"\r\n\r\n")
+        .expect("header end");
+    let headers = String::from_utf8_lossy(&raw[..split]).to_string();
+    let status: u16 = headers.split_whitespace().nth(1).unwrap().parse().unwrap();
+    let mut body = raw[split + 4..].to_vec();
+    if headers
+        .to_ascii_lowercase()
+        .contains("transfer-encoding: chunked")
+    {
+        let mut out = Vec::new();
+        let mut rest = &body[..];
+        loop {
+            let nl = rest.windows(2).position(|w| w == b"\r\n").unwrap();
+            let n = usize::from_str_radix(std::str::from_utf8(&rest[..nl]).unwrap().trim(), 16)
+                .unwrap();
+            if n == 0 {
+                break;
+            }
+            out.extend_from_slice(&rest[nl + 2..nl + 2 + n]);
+            rest = &rest[nl + 4 + n..];
+        }
+        body = out;
+    }
+    Resp {
+        status,
+        headers,
+        body,
+    }
+}
+
+async fn get(addr: std::net::SocketAddr, path: &str) -> Resp {
+    http(addr, "GET", path, None, "").await
+}
+
+async fn post(addr: std::net::SocketAddr, path: &str, v: &Value) -> Resp {
+    http(addr, "POST", path, Some(v.to_string().as_bytes()), "").await
+}
+
+fn assert_error(r: &Resp, status: u16, code: &str) {
+    assert_eq!(r.status, status, "body: {}", r.text());
+    let v = r.json();
+    assert_eq!(v["code"], code, "{v}");
+    assert!(v["message"].as_str().is_some_and(|m| !m.is_empty()), "{v}");
+    assert!(v["details"].is_array(), "{v}");
+}
+
+async fn wait_run(addr: std::net::SocketAddr, id: &str, secs: u64) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let r = get(addr, &format!("/api/runs/{id}")).await.json();
+        if r["status"] == "done" || r["status"] == "failed" {
+            return r;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(secs),
+            "run {id} not finished in {secs} s: {r}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn rest_endpoints_and_error_paths() {
+    let server = rtlplan_api::start(ServerConfig {
+        start_paused: true,
+        ..config("rest")
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+
+    let h = get(a, "/api/health").await;
+    assert_eq!(h.status, 200, "{}", h.text());
+    assert_eq!(h.json()["scenario"], "whiteboard");
+
+    let m = get(a, "/api/metrics").await;
+    assert_eq!(m.status, 200);
+    assert!(m.headers.contains("text/plain"));
+    for k in [
+        "rtlplan_tick_lateness_seconds{quantile=\"0.99\"}",
+        "rtlplan_tick_overruns_total",
+        "rtlplan_real_time_factor",
+        "rtlplan_runs{status=\"done\"}",
+    ] {
+        assert!(m.text().contains(k), "metrics lack {k}:\n{}", m.text());
+    }
+
+    let o = get(a, "/api/openapi.json").await.json();
+    for p in [
+        "/api/health",
+        "/api/specs/check",
+        "/api/session/commands",
+        "/api/runs",
+        "/api/runs/{id}/trace",
+    ] {
+        assert!(o["paths"][p].is_object(), "OpenAPI lacks {p}");
+    }
+
+    let u = get(a, "/api/robot/urdf").await;
+    assert_eq!(u.status, 200);
+    assert!(u.text().contains("<robot") && u.text().contains("panda_joint1"));
+
+    let list = get(a, "/api/scenarios").await.json();
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|s| s["name"].as_str().unwrap())
+        .collect();
+    for n in ["whiteboard", "mannequin", "cooking"] {
+        assert!(names.contains(&n), "{names:?}");
+    }
+    let wb = get(a, "/api/scenarios/whiteboard").await.json();
+    assert!(wb["source"].as_str().unwrap().contains("formula"));
+    assert_error(
+        &get(a, "/api/scenarios/nope").await,
+        404,
+        "unknown_scenario",
+    );
+    assert_error(
+        &get(a, "/api/scenarios/..%2F..%2Fetc%2Fpasswd").await,
+        404,
+        "unknown_scenario",
+    );
+
+    // Spec check: a good spec, a syntax error with its span, a non-RTL spec, limits.
+    let ok = post(
+        a,
+        "/api/specs/check",
+        &json!({"formula": "G(left -> w_left) & G(right -> w_right)",
+        "uncontrollable": ["left", "right"], "controllable": ["w_left", "w_right"]}),
+    )
+    .await;
+    assert_eq!(ok.status, 200, "{}", ok.text());
+    let ok = ok.json();
+    assert_eq!(
+        (ok["ok"].as_bool(), ok["rtl"].as_bool()),
+        (Some(true), Some(true)),
+        "{ok}"
+    );
+    assert!(!ok["automaton"]["states"].as_array().unwrap().is_empty());
+    assert!(ok["assumption1"]["assumption1"].is_boolean());
+    let bad = post(
+        a,
+        "/api/specs/check",
+        &json!({"formula": "G(left -> ", "uncontrollable": ["left"], "controllable": []}),
+    )
+    .await
+    .json();
+    assert_eq!(bad["ok"], false);
+    assert_eq!(bad["diagnostics"][0]["code"], "syntax");
+    assert_eq!(bad["diagnostics"][0]["span"]["start"], 10, "{bad}");
+    let not_rtl = post(a, "/api/specs/check", &json!({"formula": "G(w_left -> left)", "uncontrollable": ["left"], "controllable": ["w_left"]})).await.json();
+    assert_eq!(
+        (not_rtl["ok"].as_bool(), not_rtl["rtl"].as_bool()),
+        (Some(false), Some(false)),
+        "{not_rtl}"
+    );
+    assert!(not_rtl["diagnostics"][0]["span"].is_object(), "{not_rtl}");
+    let long = "a & ".repeat(2000) + "a";
+    assert_error(
+        &post(
+            a,
+            "/api/specs/check",
+            &json!({"formula": long, "uncontrollable": ["a"]}),
+        )
+        .await,
+        422,
+        "formula_too_long",
+    );
+    let many: Vec<String> = (0..40).map(|i| format!("p{i}")).collect();
+    assert_error(
+        &post(
+            a,
+            "/api/specs/check",
+            &json!({"formula": "G p0", "uncontrollable": many}),
+        )
+        .await,
+        422,
+        "too_many_propositions",
+    );
+    assert_error(
+        &post(a, "/api/specs/check", &json!({})).await,
+        422,
+        "invalid_body",
+    );
+
+    // Malformed bodies, unknown fields, oversized bodies, unknown endpoints.
+    assert_error(
+        &http(a, "POST", "/api/specs/check", Some(b"{not json"), "").await,
+        400,
+        "malformed_json",
+    );
+    assert_error(
+        &post(a, "/api/session/commands", &json!({"type": "fly"})).await,
+        422,
+        "invalid_body",
+    );
+    let huge = vec![b' '; 100 * 1024];
+    assert_error(
+        &http(a, "POST", "/api/runs", Some(&huge), "").await,
+        413,
+        "body_too_large",
+    );
+    assert_error(&get(a, "/api/nothing").await, 404, "no_such_endpoint");
+
+    // Session: state, commands, their errors.
+    let s = get(a, "/api/session").await.json();
+    assert_eq!(s["paused"], true);
+    assert_eq!(s["description"]["scenario"], "whiteboard");
+    assert_error(
+        &post(
+            a,
+            "/api/session/commands",
+            &json!({"type": "set", "prop": "nope", "value": true}),
+        )
+        .await,
+        422,
+        "unknown_proposition",
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/session/commands",
+            &json!({"type": "speed", "factor": 1000.0}),
+        )
+        .await,
+        422,
+        "invalid_command",
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/session/commands",
+            &json!({"type": "push", "force_n": [1e6, 0, 0], "duration_s": 0.1}),
+        )
+        .await,
+        422,
+        "invalid_command",
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/session/commands",
+            &json!({"type": "step", "ticks": 0}),
+        )
+        .await,
+        422,
+        "invalid_command",
+    );
+    // `left` makes the planner switch to left wiping within 0.5 s of sim time.
+    let r = post(
+        a,
+        "/api/session/commands",
+        &json!({"type": "set", "prop": "left", "value": true}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = post(
+        a,
+        "/api/session/commands",
+        &json!({"type": "step", "ticks": 500}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    tokio::time::sleep(Duration::from_millis(100)).await;
+    let s = get(a, "/api/session").await.json();
+    assert_eq!(s["behaviour"], "w_left", "{s}");
+    assert!(
+        (s["sim_time_s"].as_f64().unwrap() - 0.5).abs() < 0.01,
+        "{s}"
+    );
+    let r = post(a, "/api/session/commands", &json!({"type": "resume"})).await;
+    assert_eq!(r.status, 200);
+    assert_error(
+        &post(a, "/api/session/commands", &json!({"type": "step"})).await,
+        409,
+        "not_applicable",
+    );
+
+    // Loading: a bad edited spec changes nothing; a good scenario swaps.
+    let before = get(a, "/api/session").await.json()["generation"].clone();
+    let bad = post(
+        a,
+        "/api/session/load",
+        &json!({"formula": "G(left -> w_left"}),
+    )
+    .await;
+    assert_error(&bad, 422, "invalid_spec");
+    assert!(
+        bad.json()["details"][0]["span"].is_object(),
+        "{}",
+        bad.text()
+    );
+    assert_eq!(get(a, "/api/session").await.json()["generation"], before);
+    assert_error(
+        &post(a, "/api/session/load", &json!({"scenario": "nope"})).await,
+        404,
+        "unknown_scenario",
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/session/load",
+            &json!({"scenario_toml": "name = 3"}),
+        )
+        .await,
+        422,
+        "invalid_scenario",
+    );
+    let loaded = post(a, "/api/session/load", &json!({"scenario": "cooking"})).await;
+    assert_eq!(loaded.status, 200, "{}", loaded.text());
+    tokio::time::sleep(Duration::from_millis(150)).await;
+    let s = get(a, "/api/session").await.json();
+    assert_eq!(s["scenario"], "cooking", "{s}");
+    assert!(s["generation"].as_u64().unwrap() > before.as_u64().unwrap());
+
+    // Batch-run validation errors.
+    assert_error(
+        &post(a, "/api/runs", &json!({"scenario": "nope"})).await,
+        404,
+        "unknown_scenario",
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/runs",
+            &json!({"scenario": "whiteboard", "duration_s": 1e9}),
+        )
+        .await,
+        422,
+        "invalid_duration",
+    );
+    let e = post(a, "/api/runs", &json!({"scenario": "whiteboard", "events": [{"at_s": 1.0, "kind": "set", "prop": "nope"}]})).await;
+    assert_error(&e, 422, "invalid_event");
+    assert!(
+        e.json()["details"][0]["path"]
+            .as_str()
+            .unwrap()
+            .starts_with("events[0]"),
+        "{}",
+        e.text()
+    );
+    assert_error(
+        &post(
+            a,
+            "/api/runs",
+            &json!({"scenario": "whiteboard", "bogus": 1}),
+        )
+        .await,
+        422,
+        "invalid_body",
+    );
+    assert_error(&get(a, "/api/runs/r999999").await, 404, "unknown_run");
+    assert_error(
+        &get(a, "/api/runs/r999999/trace?format=xml").await,
+        400,
+        "invalid_query",
+    );
+    assert_error(
+        &http(a, "DELETE", "/api/runs/r999999", None, "").await,
+        404,
+        "unknown_run",
+    );
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn token_guards_mutations_only() {
+    let server = rtlplan_api::start(ServerConfig {
+        token: Some("s3cret".into()),
+        ..config("token")
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    assert_eq!(get(a, "/api/session").await.status, 200);
+    let cmd = json!({"type": "pause"}).to_string();
+    assert_error(
+        &http(a, "POST", "/api/session/commands", Some(cmd.as_bytes()), "").await,
+        401,
+        "unauthorized",
+    );
+    assert_error(
+        &http(
+            a,
+            "POST",
+            "/api/session/commands",
+            Some(cmd.as_bytes()),
+            "Authorization: Bearer wrong\r\n",
+        )
+        .await,
+        401,
+        "unauthorized",
+    );
+    let ok = http(
+        a,
+        "POST",
+        "/api/session/commands",
+        Some(cmd.as_bytes()),
+        "Authorization: Bearer s3cret\r\n",
+    )
+    .await;
+    assert_eq!(ok.status, 200, "{}", ok.text());
+    // WS commands need the token too.
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws"))
+        .await
+        .unwrap();
+    let _hello = ws.next().await;
+    ws.send(Message::text(
+        json!({"op": "command", "id": 5, "command": {"type": "resume"}}).to_string(),
+    ))
+    .await
+    .unwrap();
+    let reply = next_op(&mut ws, "error", Duration::from_secs(5)).await;
+    assert_eq!(
+        (reply["id"].as_u64(), reply["code"].as_str()),
+        (Some(5), Some("unauthorized"))
+    );
+    ws.send(Message::text(
+        json!({"op": "command", "id": 6, "token": "s3cret", "command": {"type": "resume"}})
+            .to_string(),
+    ))
+    .await
+    .unwrap();
+    let reply = next_op(&mut ws, "ack", Duration::from_secs(5)).await;
+    assert_eq!(reply["id"], 6);
+    server.stop().await;
+}
+
+type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+async fn next_op(ws: &mut Ws, op: &str, within: Duration) -> Value {
+    let t0 = Instant::now();
+    while t0.elapsed() < within {
+        let Ok(Some(Ok(msg))) = tokio::time::timeout(within, ws.next()).await else {
+            break;
+        };
+        if let Message::Text(t) = msg {
+            let v: Value = serde_json::from_str(&t).unwrap();
+            if v["op"] == op {
+                return v;
+            }
+        }
+    }
+    panic!("no `{op}` message within {within:?}");
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn websocket_hello_rate_and_commands() {
+    let server = rtlplan_api::start(config("ws")).await.unwrap();
+    let a = server.addr;
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws?rate_hz=20"))
+        .await
+        .unwrap();
+    let hello = next_op(&mut ws, "hello", Duration::from_secs(5)).await;
+    assert_eq!(hello["protocol"], 1);
+    assert_eq!(hello["description"]["scenario"], "whiteboard");
+    assert!(hello["description"]["automaton"]["states"].is_array());
+
+    // Frames at the chosen rate: count over 2 s of wall time.
+    let t0 = Instant::now();
+    let mut n = 0;
+    let mut last_seq = 0;
+    while t0.elapsed() < Duration::from_secs(2) {
+        let f = next_op(&mut ws, "frame", Duration::from_secs(2)).await;
+        let seq = f["seq"].as_u64().unwrap();
+        assert!(seq > last_seq, "seq increases");
+        last_seq = seq;
+        n += 1;
+    }
+    let rate = n as f64 / t0.elapsed().as_secs_f64();
+    assert!(
+        (12.0..=22.0).contains(&rate),
+        "asked 20 Hz, got {rate:.1} Hz ({n} frames)"
+    );
+
+    ws.send(Message::text(
+        json!({"op": "subscribe", "rate_hz": 60}).to_string(),
+    ))
+    .await
+    .unwrap();
+    // Set `left`, then `right`: each switch to the matching wiping within 0.5 s of sim time.
+    for (prop, want) in [("left", "w_left"), ("right", "w_right")] {
+        ws.send(Message::text(json!({"op": "command", "id": 1, "command": {"type": "set", "prop": prop, "value": true}}).to_string()))
+            .await
+            .unwrap();
+        let ack = next_op(&mut ws, "ack", Duration::from_secs(5)).await;
+        let t_cmd = ack["sim_time_s"].as_f64().unwrap();
+        let t0 = Instant::now();
+        loop {
+            let f = next_op(&mut ws, "frame", Duration::from_secs(5)).await;
+            if f["behaviour_name"] == want {
+                let dt = f["sim_time_s"].as_f64().unwrap() - t_cmd;
+                assert!(dt <= 0.5, "{want} after {dt:.3} s of sim time");
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(10),
+                "no switch to {want}: {f}"
+            );
+        }
+        // The spec's response `F w_left` is discharged once the motion is tracked (σ_c has
+        // it); only then is a new side a new obligation the planner may switch to at once.
+        loop {
+            let f = next_op(&mut ws, "frame", Duration::from_secs(5)).await;
+            if f["sigma_c_names"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|n| n == want)
+            {
+                break;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(20),
+                "{want} never tracked: {f}"
+            );
+        }
+    }
+    // A bad command gets an error on the same socket, and the socket lives on.
+    ws.send(Message::text(
+        r#"{"op":"command","id":9,"command":{"type":"set","prop":"zzz","value":true}}"#,
+    ))
+    .await
+    .unwrap();
+    let e = next_op(&mut ws, "error", Duration::from_secs(5)).await;
+    assert_eq!(
+        (e["id"].as_u64(), e["code"].as_str()),
+        (Some(9), Some("unknown_proposition"))
+    );
+    ws.send(Message::text("not json")).await.unwrap();
+    assert_eq!(
+        next_op(&mut ws, "error", Duration::from_secs(5)).await["code"],
+        "invalid_message"
+    );
+    next_op(&mut ws, "frame", Duration::from_secs(5)).await;
+
+    // A new scenario: every client gets the new description.
+    let r = post(a, "/api/session/load", &json!({"scenario": "mannequin"})).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let d = next_op(&mut ws, "description", Duration::from_secs(10)).await;
+    assert_eq!(d["description"]["scenario"], "mannequin");
+    server.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn batch_runs_and_restart_safety() {
+    let cfg = ServerConfig {
+        start_paused: true,
+        ..config("runs")
+    };
+    let dir = cfg.data_dir.clone();
+    let server = rtlplan_api::start(cfg.clone()).await.unwrap();
+    let a = server.addr;
+    let mut ids = Vec::new();
+    for (seed, prop) in [(1u64, "left"), (2, "right")] {
+        let r = post(
+            a,
+            "/api/runs",
+            &json!({"scenario": "whiteboard", "duration_s": 3.0, "seed": seed,
+            "events": [{"at_s": 1.0, "kind": "set", "prop": prop}]}),
+        )
+        .await;
+        assert_eq!(r.status, 202, "{}", r.text());
+        ids.push(r.json()["id"].as_str().unwrap().to_string());
+    }
+    let listed = get(a, "/api/runs").await.json();
+    assert_eq!(listed.as_array().unwrap().len(), 2);
+    for id in &ids {
+        let r = wait_run(a, id, 120).await;
+        assert_eq!(r["status"], "done", "{r}");
+        let s = &r["summary"];
+        assert_eq!(s["verdict"], "satisfied", "{s}");
+        assert_eq!(s["sim_seconds"], 3.0);
+        assert!(s["real_time_factor"].as_f64().unwrap() > 0.0);
+        let csv = get(a, &format!("/api/runs/{id}/trace?format=csv")).await;
+        assert_eq!(csv.status, 200);
+        assert!(csv.headers.contains("text/csv"));
+        let lines: Vec<&str> = std::str::from_utf8(&csv.body).unwrap().lines().collect();
+        assert!(lines[0].starts_with("t_s,q1"), "{}", lines[0]);
+        assert!(lines.len() > 100, "{} trace rows", lines.len());
+        let js = get(a, &format!("/api/runs/{id}/trace?format=json"))
+            .await
+            .json();
+        assert_eq!(
+            js.as_array().unwrap().len(),
+            lines.len() - 1,
+            "CSV and JSON traces have the same rows"
+        );
+    }
+
+    // Restart mid-run: a long run is running when the server stops.
+    let long = post(
+        a,
+        "/api/runs",
+        &json!({"scenario": "whiteboard", "duration_s": 600.0}),
+    )
+    .await
+    .json()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let t0 = Instant::now();
+    while get(a, &format!("/api/runs/{long}")).await.json()["status"] != "running" {
+        assert!(t0.elapsed() < Duration::from_secs(20));
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let done_before = get(a, &format!("/api/runs/{}", ids[0])).await.json();
+    server.stop().await;
+
+    let server = rtlplan_api::start(cfg).await.unwrap();
+    let a = server.addr;
+    let after = get(a, &format!("/api/runs/{}", ids[0])).await.json();
+    assert_eq!(
+        after, done_before,
+        "a finished run survives a restart unchanged"
+    );
+    let trace = get(a, &format!("/api/runs/{}/trace", ids[0])).await;
+    assert_eq!(trace.status, 200);
+    let l = get(a, &format!("/api/runs/{long}")).await.json();
+    assert_eq!(
+        (l["status"].as_str(), l["error"]["code"].as_str()),
+        (Some("failed"), Some("interrupted")),
+        "{l}"
+    );
+    assert_error(
+        &get(a, &format!("/api/runs/{long}/trace")).await,
+        409,
+        "not_finished",
+    );
+    // New ids continue after the recovered ones; delete works.
+    let n = post(
+        a,
+        "/api/runs",
+        &json!({"scenario": "cooking", "duration_s": 1.0}),
+    )
+    .await
+    .json();
+    assert!(n["id"].as_str().unwrap() > long.as_str(), "{n}");
+    assert_eq!(
+        http(a, "DELETE", &format!("/api/runs/{}", ids[1]), None, "")
+            .await
+            .status,
+        204
+    );
+    assert_error(
+        &get(a, &format!("/api/runs/{}", ids[1])).await,
+        404,
+        "unknown_run",
+    );
+    server.stop().await;
+    let _ = std::fs::remove_dir_all(dir);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn queue_bound_answers_429() {
+    let mut cfg = config("queue");
+    cfg.start_paused = true;
+    cfg.limits.workers = 1;
+    cfg.limits.max_queued = 2;
+    let server = rtlplan_api::start(cfg).await.unwrap();
+    let a = server.addr;
+    let body = json!({"scenario": "whiteboard", "duration_s": 600.0});
+    let mut statuses = Vec::new();
+    for _ in 0..5 {
+        statuses.push(post(a, "/api/runs", &body).await.status);
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    assert_eq!(&statuses[..3], &[202, 202, 202], "{statuses:?}");
+    assert!(statuses[3..].iter().all(|&s| s == 429), "{statuses:?}");
+    // Deleting cancels: the queue drains.
+    for r in get(a, "/api/runs").await.json().as_array().unwrap() {
+        let id = r["id"].as_str().unwrap();
+        assert_eq!(
+            http(a, "DELETE", &format!("/api/runs/{id}"), None, "")
+                .await
+                .status,
+            204
+        );
+    }
+    server.stop().await;
+}
