@@ -221,3 +221,46 @@ fn too_many_eventualities_is_an_error() {
         "{e}"
     );
 }
+
+/// The `formula = """..."""` value of a shipped scenario file.
+fn spec_formula(toml_text: &str) -> Option<String> {
+    let start = toml_text.find("formula = \"\"\"")? + "formula = \"\"\"".len();
+    let end = start + toml_text[start..].find("\"\"\"")?;
+    let body: Vec<&str> = toml_text[start..end]
+        .lines()
+        .map(|l| l.trim())
+        .filter(|l| !l.starts_with('#'))
+        .collect();
+    Some(body.join(" "))
+}
+
+#[test]
+fn shipped_specs_translate_to_deterministic_automata() {
+    let dir = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../specs");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("specs/ exists") {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "toml") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let Some(src) = spec_formula(&text) else {
+            continue;
+        };
+        let f = parse(&src).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+        let (a, s) = translate_with_stats(&f, &TranslateOptions::default()).unwrap();
+        println!(
+            "{}: {} states, deterministic {}",
+            path.display(),
+            s.states,
+            s.deterministic
+        );
+        assert!(
+            a.is_deterministic(),
+            "{} is nondeterministic",
+            path.display()
+        );
+        n += 1;
+    }
+    assert!(n >= 3, "only {n} shipped specs found");
+}
