@@ -23,7 +23,7 @@ RUN useradd --system --uid 10001 --create-home --home-dir /home/rtlplan rtlplan
 COPY --from=server /src/target/release/rtlplan /usr/local/bin/rtlplan
 # The runtime finds specs/ next to the crate it was built from (/src/server/runtime/../../specs).
 COPY --from=server /src/specs /src/specs
-USER rtlplan
+USER 10001
 WORKDIR /home/rtlplan
 EXPOSE 8080
 ENTRYPOINT ["/usr/local/bin/rtlplan", "serve", "--bind", "0.0.0.0:8080", "--data-dir", "/home/rtlplan/data"]

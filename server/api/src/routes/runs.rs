@@ -12,7 +12,8 @@ use crate::error::ApiError;
 use crate::state::{ApiJson, AppState};
 use crate::store::{RunRecord, RunStatus, TraceFormat};
 
-#[utoipa::path(post, path = "/api/runs", request_body = RunRequest, responses(
+#[utoipa::path(post, path = "/api/runs", request_body = RunRequest, responses((status = 400, description = "malformed JSON or query", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+
     (status = 202, body = RunAccepted), (status = 404, body = crate::error::ErrorBody),
     (status = 422, body = crate::error::ErrorBody), (status = 429, body = crate::error::ErrorBody)))]
 pub async fn submit(
@@ -106,7 +107,7 @@ pub async fn trace(
     Ok(([(header::CONTENT_TYPE, ctype)], bytes).into_response())
 }
 
-#[utoipa::path(delete, path = "/api/runs/{id}", params(("id" = String, Path)), responses(
+#[utoipa::path(delete, path = "/api/runs/{id}", params(("id" = String, Path)), responses((status = 401, description = "token required", body = crate::error::ErrorBody),
     (status = 204), (status = 404, body = crate::error::ErrorBody)))]
 pub async fn delete(
     State(app): State<AppState>,

@@ -76,7 +76,8 @@ fn spec_error(diags: Vec<Diagnostic>) -> ApiError {
     .with_details(details)
 }
 
-#[utoipa::path(post, path = "/api/session/load", request_body = LoadRequest, responses(
+#[utoipa::path(post, path = "/api/session/load", request_body = LoadRequest, responses((status = 400, description = "malformed JSON or query", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+
     (status = 200, body = Loaded), (status = 404, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
 pub async fn load(
     State(app): State<AppState>,
@@ -146,7 +147,8 @@ pub struct Applied {
     pub sim_time_s: f64,
 }
 
-#[utoipa::path(post, path = "/api/session/commands", request_body = Command, responses(
+#[utoipa::path(post, path = "/api/session/commands", request_body = Command, responses((status = 400, description = "malformed JSON or query", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+
     (status = 200, body = Applied), (status = 409, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
 pub async fn command(
     State(app): State<AppState>,

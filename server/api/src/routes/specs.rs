@@ -5,8 +5,9 @@ use crate::specs::{CheckReport, CheckRequest, check};
 use crate::state::{ApiJson, AppState};
 use axum::extract::State;
 
-#[utoipa::path(post, path = "/api/specs/check", request_body = CheckRequest, responses(
-    (status = 200, body = CheckReport), (status = 400, body = crate::error::ErrorBody),
+#[utoipa::path(post, path = "/api/specs/check", request_body = CheckRequest, responses((status = 400, description = "malformed JSON or query", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+
+    (status = 200, body = CheckReport),
     (status = 422, body = crate::error::ErrorBody)))]
 pub async fn check_spec(
     State(app): State<AppState>,
