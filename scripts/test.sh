@@ -1,14 +1,29 @@
 #!/usr/bin/env bash
-# The one test command (README): formatting, lints, every Rust test.
-# Later stages (web build, browser tests) are added here as they land.
+# The one test command (README). Runs, in order, and stops at the first failure:
+#   1. formatting and lints (cargo fmt --check, clippy -D warnings on every target);
+#   2. the browser tests (builds web/ and the server, drives Debian's chromium);
+#   3. schema-driven fuzzing of the REST API (schemathesis, time-bounded);
+#   4. every Rust test: unit, property, differential, closed-loop, server and
+#      scenario acceptance tests (last, so its summary closes the log).
+# Needs what .ci/run installs: chromium, python3-venv, node + npm.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+start=$(date +%s)
+stage() { echo; echo "== [$(( $(date +%s) - start )) s] $*"; }
 
-echo "== cargo fmt --check"
+stage "cargo fmt --check"
 cargo fmt --all -- --check
 
-echo "== cargo clippy -D warnings"
+stage "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --locked -- -D warnings
 
-echo "== cargo test"
+stage "browser tests"
+bash scripts/web-test.sh
+
+stage "REST API fuzzing"
+bash scripts/fuzz-api.sh "${RTLPLAN_FUZZ_SECONDS:-60}"
+
+stage "cargo test"
 cargo test --workspace --locked
+
+stage "all stages passed"
