@@ -1,7 +1,9 @@
 //! The batch clock: run a session as fast as the CPU allows.
 //!
 //! Owns [`run`]: schedule a timeline, step the very same [`Session`] the real-time server
-//! steps, for a simulated duration, then verify. Deterministic for (scenario, timeline, seed):
+//! steps, for a simulated duration (extended until the (σ_u, σ_c) letter has been stable for
+//! [`SETTLED_S`], at most [`MAX_SETTLE_S`], so the final segment the verifier loops on is a
+//! settled one), then verify. Deterministic for (scenario, timeline, seed):
 //! nothing here reads the wall clock except to report the real-time factor.
 
 use std::sync::Arc;
@@ -10,11 +12,14 @@ use std::time::Instant;
 use crate::compiled::CompiledScenario;
 use crate::error::Error;
 use crate::notify::Notification;
-use crate::record::Trace;
+use crate::record::{RunStats, Trace};
 use crate::session::Session;
 use crate::summary::Summary;
 use crate::timeline::Timeline;
-use crate::verify::summarize;
+use crate::verify::{SETTLED_S, summarize};
+
+/// Longest extension of a run past its duration while waiting for a settled letter (s).
+pub const MAX_SETTLE_S: f64 = 30.0;
 
 /// What a batch run produced.
 pub struct RunOutput {
@@ -22,6 +27,8 @@ pub struct RunOutput {
     pub trace: Option<Trace>,
     /// Every notification, in order (the batch host drains the queue each tick).
     pub notifications: Vec<Notification>,
+    /// Counters, behaviour sequence with start times, reach episodes, applied events.
+    pub stats: RunStats,
 }
 
 /// Options of a batch run.
@@ -62,11 +69,34 @@ pub fn run(
             }
         }
     }
+    // Settle: the verifier takes the final letter run as the lasso's cycle, so end in a settled
+    // state — keep stepping (no new events) until the letter has been stable SETTLED_S, at
+    // most MAX_SETTLE_S more.
+    let hz = f64::from(model.scenario.rates.planner_hz);
+    let need = (SETTLED_S * hz).ceil() as u64;
+    let extra_max = (MAX_SETTLE_S * 1000.0) as u64;
+    let mut extra = 0;
+    while extra < extra_max
+        && session
+            .letters()
+            .runs()
+            .last()
+            .is_none_or(|&(_, n)| n < need)
+    {
+        session.step();
+        while let Some(n) = session.poll_notification() {
+            if opts.keep_notifications {
+                notifications.push(n);
+            }
+        }
+        extra += 1;
+    }
     let wall_s = start.elapsed().as_secs_f64();
     let summary = summarize(&session, wall_s);
     Ok(RunOutput {
         summary,
         trace: session.trace().cloned(),
         notifications,
+        stats: session.stats().clone(),
     })
 }

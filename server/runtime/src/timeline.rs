@@ -199,3 +199,115 @@ impl Timeline {
         self.events.last().map_or(0.0, |e| e.at_s)
     }
 }
+
+/// Seeded random timelines for property tests and demos: events that apply to the scenario's
+/// environment models (user propositions of a group switched, stains on the board, pushes of
+/// 10-50 N parallel to the support, drops, gestures, the towel drying, a person entering and
+/// leaving), at times in `[0.5, horizon_s]`.
+pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let mut events = Vec::new();
+    let at =
+        |rng: &mut rand_chacha::ChaCha8Rng| 0.5 + rng.random::<f64>() * (horizon_s - 0.5).max(0.0);
+    let users: Vec<u16> = scenario
+        .uncontrollable
+        .iter()
+        .enumerate()
+        .filter(|(_, u)| u.source == Source::User)
+        .map(|(i, _)| i as u16)
+        .collect();
+    if !users.is_empty() {
+        for _ in 0..rng.random_range(0..=3u32) {
+            let prop = users[rng.random_range(0..users.len())];
+            let value = rng.random::<f64>() < 0.8;
+            events.push(TimedEvent {
+                at_s: at(&mut rng),
+                event: EventKind::Set { prop, value },
+            });
+        }
+    }
+    for u in &scenario.uncontrollable {
+        match u.source {
+            Source::StainCamera => {
+                if let Some(b) = &scenario.scene.board
+                    && rng.random::<f64>() < 0.7
+                {
+                    let size = [
+                        0.03 + 0.05 * rng.random::<f64>(),
+                        0.03 + 0.05 * rng.random::<f64>(),
+                    ];
+                    let margin = [0.05 + size[0] / 2.0, 0.05 + size[1] / 2.0];
+                    let c = [
+                        b.center_m[0]
+                            + (rng.random::<f64>() - 0.5)
+                                * (b.size_m[0] - 2.0 * margin[0]).max(0.0),
+                        b.center_m[1]
+                            + (rng.random::<f64>() - 0.5)
+                                * (b.size_m[1] - 2.0 * margin[1]).max(0.0),
+                    ];
+                    events.push(TimedEvent {
+                        at_s: at(&mut rng),
+                        event: EventKind::PlaceStain {
+                            center_m: c,
+                            size_m: size,
+                        },
+                    });
+                }
+            }
+            Source::GripperObject => {
+                if rng.random::<f64>() < 0.3 {
+                    events.push(TimedEvent {
+                        at_s: at(&mut rng),
+                        event: EventKind::DropObject,
+                    });
+                }
+            }
+            Source::Gesture => {
+                if rng.random::<f64>() < 0.5 {
+                    events.push(TimedEvent {
+                        at_s: at(&mut rng),
+                        event: EventKind::Gesture,
+                    });
+                }
+            }
+            Source::Towel => {
+                if rng.random::<f64>() < 0.5 {
+                    events.push(TimedEvent {
+                        at_s: at(&mut rng),
+                        event: EventKind::TowelDries,
+                    });
+                }
+            }
+            Source::Presence => {
+                if rng.random::<f64>() < 0.6 {
+                    let t0 = at(&mut rng);
+                    events.push(TimedEvent {
+                        at_s: t0,
+                        event: EventKind::PersonEnters,
+                    });
+                    if rng.random::<f64>() < 0.5 {
+                        let t1 = (t0 + 0.5 + 3.0 * rng.random::<f64>()).min(horizon_s);
+                        events.push(TimedEvent {
+                            at_s: t1,
+                            event: EventKind::PersonLeaves,
+                        });
+                    }
+                }
+            }
+            Source::Pan | Source::User => {}
+        }
+    }
+    for _ in 0..rng.random_range(0..=2u32) {
+        let f = 10.0 + 40.0 * rng.random::<f64>();
+        let a = std::f64::consts::TAU * rng.random::<f64>();
+        events.push(TimedEvent {
+            at_s: at(&mut rng),
+            event: EventKind::Push {
+                force_n: [f * a.cos(), f * a.sin(), 0.0],
+                duration_s: 0.1 + 0.2 * rng.random::<f64>(),
+            },
+        });
+    }
+    Timeline::new(events)
+}

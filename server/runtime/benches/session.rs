@@ -1,0 +1,45 @@
+//! Batch-mode speed of the whole diagram: a 60 s whiteboard run (Fig. 6 timeline up to 60 s)
+//! on one core. The real-time factor is 60 s divided by the median time (goal ≥ 200×), and
+//! one 1 ms tick of the whole diagram (budget: 1 ms for real time; goal ≤ 5 µs for 200×).
+
+use std::hint::black_box;
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::scenario::specs_dir;
+use rtlplan_runtime::{CompiledScenario, Scenario, Session, Timeline};
+
+fn whiteboard_60s(c: &mut Criterion) {
+    let s = Scenario::shipped("whiteboard").expect("whiteboard");
+    let m = CompiledScenario::new(&s).expect("compile");
+    let t =
+        Timeline::load(&specs_dir().join("timelines/whiteboard_fig6.toml"), &s).expect("timeline");
+    let opts = RunOptions {
+        duration_s: 60.0,
+        seed: 1,
+        record_trace: false,
+        keep_notifications: false,
+    };
+    let out = run(&m, &t, &opts).expect("run");
+    eprintln!("whiteboard 60 s: {}", out.summary.to_json_line());
+    let mut g = c.benchmark_group("runtime");
+    g.sample_size(10);
+    g.bench_function("whiteboard_60s_batch_goal_200x_realtime", |b| {
+        b.iter(|| black_box(run(&m, &t, &opts).expect("run").summary.verdict))
+    });
+    g.finish();
+
+    let mut session = Session::with_model(m.clone(), 1).expect("session");
+    for _ in 0..2000 {
+        session.step();
+    }
+    c.bench_function("session_step_1ms_tick_goal_5us", |b| {
+        b.iter(|| {
+            session.step();
+            while session.poll_notification().is_some() {}
+        })
+    });
+}
+
+criterion_group!(benches, whiteboard_60s);
+criterion_main!(benches);
