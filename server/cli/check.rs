@@ -39,11 +39,25 @@ struct Outcome {
     parsed: Result<(Formula, RtlReport), ParseError>,
     simplified: Option<Formula>,
     translation: Option<Result<TranslateStats, String>>,
+    /// The planner's specification analysis (Assumption 1, ...), when translated.
+    analysis: Option<Result<rtlplan_planner::Analysis, String>>,
 }
 
 impl Outcome {
     fn valid(&self) -> bool {
         matches!(&self.parsed, Ok((_, r)) if r.valid) && matches!(self.translation, Some(Ok(_)))
+    }
+}
+
+/// Past this tree size the simplified formula is summarised, not printed
+/// (`<->`/`xor` expansion shares subtrees: the tree can be exponential).
+const MAX_PRINTED_SIZE: usize = 5_000;
+
+fn shown(f: &Formula) -> String {
+    if f.size() <= MAX_PRINTED_SIZE {
+        f.to_string()
+    } else {
+        format!("<{} nodes: too large to print>", f.size())
     }
 }
 
@@ -92,20 +106,30 @@ fn evaluate(src: &str, sig: &Signature, opts: &CheckOptions) -> Outcome {
             parsed,
             simplified: None,
             translation: None,
+            analysis: None,
         };
     };
     // The automaton of the simplified formula, as the planner will build it.
     let simplified = simplify(f);
     let topts = TranslateOptions::default();
+    let mut analysis = None;
     let translation = Some(
         translate_with_stats(&simplified, &topts)
-            .map(|(_, stats)| stats)
+            .map(|(aut, stats)| {
+                analysis = Some(crate::plan::analyze_automaton(
+                    aut,
+                    &sig.uncontrollable,
+                    &sig.controllable,
+                ));
+                stats
+            })
             .map_err(|e| e.to_string()),
     );
     Outcome {
         parsed,
         simplified: Some(simplified),
         translation,
+        analysis,
     }
 }
 
@@ -162,6 +186,11 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome) -> String {
         Some(Err(e)) => line(format!("automaton:      translation failed: {e}")),
         None => {}
     }
+    match &o.analysis {
+        Some(Ok(a)) => crate::plan::analysis_lines(a).into_iter().for_each(line),
+        Some(Err(e)) => line(format!("planner:        {e}")),
+        None => {}
+    }
     out
 }
 
@@ -200,12 +229,15 @@ fn to_json(src: &str, sig: &Signature, o: &Outcome) -> Value {
         }
     }
     if let Some(s) = &o.simplified {
-        v["simplified"] = json!(s.to_string());
+        v["simplified"] = json!(shown(s));
     }
     match &o.translation {
         Some(Ok(st)) => v["automaton"] = serde_json::to_value(st).unwrap_or(Value::Null),
         Some(Err(e)) => v["translate_error"] = json!(e),
         None => {}
+    }
+    if let Some(Ok(a)) = &o.analysis {
+        v["planner"] = serde_json::to_value(a).unwrap_or(Value::Null);
     }
     v
 }
