@@ -212,14 +212,14 @@ test('a spec with a syntax error shows the diagnostic in place and the session k
   }, bad);
   const span = check.diagnostics?.find((d) => d.severity === 'error')?.span;
   assert(span, `server reports an error span: ${JSON.stringify(check.diagnostics)}`);
-  assert(diag.from === span.start, `editor diagnostic starts at byte ${span.start} (ASCII text), got ${diag.from}`);
+  assert(diag.at === span.start, `editor diagnostic is at byte ${span.start} (ASCII text), got ${diag.at}`);
   assert(span.start >= running.length, `the error is in the appended part (at ${span.start}, spec length ${running.length})`);
   const marked = await page.evaluate(() => {
     const el = document.querySelector('.cm-lintRange-error');
     const view = window.__dash.spec.view;
     return { pos: view.posAtDOM(el), text: el.textContent };
   });
-  assert(Math.abs(marked.pos - span.start) <= 1, `the red mark sits at ${span.start}, found ${marked.pos}`);
+  assert(Math.abs(marked.pos - Math.min(span.start, bad.length - 1)) <= 1, `the red mark sits at ${span.start}, found ${marked.pos}`);
   const statusText = await page.textContent('#spec-status');
   assert(/error/.test(statusText), `status shows the error: ${statusText}`);
   // Apply anyway: rejected with an in-page error, the session keeps running unchanged.

@@ -27,13 +27,16 @@ export function mountBatch(root, { bus, actions }) {
     h('table', { class: 'grid' }, h('thead', {}, h('tr', {}, ...['run', 'scenario', 'status', '', 'verdict', ''].map((t) => h('th', {}, t)))), listBody),
   );
 
+  // Default to the live scenario until the user picks another one.
+  let picked = false;
+  scenarioSel.onchange = () => (picked = true);
   bus.on('scenarios', (list) => {
-    const cur = scenarioSel.value;
+    const cur = picked ? scenarioSel.value : bus.get('scenario')?.name;
     scenarioSel.replaceChildren(...(list ?? []).map((s) => h('option', { value: s.name }, s.name)));
     if (cur) scenarioSel.value = cur;
   });
   bus.on('scenario', (sc) => {
-    if (sc?.name && !scenarioSel.value) scenarioSel.value = sc.name;
+    if (sc?.name && !picked && [...scenarioSel.options].some((o) => o.value === sc.name)) scenarioSel.value = sc.name;
     const kinds = actions.timelineKinds(sc);
     evKind.replaceChildren(...kinds.map((k) => h('option', { value: k.template }, k.label)));
   });

@@ -66,8 +66,15 @@ export function mountSpec(root, { bus, actions }) {
     state.diagnostics = (res.diagnostics ?? []).map((d) => {
       const from = d.from_byte != null ? byteToChar(text, d.from_byte) : 0;
       let to = d.to_byte != null ? byteToChar(text, d.to_byte) : text.length;
-      if (to <= from) to = Math.min(text.length, from + 1);
-      return { ...d, from: Math.min(from, text.length), to: Math.min(to, text.length), severity: d.severity ?? 'error' };
+      // A span at the very end ("expected a formula" after `->`) would be zero-width: mark the
+      // last character instead so the error shows as a range, not just a point.
+      let f = Math.min(from, text.length);
+      if (to <= f) to = f + 1;
+      if (to > text.length) {
+        to = text.length;
+        f = Math.max(0, Math.min(f, to - 1));
+      }
+      return { ...d, from: f, to, at: from, severity: d.severity ?? 'error' };
     });
     const errs = state.diagnostics.filter((d) => d.severity === 'error');
     if (res.network) {
