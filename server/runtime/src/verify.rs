@@ -26,7 +26,7 @@ pub const SAFETY_TOLERANCE_M: f64 = 0.005;
 
 /// The final letter run must last at least this long for the lasso to describe a settled
 /// behaviour; shorter is reported (the verdict still comes from the oracle).
-pub const SETTLED_S: f64 = 1.0;
+pub const SETTLED_S: f64 = 3.0;
 
 /// Margin of each safety set at TCP position `x` (metres; < 0 = inside the unsafe region),
 /// folded into `mins`; returns the smallest.
