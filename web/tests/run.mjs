@@ -130,7 +130,8 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   // A point of the board that the robot does not hide from the camera (a click on the robot
   // would push it instead).
   const cands = [];
-  for (const fx of [0.2, -0.2, 0.3, -0.3, 0]) for (const fy of [0.25, -0.25, 0.35, -0.35, 0.1, -0.1]) cands.push([board.center_m[0] + fx * board.size_m[0], board.center_m[1] + fy * board.size_m[1], board.surface_z_m]);
+  // Nearest the board's centre first: a raster near the edge can leave the arm's reach.
+  for (const fy of [0.1, -0.1, 0.2, -0.2, 0.3, -0.3]) for (const fx of [0, 0.1, -0.1, 0.2]) cands.push([board.center_m[0] + fx * board.size_m[0], board.center_m[1] + fy * board.size_m[1], board.surface_z_m]);
   const found = await page.evaluate((list) => {
     for (const p of list) {
       const xy = window.__dash.scene.project(p);
