@@ -187,3 +187,38 @@ fn errors_have_exit_codes() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// The shipped scenarios satisfy Assumption 1: every (reachable state, σ_u)
+/// pair has a plan, and the analysis agrees.
+#[test]
+fn shipped_scenarios_plan_everywhere() {
+    for name in ["whiteboard", "mannequin", "cooking"] {
+        let path = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("specs/{name}.toml"));
+        let p = path.to_str().unwrap();
+        let o = plan(&[p, "--all"]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let out = String::from_utf8_lossy(&o.stdout);
+        let lines: Vec<Value> = out
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        assert!(!lines.is_empty());
+        let width = lines[0]["env"].as_object().unwrap().len();
+        assert_eq!(lines.len() % (1 << width), 0, "{name}");
+        assert!(
+            lines.iter().all(|v| v["status"] == "plan"),
+            "{name}: a deadlock"
+        );
+        let o = plan(&[p]);
+        let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(a["assumption1"], true, "{name}");
+        assert_eq!(a["closed_loop_deadlocks"], 0, "{name}");
+        let o = plan(&[p, "-u", "x", "-c", "y"]);
+        assert_eq!(o.status.code(), Some(2));
+    }
+}

@@ -1,4 +1,4 @@
-//! `rtlplan plan <automaton.hoa | formula> --uncontrollable w,x --controllable a,b [--all]`.
+//! `rtlplan plan <scenario.toml | automaton.hoa | formula> [--uncontrollable w,x --controllable a,b] [--all]`.
 //!
 //! Owns: the planner's black-box command line. With `--all`, one JSON line per
 //! (reachable state, σ_u valuation of the declared uncontrollables):
@@ -6,7 +6,9 @@
 //! "prefix": [3, 7], "cycle": [7, 9, 7], "behaviour": "b" | "idle" | "hold"}`
 //! (states numbered as in the HOA input; "reachable" means with letters of at
 //! most one controllable true). Without it, the specification analysis as one
-//! JSON object. Must not implement planning: that is `rtlplan_planner`'s.
+//! JSON object. A scenario file brings its own formula and proposition lists
+//! (the flags, when given, must then be absent). Must not implement planning:
+//! that is `rtlplan_planner`'s; scenarios are read by `rtlplan_runtime`.
 //!
 //! Exit codes: 0 success; 1 the input could not be read, parsed, translated or
 //! compiled; 2 usage errors.
@@ -22,7 +24,7 @@ const MAX_ALL_UNCONTROLLABLE: usize = 20;
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A HOA file (state-based Büchi, explicit labels) or an LTL formula.
+    /// A scenario file (.toml), a HOA file (state-based Büchi, explicit labels) or an LTL formula.
     pub spec: String,
     /// Uncontrollable (environment) propositions A_u, comma-separated.
     #[arg(long, short = 'u', value_delimiter = ',')]
@@ -42,6 +44,21 @@ fn names(list: &[String]) -> Vec<String> {
         .collect()
 }
 
+/// A scenario's automaton (AP order: its uncontrollables, then its
+/// controllables, as the runtime compiles it) and its proposition lists.
+fn load_scenario(spec: &str) -> Result<(Automaton, Vec<String>, Vec<String>), String> {
+    let sc =
+        rtlplan_runtime::Scenario::load(std::path::Path::new(spec)).map_err(|e| e.to_string())?;
+    let opts = TranslateOptions {
+        aps: Some(sc.ap_names()),
+        ..TranslateOptions::default()
+    };
+    let aut = translate(&sc.formula, &opts).map_err(|e| format!("{spec}: translation: {e}"))?;
+    let unc = sc.uncontrollable.iter().map(|u| u.name.clone()).collect();
+    let ctrl = sc.controllable.iter().map(|b| b.name.clone()).collect();
+    Ok((aut, unc, ctrl))
+}
+
 fn load(spec: &str) -> Result<Automaton, String> {
     let path = std::path::Path::new(spec);
     if path.is_file() || spec.ends_with(".hoa") {
@@ -54,9 +71,25 @@ fn load(spec: &str) -> Result<Automaton, String> {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let unc = names(&args.uncontrollable);
-    let ctrl = names(&args.controllable);
-    if ctrl.is_empty() {
+    let mut unc = names(&args.uncontrollable);
+    let mut ctrl = names(&args.controllable);
+    let scenario = args.spec.ends_with(".toml");
+    if scenario && !(unc.is_empty() && ctrl.is_empty()) {
+        eprintln!(
+            "rtlplan plan: a scenario file declares its propositions; drop --uncontrollable / --controllable"
+        );
+        return ExitCode::from(2);
+    }
+    let loaded = if scenario {
+        load_scenario(&args.spec).map(|(aut, u, c)| {
+            unc = u;
+            ctrl = c;
+            aut
+        })
+    } else {
+        load(&args.spec)
+    };
+    if ctrl.is_empty() && loaded.is_ok() {
         eprintln!(
             "rtlplan plan: give the propositions with --uncontrollable w,x --controllable a,b"
         );
@@ -69,7 +102,7 @@ pub fn run(args: Args) -> ExitCode {
         );
         return ExitCode::from(2);
     }
-    let aut = match load(&args.spec) {
+    let aut = match loaded {
         Ok(a) => a,
         Err(e) => {
             eprintln!("rtlplan plan: {e}");
@@ -125,4 +158,94 @@ pub fn run(args: Args) -> ExitCode {
         out.clear();
     }
     ExitCode::SUCCESS
+}
+
+/// Compile the planner for a translated specification and analyse it (for
+/// `rtlplan check`).
+pub fn analyze_automaton(
+    aut: Automaton,
+    unc: &[String],
+    ctrl: &[String],
+) -> Result<rtlplan_planner::Analysis, String> {
+    let u: Vec<&str> = unc.iter().map(String::as_str).collect();
+    let c: Vec<&str> = ctrl.iter().map(String::as_str).collect();
+    PlannerModel::new(aut, &u, &c)
+        .map(|m| analyze(&m))
+        .map_err(|e| e.to_string())
+}
+
+/// The analysis as report lines (for `rtlplan check`'s text output).
+pub fn analysis_lines(a: &rtlplan_planner::Analysis) -> Vec<String> {
+    let set = |names: &[String]| {
+        if names.is_empty() {
+            "{}".to_string()
+        } else {
+            format!("{{{}}}", names.join(", "))
+        }
+    };
+    let pairs = a.pairs_plan + a.pairs_deadlock;
+    let mut out = Vec::new();
+    if a.unsatisfiable {
+        out.push("planner:        UNSATISFIABLE: the automaton accepts no word".to_string());
+    } else if a.unsatisfiable_one_hot {
+        out.push(
+            "planner:        UNSATISFIABLE with at most one behaviour at a time (Assumption 1)"
+                .to_string(),
+        );
+    }
+    if a.assumption1 {
+        out.push(format!(
+            "assumption 1:   holds: all {pairs} (reachable state, σ_u) pairs have a plan ({} states x {} σ_u)",
+            a.reachable_states, a.env_valuations
+        ));
+    } else {
+        out.push(format!(
+            "assumption 1:   VIOLATED at {} of {pairs} (reachable state, σ_u) pairs; the environment can drive this planner into {} of them{}",
+            a.pairs_deadlock,
+            a.closed_loop_deadlocks,
+            if a.closed_loop_exhaustive { "" } else { " (search bounded)" }
+        ));
+        let shown = a
+            .violations
+            .iter()
+            .filter(|v| v.planner_witness.is_some())
+            .chain(a.violations.iter().filter(|v| v.planner_witness.is_none()));
+        for v in shown.take(5) {
+            let how = match &v.planner_witness {
+                Some(seq) => format!(
+                    "σ_u per tick {}",
+                    seq.iter().map(|s| set(s)).collect::<Vec<_>>().join(" ")
+                ),
+                None => format!(
+                    "letters {}",
+                    v.witness
+                        .iter()
+                        .map(|w| format!("{}/{}", set(&w.env), w.behaviour))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                ),
+            };
+            out.push(format!(
+                "  deadlock: state {} under σ_u = {}, reached by {how}",
+                v.state,
+                set(&v.env)
+            ));
+        }
+        if a.violations.len() > 5 {
+            out.push(format!(
+                "  ... {} more (see --json)",
+                a.violations.len() - 5
+            ));
+        }
+    }
+    if !a.unused_propositions.is_empty() {
+        out.push(format!(
+            "never matter:   {}",
+            a.unused_propositions.join(", ")
+        ));
+    }
+    if !a.never_chosen.is_empty() {
+        out.push(format!("never chosen:   {}", a.never_chosen.join(", ")));
+    }
+    out
 }
