@@ -13,7 +13,11 @@ mod serve;
 mod translate;
 
 #[derive(Parser)]
-#[command(name = "rtlplan", version, about = "Reactive temporal-logic planning and control for a simulated Franka Panda")]
+#[command(
+    name = "rtlplan",
+    version,
+    about = "Reactive temporal-logic planning and control for a simulated Franka Panda"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Option<Command>,
