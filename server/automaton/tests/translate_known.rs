@@ -200,6 +200,30 @@ fn time_budget_is_an_error() {
 }
 
 #[test]
+fn exponential_expansion_ends_with_an_error_not_a_hang() {
+    // A 30-term xor chain has a 2^29-term disjunctive normal form.
+    let src = (0..30)
+        .map(|i| format!("p{i}"))
+        .collect::<Vec<_>>()
+        .join(" xor ");
+    let f = parse(&src).unwrap();
+    let started = std::time::Instant::now();
+    let e = translate(&f, &TranslateOptions::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            TranslateError::StateBudget { .. } | TranslateError::TimeBudget(_)
+        ),
+        "{e}"
+    );
+    assert!(
+        started.elapsed() < Duration::from_secs(30),
+        "took {:?}",
+        started.elapsed()
+    );
+}
+
+#[test]
 fn too_many_eventualities_is_an_error() {
     let f = Formula::and(
         (0..70)

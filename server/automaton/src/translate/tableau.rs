@@ -138,6 +138,9 @@ fn obligations(f: &Formula) -> Vec<Formula> {
     v
 }
 
+/// Most terms (outgoing transitions before merging) one tableau state may have.
+const MAX_TERMS_PER_STATE: usize = 4096;
+
 /// Translation context: AP and eventuality indices, memoised expansions.
 pub struct Tableau<'a> {
     ap_index: HashMap<&'a str, usize>,
@@ -220,6 +223,7 @@ impl<'a> Tableau<'a> {
                 let mut acc = vec![Term::unit()];
                 for o in ops {
                     let e = self.expand(o)?;
+                    self.check_expansion(acc.len().saturating_mul(e.len()))?;
                     acc = product(&acc, &e);
                     if acc.is_empty() {
                         break;
@@ -230,7 +234,9 @@ impl<'a> Tableau<'a> {
             Kind::Or(ops) => {
                 let mut acc = Vec::new();
                 for o in ops {
-                    for t in self.expand(o)?.iter() {
+                    let e = self.expand(o)?;
+                    self.check_expansion(acc.len() + e.len())?;
+                    for t in e.iter() {
                         insert_pruned(&mut acc, t.clone());
                     }
                 }
@@ -284,6 +290,20 @@ impl<'a> Tableau<'a> {
             .get(name)
             .copied()
             .ok_or_else(|| TranslateError::UnknownAp(name.to_string()))
+    }
+
+    /// Bound one state's expansion (a disjunctive normal form can blow up
+    /// exponentially, e.g. a long `xor` chain) by the state budget and the clock,
+    /// so that such formulas end with an error instead of hanging.
+    fn check_expansion(&self, terms: usize) -> Result<(), TranslateError> {
+        let max = self.max_states.min(MAX_TERMS_PER_STATE);
+        if terms > max {
+            return Err(TranslateError::StateBudget {
+                max,
+                stage: "tableau expansion",
+            });
+        }
+        self.check_time()
     }
 
     fn check_time(&self) -> Result<(), TranslateError> {
