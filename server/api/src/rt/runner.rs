@@ -308,6 +308,16 @@ impl<S: LiveSim> Runner<S> {
     }
 
     fn report(&mut self, r: Report<S>) {
+        // Notifications may flood the ring (a fast-running session, a stalled
+        // reader); keep headroom so acks and faults, which a client waits for,
+        // are never the ones lost.
+        let headroom = (self.reports.buffer().capacity() / 8).max(1);
+        if matches!(r, Report::Note { .. }) && self.reports.slots() <= headroom {
+            self.counters
+                .reports_dropped
+                .fetch_add(1, Ordering::Relaxed);
+            return;
+        }
         if self.reports.push(r).is_err() {
             self.counters
                 .reports_dropped
