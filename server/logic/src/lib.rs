@@ -13,6 +13,7 @@
 //! - [`lasso::holds`]: LTL on `prefix · cycle^ω`, the oracle.
 //! - [`random`]: seeded formulas, lasso words and RTL specifications.
 
+pub mod anchors;
 mod formula;
 pub mod lasso;
 mod nnf;

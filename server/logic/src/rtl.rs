@@ -770,29 +770,15 @@ mod tests {
         assert_eq!(r.errors().count(), 1);
     }
 
-    fn one_hot(names: &[&str]) -> String {
-        let cubes: Vec<String> = (0..names.len())
-            .map(|i| {
-                let lits: Vec<String> = names
-                    .iter()
-                    .enumerate()
-                    .map(|(j, n)| {
-                        if i == j {
-                            n.to_string()
-                        } else {
-                            format!("!{n}")
-                        }
-                    })
-                    .collect();
-                format!("({})", lits.join(" & "))
-            })
-            .collect();
-        format!("G({})", cubes.join(" | "))
+    /// A reference formula of `crate::anchors` by name.
+    fn anchor(name: &str) -> String {
+        crate::anchors::anchors()
+            .into_iter()
+            .chain(crate::anchors::authors())
+            .find(|a| a.name == name)
+            .unwrap_or_else(|| panic!("no anchor {name}"))
+            .formula
     }
-
-    const F2: &str = "G((eraser & left & !stain) -> wl) & G((eraser & right & !stain) -> wr) & ((eraser & stain) -> sp) & (!eraser -> ep) & G((eraser & stain) -> (sp U ws))";
-    const F4: &str = "G((wet & leg & !back) -> wleg) & G((wet & hand & !back) -> whand) & G((wet & back) -> wback) & G(!wet -> dp) & G((human & wet) -> bp) & G((!human & wet) -> true)";
-    const F6: &str = "G((!a & !b & c) | (!a & b & !c) | (a & !b & !c)) & G(!x -> F c) & G((x & !y) -> X a) & G((x & y) -> F b)";
 
     #[test]
     fn anchor_formulas_check() {
@@ -800,45 +786,33 @@ mod tests {
             &["eraser", "left", "right", "stain"],
             &["wl", "wr", "ws", "sp", "ep"],
         );
-        let r = run(F2, &wb);
+        let r = run(&anchor("F2"), &wb);
         assert!(r.valid, "{:?}", r.diagnostics);
         assert_eq!(codes(&r), vec![(Severity::Note, Code::InitialReaction); 2]);
-        let f3 = format!("{F2} & {}", one_hot(&["wl", "wr", "ws", "sp", "ep"]));
-        assert!(run(&f3, &wb).valid);
+        assert!(run(&anchor("F3"), &wb).valid);
         let mq = sig(
             &["wet", "leg", "hand", "back", "human"],
             &["wleg", "whand", "wback", "dp", "bp"],
         );
-        let r = run(F4, &mq);
+        let r = run(&anchor("F4"), &mq);
         assert!(r.valid && r.strict, "{:?}", r.diagnostics);
-        let f5 = format!(
-            "{F4} & {}",
-            one_hot(&["wleg", "whand", "wback", "dp", "bp"])
-        );
-        assert!(run(&f5, &mq).strict);
-        let r = run(F6, &sig(&["x", "y"], &["a", "b", "c"]));
+        assert!(run(&anchor("F5"), &mq).strict);
+        let r = run(&anchor("F6"), &sig(&["x", "y"], &["a", "b", "c"]));
         assert!(r.valid && r.strict, "{:?}", r.diagnostics);
     }
 
     #[test]
     fn authors_reconstructed_formulas_check() {
-        let one = one_hot(&["a", "b", "c", "d", "e"]);
         let ds = sig(&["w", "x", "y", "z"], &["a", "b", "c", "d", "e"]);
-        let two_ds = format!(
-            "{one} & G(!y -> F e) & G((y & w & !z) -> X a) & G((y & x & !z) -> X b) & G((y & z & !d) -> (F(c & X(c U d)) | F(d & F c))) & G(d -> X !c)"
-        );
+        let two_ds = anchor("two_DS");
         let r = run(&two_ds, &ds);
         assert!(r.valid, "{:?}", r.diagnostics);
         assert_eq!(codes(&r), vec![(Severity::Note, Code::CurriedAntecedent)]);
-        let mannequin = format!(
-            "{one} & G(!y -> F e) & G((y & w & !z) -> X a) & G((y & x & !z) -> X b) & G((y & z) -> (X c | F(d & (X c | X X c)) | X F(c & X F d))) & G(c -> X !d)"
-        );
+        let mannequin = anchor("mannequin");
         let r = run(&mannequin, &ds);
         assert!(r.valid && r.strict, "{:?}", r.diagnostics);
         let cook = sig(&["x", "y", "z"], &["a", "b", "c", "d", "e"]);
-        let cooking = format!(
-            "{one} & G(!x -> F e) & G((x & y & !z) -> X b) & G((x & y & z) -> X c) & ((x & !y) -> F d) & G((x & !y) -> F a) & G((x & !y & !a) -> F d) & G((d & x & !y) -> X(a | F d))"
-        );
+        let cooking = anchor("cooking");
         let r = run(&cooking, &cook);
         assert!(r.valid, "{:?}", r.diagnostics);
         let c = codes(&r);

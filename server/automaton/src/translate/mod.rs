@@ -22,7 +22,8 @@
 //! Must not: parse text or print automata (see `rtlplan_logic` and the
 //! `hoa` / `dot` / `json` modules).
 
-pub mod anchors;
+/// The reference formulas now live with the formulas (`rtlplan_logic::anchors`).
+pub use rtlplan_logic::anchors;
 pub mod degeneralize;
 pub mod determinize;
 mod fxhash;
