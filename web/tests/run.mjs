@@ -21,7 +21,8 @@ const filter = process.argv[2] ?? '';
 const MANNEQUIN_HOA = join(repo, '../shared/data/automata/mannequin.hoa');
 
 const tests = [];
-// `knownFailure: 'why'` keeps a test in the list but skips it, visibly, until the bug is fixed.
+// `knownFailure: 'why'` keeps a test in the list but skips it, visibly, until the bug is fixed
+// (RUN_KNOWN_FAILURES=1 runs them anyway, to watch a fix land).
 const test = (name, fn, { timeoutMs = 120_000, knownFailure = null } = {}) => tests.push({ name, fn, timeoutMs, knownFailure });
 const report = {}; // measured figures, written to test-results/report.json
 
@@ -133,6 +134,9 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   const cands = [];
   // Nearest the board's centre first: a raster near the edge can leave the arm's reach.
   for (const fy of [0.1, -0.1, 0.2, -0.2, 0.3, -0.3]) for (const fx of [0, 0.1, -0.1, 0.2]) cands.push([board.center_m[0] + fx * board.size_m[0], board.center_m[1] + fy * board.size_m[1], board.surface_z_m]);
+  // Size first: filling the field can move the layout, so the click point is projected after.
+  await page.fill('#stain-size', '3');
+  await page.waitForTimeout(100);
   const found = await page.evaluate((list) => {
     for (const p of list) {
       const xy = window.__dash.scene.project(p);
@@ -142,33 +146,61 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   }, cands);
   assert(found, 'some board point is visible and not behind the robot');
   const { p, xy } = found;
-  await page.fill('#stain-size', '3');
+  const sent = page.waitForRequest((r) => r.url().endsWith('/api/session/commands') && r.postDataJSON()?.type === 'place_stain', { timeout: 5_000 });
   await page.mouse.click(xy.x, xy.y);
+  const cmd = (await sent).postDataJSON();
+  const dSent = Math.hypot(cmd.center_m[0] - p[0], cmd.center_m[1] - p[1]);
+  assert(dSent < 0.02, `the click places the stain at the intended board point (${JSON.stringify(cmd.center_m)} vs ${JSON.stringify(p.slice(0, 2))}: ${(dSent * 100).toFixed(1)} cm)`);
   await waitFrame(page, () => (window.__dash.bus.get('frame')?.stains?.length ?? 0) > 0, null, 10_000, 'the stain to appear');
   await waitFrame(page, () => Array.isArray(window.__dash.bus.get('frame')?.stains?.[0]?.center), null, 15_000, 'the camera to detect the stain');
+  const seen = await page.evaluate(() => window.__dash.bus.get('frame').stains[0]);
+  const dSeen = Math.hypot(seen.center[0] - p[0], seen.center[1] - p[1]);
+  console.log(`    intended (${p[0].toFixed(3)}, ${p[1].toFixed(3)}), sent (${cmd.center_m.map((v) => v.toFixed(3)).join(', ')}), detected (${seen.center[0].toFixed(3)}, ${seen.center[1].toFixed(3)}) size ${JSON.stringify(seen.size?.map((v) => Number(v.toFixed(3))))}`);
+  assert(dSeen < 0.02, `the detected stain's centre is within 2 cm of the intended point (${(dSeen * 100).toFixed(1)} cm)`);
+  // Every frame on the bus (30 Hz), not a polled sample: at 5x the wiping pass takes < 1 s.
+  await page.evaluate(() => {
+    const d = window.__dash;
+    const w = (d.__stainWatch = { minD: Infinity, d0: null, behaviours: [], cleared: null, frames: 0 });
+    d.bus.on('frame', (f) => {
+      if (w.cleared) return;
+      w.frames++;
+      if (f.behaviour && w.behaviours[w.behaviours.length - 1] !== f.behaviour) w.behaviours.push(f.behaviour);
+      // Cleared = the stain is gone from the world (not merely unseen by the camera).
+      if (!f.stains?.length) { w.cleared = { t_s: f.t_s }; return; }
+      const st = f.stains[0];
+      if (Number.isFinite(st.covered)) w.coveredMax = Math.max(w.coveredMax ?? 0, st.covered);
+      w.last = { t_s: f.t_s, behaviour: f.behaviour, covered: st.covered, detected: st.detected, tcp: f.tcp?.map((v) => Number(v.toFixed(3))), target: f.target?.map((v) => Number(v.toFixed(3))), speed_mps: f.speed_mps, ref_speed_mps: f.ref_speed_mps, flags: f.flags };
+      const c = st.center;
+      if (!c || !f.tcp) return;
+      const dist = Math.hypot(f.tcp[0] - c[0], f.tcp[1] - c[1]);
+      w.d0 ??= dist;
+      w.minD = Math.min(w.minD, dist);
+    });
+  });
   await page.selectOption('#speed', '5'); // the UI's speed control, to keep the test short
-  const d0 = await page.evaluate(() => { const f = window.__dash.bus.get('frame'); const s = f.stains[0].center; return Math.hypot(f.tcp[0] - s[0], f.tcp[1] - s[1]); });
-  let minD = d0;
   const t0 = Date.now();
-  let cleared = false;
+  let shotTaken = false;
+  let w;
   while (Date.now() - t0 < 100_000) {
-    const f = await frame(page);
-    if (f.stains?.[0]?.center) minD = Math.min(minD, Math.hypot(f.tcp[0] - f.stains[0].center[0], f.tcp[1] - f.stains[0].center[1]));
-    else if (Date.now() - t0 > 500) { cleared = true; break; }
-    if (Date.now() - t0 > 3000 && Date.now() - t0 < 3300) await shot(page, 'stain-approach');
+    w = await page.evaluate(() => window.__dash.__stainWatch);
+    if (w.cleared) break;
+    if (!shotTaken && w.minD < 0.06) { shotTaken = true; await shot(page, 'stain-approach'); }
     await page.waitForTimeout(150);
   }
-  console.log(`    TCP–stain distance ${d0.toFixed(3)} m → min ${minD.toFixed(3)} m; cleared ${cleared} after ${((Date.now() - t0) / 1000).toFixed(1)} s wall`);
+  const cleared = !!w.cleared;
+  const minD = w.minD;
+  console.log(`    TCP–stain distance ${w.d0?.toFixed(3)} m → min ${minD.toFixed(3)} m over ${w.frames} frames; cleared ${cleared} after ${((Date.now() - t0) / 1000).toFixed(1)} s wall${cleared ? ` (sim t ${w.cleared.t_s.toFixed(1)} s)` : ''}; behaviours ${w.behaviours.join(' → ')}`);
   await shot(page, 'stain-cleared');
   await page.selectOption('#speed', '1');
   assert(minD < 0.06, `the TCP came within 6 cm of the stain (min ${minD.toFixed(3)} m)`);
-  assert(cleared, 'the stain cleared');
+  assert(cleared, `the stain cleared (max covered fraction ${w.coveredMax?.toFixed(3)}; last frame ${JSON.stringify(w.last)})`);
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 }, {
   timeoutMs: 150_000,
-  // Batch runs (`rtlplan run`, tests/scenario_whiteboard.rs) approach, wipe and clear stains;
-  // in the live session a stain placed this way is approached to ~2.6 cm but the wiping stalls.
-  knownFailure: 'live stain wiping stalls after the approach (open: issues 6/8)',
+  // The click lands where intended now (the GUI picked the board's outline before). 2 of 3 live
+  // runs still end their raster at 19/21 = 0.905 covered and hold w_stain forever
+  // (/work/notes/s2/requests-scenarios.md; motion's Active::Cover).
+  knownFailure: 'live wiping can end at 90.5 % covered and hold forever (issue 6, motion Cover)',
 });
 
 test('dragging the robot in 3D pushes it through the API', async ({ ctx, server }) => {
@@ -399,7 +431,7 @@ try {
   for (const t of browserTests) {
     const ts = Date.now();
     process.stdout.write(`• ${t.name}\n`);
-    if (t.knownFailure) {
+    if (t.knownFailure && !process.env.RUN_KNOWN_FAILURES) {
       skipped++;
       console.log(`  SKIPPED (known failure: ${t.knownFailure})`);
       continue;

@@ -357,7 +357,9 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     const r = el.getBoundingClientRect();
     ndc.set(((ev.clientX - r.left) / r.width) * 2 - 1, -((ev.clientY - r.top) / r.height) * 2 + 1);
     ray.setFromCamera(ndc, camera);
-    return ray.intersectObjects(objs, true)[0];
+    // Surfaces only: three's line threshold is 1 world unit, so the board's edge lines would
+    // win every click and put the stain on the board's outline.
+    return ray.intersectObjects(objs, true).find((x) => x.object.isMesh);
   };
   el.addEventListener('pointerdown', (ev) => {
     down = { x: ev.clientX, y: ev.clientY, button: ev.button };
