@@ -14,7 +14,8 @@ use rtlplan_planner::{Analysis, PlannerModel, analyze};
 
 use crate::behaviours::MotionModel;
 use crate::error::Error;
-use crate::scenario::Scenario;
+use crate::frame::MAX_SAFETY_SETS;
+use crate::scenario::{SafetySet, Scenario};
 
 #[derive(Debug)]
 pub struct CompiledScenario {
@@ -29,6 +30,29 @@ pub struct CompiledScenario {
     c_bits: Vec<u64>,
     /// Declared APs (uncontrollable, then controllable) for the LTL oracle, bit i = i-th.
     pub ap_names: Vec<String>,
+    /// For safety set i (scenario order): its rows in the motion planner's barrier list
+    /// (first row, number of rows), see [`cbf_layout`].
+    pub cbf_layout: Vec<(u8, u8)>,
+}
+
+/// Where each safety set's values sit in `rtlplan_motion::StepOutput::safety()`: the motion
+/// planner lists the plane, then the box's six faces, then the spheres in order, whatever
+/// the scenario's order.
+pub fn cbf_layout(sets: &[SafetySet]) -> Vec<(u8, u8)> {
+    let has_plane = sets.iter().any(|s| matches!(s, SafetySet::Plane { .. }));
+    let has_box = sets.iter().any(|s| matches!(s, SafetySet::Box { .. }));
+    let sphere0 = u8::from(has_plane) + if has_box { 6 } else { 0 };
+    let mut k = 0u8;
+    sets.iter()
+        .map(|s| match s {
+            SafetySet::Plane { .. } => (0, 1),
+            SafetySet::Box { .. } => (u8::from(has_plane), 6),
+            SafetySet::Sphere { .. } => {
+                k += 1;
+                (sphere0 + k - 1, 1)
+            }
+        })
+        .collect()
 }
 
 impl CompiledScenario {
@@ -81,6 +105,14 @@ impl CompiledScenario {
             .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
         let analysis = analyze(&planner);
         let motion = MotionModel::new(scenario)?;
+        if scenario.safety.len() > MAX_SAFETY_SETS {
+            return Err(Error::Spec(format!(
+                "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
+                scenario.file,
+                scenario.safety.len()
+            )));
+        }
+        let cbf_layout = cbf_layout(&scenario.safety);
         let bit = |name: &str| automaton.ap_index(name).map_or(0, |i| 1u64 << i);
         let u_bits = un.iter().map(|n| bit(n)).collect();
         let c_bits = cn.iter().map(|n| bit(n)).collect();
@@ -93,6 +125,7 @@ impl CompiledScenario {
             u_bits,
             c_bits,
             ap_names,
+            cbf_layout,
         }))
     }
 

@@ -23,6 +23,11 @@ pub struct Description {
     pub analysis: Analysis,
     pub scene: SceneSpec,
     pub safety: Vec<SafetySet>,
+    /// Names of the safety sets, in the order of `Frame::cbf`.
+    pub cbf_names: Vec<String>,
+    /// The event kinds that act on this scenario (`EventKind`'s wire tags, e.g.
+    /// `drop_object`); others are accepted and ignored.
+    pub events: Vec<&'static str>,
     pub motion: MotionParams,
     pub rates: RatesInfo,
     pub robot: RobotSpec,

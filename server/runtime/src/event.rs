@@ -7,6 +7,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::scenario::{Scenario, Source};
+
 /// Index of an uncontrollable proposition in [`crate::Scenario::uncontrollable`].
 pub type PropId = u16;
 
@@ -61,6 +63,48 @@ impl EventKind {
         }
     }
 
+    /// The serde tag of this kind (what the WebSocket and `Description::events` use).
+    pub fn wire_name(&self) -> &'static str {
+        match self {
+            EventKind::Set { .. } => "set",
+            EventKind::PlaceStain { .. } => "place_stain",
+            EventKind::ClearStain => "clear_stain",
+            EventKind::DropObject => "drop_object",
+            EventKind::Push { .. } => "push",
+            EventKind::Gesture => "gesture",
+            EventKind::PersonEnters => "person_enters",
+            EventKind::PersonLeaves => "person_leaves",
+            EventKind::TowelDries => "towel_dries",
+        }
+    }
+
+    /// Wire names of the kinds that act on `s` (from its propositions' sources; a push always
+    /// does). Others are accepted by [`crate::Session::apply`] but change nothing.
+    pub fn applicable(s: &Scenario) -> Vec<&'static str> {
+        let has = |src: Source| s.uncontrollable.iter().any(|u| u.source == src);
+        let mut v = Vec::new();
+        if has(Source::User) {
+            v.push("set");
+        }
+        if has(Source::StainCamera) {
+            v.extend(["place_stain", "clear_stain"]);
+        }
+        if has(Source::GripperObject) {
+            v.push("drop_object");
+        }
+        v.push("push");
+        if has(Source::Gesture) {
+            v.push("gesture");
+        }
+        if has(Source::Presence) {
+            v.extend(["person_enters", "person_leaves"]);
+        }
+        if has(Source::Towel) {
+            v.push("towel_dries");
+        }
+        v
+    }
+
     /// Reject non-finite or out-of-range parameters (NaN forces, negative sizes...).
     pub fn validate(&self) -> Result<(), String> {
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
@@ -94,5 +138,38 @@ impl EventKind {
             _ => {}
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn wire_names_are_the_serde_tags() {
+        let all = [
+            EventKind::Set {
+                prop: 0,
+                value: true,
+            },
+            EventKind::PlaceStain {
+                center_m: [0.0; 2],
+                size_m: [0.1; 2],
+            },
+            EventKind::ClearStain,
+            EventKind::DropObject,
+            EventKind::Push {
+                force_n: [0.0; 3],
+                duration_s: 0.1,
+            },
+            EventKind::Gesture,
+            EventKind::PersonEnters,
+            EventKind::PersonLeaves,
+            EventKind::TowelDries,
+        ];
+        for e in all {
+            let v = serde_json::to_value(e).unwrap();
+            assert_eq!(v["kind"], e.wire_name(), "{e:?}");
+        }
     }
 }

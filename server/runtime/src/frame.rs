@@ -3,8 +3,16 @@
 //! Owns the [`Frame`] layout and the status bit flags. A frame is `Copy`, has no heap data and
 //! is written into a caller-owned buffer by [`crate::Session::frame`], so the real-time thread
 //! can publish one per tick (or per display frame) without allocating.
+//!
+//! Decimating readers: `qp_time_max_us` is the largest QP time since the last
+//! [`crate::Session::take_frame`], so a reader at 30 Hz still sees a one-tick spike; a plain
+//! [`crate::Session::frame`] peeks without resetting it.
 
 use serde::Serialize;
+
+/// Safety sets a frame reports one by one (1 plane + 1 box + 4 spheres, the motion planner's
+/// limit).
+pub const MAX_SAFETY_SETS: usize = 6;
 
 /// Bits of [`Frame::status`].
 pub mod status {
@@ -63,11 +71,28 @@ pub struct Frame {
     pub clf: f64,
     /// Smallest safety CBF value on this tick (m or m², as each set defines it).
     pub cbf_min: f64,
+    /// CBF value of each safety set, in the scenario's order (`Description::cbf_names`), as
+    /// the motion planner's QP sees it: planes and boxes in m (a box: its closest face),
+    /// spheres in m² (‖x − c‖² − r²). Only the first `cbf_count` entries are set; the rest
+    /// are 0.
+    pub cbf: [f64; MAX_SAFETY_SETS],
+    pub cbf_count: u8,
     /// STL barrier value of an active reach, 0 otherwise.
     pub stl_barrier: f64,
+    /// The reach's shrinking ball (paper §V): centre x*, radius √(ε_B² + γ(t)) where
+    /// B = ε_B² − ‖x − x*‖² + γ(t) ≥ 0 keeps x inside, deadline t* and the STL clock (both
+    /// from the switch). Set only while `reach_active`; zeros otherwise.
+    pub reach_active: bool,
+    pub reach_center_m: [f64; 3],
+    pub reach_radius_m: f64,
+    pub reach_deadline_s: f64,
+    pub reach_clock_s: f64,
     /// Mixing factor β ∈ [0, 1].
     pub mixing_beta: f64,
+    /// QP solve time of this tick (wall clock, so not reproducible across runs).
     pub qp_time_us: f64,
+    /// Largest `qp_time_us` since the last `take_frame` (never below `qp_time_us`).
+    pub qp_time_max_us: f64,
     pub status: u32,
     pub gripper_width_m: f64,
     pub object_state: u8,

@@ -8,7 +8,7 @@
 use serde::Serialize;
 
 use crate::event::EventKind;
-use crate::frame::Frame;
+use crate::frame::{Frame, MAX_SAFETY_SETS};
 
 /// Planner-rate letters as runs: `(letter, repetitions)`; bit i = i-th oracle AP.
 #[derive(Clone, Debug, Default)]
@@ -140,7 +140,8 @@ pub struct ReachEpisode {
     pub missed: bool,
 }
 
-/// One trace row (a subset of the frame, at the trace rate).
+/// One trace row (a subset of the frame, at the trace rate), enough for a replay to draw the
+/// robot, the stain, the object and the reach ball. Field meanings as in [`Frame`].
 #[derive(Clone, Copy, Debug, Serialize)]
 pub struct TraceRow {
     pub t_s: f64,
@@ -159,6 +160,20 @@ pub struct TraceRow {
     pub qp_time_us: f64,
     pub status: u32,
     pub force_n: [f64; 3],
+    pub cbf: [f64; MAX_SAFETY_SETS],
+    pub cbf_count: u8,
+    pub reach_active: bool,
+    pub reach_center_m: [f64; 3],
+    pub reach_radius_m: f64,
+    pub reach_deadline_s: f64,
+    pub reach_clock_s: f64,
+    pub stain_present: bool,
+    pub stain_detected: bool,
+    pub stain_box_m: [f64; 4],
+    pub stain_covered: f64,
+    pub object_state: u8,
+    pub object_pos_m: [f64; 3],
+    pub gripper_width_m: f64,
 }
 
 impl TraceRow {
@@ -180,6 +195,20 @@ impl TraceRow {
             qp_time_us: f.qp_time_us,
             status: f.status,
             force_n: f.external_force_n,
+            cbf: f.cbf,
+            cbf_count: f.cbf_count,
+            reach_active: f.reach_active,
+            reach_center_m: f.reach_center_m,
+            reach_radius_m: f.reach_radius_m,
+            reach_deadline_s: f.reach_deadline_s,
+            reach_clock_s: f.reach_clock_s,
+            stain_present: f.stain_present,
+            stain_detected: f.stain_detected,
+            stain_box_m: f.stain_box_m,
+            stain_covered: f.stain_covered,
+            object_state: f.object_state,
+            object_pos_m: f.object_pos_m,
+            gripper_width_m: f.gripper_width_m,
         }
     }
 }
@@ -200,7 +229,7 @@ impl Trace {
         self.rows.push(r);
     }
 
-    pub const CSV_HEADER: &'static str = "t_s,q1,q2,q3,q4,q5,q6,q7,x,y,z,vx,vy,vz,xdot_ref_x,xdot_ref_y,xdot_ref_z,target_x,target_y,target_z,sigma_u,sigma_c,behaviour,automaton_state,clf,cbf_min,stl_barrier,qp_time_us,status,fx,fy,fz";
+    pub const CSV_HEADER: &'static str = "t_s,q1,q2,q3,q4,q5,q6,q7,x,y,z,vx,vy,vz,xdot_ref_x,xdot_ref_y,xdot_ref_z,target_x,target_y,target_z,sigma_u,sigma_c,behaviour,automaton_state,clf,cbf_min,stl_barrier,qp_time_us,status,fx,fy,fz,cbf_1,cbf_2,cbf_3,cbf_4,cbf_5,cbf_6,cbf_count,reach_active,reach_x,reach_y,reach_z,reach_radius_m,reach_deadline_s,reach_clock_s,stain_present,stain_detected,stain_min_x,stain_min_y,stain_max_x,stain_max_y,stain_covered,object_state,object_x,object_y,object_z,gripper_width_m";
 
     /// The trace as CSV (header + one line per row).
     pub fn to_csv(&self) -> String {
@@ -238,6 +267,35 @@ impl Trace {
                 r.force_n[1],
                 r.force_n[2]
             );
+            // Per-set CBFs: empty cells past the scenario's sets.
+            for (i, v) in r.cbf.iter().enumerate() {
+                if i < usize::from(r.cbf_count) {
+                    let _ = write!(s, ",{v:.6e}");
+                } else {
+                    s.push(',');
+                }
+            }
+            let _ = write!(s, ",{},{}", r.cbf_count, u8::from(r.reach_active));
+            for v in r.reach_center_m {
+                let _ = write!(s, ",{v:.6}");
+            }
+            let _ = write!(
+                s,
+                ",{:.6},{:.4},{:.4},{},{}",
+                r.reach_radius_m,
+                r.reach_deadline_s,
+                r.reach_clock_s,
+                u8::from(r.stain_present),
+                u8::from(r.stain_detected)
+            );
+            for v in r.stain_box_m {
+                let _ = write!(s, ",{v:.6}");
+            }
+            let _ = write!(s, ",{:.4},{}", r.stain_covered, r.object_state);
+            for v in r.object_pos_m {
+                let _ = write!(s, ",{v:.6}");
+            }
+            let _ = write!(s, ",{:.6}", r.gripper_width_m);
             s.push('\n');
         }
         s

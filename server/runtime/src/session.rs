@@ -79,6 +79,8 @@ pub struct Session {
     /// Last stain box the camera reported (kept while a stain behaviour finishes).
     stain_box_m: Option<[f64; 4]>,
     behaviour_started: bool,
+    /// Largest QP time since the last `take_frame` (µs).
+    qp_max_us: f64,
     // Host-facing state.
     schedule: Timeline,
     next_event: usize,
@@ -134,6 +136,7 @@ impl Session {
             n_spheres: model.motion.spheres.len(),
             stain_box_m: None,
             behaviour_started: false,
+            qp_max_us: 0.0,
             schedule: Timeline::default(),
             next_event: 0,
             frame: Frame::default(),
@@ -299,6 +302,9 @@ impl Session {
         // Motion planner: behaviour + measured x → ẋ_ref and the behaviour's truth value.
         if let Some(bx) = self.env.stain.as_ref().and_then(|st| st.detected()) {
             self.stain_box_m = Some(bx);
+        } else if self.stain_box_m.is_some() && !self.runs_stain_behaviour() {
+            // The stain is gone and no stain behaviour is finishing: forget its box.
+            self.stain_box_m = None;
         }
         let object_m = self
             .object_index
@@ -339,6 +345,7 @@ impl Session {
             }
         }
         let out = self.motion_out;
+        self.qp_max_us = self.qp_max_us.max(out.qp.solve_time_s * 1e6);
         if out.events.contains(Events::QP_FALLBACK) {
             self.stats.qp_failures += 1;
             self.notes.push(Notification::QpFailure { t_s: t });
@@ -466,8 +473,40 @@ impl Session {
             0.0
         };
         f.stl_barrier = out.stl_barrier.unwrap_or(0.0);
+        let rows = out.safety();
+        let layout = &self.model.cbf_layout;
+        let fits = layout
+            .iter()
+            .all(|&(first, n)| usize::from(first) + usize::from(n) <= rows.len());
+        f.cbf = [0.0; crate::frame::MAX_SAFETY_SETS];
+        f.cbf_count = 0;
+        if fits {
+            for (slot, &(first, n)) in f.cbf.iter_mut().zip(layout) {
+                let (a, b) = (usize::from(first), usize::from(first) + usize::from(n));
+                *slot = rows[a..b].iter().copied().fold(f64::INFINITY, f64::min);
+            }
+            f.cbf_count = layout.len() as u8;
+        }
+        match (out.stl_barrier, out.stl_deadline_s, out.stl_clock_s) {
+            (Some(b), Some(deadline), Some(clock)) => {
+                f.reach_active = true;
+                f.reach_center_m = out.target_m.into();
+                // r² = ε_B² + γ = B + ‖x − x*‖², and clf_v is ‖x − x*‖² for a reach.
+                f.reach_radius_m = (b + out.clf_v).max(0.0).sqrt();
+                f.reach_deadline_s = deadline;
+                f.reach_clock_s = clock;
+            }
+            _ => {
+                f.reach_active = false;
+                f.reach_center_m = [0.0; 3];
+                f.reach_radius_m = 0.0;
+                f.reach_deadline_s = 0.0;
+                f.reach_clock_s = 0.0;
+            }
+        }
         f.mixing_beta = out.beta;
         f.qp_time_us = out.qp.solve_time_s * 1e6;
+        f.qp_time_max_us = self.qp_max_us.max(f.qp_time_us);
         let g = self.robot.gripper();
         f.gripper_width_m = g.width_m;
         if let Some(obj) = self.object_index.and_then(|i| self.robot.objects().get(i)) {
@@ -597,9 +636,33 @@ impl Session {
         self.seed
     }
 
-    /// Copy the latest telemetry snapshot into `out` (no allocation).
+    /// Copy the latest telemetry snapshot into `out` (no allocation). A peek: the
+    /// `qp_time_max_us` window keeps running (see [`Session::take_frame`]).
     pub fn frame(&self, out: &mut Frame) {
         *out = self.frame;
+    }
+
+    /// Copy the latest snapshot into `out` and start a new `qp_time_max_us` window: the
+    /// publishing reader calls this, so each published frame carries the largest QP time of
+    /// the ticks since the previous one. No allocation.
+    pub fn take_frame(&mut self, out: &mut Frame) {
+        *out = self.frame;
+        self.qp_max_us = 0.0;
+        self.frame.qp_time_max_us = self.frame.qp_time_us;
+    }
+
+    /// The executed behaviour needs the stain's box (a cover, or a reach to the stain).
+    fn runs_stain_behaviour(&self) -> bool {
+        self.executed.is_some_and(|b| {
+            matches!(
+                self.model.scenario.controllable[usize::from(b)].kind,
+                BehaviourKind::Cover { .. }
+                    | BehaviourKind::Reach {
+                        target: crate::scenario::ReachTarget::Stain,
+                        ..
+                    }
+            )
+        })
     }
 
     /// The next pending notification, oldest first.
@@ -748,6 +811,8 @@ pub fn describe(model: &CompiledScenario) -> Description {
         analysis: model.analysis.clone(),
         scene: s.scene.clone(),
         safety: s.safety.clone(),
+        cbf_names: s.safety.iter().map(|x| x.name().to_string()).collect(),
+        events: EventKind::applicable(s),
         motion: s.motion.clone(),
         rates: RatesInfo {
             planner_hz: s.rates.planner_hz,
@@ -769,5 +834,42 @@ mod tests {
     #[test]
     fn session_is_send() {
         assert_send::<Session>();
+    }
+
+    /// Session-1 bug: the last detected stain box outlived the stain.
+    #[test]
+    fn the_stain_box_is_forgotten_after_a_clear() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let mut session = Session::new(&s, 1).unwrap();
+        session
+            .apply(EventKind::PlaceStain {
+                center_m: [0.45, -0.25],
+                size_m: [0.08, 0.08],
+            })
+            .unwrap();
+        for _ in 0..1000 {
+            session.step();
+        }
+        assert!(
+            session.stain_box_m.is_some(),
+            "the camera never saw the stain"
+        );
+        session.apply(EventKind::ClearStain).unwrap();
+        // The owed wipe may still finish on the kept box; once it is done the box goes.
+        let mut ran_after_clear = false;
+        for _ in 0..30_000 {
+            session.step();
+            ran_after_clear |= session.runs_stain_behaviour();
+            if !session.runs_stain_behaviour() && ran_after_clear {
+                break;
+            }
+        }
+        assert!(
+            !session.runs_stain_behaviour(),
+            "still on the stain at {} s",
+            session.sim_time_s()
+        );
+        session.step();
+        assert_eq!(session.stain_box_m, None);
     }
 }

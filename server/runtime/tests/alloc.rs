@@ -1,4 +1,4 @@
-//! `Session::step` and `Session::frame` allocate nothing in steady state (no switch, no
+//! `Session::step`, `Session::frame` and `Session::take_frame` allocate nothing in steady state (no switch, no
 //! replan): counted with a global allocator over 5 000 ticks of wiping.
 
 use std::alloc::{GlobalAlloc, Layout, System};
@@ -38,9 +38,13 @@ fn steady_state_ticks_do_not_allocate() {
     }
     let mut frame = Frame::default();
     let before = ALLOCS.load(Ordering::Relaxed);
-    for _ in 0..5000 {
+    for i in 0..5000 {
         session.step();
-        session.frame(&mut frame);
+        if i % 33 == 0 {
+            session.take_frame(&mut frame);
+        } else {
+            session.frame(&mut frame);
+        }
     }
     let after = ALLOCS.load(Ordering::Relaxed);
     assert_eq!(after - before, 0, "allocations in 5000 steady-state ticks");
