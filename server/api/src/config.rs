@@ -30,6 +30,8 @@ pub struct Limits {
     pub max_queued: usize,
     /// Most WebSocket clients at once (further upgrades get 503).
     pub max_ws_clients: usize,
+    /// Most states of an automaton read by `POST /api/automata/hoa`.
+    pub max_hoa_states: usize,
 }
 
 impl Default for Limits {
@@ -45,6 +47,7 @@ impl Default for Limits {
             workers: 2,
             max_queued: 32,
             max_ws_clients: 256,
+            max_hoa_states: 10_000,
         }
     }
 }

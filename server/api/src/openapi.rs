@@ -15,6 +15,7 @@ use utoipa::OpenApi;
         crate::routes::scenarios::list,
         crate::routes::scenarios::get,
         crate::routes::specs::check_spec,
+        crate::routes::automata::from_hoa,
         crate::routes::session::get,
         crate::routes::session::load,
         crate::routes::session::command,

@@ -20,7 +20,7 @@ use utoipa::OpenApi;
 use crate::batch::Runs;
 use crate::bridge::Live;
 use crate::config::ServerConfig;
-use crate::routes::{assets, health, robot, runs, scenarios, session, specs};
+use crate::routes::{assets, automata, health, robot, runs, scenarios, session, specs};
 use crate::state::{App, AppState};
 use crate::store::Store;
 
@@ -52,6 +52,7 @@ pub fn router(state: AppState) -> Router {
         .route("/api/scenarios", get(scenarios::list))
         .route("/api/scenarios/{name}", get(scenarios::get))
         .route("/api/specs/check", post(specs::check_spec))
+        .route("/api/automata/hoa", post(automata::from_hoa))
         .route("/api/session", get(session::get))
         .route("/api/session/load", post(session::load))
         .route("/api/session/commands", post(session::command))
@@ -135,6 +136,7 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
         ws_clients: AtomicU64::new(0),
         ws_frames_dropped: AtomicU64::new(0),
         ws_frames_sent: AtomicU64::new(0),
+        descriptions: Default::default(),
     });
     // Health answers 200 once the session runs: wait for its first frame (5 s at most).
     let t0 = std::time::Instant::now();

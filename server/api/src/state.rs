@@ -3,11 +3,13 @@
 //! Owns [`App`] (config, live session bridge, batch runs, counters) and [`ApiJson`], the JSON
 //! extractor whose rejections come back in the [`ApiError`] shape. Holds no logic.
 
-use std::sync::Arc;
+use std::collections::HashMap;
 use std::sync::atomic::AtomicU64;
+use std::sync::{Arc, Mutex};
 
 use axum::extract::{FromRequest, Request};
 use serde::de::DeserializeOwned;
+use serde_json::Value;
 
 use crate::batch::Runs;
 use crate::bridge::Live;
@@ -21,6 +23,8 @@ pub struct App {
     pub ws_clients: AtomicU64,
     pub ws_frames_dropped: AtomicU64,
     pub ws_frames_sent: AtomicU64,
+    /// Descriptions of shipped scenarios by name, compiled once on first request.
+    pub descriptions: Mutex<HashMap<String, Arc<Value>>>,
 }
 
 pub type AppState = Arc<App>;

@@ -2,6 +2,7 @@
 //! results to JSON; none holds logic of its own.
 
 pub mod assets;
+pub mod automata;
 pub mod health;
 pub mod robot;
 pub mod runs;

@@ -1,0 +1,226 @@
+//! `POST /api/automata/hoa`: HOA v1 text in, the GUI's `AutomatonJson` out.
+//!
+//! Owns the request limits (body size, state count) and the mapping of a HOA reader error to a
+//! positioned 422. Parsing is `rtlplan_automaton::hoa`'s; this file re-implements none of it.
+
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::{HeaderMap, header};
+use rtlplan_automaton::{AutomatonJson, HoaError, parse_hoa, to_json};
+
+use crate::error::{ApiError, Detail, Span};
+use crate::state::AppState;
+
+/// Byte range of the character at 1-based (`line`, `column`) of `src` (columns in characters).
+pub fn span_at(src: &str, line: usize, column: usize) -> Span {
+    let mut off = 0usize;
+    for (i, l) in src.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            let start = off
+                + l.char_indices()
+                    .nth(column.saturating_sub(1))
+                    .map_or(l.trim_end_matches('\n').len(), |(b, _)| b);
+            let end = src[start..]
+                .chars()
+                .next()
+                .filter(|c| *c != '\n')
+                .map_or(start, |c| start + c.len_utf8());
+            return Span { start, end };
+        }
+        off += l.len();
+    }
+    Span {
+        start: src.len(),
+        end: src.len(),
+    }
+}
+
+fn hoa_error(src: &str, e: &HoaError) -> ApiError {
+    ApiError::invalid("invalid_hoa", e.to_string()).with_details(vec![Detail {
+        path: "body".into(),
+        span: Some(span_at(src, e.line, e.column)),
+        line: Some(e.line),
+        column: Some(e.column),
+        message: e.message.clone(),
+    }])
+}
+
+/// The largest state number `src` could make the reader allocate: every standalone decimal
+/// literal outside strings and comments (an over-approximation: AP counts, acceptance sets and
+/// labels' AP indices are small). Lets a 20-byte `States: 999999` be refused before parsing.
+fn largest_literal(src: &str) -> Option<(u64, usize, usize)> {
+    let b = src.as_bytes();
+    let (mut i, mut line, mut line_start) = (0usize, 1usize, 0usize);
+    let mut best: Option<(u64, usize, usize)> = None;
+    while i < b.len() {
+        match b[i] {
+            b'\n' => {
+                line += 1;
+                line_start = i + 1;
+                i += 1;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    if i < b.len() && b[i] == b'\n' {
+                        line += 1;
+                        line_start = i + 1;
+                    }
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i < b.len() && !(b[i] == b'*' && b.get(i + 1) == Some(&b'/')) {
+                    if b[i] == b'\n' {
+                        line += 1;
+                        line_start = i + 1;
+                    }
+                    i += 1;
+                }
+                i += 2;
+            }
+            c if c.is_ascii_digit() => {
+                let start = i;
+                let glued = i > 0 && (b[i - 1].is_ascii_alphanumeric() || b[i - 1] == b'_');
+                let mut v: u64 = 0;
+                while i < b.len() && b[i].is_ascii_digit() {
+                    v = v.saturating_mul(10).saturating_add(u64::from(b[i] - b'0'));
+                    i += 1;
+                }
+                if !glued && best.is_none_or(|(m, _, _)| v > m) {
+                    let col = src[line_start..start].chars().count() + 1;
+                    best = Some((v, line, col));
+                }
+            }
+            _ => i += 1,
+        }
+    }
+    best
+}
+
+/// Parse `src` as HOA and convert it, within the server's state limit.
+pub fn hoa_to_json(src: &str, max_states: usize) -> Result<AutomatonJson, ApiError> {
+    if let Some((v, line, column)) = largest_literal(src)
+        && v >= max_states as u64
+    {
+        let m = format!("number {v} is not below this server's limit of {max_states} states");
+        return Err(
+            ApiError::invalid("too_many_states", m.clone()).with_details(vec![Detail {
+                path: "body".into(),
+                span: Some(span_at(src, line, column)),
+                line: Some(line),
+                column: Some(column),
+                message: m,
+            }]),
+        );
+    }
+    let aut = parse_hoa(src).map_err(|e| hoa_error(src, &e))?;
+    if aut.num_states() > max_states {
+        let m = format!(
+            "{} states; at most {max_states} are allowed",
+            aut.num_states()
+        );
+        return Err(ApiError::invalid("too_many_states", m.clone())
+            .with_details(vec![Detail::field("body", m)]));
+    }
+    Ok(to_json(&aut))
+}
+
+/// HOA v1 text (state-based Büchi, explicit labels) → `AutomatonJson`; 422 `invalid_hoa` with
+/// the line, column and byte span of the first error.
+#[utoipa::path(post, path = "/api/automata/hoa",
+    request_body(content = String, content_type = "text/plain", description = "HOA v1 text"),
+    responses(
+        (status = 200, description = "the automaton as the GUI draws it", body = Object),
+        (status = 400, description = "body is not UTF-8", body = crate::error::ErrorBody),
+        (status = 401, description = "token required", body = crate::error::ErrorBody),
+        (status = 413, description = "body too large", body = crate::error::ErrorBody),
+        (status = 415, description = "not text/plain", body = crate::error::ErrorBody),
+        (status = 422, description = "invalid HOA or too many states", body = crate::error::ErrorBody)))]
+pub async fn from_hoa(
+    State(app): State<AppState>,
+    headers: HeaderMap,
+    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+) -> Result<axum::Json<AutomatonJson>, ApiError> {
+    let ctype = headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .unwrap_or("");
+    let mime = ctype.split(';').next().unwrap_or("").trim();
+    if !mime.eq_ignore_ascii_case("text/plain") {
+        return Err(ApiError::new(
+            axum::http::StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            format!("expected `Content-Type: text/plain` (HOA text), got `{ctype}`"),
+        ));
+    }
+    let body = body.map_err(|r| {
+        let status = if r.status().is_server_error() {
+            axum::http::StatusCode::BAD_REQUEST
+        } else {
+            r.status()
+        };
+        let code = if status == axum::http::StatusCode::PAYLOAD_TOO_LARGE {
+            "body_too_large"
+        } else {
+            "invalid_body"
+        };
+        ApiError::new(status, code, r.body_text())
+    })?;
+    let text = String::from_utf8(body.to_vec()).map_err(|e| {
+        ApiError::bad_request("invalid_body", format!("the body is not UTF-8: {e}"))
+    })?;
+    let max = app.config.limits.max_hoa_states;
+    tokio::task::spawn_blocking(move || hoa_to_json(&text, max))
+        .await
+        .map_err(|_| ApiError::invalid("invalid_hoa", "the HOA reader panicked on this input"))?
+        .map(axum::Json)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const TWO: &str = "HOA: v1\nStates: 2\nStart: 0\nAP: 1 \"a\"\nacc-name: Buchi\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[0] 1\nState: 1\n[t] 0\n--END--\n";
+
+    #[test]
+    fn spans_point_at_the_character() {
+        let s = "ab\ncdé f\n";
+        assert_eq!(span_at(s, 1, 1), Span { start: 0, end: 1 });
+        assert_eq!(span_at(s, 2, 3), Span { start: 5, end: 7 });
+        assert_eq!(span_at(s, 2, 5), Span { start: 8, end: 9 });
+        // Past the end of a line: an empty span at its end; past the text: at the end.
+        assert_eq!(span_at(s, 1, 9), Span { start: 2, end: 2 });
+        assert_eq!(span_at(s, 7, 1), Span { start: 10, end: 10 });
+    }
+
+    #[test]
+    fn converts_and_refuses_with_positions() {
+        let j = hoa_to_json(TWO, 100).unwrap();
+        let v = serde_json::to_value(&j).unwrap();
+        assert_eq!(v["states"].as_array().unwrap().len(), 2);
+        let bad = TWO.replace("[0] 1", "[0 & ] 1");
+        let e = hoa_to_json(&bad, 100).unwrap_err();
+        assert_eq!(e.body.code, "invalid_hoa");
+        let d = &e.body.details[0];
+        assert_eq!(d.line, Some(9));
+        let sp = d.span.unwrap();
+        assert_eq!(&bad[..sp.start].matches('\n').count(), &8);
+        // A huge declared count is refused before parsing; comments and strings do not count.
+        let big = TWO.replace("States: 2", "States: 999999");
+        let e = hoa_to_json(&big, 100).unwrap_err();
+        assert_eq!(e.body.code, "too_many_states");
+        assert_eq!(e.body.details[0].line, Some(2));
+        let commented = TWO.replace("AP: 1 \"a\"", "AP: 1 \"a12345\" /* 99999 */");
+        assert!(hoa_to_json(&commented, 100).is_ok());
+        assert_eq!(
+            hoa_to_json(TWO, 2).unwrap_err().body.code,
+            "too_many_states"
+        );
+    }
+}
