@@ -23,6 +23,7 @@ pub mod notify;
 pub mod record;
 pub mod scenario;
 pub mod session;
+pub mod shipped;
 pub mod summary;
 pub mod timeline;
 pub mod verify;

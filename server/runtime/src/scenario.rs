@@ -8,6 +8,7 @@
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use rtlplan_logic::Formula;
 use serde::{Deserialize, Serialize};
@@ -121,8 +122,9 @@ pub struct Behaviour {
 pub enum BehaviourKind {
     /// Track a learned nominal motion (DS); true while tracked within `tolerance_m`.
     Track {
-        /// Model file, relative to the scenario's directory (e.g. `motions/wipe_left.json`).
-        motion: PathBuf,
+        /// The learned motion: a model file (`motions/wipe_left.json` in the file, relative to
+        /// the scenario's directory), a shipped one, or one learned in memory (teach mode).
+        motion: MotionRef,
         tolerance_m: f64,
     },
     /// STL reach F_[0,t*] ‖x − x*‖ ≤ ε with t* = ‖x(0) − x*‖ / v_u; true once within ε in time.
@@ -144,6 +146,76 @@ pub enum BehaviourKind {
     },
     /// Zero reference velocity.
     Hold,
+}
+
+/// Where a track behaviour's learned motion comes from.
+#[derive(Clone, Debug)]
+pub enum MotionRef {
+    /// A model file on disk (a scenario loaded from a path).
+    File(PathBuf),
+    /// A motion embedded in the binary ([`crate::shipped::MOTIONS`]), by its `specs/` path.
+    Shipped(&'static str),
+    /// A motion learned in this process (teach mode); no file.
+    Learned(Arc<rtlplan_motion::LearnedMotion>),
+}
+
+impl MotionRef {
+    /// Read and validate the motion (`rtlplan-motion`'s versioned JSON format).
+    pub fn load(&self) -> Result<rtlplan_motion::LearnedMotion, Error> {
+        let block = |e: rtlplan_motion::MotionError| Error::Block {
+            block: "motion model",
+            message: e.to_string(),
+        };
+        match self {
+            MotionRef::File(p) => rtlplan_motion::model_file::load(p).map_err(block),
+            MotionRef::Shipped(rel) => {
+                let (name, text) = crate::shipped::motion(rel).ok_or_else(|| Error::Block {
+                    block: "motion model",
+                    message: format!("`{rel}` is not a shipped motion"),
+                })?;
+                rtlplan_motion::model_file::from_json(text, name).map_err(block)
+            }
+            MotionRef::Learned(m) => Ok(m.as_ref().clone()),
+        }
+    }
+
+    /// How clients see it: the file path, the shipped path, or `learned:<name>`.
+    pub fn label(&self) -> String {
+        match self {
+            MotionRef::File(p) => p.display().to_string(),
+            MotionRef::Shipped(rel) => (*rel).to_string(),
+            MotionRef::Learned(m) => format!("learned:{}", m.name),
+        }
+    }
+}
+
+impl Serialize for MotionRef {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(&self.label())
+    }
+}
+
+/// Transitional: `behaviours.rs` still passes the reference where a path is expected; the
+/// compiled scenario loads the motions itself (`MotionRef::load`), so this path is used only
+/// for naming. Shipped and learned motions name no file on disk.
+impl std::ops::Deref for MotionRef {
+    type Target = Path;
+    fn deref(&self) -> &Path {
+        match self {
+            MotionRef::File(p) => p,
+            MotionRef::Shipped(rel) => Path::new(rel),
+            MotionRef::Learned(_) => Path::new("<learned>"),
+        }
+    }
+}
+
+/// Where the model files a scenario names may come from.
+#[derive(Clone, Debug)]
+enum Models<'a> {
+    /// From this directory, else from the shipped motions (a scenario file on disk).
+    Disk(&'a Path),
+    /// Only the shipped motions (inline text from a client, the shipped scenarios).
+    ShippedOnly,
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -661,15 +733,37 @@ impl Scenario {
         Scenario::parse(&src, &path.display().to_string(), &base)
     }
 
-    /// Load a shipped scenario by name (`whiteboard`, `mannequin`, `cooking`) from `specs/`.
+    /// A shipped scenario by name (`whiteboard`, `mannequin`, `cooking`), from the copy
+    /// embedded in the binary (no file is read).
     pub fn shipped(name: &str) -> Result<Scenario, Error> {
-        let path = specs_dir().join(format!("{name}.toml"));
-        Scenario::load(&path)
+        let src = crate::shipped::scenario_source(name).ok_or_else(|| Error::Io {
+            path: format!("specs/{name}.toml"),
+            message: format!(
+                "no shipped scenario named `{name}` (shipped: {})",
+                crate::shipped::scenario_names().join(", ")
+            ),
+        })?;
+        Scenario::parse_with(src, &format!("specs/{name}.toml"), Models::ShippedOnly)
     }
 
     /// Parse and validate scenario text; `file` names it in errors, `base_dir` resolves
-    /// relative model paths.
+    /// relative model paths (falling back to the shipped motions of the same name).
     pub fn parse(src: &str, file: &str, base_dir: &Path) -> Result<Scenario, Error> {
+        Scenario::parse_with(src, file, Models::Disk(base_dir))
+    }
+
+    /// Parse scenario text from an untrusted client: its `motion` fields may name only the
+    /// shipped motions (`motions/wipe_left.json`, ...), never a file; anything else is an
+    /// error at `controllable[i].motion`.
+    pub fn parse_inline(src: &str, file: &str) -> Result<Scenario, Error> {
+        Scenario::parse_with(src, file, Models::ShippedOnly)
+    }
+
+    fn parse_with(src: &str, file: &str, models: Models<'_>) -> Result<Scenario, Error> {
+        let base_dir = match models {
+            Models::Disk(d) => d.to_path_buf(),
+            Models::ShippedOnly => PathBuf::new(),
+        };
         let loc = Locator::new(file, src);
         let raw: RawScenario = toml::from_str(src).map_err(|e| loc.toml(&e))?;
 
@@ -768,7 +862,7 @@ impl Scenario {
             check_name(&b.name, p.key("name"))?;
             controllable.push(Behaviour {
                 name: b.name.clone(),
-                kind: behaviour_kind(&loc, &p, b, &raw.points, base_dir)?,
+                kind: behaviour_kind(&loc, &p, b, &raw.points, &models)?,
             });
         }
         if controllable.is_empty() {
@@ -1000,7 +1094,7 @@ impl Scenario {
             name: raw.name,
             description: raw.description,
             file: file.to_string(),
-            base_dir: base_dir.to_path_buf(),
+            base_dir,
             formula_text,
             formula,
             rates: raw.rates,
@@ -1054,7 +1148,8 @@ impl Scenario {
     }
 }
 
-/// The repository's `specs/` directory.
+/// The repository's `specs/` directory at build time (tests and benches; the binary uses the
+/// embedded copies, [`crate::shipped`]).
 pub fn specs_dir() -> PathBuf {
     let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../specs");
     p.canonicalize().unwrap_or(p)
@@ -1082,7 +1177,7 @@ fn behaviour_kind(
     p: &FieldPath,
     b: &RawBehaviour,
     points: &BTreeMap<String, [f64; 3]>,
-    base_dir: &Path,
+    models: &Models<'_>,
 ) -> Result<BehaviourKind, Error> {
     let unexpected = |field: &str, present: bool| -> Result<(), Error> {
         if present {
@@ -1104,15 +1199,44 @@ fn behaviour_kind(
             })?;
             unexpected("target", b.target.is_some())?;
             unexpected("stripe_m", b.stripe_m.is_some())?;
-            let path = base_dir.join(motion);
-            if !path.is_file() {
-                return Err(loc.err(
-                    &p.key("motion"),
-                    format!("motion model `{}` not found", path.display()),
-                ));
-            }
+            let shipped = || crate::shipped::motion(motion).map(|(n, _)| MotionRef::Shipped(n));
+            let known = || {
+                crate::shipped::MOTIONS
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            };
+            let motion = match models {
+                Models::Disk(dir) => {
+                    let path = dir.join(motion);
+                    if path.is_file() {
+                        MotionRef::File(path)
+                    } else {
+                        shipped().ok_or_else(|| {
+                            loc.err(
+                                &p.key("motion"),
+                                format!(
+                                    "motion model `{}` not found (nor a shipped motion: {})",
+                                    path.display(),
+                                    known()
+                                ),
+                            )
+                        })?
+                    }
+                }
+                Models::ShippedOnly => shipped().ok_or_else(|| {
+                    loc.err(
+                        &p.key("motion"),
+                        format!(
+                            "`{motion}` is not a shipped motion; this scenario may only name {}",
+                            known()
+                        ),
+                    )
+                })?,
+            };
             Ok(BehaviourKind::Track {
-                motion: path,
+                motion,
                 tolerance_m: positive(
                     loc,
                     &p.key("tolerance_m"),
