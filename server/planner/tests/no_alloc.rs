@@ -1,36 +1,12 @@
-//! The per-tick calls (`step`, `choose`, `plan`) allocate nothing: counted by a
-//! global allocator over closed-loop runs on the authors' automata, with σ_u
+//! The per-tick calls (`step`, `choose`, `plan`) allocate nothing: counted on this thread
+//! (allocation-counter) over closed-loop runs on the authors' automata, with σ_u
 //! changing often (replans), deadlocks and violations included.
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rtlplan_planner::PlannerState;
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
 
 #[test]
 fn ticks_allocate_nothing() {
@@ -46,35 +22,34 @@ fn ticks_allocate_nothing() {
             .collect();
         let mut st = PlannerState::new(&m);
         let mut statuses = std::collections::HashSet::new();
-        let before = ALLOCS.load(Ordering::Relaxed);
         let mut k = 0;
-        for (i, &(u, random_c)) in letters.iter().enumerate() {
-            // σ_u held for a while, then changed; σ_c from the planner 9 times in 10.
-            if i % 7 == 0 {
-                k = i;
+        let info = allocation_counter::measure(|| {
+            for (i, &(u, random_c)) in letters.iter().enumerate() {
+                // σ_u held for a while, then changed; σ_c from the planner 9 times in 10.
+                if i % 7 == 0 {
+                    k = i;
+                }
+                let u = if i % 50 < 40 { letters[k].0 } else { u };
+                let b = st.choose(&m, u);
+                let c = if i % 10 == 0 {
+                    random_c
+                } else {
+                    m.behaviour_letter(b)
+                };
+                let out = st.step(&m, u, c);
+                if statuses.len() < 4 && !statuses.contains(&out.status) {
+                    // HashSet insertions allocate: the test's bookkeeping, not counted.
+                    allocation_counter::opt_out(|| {
+                        statuses.insert(out.status);
+                    });
+                }
+                std::hint::black_box(st.plan().map(|p| p.prefix.len()));
             }
-            let u = if i % 50 < 40 { letters[k].0 } else { u };
-            let b = st.choose(&m, u);
-            let c = if i % 10 == 0 {
-                random_c
-            } else {
-                m.behaviour_letter(b)
-            };
-            let out = st.step(&m, u, c);
-            if statuses.len() < 4 && !statuses.contains(&out.status) {
-                // HashSet insertions allocate: account for them.
-                let n = ALLOCS.load(Ordering::Relaxed);
-                statuses.insert(out.status);
-                ALLOCS.store(n, Ordering::Relaxed);
-            }
-            std::hint::black_box(st.plan().map(|p| p.prefix.len()));
-        }
-        let after = ALLOCS.load(Ordering::Relaxed);
+        });
         assert_eq!(
-            after - before,
-            0,
+            info.count_total, 0,
             "{file}: {} allocations in 20000 ticks",
-            after - before
+            info.count_total
         );
         assert!(
             statuses.len() >= 3,
