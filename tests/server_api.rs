@@ -764,7 +764,9 @@ async fn batch_runs_and_restart_safety() {
         assert_eq!(r["status"], "done", "{r}");
         let s = &r["summary"];
         assert_eq!(s["verdict"], "satisfied", "{s}");
-        assert_eq!(s["sim_seconds"], 3.0);
+        // The run settles past its duration (at most 30 s) before it is verified.
+        let sim = s["sim_seconds"].as_f64().unwrap();
+        assert!((3.0..=33.0).contains(&sim), "{s}");
         assert!(s["real_time_factor"].as_f64().unwrap() > 0.0);
         let csv = get(a, &format!("/api/runs/{id}/trace?format=csv")).await;
         assert_eq!(csv.status, 200);

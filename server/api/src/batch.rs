@@ -1,17 +1,18 @@
 //! Batch runs: validation of a run request, the bounded worker pool, progress, cancellation.
 //!
 //! Owns [`Runs`]: the in-memory index of run records (mirrored to [`Store`] on every status
-//! change), a semaphore of `workers` permits, and the queue bound (429 past it). A run is the
-//! runtime's closed loop stepped as fast as possible (`Session` + timeline + trace, then
-//! `verify::summarize`: what `rtlplan run` prints), on a blocking thread, never on the
+//! change), a semaphore of `workers` permits, and the queue bound (429 past it). A run is
+//! `rtlplan_runtime::batch::run_with` (what `rtlplan run` calls) with a hook that publishes
+//! progress and checks the cancel flag every 500 ticks, on a blocking thread, never on the
 //! real-time thread.
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
-use std::time::{Instant, SystemTime, UNIX_EPOCH};
+use std::time::{SystemTime, UNIX_EPOCH};
 
-use rtlplan_runtime::{Scenario, Session, TICK_S, Timeline};
+use rtlplan_runtime::batch::{Control as BatchControl, Progress, RunOptions, RunOutcome, run_with};
+use rtlplan_runtime::{CompiledScenario, Scenario, Timeline};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use tokio::sync::Semaphore;
@@ -157,33 +158,46 @@ pub struct Output {
     json: String,
 }
 
-/// Step one run to completion (or cancellation) on the calling thread.
+/// Run one request to completion (or cancellation) on the calling thread: the runtime's
+/// `batch::run_with`, the very function `rtlplan run` calls (settle phase included), so a done
+/// run's summary is `rtlplan run`'s for the same scenario, timeline and seed.
 fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
-    let t0 = Instant::now();
     let fail = |code: &str, m: String| RunError {
         code: code.into(),
         message: m,
     };
-    let mut s =
-        Session::new(&p.scenario, p.seed).map_err(|e| fail("compile_failed", e.to_string()))?;
-    s.schedule(p.timeline);
-    s.enable_trace(p.duration_s);
-    let ticks = (p.duration_s / TICK_S).round() as u64;
-    for i in 0..ticks {
-        s.step();
-        if i % 500 == 0 {
-            ctl.progress_bits
-                .store((i as f64 / ticks as f64).to_bits(), Ordering::Relaxed);
-            if ctl.cancel.load(Ordering::Relaxed) {
-                return Err(fail("cancelled", "deleted while running".into()));
-            }
+    let model =
+        CompiledScenario::new(&p.scenario).map_err(|e| fail("compile_failed", e.to_string()))?;
+    let opts = RunOptions {
+        duration_s: p.duration_s,
+        seed: p.seed,
+        record_trace: true,
+        keep_notifications: false,
+    };
+    let outcome = run_with(&model, &p.timeline, &opts, &mut |pr: &Progress| {
+        ctl.progress_bits
+            .store(pr.fraction.to_bits(), Ordering::Relaxed);
+        if ctl.cancel.load(Ordering::Relaxed) {
+            BatchControl::Cancel
+        } else {
+            BatchControl::Continue
         }
-    }
-    let summary = rtlplan_runtime::verify::summarize(&s, t0.elapsed().as_secs_f64());
-    let summary = serde_json::to_value(&summary).map_err(|e| fail("internal", e.to_string()))?;
-    let trace = s
-        .trace()
-        .ok_or_else(|| fail("internal", "the session recorded no trace".into()))?;
+    })
+    .map_err(|e| fail("run_failed", e.to_string()))?;
+    let out = match outcome {
+        RunOutcome::Finished(out) => out,
+        RunOutcome::Cancelled { sim_time_s } => {
+            return Err(fail(
+                "cancelled",
+                format!("deleted while running (at {sim_time_s:.3} s)"),
+            ));
+        }
+    };
+    let summary =
+        serde_json::to_value(&out.summary).map_err(|e| fail("internal", e.to_string()))?;
+    let trace = out
+        .trace
+        .ok_or_else(|| fail("internal", "the run recorded no trace".into()))?;
     let json = serde_json::to_string(&trace.rows).map_err(|e| fail("internal", e.to_string()))?;
     Ok(Output {
         summary,

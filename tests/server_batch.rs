@@ -1,0 +1,179 @@
+//! A REST batch run equals `rtlplan run` on the same scenario, timeline and seed: the summary
+//! field by field (except the wall-clock ones) and the trace row by row (except the
+//! wall-clock QP timings). The server runs in-process on a loopback port; the CLI is the
+//! built binary.
+
+use std::path::PathBuf;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use rtlplan_api::{Limits, ServerConfig};
+use serde_json::{Value, json};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+/// Wall-clock fields: they differ between any two runs.
+const WALL_FIELDS: [&str; 2] = ["wall_seconds", "real_time_factor"];
+
+fn temp_dir(tag: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("rtlplan-batch-test-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+async fn http(addr: std::net::SocketAddr, method: &str, path: &str, body: &str) -> (u16, Vec<u8>) {
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let head = format!(
+        "{method} {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
+        body.len()
+    );
+    s.write_all(head.as_bytes()).await.unwrap();
+    s.write_all(body.as_bytes()).await.unwrap();
+    let mut raw = Vec::new();
+    tokio::time::timeout(Duration::from_secs(60), s.read_to_end(&mut raw))
+        .await
+        .expect("response within 60 s")
+        .unwrap();
+    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
+    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
+    assert!(
+        !head.to_ascii_lowercase().contains("chunked"),
+        "test client reads plain bodies only"
+    );
+    (status, raw[split + 4..].to_vec())
+}
+
+/// The timeline as `rtlplan run --events` reads it (TOML `[[event]]` tables).
+fn to_toml(events: &[Value]) -> String {
+    let mut s = String::new();
+    for e in events {
+        s.push_str("[[event]]\n");
+        for (k, v) in e.as_object().unwrap() {
+            s.push_str(&format!("{k} = {v}\n"));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// CSV rows as maps from column to cell, without the wall-clock `qp_time*` columns.
+fn csv_without_timing(csv: &str) -> (Vec<String>, Vec<Vec<String>>) {
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().expect("a header").split(',').collect();
+    let keep: Vec<usize> = (0..header.len())
+        .filter(|&i| !header[i].starts_with("qp_time"))
+        .collect();
+    let cols = keep.iter().map(|&i| header[i].to_string()).collect();
+    let rows = lines
+        .map(|l| {
+            let cells: Vec<&str> = l.split(',').collect();
+            keep.iter().map(|&i| cells[i].to_string()).collect()
+        })
+        .collect();
+    (cols, rows)
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn rest_run_equals_cli_run() {
+    // Fig. 6 of the paper: wipe right, switch left, a stain, a push, back right.
+    let events = vec![
+        json!({"at_s": 8.0, "kind": "set", "prop": "left"}),
+        json!({"at_s": 20.0, "kind": "stain", "center_m": [0.45, -0.25], "size_m": [0.10, 0.12]}),
+        json!({"at_s": 45.0, "kind": "push", "force_n": [0.0, 40.0, 0.0], "duration_s": 0.2}),
+        json!({"at_s": 62.0, "kind": "set", "prop": "right"}),
+    ];
+    let (duration_s, seed) = (75.0, 3u64);
+    let dir = temp_dir("cli");
+    let timeline = dir.join("timeline.toml");
+    std::fs::write(&timeline, to_toml(&events)).unwrap();
+
+    let cli = Command::new(env!("CARGO_BIN_EXE_rtlplan"))
+        .args(["run", "whiteboard", "--events"])
+        .arg(&timeline)
+        .args([
+            "--duration",
+            &duration_s.to_string(),
+            "--seed",
+            &seed.to_string(),
+            "--out",
+        ])
+        .arg(dir.join("out"))
+        .output()
+        .expect("rtlplan run starts");
+    let stdout = String::from_utf8_lossy(&cli.stdout);
+    assert!(
+        cli.status.code().is_some_and(|c| c <= 1),
+        "rtlplan run failed: {}\n{stdout}",
+        String::from_utf8_lossy(&cli.stderr)
+    );
+    let cli_summary: Value = serde_json::from_str(stdout.trim()).expect("a JSON summary line");
+
+    let server = rtlplan_api::start(ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: temp_dir("api"),
+        start_paused: true,
+        limits: Limits::default(),
+        ..ServerConfig::default()
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    let body =
+        json!({"scenario": "whiteboard", "events": events, "duration_s": duration_s, "seed": seed});
+    let (st, b) = http(a, "POST", "/api/runs", &body.to_string()).await;
+    assert_eq!(st, 202, "{}", String::from_utf8_lossy(&b));
+    let id = serde_json::from_slice::<Value>(&b).unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let t0 = Instant::now();
+    let run = loop {
+        let (_, b) = http(a, "GET", &format!("/api/runs/{id}"), "").await;
+        let r: Value = serde_json::from_slice(&b).unwrap();
+        if r["status"] == "done" || r["status"] == "failed" {
+            break r;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "run not done: {r}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    };
+    assert_eq!(run["status"], "done", "{run}");
+    let api_summary = &run["summary"];
+
+    // Field by field: the same keys, equal values except the wall-clock ones.
+    let (c, s) = (
+        cli_summary.as_object().unwrap(),
+        api_summary.as_object().unwrap(),
+    );
+    let mut ck: Vec<&String> = c.keys().collect();
+    let mut sk: Vec<&String> = s.keys().collect();
+    ck.sort();
+    sk.sort();
+    assert_eq!(ck, sk, "summary fields");
+    for k in ck {
+        if WALL_FIELDS.contains(&k.as_str()) {
+            continue;
+        }
+        assert_eq!(c[k], s[k], "summary field `{k}`: CLI vs REST");
+    }
+    // The run is not trivial: it switched behaviours and handled the stain.
+    assert!(c["switches"].as_u64().unwrap() >= 3, "{cli_summary}");
+    assert!(
+        c["sim_seconds"].as_f64().unwrap() >= duration_s,
+        "{cli_summary}"
+    );
+
+    // Traces: row by row, apart from the QP's wall-clock timings.
+    let (st, api_csv) = http(a, "GET", &format!("/api/runs/{id}/trace?format=csv"), "").await;
+    assert_eq!(st, 200);
+    let cli_csv = std::fs::read_to_string(dir.join("out/trace.csv")).unwrap();
+    let (ch, crows) = csv_without_timing(&cli_csv);
+    let (ah, arows) = csv_without_timing(&String::from_utf8_lossy(&api_csv));
+    assert_eq!(ch, ah, "trace columns");
+    assert_eq!(crows.len(), arows.len(), "trace rows");
+    assert!(crows.len() > 1000, "{} rows", crows.len());
+    for (i, (x, y)) in crows.iter().zip(&arows).enumerate() {
+        assert_eq!(x, y, "trace row {i}");
+    }
+    server.stop().await;
+}
