@@ -44,9 +44,14 @@ actions.openReplay = (id) => guarded('open replay', async () => {
   // scenario (the live description when it is the same scenario, else the scenario's list).
   let scenario = name && liveScenario?.name === name ? liveScenario : null;
   if (!scenario && name) {
+    // Another scenario than the live one: its compiled Description (automaton, scene, names)
+    // from the scenario detail; older servers send only the propositions.
     const detail = await actions.getScenario(name);
-    scenario = proto.normDescription({ scenario: detail.name, formula: detail.formula, description: detail.description, propositions: detail.propositions });
-    notify(`replay of ${name}: the server sends no automaton or scene for it, only its propositions`, { level: 'info', key: 'replay' });
+    if (detail?.compiled && typeof detail.compiled === 'object') scenario = proto.normDescription(detail.compiled);
+    else {
+      scenario = proto.normDescription({ scenario: detail.name, formula: detail.formula, description: detail.description, propositions: detail.propositions });
+      notify(`replay of ${name}: the server sends no automaton or scene for it, only its propositions`, { level: 'info', key: 'replay' });
+    }
   } else if (scenario) proto.normDescription(scenario.raw);
   const trace = await actions.fetchTrace(id);
   const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.rows ?? [];
@@ -79,7 +84,7 @@ mountRunControl(document.getElementById('runcontrol'), { bus, actions });
 const spec = mountSpec(document.getElementById('spec'), { bus, actions });
 const scene = mountScene(document.getElementById('scene'), { bus, actions, robotUrdfPath: proto.ROBOT_URDF, getStainRadius: env.getStainRadius });
 const plots = mountPlots(document.getElementById('plots'), { bus, history, timebase });
-const automaton = mountAutomaton(document.getElementById('automaton'), { bus, timebase });
+const automaton = mountAutomaton(document.getElementById('automaton'), { bus, timebase, actions });
 const batch = mountBatch(document.getElementById('batch'), { bus, actions });
 const teach = mountTeach(document.getElementById('teach'), { bus, actions });
 
@@ -139,7 +144,7 @@ timebase.emit();
 
 /** Every command reports its failure in the page; callers get undefined instead of a throw. */
 function wrapErrors(a) {
-  const quiet = new Set(['getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
+  const quiet = new Set(['automatonFromHoa', 'getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
   const out = {};
   for (const [k, fn] of Object.entries(a)) {
     if (typeof fn !== 'function' || quiet.has(k)) out[k] = fn;

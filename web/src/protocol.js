@@ -15,7 +15,19 @@ const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : undefined)
 const vec3 = (v) => (Array.isArray(v) && v.length >= 3 && v.slice(0, 3).every((x) => typeof x === 'number' && Number.isFinite(x)) ? v.slice(0, 3) : undefined);
 
 /** What the latest description told us, needed to decode bitmasks and behaviour indices. */
-const ctx = { uncontrollable: [], controllable: [], reach: new Set(), propNames: [] };
+const ctx = { uncontrollable: [], controllable: [], reach: new Set(), propNames: [], cbfNames: [] };
+
+/** Button text of the event kinds a Description lists (`events`, the runtime's wire tags). */
+const EVENT_TEXT = {
+  clear_stain: 'clear stain by hand',
+  drop_object: 'drop eraser',
+  gesture: 'back gesture',
+  person_enters: 'person enters',
+  person_leaves: 'person leaves',
+  towel_dries: 'towel dries now',
+};
+/** Kinds that have their own controls (toggles, board click, drag), not an event button. */
+const OWN_CONTROLS = new Set(['set', 'place_stain', 'push']);
 
 // --- description → scenario ----------------------------------------------------------------
 
@@ -46,20 +58,30 @@ export function normDescription(d) {
   for (const b of rt.behaviours ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
   ctx.propNames = props.map((p) => p.name);
   if (rt.scene?.board) boardZ = rt.scene.board.surface_z_m ?? 0;
+  ctx.cbfNames = Array.isArray(rt.cbf_names) ? rt.cbf_names.map(String) : (Array.isArray(rt.safety) ? rt.safety.map((x, i) => x?.name ?? `${x?.kind ?? 'set'}_${i + 1}`) : []);
   const sources = new Set(props.map((p) => p.source));
-  const events = [];
-  if (sources.has('gripper_object')) events.push({ kind: 'drop_object', label: rt.scene?.object?.kind === 'towel' ? 'drop towel' : 'drop eraser' });
-  if (sources.has('gesture')) events.push({ kind: 'gesture', label: 'back gesture' });
-  if (sources.has('stain_camera')) events.push({ kind: 'clear_stain', label: 'clear stain by hand' });
-  if (sources.has('presence')) events.push({ kind: 'person_enters', label: 'person enters' }, { kind: 'person_leaves', label: 'person leaves' });
-  if (sources.has('towel')) events.push({ kind: 'towel_dries', label: 'towel dries now' });
+  // The event kinds that act on the scenario: the Description's list when it has one, else
+  // guessed from the propositions' sources (older servers).
+  const kinds = Array.isArray(rt.events) ? rt.events.filter((k) => typeof k === 'string') : [
+    ...(sources.has('stain_camera') ? ['place_stain', 'clear_stain'] : []),
+    ...(sources.has('gripper_object') ? ['drop_object'] : []),
+    ...(sources.has('gesture') ? ['gesture'] : []),
+    ...(sources.has('presence') ? ['person_enters', 'person_leaves'] : []),
+    ...(sources.has('towel') ? ['towel_dries'] : []),
+  ];
+  const objectKind = rt.scene?.object?.kind ?? (rt.scene?.world?.objects ?? [])[0]?.kind;
+  const events = kinds.filter((k) => !OWN_CONTROLS.has(k)).map((kind) => ({
+    kind,
+    label: kind === 'drop_object' && /towel/i.test(objectKind ?? '') ? 'drop towel' : EVENT_TEXT[kind] ?? kind.replace(/_/g, ' '),
+  }));
   return {
     name: d.scenario ?? d.name ?? '',
     title: d.title ?? (typeof d.description === 'string' ? d.description : ''),
     spec: d.formula ?? '',
     propositions: props,
     events,
-    stains: sources.has('stain_camera'),
+    stains: kinds.includes('place_stain'),
+    eventsListed: Array.isArray(rt.events),
     scene: normScene(rt.scene ?? d.scene),
     automaton: d.automaton ?? rt.automaton,
     board: rt.scene?.board,
@@ -154,10 +176,11 @@ export function normSample(raw) {
     sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, ctx.uncontrollable),
     sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, ctx.controllable),
     flags: Array.isArray(rt.status_flags) ? (rt.faulted ? [...rt.status_flags, 'faulted'] : rt.status_flags) : undefined,
-    cbf: rt.cbf && typeof rt.cbf === 'object' ? rt.cbf : num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined,
+    cbf: normCbf(rt),
     clf_v: num(rt.clf_v ?? rt.clf),
     stl_b: stl,
-    qp_us: num(rt.qp_time_us),
+    // The largest QP time since the previous frame, so a one-tick spike is not decimated away.
+    qp_us: num(rt.qp_time_max_us ?? rt.qp_time_us),
     loop: normLoop(raw.loop),
     session: raw.paused !== undefined ? { paused: !!raw.paused, speed: raw.speed } : undefined,
     stains: normStains(rt),
@@ -174,10 +197,47 @@ function normLoop(l) {
   return { rtf: num(l.real_time_factor), late_p50_us: num(l.lateness_p50_us), late_p99_us: num(l.lateness_p99_us), late_max_us: num(l.lateness_max_us), overruns: num(l.overruns), ticks: num(l.ticks) };
 }
 
-/** The reach ball: explicit when the server sends it, else from the STL barrier of a reach. */
+/**
+ * Safety CBF values by set name: the runtime's `cbf` array (first `cbf_count` entries, named by
+ * the Description's `cbf_names`), a `{name: h}` map, or just the minimum (older servers).
+ */
+function normCbf(rt) {
+  if (Array.isArray(rt.cbf)) {
+    const n = Math.min(rt.cbf.length, num(rt.cbf_count) ?? (ctx.cbfNames.length || rt.cbf.length));
+    if (n > 0) {
+      const o = {};
+      for (let i = 0; i < n; i++) if (num(rt.cbf[i]) !== undefined) o[ctx.cbfNames[i] ?? `set_${i + 1}`] = rt.cbf[i];
+      return o;
+    }
+  } else if (rt.cbf && typeof rt.cbf === 'object') {
+    const o = {};
+    for (const k in rt.cbf) if (num(rt.cbf[k]) !== undefined) o[k] = rt.cbf[k];
+    return o;
+  }
+  return num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined;
+}
+
+/**
+ * The reach ball: the runtime's `reach_*` fields while `reach_active` (centre x*, radius
+ * √(ε² + γ(t)), deadline and STL clock counted from the switch), a `reach` object, or — for
+ * older servers — inverted from the STL barrier of a reach behaviour.
+ */
 function normReach(rt, s) {
+  if (typeof rt.reach_active === 'boolean') {
+    if (!rt.reach_active || !vec3(rt.reach_center_m) || num(rt.reach_radius_m) === undefined) return undefined;
+    const deadline = num(rt.reach_deadline_s);
+    const clock = num(rt.reach_clock_s);
+    return {
+      center: vec3(rt.reach_center_m),
+      radius_m: rt.reach_radius_m,
+      deadline_s: deadline,
+      clock_s: clock,
+      // Sim time of the deadline: the clock started at the switch.
+      t_deadline_s: deadline !== undefined && clock !== undefined ? s.t_s - clock + deadline : undefined,
+    };
+  }
   const r = rt.reach;
-  if (r && vec3(r.center_m) && num(r.radius_m) !== undefined) return { center: vec3(r.center_m), radius_m: r.radius_m };
+  if (r && vec3(r.center_m) && num(r.radius_m) !== undefined) return { center: vec3(r.center_m), radius_m: r.radius_m, deadline_s: num(r.deadline_s) };
   if (s.target && s.tcp && s.stl_b !== undefined && s.stl_b !== 0 && ctx.reach.has(s.behaviour)) {
     // The motion planner's barrier B = ε² − ‖x − x*‖² + γ(t) (server/motion/src/stl.rs): the
     // ball it keeps the TCP in has radius √(ε² + γ(t)) = √(B + ‖x − x*‖²).
@@ -218,7 +278,7 @@ function normObject(rt) {
 
 /** Numeric channels of a sample for the History (CSV export takes these columns). */
 export function channels(s) {
-  const out = { clf_v: s.clf_v, stl_b: s.stl_b, qp_us: s.qp_us, speed_mps: s.speed_mps, ref_speed_mps: s.ref_speed_mps, state: s.state };
+  const out = { clf_v: s.clf_v, stl_b: s.stl_b, qp_us: s.qp_us, speed_mps: s.speed_mps, ref_speed_mps: s.ref_speed_mps, state: s.state, reach_radius_m: s.reach?.radius_m };
   if (s.cbf) for (const k in s.cbf) out[`cbf:${k}`] = s.cbf[k];
   if (s.tcp) [out.tcp_x_m, out.tcp_y_m, out.tcp_z_m] = s.tcp;
   return out;
@@ -386,6 +446,8 @@ export function makeActions() {
     fetchTrace: (id) => get(`/api/runs/${encodeURIComponent(id)}/trace?format=json`, { timeoutMs: 60000 }),
     getRun: (id) => get(`/api/runs/${encodeURIComponent(id)}`),
     getScenario: (name) => get(`/api/scenarios/${encodeURIComponent(name)}`),
+    // HOA v1 text → the GUI's AutomatonJson (422 with line/column details on a bad file).
+    automatonFromHoa: (text) => post('/api/automata/hoa', String(text), { timeoutMs: 30000 }),
     parseTimeline,
     timelineKinds: (sc) => [
       ...(sc?.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).flatMap((p) => [

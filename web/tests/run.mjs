@@ -59,6 +59,12 @@ async function waitFrame(page, pred, arg, timeout, what) {
   }
 }
 
+/** Whether the server's OpenAPI document lists `path` (features that land during a session). */
+async function hasPath(server, path) {
+  const doc = await fetch(`${server.base}/api/openapi.json`).then((r) => r.json()).catch(() => ({}));
+  return Object.keys(doc.paths ?? {}).includes(path);
+}
+
 async function shot(page, name) {
   await page.screenshot({ path: join(out, `${name}.png`) });
 }
@@ -301,16 +307,112 @@ test('a batch run submitted from the page finishes and opens as a replay', async
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
 
+test('replays show the stain, the eraser and the reach ball; another scenario\'s replay brings its automaton and scene', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const submit = async (body) => {
+    const r = await fetch(`${server.base}/api/runs`, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) });
+    const j = await r.json();
+    assert(r.status === 202 || r.status === 200, `POST /api/runs → ${r.status} ${JSON.stringify(j)}`);
+    return j.id ?? j.run?.id;
+  };
+  const done = async (id) => {
+    for (let i = 0; i < 300; i++) {
+      const r = await fetch(`${server.base}/api/runs/${id}`).then((x) => x.json());
+      if (r.status === 'done') return r;
+      if (r.status === 'failed' || r.status === 'cancelled') throw new Error(`run ${id} ${r.status}: ${JSON.stringify(r.error ?? r)}`);
+      await new Promise((res) => setTimeout(res, 200));
+    }
+    throw new Error(`run ${id} not done in 60 s`);
+  };
+  // Whiteboard: a stain (approached by the s_p reach, then wiped), then the eraser dropped.
+  const wb = await submit({ scenario: 'whiteboard', duration_s: 12, seed: 3, events: [
+    { at_s: 1, kind: 'stain', center_m: [0.475, 0.1], size_m: [0.06, 0.06] },
+    { at_s: 9, kind: 'drop' },
+  ] });
+  const mq = await submit({ scenario: 'mannequin', duration_s: 4, seed: 1, events: [] });
+  await done(wb);
+  await done(mq);
+  await page.click('.tab[data-tab="batch"]');
+  await page.evaluate(() => window.__dash.batch.refresh());
+  await page.locator(`#batch-list tr[data-run="${wb}"] button.open-replay`).click();
+  await page.waitForFunction(() => window.__dash.source === 'replay' && window.__dash.replay.frames.length > 100, null, { timeout: 30_000 });
+  // Seek to moments the trace says something is there, and check the 3D view draws it.
+  const found = await page.evaluate(() => {
+    const fr = window.__dash.replay.frames;
+    return {
+      stain: fr.find((f) => f.stains?.[0]?.center)?.t_s,
+      reach: fr.find((f) => f.reach)?.t_s,
+      dropped: fr.find((f) => f.eraser && !f.eraser.held && !f.eraser.none)?.t_s,
+      held: fr.find((f) => f.eraser?.held)?.eraser.position,
+      gripper: fr.find((f) => Number.isFinite(f.gripper_m))?.gripper_m,
+    };
+  });
+  assert(found.stain !== undefined && found.reach !== undefined && found.dropped !== undefined, `the trace has a detected stain, a reach and a dropped eraser: ${JSON.stringify(found)}`);
+  assert(Number.isFinite(found.gripper), 'trace rows carry the gripper width');
+  await page.click('#replay-play'); // pause
+  const at = async (t) => {
+    await page.evaluate((x) => window.__dash.replay.seekTime(x), t);
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    return page.evaluate(() => ({ m: window.__dash.scene.markers(), f: window.__dash.bus.get('frame') }));
+  };
+  const r1 = await at(found.reach + 0.05);
+  assert(r1.m.reach && r1.m.reach.radius_m > 0 && Math.abs(r1.m.reach.radius_m - r1.f.reach.radius_m) < 1e-9, `reach ball drawn from the trace (${JSON.stringify(r1.m.reach)})`);
+  assert(Number.isFinite(r1.f.reach.t_deadline_s) && r1.f.reach.t_deadline_s > r1.f.t_s, `the reach has a deadline ahead (${r1.f.reach.t_deadline_s})`);
+  await page.waitForTimeout(200);
+  const dl = await page.evaluate(() => window.__dash.plots.deadlines.length);
+  assert(dl >= 1, 'the STL plot marks the deadline');
+  await shot(page, 'replay-reach');
+  const r2 = await at(found.stain + 0.05);
+  assert(r2.m.stains === 1, `the stain is drawn in the replay (${JSON.stringify(r2.m)})`);
+  const r3 = await at(found.dropped + 0.5);
+  assert(r3.m.eraser && Math.abs(r3.m.eraser[2] - r3.f.eraser.position[2]) < 1e-9, `the dropped eraser is drawn where the trace puts it (${JSON.stringify(r3.m.eraser)})`);
+  await shot(page, 'replay-eraser');
+  console.log(`    whiteboard ${wb}: reach at t=${found.reach.toFixed(2)} s (ball r ${r1.m.reach.radius_m.toFixed(3)} m, deadline t*=${r1.f.reach.t_deadline_s.toFixed(2)} s), stain seen at ${found.stain.toFixed(2)} s, eraser dropped at ${found.dropped.toFixed(2)} s → z ${r3.m.eraser[2].toFixed(3)} m`);
+  // Mannequin is not the live scenario: its replay brings its own automaton, scene and names.
+  const compiled = await fetch(`${server.base}/api/scenarios/mannequin`).then((x) => x.json());
+  const nStates = compiled.compiled?.automaton?.states?.length;
+  await page.locator(`#batch-list tr[data-run="${mq}"] button.open-replay`).click();
+  await page.waitForFunction(() => window.__dash.bus.get('scenario')?.name === 'mannequin' && window.__dash.replay.frames.length > 10, null, { timeout: 30_000 });
+  await page.waitForFunction((n) => window.__dash.automaton.st.aut?.states.length === n && window.__dash.automaton.st.svg, nStates, { timeout: 60_000 });
+  await page.waitForTimeout(300);
+  const mqv = await page.evaluate(() => ({ m: window.__dash.scene.markers(), behaviours: [...new Set(window.__dash.replay.frames.map((f) => f.behaviour))], notices: [...document.querySelectorAll('.notice')].map((n) => n.textContent) }));
+  console.log(`    mannequin ${mq}: ${nStates} automaton states, ${mqv.m.worldObjects} scene objects, ${mqv.m.safetySets} safety sets drawn, behaviours ${mqv.behaviours.join(', ')}`);
+  assert(nStates > 0, 'the scenario detail carries the compiled automaton');
+  assert(mqv.m.worldObjects >= 5, `the mannequin scene is drawn (${mqv.m.worldObjects} objects)`);
+  assert(mqv.behaviours.every((b) => !/^#/.test(b)), `behaviour indices decode to names (${mqv.behaviours})`);
+  assert(!mqv.notices.some((n) => /only its propositions/.test(n)), 'no "propositions only" fallback');
+  await shot(page, 'replay-mannequin');
+  await page.click('text=back to live');
+  await page.waitForFunction(() => window.__dash.source === 'live' && window.__dash.bus.get('scenario')?.name === 'whiteboard', null, { timeout: 15_000 });
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('the 64-state / 510-edge mannequin automaton lays out once and highlights in one frame', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   if (!existsSync(MANNEQUIN_HOA)) throw new Error(`${MANNEQUIN_HOA} is missing: the shared data dir must sit next to the repository (../shared/data)`);
-  const aut = hoaToJson(readFileSync(MANNEQUIN_HOA, 'utf8'));
-  assert(aut.states.length === 64 && aut.edges.length === 510, `HOA read: ${aut.states.length} states, ${aut.edges.length} edges`);
+  // The test's own small HOA reader is the oracle for what the server's reader returns.
+  const oracle = hoaToJson(readFileSync(MANNEQUIN_HOA, 'utf8'));
+  assert(oracle.states.length === 64 && oracle.edges.length === 510, `HOA read: ${oracle.states.length} states, ${oracle.edges.length} edges`);
   // Freeze the live feed for this page so the test's states drive the highlight.
   await page.evaluate(() => window.__dash.conn.stop());
   const layouts0 = await page.evaluate(() => window.__dash.automaton.st.layouts);
-  await page.evaluate((a) => window.__dash.showAutomaton(a), aut);
+  const viaApi = await hasPath(server, '/api/automata/hoa');
+  if (viaApi) {
+    // What a user does: "open HOA…" in the automaton panel; the server reads the file.
+    const reply = page.waitForResponse((r) => r.url().endsWith('/api/automata/hoa'), { timeout: 30_000 });
+    await page.setInputFiles('#aut-hoa-file', MANNEQUIN_HOA);
+    const r = await reply;
+    assert(r.status() === 200, `POST /api/automata/hoa → ${r.status()}`);
+  } else {
+    console.log('    (this server has no POST /api/automata/hoa: handing the test reader\'s JSON to the page)');
+    await page.evaluate((a) => window.__dash.showAutomaton(a), oracle);
+  }
   await page.waitForFunction((n) => window.__dash.automaton.st.layouts > n && window.__dash.automaton.st.aut.states.length === 64, layouts0, { timeout: 60_000 });
+  const aut = await page.evaluate(() => window.__dash.automaton.st.aut);
+  const edgeSet = (a) => a.edges.map((e) => `${e.src}>${e.dst}`).sort().join(' ');
+  const accSet = (a) => a.states.filter((x) => x.accepting).map((x) => x.id).sort((x, y) => x - y).join(',');
+  assert(aut.edges.length === 510 && edgeSet(aut) === edgeSet(oracle), 'the server read the same 510 edges as the test reader');
+  assert(accSet(aut) === accSet(oracle) && aut.initial === oracle.initial, `same accepting states (${accSet(aut)}) and initial state`);
   const counts = await page.evaluate(() => ({ nodes: document.querySelectorAll('#aut-graph g.node').length, edges: document.querySelectorAll('#aut-graph g.edge').length, ms: window.__dash.automaton.st.layoutMs, acc: document.querySelectorAll('#aut-graph g.node ellipse + ellipse').length }));
   assert(counts.nodes >= 64 && counts.edges >= 510, `SVG has all states and edges (${counts.nodes} nodes, ${counts.edges} edges)`);
   // Highlight updates: 100 state changes, each awaited with a frame (the automaton panel alone:
@@ -339,7 +441,25 @@ test('the 64-state / 510-edge mannequin automaton lays out once and highlights i
   assert(counts.acc > 0, 'accepting states are double circles');
   await page.hover('#aut-graph g.node.cur', { force: true });
   await shot(page, 'automaton-64');
-  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+  if (viaApi) {
+    // A broken file: an in-page error naming the line, and the 64-state view stays.
+    const bad = join(out, 'broken.hoa');
+    writeFileSync(bad, 'HOA: v1\nStates: 2\nStart: 0\nAP: 1 "a"\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[0 & ] 1\n--END--\n');
+    await page.setInputFiles('#aut-hoa-file', bad);
+    await page.waitForFunction(() => window.__dash.automaton.st.fileError, null, { timeout: 10_000 });
+    const fe = await page.evaluate(() => ({ ...window.__dash.automaton.st.fileError, n: window.__dash.automaton.st.aut.states.length, notice: document.querySelector('.notice.error')?.textContent ?? '' }));
+    console.log(`    broken HOA: ${fe.status} at line ${fe.line}, column ${fe.column}: "${fe.notice.slice(0, 90)}"`);
+    assert(fe.status === 422 && fe.line === 8, `the error names line 8 (${JSON.stringify(fe)})`);
+    assert(/broken\.hoa/.test(fe.notice) && /line 8/.test(fe.notice), `in-page notice names the file and line: ${fe.notice}`);
+    assert(fe.n === 64, 'the previous view stays');
+    // Back to the live automaton.
+    const tl = Date.now();
+    await page.click('#aut-live');
+    await page.waitForFunction(() => window.__dash.automaton.st.aut.states.length !== 64 && !window.__dash.automaton.st.file && window.__dash.automaton.st.svg, null, { timeout: 30_000 });
+    console.log(`    back to the live automaton in ${Date.now() - tl} ms`);
+  }
+  const real = errors.filter((e) => !/status of 422/.test(e)); // the broken file's reply itself
+  assert(real.length === 0, `no console errors: ${real.join(' | ')}`);
 });
 
 test('unexpected frames are ignored and nothing breaks', async ({ ctx, server }) => {

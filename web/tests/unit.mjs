@@ -4,7 +4,7 @@
 
 import { History } from '../src/history.js';
 import { byteToChar } from '../src/spans.js';
-import { parseTimeline, normSample, normDescription, decode } from '../src/protocol.js';
+import { parseTimeline, normSample, normDescription, decode, channels } from '../src/protocol.js';
 import { automatonDot } from '../src/automaton-dot.js';
 
 function assert(c, m) {
@@ -157,6 +157,48 @@ export const unitTests = [
     const s = normSample({ sim_time_s: 2, behaviour_name: 'reach', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.05 ** 2 - 0.09 + 0.16 });
     assert(Math.abs(s.reach.radius_m - Math.sqrt(0.1625)) < 1e-12, `radius ${s.reach.radius_m}`);
     assert(normSample({ sim_time_s: 2, behaviour_name: 'other', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.1 }).reach === undefined, 'no ball outside a reach');
+  }],
+  ['protocol: per-set CBF values are named by the description, QP time is the per-frame max', () => {
+    normDescription({ scenario: 'w', propositions: [], cbf_names: ['board', 'workspace', 'hand'] });
+    const s = normSample({ sim_time_s: 1, cbf: [0.1, 0.2, -0.3, 0, 0, 0], cbf_count: 3, cbf_min: -0.3, qp_time_us: 12, qp_time_max_us: 480 });
+    assert(JSON.stringify(s.cbf) === '{"board":0.1,"workspace":0.2,"hand":-0.3}', JSON.stringify(s.cbf));
+    assert(s.qp_us === 480, `QP max per frame, got ${s.qp_us}`);
+    const ch = channels(s);
+    assert(ch['cbf:board'] === 0.1 && ch['cbf:hand'] === -0.3 && !('cbf:min' in ch), JSON.stringify(ch));
+    // Count 0 (no sets) falls back to the minimum; NaN entries are dropped; older frames keep working.
+    assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [0, 0, 0, 0, 0, 0], cbf_count: 0, cbf_min: 0.5 }).cbf) === '{"min":0.5}', 'count 0');
+    assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [NaN, 0.2], cbf_count: 2 }).cbf) === '{"workspace":0.2}', 'NaN dropped');
+    assert(normSample({ sim_time_s: 1, qp_time_us: 12 }).qp_us === 12, 'no max field: the tick value');
+    // Names from the safety list when cbf_names is absent.
+    normDescription({ scenario: 'w', propositions: [], safety: [{ kind: 'plane', name: 'board' }, { kind: 'sphere' }] });
+    assert(JSON.stringify(Object.keys(normSample({ sim_time_s: 1, cbf: [1, 2, 0, 0, 0, 0], cbf_count: 2 }).cbf)) === '["board","sphere_2"]', 'safety names');
+  }],
+  ['protocol: the reach ball and its deadline come from the reach_* fields while a reach runs', () => {
+    normDescription({ scenario: 'w', propositions: [{ name: 'reach', kind: 'controllable', behaviour: 'reach' }] });
+    const on = normSample({ sim_time_s: 10, behaviour_name: 'reach', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.01, reach_active: true, reach_center_m: [0, 0, 0.1], reach_radius_m: 0.25, reach_deadline_s: 3, reach_clock_s: 1.25 });
+    assert(on.reach.radius_m === 0.25 && on.reach.center[2] === 0.1, JSON.stringify(on.reach));
+    assert(Math.abs(on.reach.t_deadline_s - 11.75) < 1e-12 && on.reach.deadline_s === 3 && on.reach.clock_s === 1.25, JSON.stringify(on.reach));
+    assert(channels(on).reach_radius_m === 0.25, 'radius channel');
+    // Inactive: no ball, even though a barrier inversion would give one.
+    assert(normSample({ sim_time_s: 10, behaviour_name: 'reach', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.01, reach_active: false, reach_center_m: [0, 0, 0], reach_radius_m: 0 }).reach === undefined, 'inactive');
+    assert(normSample({ sim_time_s: 1, reach_active: true, reach_center_m: [NaN, 0, 0], reach_radius_m: 0.2 }).reach === undefined, 'malformed centre');
+  }],
+  ['protocol: event buttons come from the description\'s event list (fallback: proposition sources)', () => {
+    const sc = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }], events: ['set', 'place_stain', 'clear_stain', 'drop_object', 'push', 'gesture'], scene: { world: { objects: [{ name: 'towel', kind: 'towel', position_m: [0, 0, 0] }] } } });
+    assert(JSON.stringify(sc.events.map((e) => e.kind)) === '["clear_stain","drop_object","gesture"]', JSON.stringify(sc.events));
+    assert(sc.events[1].label === 'drop towel' && sc.stains === true && sc.eventsListed === true, JSON.stringify(sc.events));
+    const none = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }], events: ['set', 'push'] });
+    assert(none.events.length === 0 && none.stains === false, 'an explicit list overrides the sources');
+    const old = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }, { name: 'p', kind: 'uncontrollable', source: 'presence' }] });
+    assert(JSON.stringify(old.events.map((e) => e.kind)) === '["clear_stain","person_enters","person_leaves"]' && old.stains, JSON.stringify(old.events));
+  }],
+  ['protocol: trace rows carry the stain, the object and the gripper for replays', () => {
+    normDescription({ scenario: 'w', propositions: [], scene: { board: { center_m: [0.5, 0], size_m: [0.5, 0.8], surface_z_m: 0.2 } } });
+    const row = normSample({ t_s: 3, behaviour: -1, stain_present: true, stain_detected: true, stain_box_m: [0.4, 0, 0.5, 0.1], stain_covered: 0.5, object_state: 2, object_pos_m: [0.5, 0.1, 0.3], gripper_width_m: 0.04 });
+    assert(row.stains.length === 1 && row.stains[0].covered === 0.5 && Math.abs(row.stains[0].center[0] - 0.45) < 1e-12, JSON.stringify(row.stains));
+    assert(row.eraser.position[2] === 0.3 && row.eraser.held === false && !row.eraser.none, JSON.stringify(row.eraser));
+    assert(row.gripper_m === 0.04, 'gripper width');
+    assert(normSample({ t_s: 3, object_state: 0, object_pos_m: [0, 0, 0] }).eraser.none === true, 'no object');
   }],
   ['protocol: decode never throws on unexpected messages', () => {
     const seen = [];

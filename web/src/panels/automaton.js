@@ -10,11 +10,16 @@ import { h, panel, notify } from '../ui.js';
 const STRIP_SEGMENTS = 4000;
 const BEHAVIOUR_COLORS = ['#3ecf8e', '#4fb3ff', '#f5b14c', '#c08cff', '#ff5d5d', '#35d0e6', '#e0af68', '#9ece6a', '#f7768e'];
 
-export function mountAutomaton(root, { bus, timebase }) {
+export function mountAutomaton(root, { bus, timebase, actions }) {
   const fitBtn = h('button', { title: 'fit the graph to the panel' }, 'fit');
+  // View a HOA v1 file (e.g. Spot's output) through the server's reader; the live session's
+  // highlight pauses until "live" brings its automaton back.
+  const fileInput = h('input', { type: 'file', id: 'aut-hoa-file', accept: '.hoa,.txt,text/plain', style: { display: 'none' } });
+  const openBtn = h('button', { id: 'aut-open', title: 'view a HOA v1 automaton file (read by the server)' }, 'open HOA…');
+  const liveBtn = h('button', { id: 'aut-live', title: 'back to the live session\'s automaton', style: { display: 'none' } }, 'live');
   const focusBtn = h('button', { title: 'dim everything but the current state, its successors and the plan (for dense automata)' }, 'focus');
   const info = h('span', { class: 'muted mono', id: 'aut-info' }, '');
-  const body = panel(root, 'Automaton', [info, focusBtn, fitBtn]);
+  const body = panel(root, 'Automaton', [info, liveBtn, openBtn, fileInput, focusBtn, fitBtn]);
   const graph = h('div', { class: 'graph', id: 'aut-graph' }, h('div', { class: 'busy' }, 'no automaton yet'));
   const tooltip = h('div', { class: 'tooltip', style: { display: 'none' } });
   graph.append(tooltip);
@@ -45,8 +50,13 @@ export function mountAutomaton(root, { bus, timebase }) {
     }
     st.layoutMs = ms;
     st.layouts++;
+    // Keep a few finished layouts: going back to an automaton (live ↔ a HOA file, a replay)
+    // costs no second layout.
+    layoutCache.set(st.key, { svg, ms });
+    while (layoutCache.size > 4) layoutCache.delete(layoutCache.keys().next().value);
     install(svg);
   };
+  const layoutCache = new Map();
 
   function show(aut) {
     if (!aut || !Array.isArray(aut.states) || !Array.isArray(aut.edges)) return;
@@ -61,6 +71,13 @@ export function mountAutomaton(root, { bus, timebase }) {
     st.svg = null;
     let busy = graph.querySelector('.busy');
     if (!busy) graph.append((busy = h('div', { class: 'busy' })));
+    const cached = layoutCache.get(key);
+    if (cached) {
+      ++jobId; // a layout still running for another automaton is stale now
+      st.layoutMs = cached.ms;
+      install(cached.svg);
+      return;
+    }
     busy.textContent = `laying out ${aut.states.length} states / ${aut.edges.length} edges…`;
     worker.postMessage({ id: ++jobId, dot: automatonDot(aut), engine: layoutEngine(aut) });
   }
@@ -349,10 +366,39 @@ export function mountAutomaton(root, { bus, timebase }) {
   });
   setInterval(drawStrip, 100);
 
-  bus.on('automaton', (a) => show(a));
+  // File view: a HOA file's automaton on screen instead of the live one.
+  let liveAut = null;
+  st.file = null;
+  bus.on('automaton', (a) => {
+    liveAut = a;
+    if (!st.file) show(a);
+  });
+  openBtn.onclick = () => fileInput.click();
+  fileInput.onchange = async () => {
+    const file = fileInput.files?.[0];
+    fileInput.value = '';
+    if (!file || !actions?.automatonFromHoa) return;
+    try {
+      const aut = await actions.automatonFromHoa(await file.text());
+      st.file = file.name;
+      st.fileError = null;
+      liveBtn.style.display = '';
+      show(aut);
+      notify(`${file.name}: ${aut.states.length} states, ${aut.edges.length} edges (view only; the live highlight pauses)`, { level: 'info', key: 'hoa' });
+    } catch (err) {
+      const d = Array.isArray(err.details) ? err.details[0] : null;
+      st.fileError = { message: err.message, line: d?.line, column: d?.column, status: err.status };
+      notify(`${file.name}: not a readable HOA automaton${d?.line ? ` (line ${d.line}, column ${d.column})` : ''}: ${err.message}`, { key: 'hoa' });
+    }
+  };
+  liveBtn.onclick = () => {
+    st.file = null;
+    liveBtn.style.display = 'none';
+    if (liveAut) show(liveAut);
+  };
   bus.on('frame', (f) => {
     record(f);
-    highlight(f.state, f.plan);
+    if (!st.file) highlight(f.state, f.plan);
     const txt = `q${f.state ?? '—'} · ${f.behaviour ?? '—'}`;
     if (nowEl.textContent !== txt) nowEl.textContent = txt;
   });

@@ -13,7 +13,7 @@ const REDRAW_MS = 66; // 15 Hz: smooth enough for scrolling plots, cheap in soft
 const CHARTS = [
   { id: 'cbf', title: 'safety CBF h(x)', channels: 'cbf:', zero: true },
   { id: 'clf', title: 'CLF V(x)', channels: ['clf_v'] },
-  { id: 'stl', title: 'STL barrier b(x,t)', channels: ['stl_b'], zero: true },
+  { id: 'stl', title: 'STL barrier b(x,t)  ┆ deadline', channels: ['stl_b'], zero: true, deadlines: true },
   { id: 'qp', title: 'QP time [µs] (max/frame)', channels: ['qp_us'], budget: 1000 },
   { id: 'speed', title: 'TCP speed [m/s]', channels: ['speed_mps', 'ref_speed_mps'] },
 ];
@@ -37,6 +37,15 @@ export function mountPlots(root, { bus, history, timebase }) {
 
   const charts = CHARTS.map((c) => makeChart(c));
   let cursorT = null;
+  // Deadlines of the reaches seen (sim time), drawn as vertical markers on the STL chart.
+  const deadlines = [];
+  bus.on('frame', (f) => {
+    const t = f.reach?.t_deadline_s;
+    if (!Number.isFinite(t) || deadlines.some((d) => Math.abs(d.t_s - t) < 1e-3)) return;
+    deadlines.push({ t_s: t, t_start_s: f.t_s - (f.reach.clock_s ?? 0) });
+    if (deadlines.length > 50) deadlines.shift();
+  });
+  bus.on('reset', () => (deadlines.length = 0));
 
   function seriesNames(c) {
     if (Array.isArray(c.channels)) return c.channels;
@@ -113,6 +122,23 @@ export function mountPlots(root, { bus, history, timebase }) {
       ctx.stroke();
       ctx.restore();
     }
+    if (def.deadlines) {
+      for (const d of deadlines) {
+        const sx = u.valToPos(d.t_s, 'x', true);
+        if (!Number.isFinite(sx) || sx < u.bbox.left || sx > u.bbox.left + u.bbox.width) continue;
+        ctx.save();
+        ctx.strokeStyle = '#c08cffcc';
+        ctx.setLineDash([3, 3]);
+        ctx.beginPath();
+        ctx.moveTo(sx, u.bbox.top);
+        ctx.lineTo(sx, u.bbox.top + u.bbox.height);
+        ctx.stroke();
+        ctx.fillStyle = '#c08cff';
+        ctx.font = `${Math.round(10 * (window.devicePixelRatio || 1))}px monospace`;
+        ctx.fillText('t*', sx + 3, u.bbox.top + 12);
+        ctx.restore();
+      }
+    }
   }
 
   function updateReadouts() {
@@ -171,7 +197,7 @@ export function mountPlots(root, { bus, history, timebase }) {
   ro.observe(body);
 
   setInterval(refresh, REDRAW_MS);
-  return { charts, refresh };
+  return { charts, refresh, deadlines };
 }
 
 /** Compact tick labels that fit the 44 px axis: 1.5k, 0.25, 3e-4. */

@@ -286,7 +286,14 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     const er = f.eraser;
     eraser.visible = !!(er && vec3(er.position) && !er.none);
     if (eraser.visible) eraser.position.set(er.position[0], er.position[1], er.position[2]);
-    overlay.textContent = `t ${fmtT(f.t_s)} s   ${f.behaviour ?? '—'}   q${f.state ?? '—'}\nTCP ${vec3(f.tcp) ? f.tcp.map((v) => v.toFixed(3)).join(' ') : '—'}  |v| ${Number.isFinite(f.speed_mps) ? f.speed_mps.toFixed(3) : '—'} m/s`;
+    let reachText = '';
+    if (reachBall.visible) {
+      // Past its deadline the ball turns red (the reach is late).
+      const left = Number.isFinite(rb.deadline_s) && Number.isFinite(rb.clock_s) ? rb.deadline_s - rb.clock_s : undefined;
+      reachBall.material.color.setHex(left !== undefined && left < 0 ? 0xff5d5d : 0xc08cff);
+      reachText = `\nreach ball r ${rb.radius_m.toFixed(3)} m${left !== undefined ? `  deadline ${left >= 0 ? `in ${left.toFixed(2)} s` : `passed ${(-left).toFixed(2)} s ago`}` : ''}`;
+    }
+    overlay.textContent = `t ${fmtT(f.t_s)} s   ${f.behaviour ?? '—'}   q${f.state ?? '—'}\nTCP ${vec3(f.tcp) ? f.tcp.map((v) => v.toFixed(3)).join(' ') : '—'}  |v| ${Number.isFinite(f.speed_mps) ? f.speed_mps.toFixed(3) : '—'} m/s${reachText}`;
   }
 
   function syncStains(list) {
@@ -496,7 +503,16 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     return new THREE.Vector3().setFromMatrixPosition(l.matrixWorld).toArray();
   }
 
-  return { stats, linkPosition, pickKind, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
+  /** What the dynamic markers show now (tests). */
+  const markers = () => ({
+    stains: stains.children.filter((m) => m.visible).length,
+    eraser: eraser.visible ? eraser.position.toArray() : null,
+    reach: reachBall.visible ? { center: reachBall.position.toArray(), radius_m: reachBall.scale.x } : null,
+    worldObjects: world.children.length,
+    safetySets: safety.children.length,
+  });
+
+  return { stats, markers, linkPosition, pickKind, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
 }
 
 function vec3(v) {
