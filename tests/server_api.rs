@@ -667,6 +667,36 @@ async fn websocket_hello_rate_and_commands() {
         "asked 20 Hz, got {rate:.1} Hz ({n} frames)"
     );
 
+    // Per-set CBF values under the description's names; QP time max since the last frame.
+    let names = hello["description"]["cbf_names"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(!names.is_empty(), "whiteboard has safety sets");
+    assert!(hello["description"]["events"].as_array().unwrap().len() >= 3);
+    for _ in 0..10 {
+        let f = next_op(&mut ws, "frame", Duration::from_secs(2)).await;
+        let cbf = f["cbf"].as_array().unwrap();
+        assert_eq!(cbf.len(), names.len(), "{f}");
+        let sets = f["cbf_sets"].as_object().unwrap();
+        for (k, v) in names.iter().zip(cbf) {
+            assert_eq!(&sets[k.as_str().unwrap()], v, "{f}");
+        }
+        let min = cbf
+            .iter()
+            .map(|v| v.as_f64().unwrap())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            (min - f["cbf_min"].as_f64().unwrap()).abs() < 1e-9,
+            "cbf_min is the least set: {f}"
+        );
+        assert!(
+            f["qp_time_max_us"].as_f64().unwrap() >= f["qp_time_us"].as_f64().unwrap(),
+            "{f}"
+        );
+        assert!(f["reach_active"].is_boolean(), "{f}");
+    }
+
     ws.send(Message::text(
         json!({"op": "subscribe", "rate_hz": 60}).to_string(),
     ))

@@ -31,6 +31,7 @@ fn bench(c: &mut Criterion) {
         controllable: ["w_left", "w_right", "s_p", "w_stain", "e_p"]
             .map(String::from)
             .to_vec(),
+        cbf: ["board", "table"].map(String::from).to_vec(),
     };
     let plan = Plan {
         prefix: vec![1, 2, 3],

@@ -64,11 +64,13 @@ pub struct Live {
 
 fn current_of(session: &Session, generation: u64) -> Current {
     let scenario = Arc::new(session.scenario().clone());
-    let description = serde_json::to_value(session.describe()).unwrap_or(Value::Null);
+    let described = session.describe();
+    let cbf_names = described.cbf_names.clone();
+    let description = serde_json::to_value(described).unwrap_or(Value::Null);
     let msg = json!({ "op": "description", "description": description }).to_string();
     Current {
         generation,
-        names: Names::of(&scenario),
+        names: Names::of(&scenario).with_cbf(cbf_names),
         scenario,
         seed: session.seed(),
         description,
@@ -289,6 +291,10 @@ async fn bridge_task(
     let publish_every = Duration::from_millis(16);
     let mut last_pub = Instant::now() - publish_every;
     let mut newest: Option<Published<Frame>> = None;
+    // Largest QP time over every frame drained since the last publication: the runner's
+    // frames carry the maximum since the previous runner frame, and publishing keeps only
+    // the newest, so a spike must not be lost in between.
+    let mut qp_max_us = 0.0f64;
     let mut dirty = false;
     let mut seq = 0u64;
     let mut plan = Plan::default();
@@ -332,14 +338,19 @@ async fn bridge_task(
             }
         }
         while let Ok(p) = frames.pop() {
+            if p.frame.qp_time_max_us > qp_max_us {
+                qp_max_us = p.frame.qp_time_max_us;
+            }
             newest = Some(p);
             dirty = true;
         }
         if dirty
             && last_pub.elapsed() >= publish_every
-            && let Some(p) = &newest
+            && let Some(p) = &mut newest
         {
             {
+                p.frame.qp_time_max_us = p.frame.qp_time_max_us.max(qp_max_us);
+                qp_max_us = 0.0;
                 if p.generation != plan_generation {
                     plan = Plan::default();
                     plan_generation = p.generation;

@@ -169,6 +169,8 @@ pub fn pace_json(p: Pace) -> Value {
 pub struct Names {
     pub uncontrollable: Vec<String>,
     pub controllable: Vec<String>,
+    /// Safety sets, in the order of `Frame::cbf` (the description's `cbf_names`).
+    pub cbf: Vec<String>,
 }
 
 impl Names {
@@ -176,7 +178,14 @@ impl Names {
         Names {
             uncontrollable: s.uncontrollable.iter().map(|u| u.name.clone()).collect(),
             controllable: s.controllable.iter().map(|b| b.name.clone()).collect(),
+            cbf: Vec::new(),
         }
+    }
+
+    /// With the safety-set names of the description.
+    pub fn with_cbf(mut self, cbf: Vec<String>) -> Names {
+        self.cbf = cbf;
+        self
     }
 
     fn bits(names: &[String], bits: u64) -> Vec<&str> {
@@ -224,6 +233,16 @@ pub fn frame_json(p: &Published<Frame>, seq: u64, names: &Names, plan: &Plan) ->
         _ => Map::new(),
     };
     m.insert("op".into(), json!("frame"));
+    // Only the scenario's safety sets, as a list (in `cbf_names` order) and by name.
+    let n = usize::from(f.cbf_count).min(f.cbf.len());
+    m.insert("cbf".into(), json!(&f.cbf[..n]));
+    let sets: Map<String, Value> = names
+        .cbf
+        .iter()
+        .zip(&f.cbf[..n])
+        .map(|(k, v)| (k.clone(), json!(v)))
+        .collect();
+    m.insert("cbf_sets".into(), Value::Object(sets));
     m.insert("seq".into(), json!(seq));
     m.insert("paused".into(), json!(p.paused));
     m.insert("faulted".into(), json!(p.faulted));

@@ -17,8 +17,10 @@ pub trait LiveSim: Send + 'static {
     fn step(&mut self);
     /// Apply an event at the current sim time.
     fn apply(&mut self, event: Self::Event);
-    /// Write the current state into `out`.
-    fn frame(&self, out: &mut Self::Frame);
+    /// Write the current state into `out` for publication. `&mut`: a frame may summarise the
+    /// ticks since the previous one (the runtime's QP-time maximum), and taking it starts a
+    /// new window.
+    fn frame(&mut self, out: &mut Self::Frame);
     /// Take the oldest pending notification.
     fn pop_note(&mut self) -> Option<Self::Note>;
     fn sim_time_s(&self) -> f64;

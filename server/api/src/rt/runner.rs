@@ -445,7 +445,7 @@ mod tests {
         fn apply(&mut self, v: f64) {
             self.v = v;
         }
-        fn frame(&self, out: &mut ToyFrame) {
+        fn frame(&mut self, out: &mut ToyFrame) {
             *out = ToyFrame {
                 ticks: self.ticks,
                 x: self.x,

@@ -21,8 +21,8 @@ impl LiveSim for Session {
         let _ = Session::apply(self, event);
     }
 
-    fn frame(&self, out: &mut Frame) {
-        Session::frame(self, out);
+    fn frame(&mut self, out: &mut Frame) {
+        Session::take_frame(self, out);
     }
 
     fn pop_note(&mut self) -> Option<Notification> {
