@@ -21,8 +21,7 @@ RUN bash scripts/build.sh server
 FROM debian:bookworm-slim
 RUN useradd --system --uid 10001 --create-home --home-dir /home/rtlplan rtlplan
 COPY --from=server /src/target/release/rtlplan /usr/local/bin/rtlplan
-# The runtime finds specs/ next to the crate it was built from (/src/server/runtime/../../specs).
-COPY --from=server /src/specs /src/specs
+# The shipped scenarios and motions are embedded in the binary: no specs/ to copy.
 USER 10001
 WORKDIR /home/rtlplan
 EXPOSE 8080

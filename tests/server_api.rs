@@ -549,6 +549,32 @@ async fn hoa_upload_and_scenario_detail() {
             .is_empty()
     );
     assert!(mq["compiled"]["scene"].is_object(), "{}", mq["compiled"]);
+
+    // An inline scenario may name only the embedded motions, never a file on the server:
+    // 422 with the field path, for spec checks, runs and loads alike.
+    let src = wb["source"].as_str().unwrap();
+    let sneaky = src.replacen("motions/wipe_left.json", "/etc/passwd", 1);
+    for (path, body) in [
+        ("/api/specs/check", json!({"scenario_toml": sneaky})),
+        (
+            "/api/runs",
+            json!({"scenario_toml": sneaky, "duration_s": 1.0}),
+        ),
+        ("/api/session/load", json!({"scenario_toml": sneaky})),
+    ] {
+        let r = post(a, path, &body).await;
+        assert_error(&r, 422, "invalid_scenario");
+        let d = &r.json()["details"][0];
+        let p = d["path"].as_str().unwrap();
+        assert!(
+            p.starts_with("scenario_toml.controllable[") && p.ends_with("].motion"),
+            "{path}: {d}"
+        );
+    }
+    // The same text with the shipped motion runs.
+    let ok = post(a, "/api/specs/check", &json!({"scenario_toml": src})).await;
+    assert_eq!(ok.status, 200, "{}", ok.text());
+    assert_eq!(ok.json()["ok"], true);
     server.stop().await;
 }
 

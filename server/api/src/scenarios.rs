@@ -1,11 +1,11 @@
 //! Shipped scenarios and user-supplied scenario files, as the server resolves them.
 //!
-//! Owns name validation (no path tricks: `[a-z0-9_]` only), loading from the runtime's
-//! `specs/` directory, and the size limits on inline scenario text. Parsing itself is the
-//! runtime's (`Scenario::parse`).
+//! Owns name validation (no path tricks: `[a-z0-9_]` only), the shipped scenarios (embedded
+//! in the binary by the runtime, `rtlplan_runtime::shipped`), and the size limits on inline
+//! scenario text. Parsing itself is the runtime's (`Scenario::shipped`, `parse_inline`, which
+//! lets a client's scenario name only the embedded motions, never a server file).
 
 use rtlplan_runtime::Scenario;
-use rtlplan_runtime::scenario::specs_dir;
 
 use crate::config::Limits;
 use crate::error::{ApiError, Detail};
@@ -19,24 +19,19 @@ pub fn valid_name(name: &str) -> bool {
             .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
 }
 
-/// Names of the shipped scenarios (`specs/*.toml`), sorted.
+/// Names of the shipped scenarios (embedded in the binary), sorted.
 pub fn shipped_names() -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(specs_dir())
+    let mut names: Vec<String> = rtlplan_runtime::shipped::scenario_names()
         .into_iter()
-        .flatten()
-        .flatten()
-        .filter_map(|e| {
-            let p = e.path();
-            (p.extension()? == "toml").then(|| p.file_stem()?.to_str().map(String::from))?
-        })
         .filter(|n| valid_name(n))
+        .map(String::from)
         .collect();
     names.sort();
     names
 }
 
 pub fn shipped(name: &str) -> Result<Scenario, ApiError> {
-    if !valid_name(name) || !shipped_names().iter().any(|n| n == name) {
+    if !valid_name(name) || rtlplan_runtime::shipped::scenario_source(name).is_none() {
         return Err(ApiError::not_found(
             "unknown_scenario",
             format!("no shipped scenario named `{name}`"),
@@ -51,17 +46,21 @@ pub fn shipped(name: &str) -> Result<Scenario, ApiError> {
 
 pub fn shipped_source(name: &str) -> Result<String, ApiError> {
     shipped(name)?;
-    std::fs::read_to_string(specs_dir().join(format!("{name}.toml")))
-        .map_err(|e| ApiError::not_found("unknown_scenario", format!("{name}: {e}")))
+    rtlplan_runtime::shipped::scenario_source(name)
+        .map(String::from)
+        .ok_or_else(|| {
+            ApiError::not_found("unknown_scenario", format!("no shipped scenario `{name}`"))
+        })
 }
 
-/// Parse inline scenario text; model files resolve relative to `specs/`.
+/// Parse inline scenario text from a client; its motion fields may name only the shipped
+/// (embedded) motions, never a file on the server.
 pub fn inline(src: &str, limits: &Limits) -> Result<Scenario, ApiError> {
     if src.len() > limits.max_body_bytes {
         return Err(ApiError::invalid("too_large", "scenario text too large"));
     }
-    let s = Scenario::parse(src, "scenario_toml", &specs_dir())
-        .map_err(|e| to_api_in(&e, "scenario_toml"))?;
+    let s =
+        Scenario::parse_inline(src, "scenario_toml").map_err(|e| to_api_in(&e, "scenario_toml"))?;
     check_formula_limits(
         &s.formula_text,
         s.uncontrollable.len() + s.controllable.len(),
