@@ -176,6 +176,32 @@ impl CompiledScenario {
         }))
     }
 
+    /// The same specification with another motion side: `scenario` must declare the same
+    /// formula and propositions (only behaviours' parameters and motions differ), so the
+    /// automaton, plan tables and analysis are reused and only the motion model is rebuilt.
+    pub fn rebind(&self, scenario: Scenario) -> Result<Arc<CompiledScenario>, Error> {
+        if scenario.formula_text != self.scenario.formula_text
+            || scenario.ap_names() != self.ap_names
+        {
+            return Err(Error::Spec(format!(
+                "{}: rebinding needs the same formula and propositions",
+                scenario.file
+            )));
+        }
+        let motion = motion_model(&scenario)?;
+        Ok(Arc::new(CompiledScenario {
+            automaton: self.automaton.clone(),
+            planner: self.planner.clone(),
+            analysis: self.analysis.clone(),
+            motion,
+            u_bits: self.u_bits.clone(),
+            c_bits: self.c_bits.clone(),
+            ap_names: self.ap_names.clone(),
+            cbf_layout: cbf_layout(&scenario.safety),
+            scenario,
+        }))
+    }
+
     /// Automaton letter of the runtime's σ_u and σ_c bit sets.
     #[inline]
     pub fn letter(&self, sigma_u: u64, sigma_c: u64) -> (u64, u64) {

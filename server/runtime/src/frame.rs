@@ -36,6 +36,10 @@ pub mod status {
     pub const GRIPPER_CLOSED: u32 = 1 << 8;
     /// The person is in the workspace.
     pub const PERSON_PRESENT: u32 = 1 << 9;
+    /// Teach mode: compliant robot, task and motion planner paused.
+    pub const TEACH: u32 = 1 << 10;
+    /// A demonstration is being recorded.
+    pub const RECORDING: u32 = 1 << 11;
 }
 
 /// State of the scenario's object (eraser / towel).
@@ -104,6 +108,8 @@ pub struct Frame {
     pub stain_box_m: [f64; 4],
     pub stain_covered: f64,
     pub external_force_n: [f64; 3],
+    /// Samples in the teach recorder (current or stopped, not yet taken).
+    pub teach_samples: u32,
     /// Scenario-specific scalar of the environment (pan temperature in °C, towel wetness...).
     pub env_value: f64,
 }

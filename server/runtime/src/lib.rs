@@ -19,12 +19,14 @@ pub mod env;
 mod error;
 pub mod event;
 pub mod frame;
+pub mod learned;
 pub mod notify;
 pub mod record;
 pub mod scenario;
 pub mod session;
 pub mod shipped;
 pub mod summary;
+pub mod teach;
 pub mod timeline;
 pub mod verify;
 

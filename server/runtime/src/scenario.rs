@@ -716,7 +716,7 @@ fn positive(loc: &Locator<'_>, path: &FieldPath, v: f64, what: &str) -> Result<f
     }
 }
 
-fn name_ok(name: &str) -> bool {
+pub(crate) fn name_ok(name: &str) -> bool {
     let mut chars = name.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_lowercase() || c == '_')
         && chars.all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')

@@ -44,6 +44,7 @@ use crate::frame::{Frame, status};
 use crate::notify::{Notification, NotificationQueue};
 use crate::record::{LetterLog, ReachEpisode, RunStats, Trace, TraceRow};
 use crate::scenario::{BehaviourKind, GripperAction, Scenario};
+use crate::teach::{RecordedDemo, Recorder, TeachState};
 use crate::timeline::Timeline;
 use crate::verify::safety_margins;
 
@@ -81,6 +82,11 @@ pub struct Session {
     behaviour_started: bool,
     /// Largest QP time since the last `take_frame` (µs).
     qp_max_us: f64,
+    // Teach mode: compliant robot, planner and motion planner paused, pushes guide the TCP.
+    teaching: bool,
+    recorder: Recorder,
+    teach_push_n: [f64; 3],
+    teach_push_until_s: f64,
     // Host-facing state.
     schedule: Timeline,
     next_event: usize,
@@ -137,6 +143,10 @@ impl Session {
             stain_box_m: None,
             behaviour_started: false,
             qp_max_us: 0.0,
+            teaching: false,
+            recorder: Recorder::default(),
+            teach_push_n: [0.0; 3],
+            teach_push_until_s: 0.0,
             schedule: Timeline::default(),
             next_event: 0,
             frame: Frame::default(),
@@ -191,6 +201,25 @@ impl Session {
     fn apply_now(&mut self, event: EventKind) {
         let t = self.sim_time_s();
         let n = self.model.scenario.uncontrollable.len();
+        if self.teaching
+            && let EventKind::Push {
+                force_n,
+                duration_s,
+            } = event
+        {
+            // A guiding hand, not an event of the task: straight to the robot, not recorded,
+            // never strong enough to knock the object out (the environment is not told).
+            let f = Vector3::new(force_n[0], force_n[1], force_n[2]);
+            if self
+                .robot
+                .apply_wrench(f, Vector3::zeros(), duration_s)
+                .is_ok()
+            {
+                self.teach_push_n = force_n;
+                self.teach_push_until_s = t + duration_s;
+            }
+            return;
+        }
         if let EventKind::Push {
             force_n,
             duration_s,
@@ -247,6 +276,11 @@ impl Session {
                     });
                 }
             }
+        }
+
+        if self.teaching {
+            self.teach_tick(t);
+            return;
         }
 
         // Task planner, at its own rate, reads [σ_c, σ_u].
@@ -417,7 +451,32 @@ impl Session {
         } else {
             Command::hold()
         };
-        if self.robot.step(&cmd).is_err() {
+        self.advance_robot(&cmd);
+        self.end_tick(replanned);
+    }
+
+    /// A teach-mode tick: the environment ran; the task planner and the motion planner do
+    /// not (no switching, ẋ_ref = 0); the controller is compliant (gravity compensation and
+    /// light damping, the robot crate's teach mode), so pushes move the TCP; the recorder
+    /// samples it.
+    fn teach_tick(&mut self, t: f64) {
+        self.sigma_c = 0;
+        self.motion_out = MotionOutput {
+            target_m: Vector3::from(self.tcp_m),
+            ..MotionOutput::default()
+        };
+        if self.env_out.release_object {
+            self.robot.set_gripper(GripperCommand::Open);
+        }
+        self.advance_robot(&Command::teach());
+        let v: [f64; 3] = self.robot.tcp_velocity().into();
+        self.recorder.tick(self.tick, t + TICK_S, self.tcp_m, v);
+        self.end_tick(false);
+    }
+
+    /// Step the controller and the simulated robot, then read the TCP and the margins.
+    fn advance_robot(&mut self, cmd: &Command) {
+        if self.robot.step(cmd).is_err() {
             self.stats.non_finite = true;
             let _ = self.robot.step(&Command::hold());
         }
@@ -436,7 +495,10 @@ impl Session {
             hand,
             &mut self.stats.min_cbf,
         );
+    }
 
+    /// Advance the clock, publish the frame, record the trace row.
+    fn end_tick(&mut self, replanned: bool) {
         self.tick += 1;
         self.fill_frame();
         if replanned {
@@ -523,6 +585,17 @@ impl Session {
         f.sigma_c = self.sigma_c;
         f.external_force_n = self.env_out.force_n;
         let mut st = 0;
+        if self.teaching {
+            st |= status::TEACH;
+            if f.sim_time_s < self.teach_push_until_s {
+                f.external_force_n = self.teach_push_n;
+                st |= status::PUSHING;
+            }
+        }
+        if self.recorder.recording() {
+            st |= status::RECORDING;
+        }
+        f.teach_samples = self.recorder.samples() as u32;
         if self.stats.in_deadlock {
             st |= status::DEADLOCK;
         }
@@ -649,6 +722,75 @@ impl Session {
         *out = self.frame;
         self.qp_max_us = 0.0;
         self.frame.qp_time_max_us = self.frame.qp_time_us;
+    }
+
+    /// Enter or leave teach mode (a live command, between ticks). Entering stops the executed
+    /// behaviour (the planner is paused: no switching while teaching) and makes the robot
+    /// compliant; leaving stops a recording (its samples stay for
+    /// [`Session::stop_recording`]), restarts the motion planner from the current state and
+    /// resumes the task planner, which picks the behaviour again on its next tick.
+    pub fn set_teach_mode(&mut self, on: bool) {
+        if on == self.teaching {
+            return;
+        }
+        let t = self.sim_time_s();
+        self.teaching = on;
+        if on {
+            if self.executed.is_some() {
+                self.stats.switches += 1;
+                self.stats.record_behaviour(None, t);
+                self.notes.push(Notification::BehaviourSwitched {
+                    t_s: t,
+                    from: self.executed,
+                    to: None,
+                });
+                self.executed = None;
+                self.behaviour_started = false;
+            }
+        } else {
+            self.recorder.stop();
+            self.teach_push_until_s = 0.0;
+            self.motion = MotionPlanner::new();
+        }
+        self.fill_frame();
+    }
+
+    /// Start recording a demonstration (teach mode only), discarding an untaken one.
+    pub fn start_recording(&mut self) -> Result<(), Error> {
+        if !self.teaching {
+            return Err(Error::Block {
+                block: "teach",
+                message: "recording needs teach mode".into(),
+            });
+        }
+        if self.recorder.recording() {
+            return Err(Error::Block {
+                block: "teach",
+                message: "already recording".into(),
+            });
+        }
+        self.recorder.start(self.tick);
+        Ok(())
+    }
+
+    /// Stop the recording and take its samples (also after leaving teach mode mid-recording).
+    pub fn stop_recording(&mut self) -> Result<RecordedDemo, Error> {
+        if !self.recorder.recording() && self.recorder.samples() == 0 {
+            return Err(Error::Block {
+                block: "teach",
+                message: "no recording to stop".into(),
+            });
+        }
+        Ok(self.recorder.take())
+    }
+
+    pub fn teach_state(&self) -> TeachState {
+        TeachState {
+            teach_mode: self.teaching,
+            recording: self.recorder.recording(),
+            samples: self.recorder.samples(),
+            truncated: self.recorder.truncated(),
+        }
     }
 
     /// The executed behaviour needs the stain's box (a cover, or a reach to the stain).

@@ -49,4 +49,23 @@ fn steady_state_ticks_do_not_allocate() {
     let after = ALLOCS.load(Ordering::Relaxed);
     assert_eq!(after - before, 0, "allocations in 5000 steady-state ticks");
     assert!(frame.sim_time_s > 7.9 && frame.behaviour >= 0);
+
+    // Teach mode: pushes every tick and a recording (its buffer is reserved at the start).
+    // Kept in this one test: the counter is global to the process.
+    session.set_teach_mode(true);
+    session.start_recording().unwrap();
+    let before = ALLOCS.load(Ordering::Relaxed);
+    for i in 0..5000 {
+        session
+            .apply(rtlplan_runtime::EventKind::Push {
+                force_n: [5.0 * (i as f64 * 1e-3).sin(), 5.0, 0.0],
+                duration_s: 0.002,
+            })
+            .unwrap();
+        session.step();
+        session.take_frame(&mut frame);
+    }
+    let after = ALLOCS.load(Ordering::Relaxed);
+    assert_eq!(after - before, 0, "allocations in 5000 teach-mode ticks");
+    assert_eq!(session.teach_state().samples, 500);
 }

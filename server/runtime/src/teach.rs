@@ -1,0 +1,163 @@
+//! Teach mode's data: the demonstration recorder and what it hands over.
+//!
+//! Owns [`Recorder`] (TCP position and velocity sampled at [`RECORD_HZ`] into buffers reserved
+//! when a recording starts, so a recording tick never allocates; at most
+//! [`MAX_RECORD_SAMPLES`], then it stops filling and says so), [`RecordedDemo`] (a finished
+//! recording, convertible to `rtlplan-motion`'s [`Demo`]) and [`TeachState`] (what the host
+//! shows). The compliant control law is the robot crate's teach mode; [`crate::Session`]
+//! switches to it and feeds the recorder. Learning from recordings and binding the learned
+//! motion to a behaviour are [`crate::learned`]'s. Must not touch the planner or the motion
+//! planner.
+
+use nalgebra::Vector3;
+use rtlplan_motion::Demo;
+use serde::Serialize;
+
+/// Recording rate (samples per simulated second).
+pub const RECORD_HZ: u32 = 100;
+
+/// Longest recording: two minutes at [`RECORD_HZ`].
+pub const MAX_RECORD_SAMPLES: usize = 120 * RECORD_HZ as usize;
+
+/// Simulation ticks between two samples.
+pub const RECORD_EVERY_TICKS: u64 = 1000 / RECORD_HZ as u64;
+
+/// One finished recording: times (s, simulated), TCP positions (m) and velocities (m/s).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct RecordedDemo {
+    pub t_s: Vec<f64>,
+    pub pos_m: Vec<[f64; 3]>,
+    pub vel_mps: Vec<[f64; 3]>,
+    /// The recording hit [`MAX_RECORD_SAMPLES`] and stopped filling before it was stopped.
+    pub truncated: bool,
+}
+
+impl RecordedDemo {
+    pub fn len(&self) -> usize {
+        self.t_s.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.t_s.is_empty()
+    }
+
+    pub fn duration_s(&self) -> f64 {
+        match (self.t_s.first(), self.t_s.last()) {
+            (Some(a), Some(b)) => b - a,
+            _ => 0.0,
+        }
+    }
+
+    /// As the learner's demonstration (positions only: the learner differentiates its fit).
+    pub fn to_demo(&self) -> Demo {
+        Demo {
+            t_s: self.t_s.clone(),
+            pos_m: self.pos_m.iter().map(|p| Vector3::from(*p)).collect(),
+        }
+    }
+}
+
+/// What the host shows of teach mode.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct TeachState {
+    pub teach_mode: bool,
+    pub recording: bool,
+    /// Samples in the current (or stopped, not yet taken) recording.
+    pub samples: usize,
+    pub truncated: bool,
+}
+
+/// The recorder: idle, recording, or holding a stopped recording until it is taken.
+#[derive(Debug, Default)]
+pub struct Recorder {
+    demo: RecordedDemo,
+    recording: bool,
+    /// Tick at which the recording started (samples every RECORD_EVERY_TICKS from there).
+    start_tick: u64,
+}
+
+impl Recorder {
+    /// Start a new recording at `tick`, discarding an untaken one. Reserves the whole buffer
+    /// (the only allocation of a recording).
+    pub fn start(&mut self, tick: u64) {
+        self.demo = RecordedDemo {
+            t_s: Vec::with_capacity(MAX_RECORD_SAMPLES),
+            pos_m: Vec::with_capacity(MAX_RECORD_SAMPLES),
+            vel_mps: Vec::with_capacity(MAX_RECORD_SAMPLES),
+            truncated: false,
+        };
+        self.recording = true;
+        self.start_tick = tick;
+    }
+
+    /// Called every tick; samples on the recording grid. Never allocates.
+    #[inline]
+    pub fn tick(&mut self, tick: u64, t_s: f64, pos_m: [f64; 3], vel_mps: [f64; 3]) {
+        if !self.recording || !(tick - self.start_tick).is_multiple_of(RECORD_EVERY_TICKS) {
+            return;
+        }
+        if self.demo.t_s.len() >= MAX_RECORD_SAMPLES {
+            self.demo.truncated = true;
+            return;
+        }
+        self.demo.t_s.push(t_s);
+        self.demo.pos_m.push(pos_m);
+        self.demo.vel_mps.push(vel_mps);
+    }
+
+    /// Stop filling; the samples stay until [`Recorder::take`].
+    pub fn stop(&mut self) {
+        self.recording = false;
+    }
+
+    pub fn recording(&self) -> bool {
+        self.recording
+    }
+
+    /// Stop and hand over the recording (empty if none).
+    pub fn take(&mut self) -> RecordedDemo {
+        self.recording = false;
+        std::mem::take(&mut self.demo)
+    }
+
+    pub fn samples(&self) -> usize {
+        self.demo.t_s.len()
+    }
+
+    pub fn truncated(&self) -> bool {
+        self.demo.truncated
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn samples_on_the_grid_and_stops_at_the_bound() {
+        let mut r = Recorder::default();
+        r.tick(0, 0.0, [0.0; 3], [0.0; 3]);
+        assert_eq!(r.samples(), 0, "not recording");
+        r.start(5);
+        for k in 5..(5 + 10 * RECORD_EVERY_TICKS) {
+            r.tick(k, k as f64 * 1e-3, [k as f64, 0.0, 0.0], [1.0, 0.0, 0.0]);
+        }
+        assert_eq!(r.samples(), 10);
+        let cap = r.demo.t_s.capacity();
+        for k in 0..(MAX_RECORD_SAMPLES as u64 * RECORD_EVERY_TICKS + 50) {
+            r.tick(5 + k, 0.0, [0.0; 3], [0.0; 3]);
+        }
+        assert_eq!(r.samples(), MAX_RECORD_SAMPLES);
+        assert!(r.truncated());
+        assert_eq!(r.demo.t_s.capacity(), cap, "the buffer grew");
+        r.stop();
+        r.tick(7, 0.0, [0.0; 3], [0.0; 3]);
+        assert_eq!(r.samples(), MAX_RECORD_SAMPLES);
+        let d = r.take();
+        assert_eq!(d.len(), MAX_RECORD_SAMPLES);
+        assert_eq!(d.pos_m[1], [15.0, 0.0, 0.0]);
+        assert!((d.t_s[1] - d.t_s[0] - 0.01).abs() < 1e-12);
+        assert_eq!(r.samples(), 0);
+        assert_eq!(d.to_demo().pos_m.len(), d.len());
+    }
+}

@@ -1,0 +1,293 @@
+//! Teach mode end to end: a simulated person drags the compliant TCP around a circle with
+//! pushes (a spring hand, ≤ 20 N), two loops are recorded at 100 Hz, a motion is learned from
+//! them and bound to `w_right`, and a fresh session on the new model tracks the taught path.
+//! Tolerances: the taught path is the recorded TCP path; the bound behaviour's TCP stays
+//! within 5 mm RMS (15 mm max) of it after 8 s (measured: 2.0 mm RMS, 7.3 mm max) and passes
+//! within 2 cm of every part of it.
+
+use nalgebra::Vector3;
+use rtlplan_motion::MotionKind;
+use rtlplan_runtime::frame::status;
+use rtlplan_runtime::learned::{bind_learned, learn_from_recordings};
+use rtlplan_runtime::teach::RecordedDemo;
+use rtlplan_runtime::{CompiledScenario, EventKind, Frame, Notification, Scenario, Session};
+
+const R_M: f64 = 0.08;
+const PERIOD_S: f64 = 4.0;
+
+/// Distance from p to the closed polyline through `path`.
+fn dist_to_path(p: [f64; 3], path: &[[f64; 3]]) -> f64 {
+    let p = Vector3::from(p);
+    let n = path.len();
+    (0..n)
+        .map(|i| {
+            let a = Vector3::from(path[i]);
+            let b = Vector3::from(path[(i + 1) % n]);
+            let ab = b - a;
+            let s = if ab.norm_squared() > 0.0 {
+                ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+            } else {
+                0.0
+            };
+            (p - (a + ab * s)).norm()
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The person's hand: a spring to a point moving on the circle, force at most 20 N.
+struct Hand {
+    centre: Vector3<f64>,
+    z: f64,
+    t0: f64,
+}
+
+impl Hand {
+    fn force(&self, t: f64, x: [f64; 3], v: [f64; 3]) -> [f64; 3] {
+        let th = std::f64::consts::TAU * (t - self.t0) / PERIOD_S;
+        let goal = self.centre + Vector3::new(R_M * th.cos(), R_M * th.sin(), 0.0);
+        let goal = Vector3::new(goal.x, goal.y, self.z);
+        let w = std::f64::consts::TAU / PERIOD_S;
+        let v_goal = Vector3::new(-R_M * w * th.sin(), R_M * w * th.cos(), 0.0);
+        let f = (goal - Vector3::from(x)) * 400.0 + (v_goal - Vector3::from(v)) * 30.0;
+        let f = if f.norm() > 20.0 {
+            f * (20.0 / f.norm())
+        } else {
+            f
+        };
+        f.into()
+    }
+}
+
+fn drive(session: &mut Session, hand: &Hand, seconds: f64, frame: &mut Frame) {
+    for _ in 0..(seconds * 1000.0).round() as u64 {
+        let f = hand.force(session.sim_time_s(), frame.tcp_pos_m, frame.tcp_vel_mps);
+        session
+            .apply(EventKind::Push {
+                force_n: f,
+                duration_s: 0.0015,
+            })
+            .unwrap();
+        session.step();
+        session.frame(frame);
+        assert!(frame.status & status::TEACH != 0);
+        assert_eq!(frame.behaviour, -1, "a behaviour runs while teaching");
+        assert_eq!(frame.sigma_c, 0);
+    }
+}
+
+#[test]
+fn teach_record_learn_bind_and_track_the_taught_circle() {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let model = CompiledScenario::new(&s).unwrap();
+    let mut session = Session::with_model(model.clone(), 1).unwrap();
+    let mut f = Frame::default();
+    for _ in 0..2000 {
+        session.step();
+    }
+    session.frame(&mut f);
+    assert!(f.behaviour >= 0);
+    assert!(
+        session.start_recording().is_err(),
+        "recording outside teach mode"
+    );
+    assert!(session.stop_recording().is_err());
+
+    session.set_teach_mode(true);
+    while session.poll_notification().is_some() {}
+    session.frame(&mut f);
+    assert_eq!(f.behaviour, -1);
+    assert!(session.teach_state().teach_mode);
+    let hand = Hand {
+        centre: Vector3::from(f.tcp_pos_m) - Vector3::new(R_M, 0.0, 0.0),
+        z: f.tcp_pos_m[2],
+        t0: session.sim_time_s(),
+    };
+    // Half a loop to get going, then two recorded loops. A user proposition changes midway:
+    // the planner is paused, so nothing switches.
+    drive(&mut session, &hand, 0.5 * PERIOD_S, &mut f);
+    let left = s.uncontrollable_id("left").unwrap();
+    session
+        .apply(EventKind::Set {
+            prop: left,
+            value: true,
+        })
+        .unwrap();
+    let mut demos: Vec<RecordedDemo> = Vec::new();
+    for _ in 0..2 {
+        session.start_recording().unwrap();
+        assert!(session.start_recording().is_err(), "started twice");
+        drive(&mut session, &hand, PERIOD_S, &mut f);
+        assert!(f.status & status::RECORDING != 0 && f.status & status::PUSHING != 0);
+        let d = session.stop_recording().unwrap();
+        assert_eq!(d.len(), 400, "100 Hz over one loop");
+        assert!(!d.truncated);
+        demos.push(d);
+    }
+    while let Some(n) = session.poll_notification() {
+        assert!(
+            !matches!(n, Notification::BehaviourSwitched { .. }),
+            "{n:?}"
+        );
+    }
+    // The hand really dragged the TCP around the circle (lag of a few mm).
+    let circle: Vec<[f64; 3]> = (0..400)
+        .map(|i| {
+            let th = std::f64::consts::TAU * i as f64 / 400.0;
+            (hand.centre + Vector3::new(R_M * th.cos(), R_M * th.sin(), 0.0)).into()
+        })
+        .map(|p: [f64; 3]| [p[0], p[1], hand.z])
+        .collect();
+    for d in &demos {
+        let worst = d
+            .pos_m
+            .iter()
+            .map(|p| dist_to_path(*p, &circle))
+            .fold(0.0, f64::max);
+        assert!(worst < 0.01, "the TCP was {worst} m off the hand's circle");
+        let speed = d.vel_mps[200].iter().map(|v| v * v).sum::<f64>().sqrt();
+        assert!(
+            (speed - std::f64::consts::TAU * R_M / PERIOD_S).abs() < 0.03,
+            "{speed}"
+        );
+    }
+    // Leaving teach mode resumes the planner (now `left` holds: w_left).
+    session.set_teach_mode(false);
+    for _ in 0..1500 {
+        session.step();
+    }
+    session.frame(&mut f);
+    assert!(f.status & status::TEACH == 0);
+    assert_eq!(f.behaviour, i32::from(s.controllable_id("w_left").unwrap()));
+
+    // Learn, with progress.
+    let mut fractions = Vec::new();
+    let learned = learn_from_recordings("taught_circle", &demos, None, &mut |p, line| {
+        fractions.push(p);
+        eprintln!("{p:.2} {line}");
+    })
+    .unwrap();
+    assert_eq!(learned.kind, MotionKind::Periodic);
+    assert!(fractions.windows(2).all(|w| w[1] >= w[0]) && fractions.len() >= 5);
+    assert_eq!(*fractions.last().unwrap(), 1.0);
+    for r in &learned.report.path_rms_m {
+        assert!(*r < 0.004, "shape RMS {r}");
+    }
+
+    // Bind to w_right and run a fresh session on the new model (right holds at the start).
+    let bound = bind_learned(&model, "w_right", learned.motion.clone()).unwrap();
+    let d = serde_json::to_value(rtlplan_runtime::session::describe(&bound)).unwrap();
+    assert!(
+        d["behaviours"]
+            .to_string()
+            .contains("learned:taught_circle")
+    );
+    let w_right = i32::from(s.controllable_id("w_right").unwrap());
+    let mut run = Session::with_model(bound, 1).unwrap();
+    let (mut sq, mut n, mut worst) = (0.0, 0, 0.0f64);
+    let mut visited: Vec<[f64; 3]> = Vec::new();
+    let mut truth_ticks = 0;
+    for k in 0..25_000 {
+        run.step();
+        run.frame(&mut f);
+        if f.sigma_c != 0 {
+            truth_ticks += 1;
+        }
+        if k >= 8000 && k % 10 == 0 {
+            assert_eq!(f.behaviour, w_right);
+            let e = dist_to_path(f.tcp_pos_m, &demos[0].pos_m);
+            sq += e * e;
+            n += 1;
+            worst = worst.max(e);
+            visited.push(f.tcp_pos_m);
+        }
+    }
+    let rms = (sq / n as f64).sqrt();
+    eprintln!(
+        "tracking the taught path: RMS {:.2} mm, max {:.2} mm",
+        rms * 1e3,
+        worst * 1e3
+    );
+    assert!(rms < 0.005, "RMS {rms}");
+    assert!(worst < 0.015, "max {worst}");
+    let uncovered = demos[0]
+        .pos_m
+        .iter()
+        .map(|p| {
+            visited
+                .iter()
+                .map(|q| dist_to_path(*q, &[*p]))
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(
+        uncovered < 0.02,
+        "a part of the taught path is never visited ({uncovered} m)"
+    );
+    assert!(
+        truth_ticks > 10_000,
+        "w_right true for only {truth_ticks} ticks"
+    );
+}
+
+#[test]
+fn bad_teach_requests_are_refused_with_reasons() {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let model = CompiledScenario::new(&s).unwrap();
+    let line = RecordedDemo {
+        t_s: (0..100).map(|i| f64::from(i) * 0.01).collect(),
+        pos_m: (0..100)
+            .map(|i| [0.4 + f64::from(i) * 1e-3, 0.0, 0.1])
+            .collect(),
+        vel_mps: vec![[0.1, 0.0, 0.0]; 100],
+        truncated: false,
+    };
+    let err = |r: Result<rtlplan_runtime::learned::Learned, rtlplan_runtime::Error>| {
+        r.expect_err("accepted").to_string()
+    };
+    let mut quiet = |_: f64, _: &str| {};
+    assert!(err(learn_from_recordings("x", &[], None, &mut quiet)).contains("1-4"));
+    let five = vec![line.clone(); 5];
+    assert!(err(learn_from_recordings("x", &five, None, &mut quiet)).contains("1-4"));
+    assert!(
+        err(learn_from_recordings(
+            "Bad Name",
+            std::slice::from_ref(&line),
+            None,
+            &mut quiet
+        ))
+        .contains("name")
+    );
+    let short = RecordedDemo {
+        t_s: vec![0.0],
+        pos_m: vec![[0.0; 3]],
+        vel_mps: vec![[0.0; 3]],
+        truncated: false,
+    };
+    assert!(
+        err(learn_from_recordings("x", &[short], None, &mut quiet)).contains("demonstration 0")
+    );
+    // An open stroke learns as one.
+    let stroke = learn_from_recordings("stroke", &[line], None, &mut quiet).unwrap();
+    assert_eq!(stroke.kind, MotionKind::Open);
+    let m = stroke.motion;
+    let e = bind_learned(&model, "right", m.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(e.contains("uncontrollable"), "{e}");
+    let e = bind_learned(&model, "nosuch", m.clone())
+        .err()
+        .unwrap()
+        .to_string();
+    assert!(
+        e.contains("not a proposition") && e.contains("w_right"),
+        "{e}"
+    );
+    // A reach can be rebound to a track; the rest of the scenario is unchanged.
+    let b = bind_learned(&model, "e_p", m).unwrap();
+    assert_eq!(b.automaton.num_states(), model.automaton.num_states());
+    assert_eq!(
+        b.scenario.controllable.len(),
+        model.scenario.controllable.len()
+    );
+}
