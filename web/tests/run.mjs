@@ -77,6 +77,17 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
   assert(sc.name === 'whiteboard', `scenario is whiteboard, got ${sc.name}`);
   assert(await page.locator('#prop-table tbody tr').count() === sc.propositions.length, 'one table row per proposition');
   assert((await page.evaluate(() => window.__dash.scene.jointNames.length)) >= 7, 'URDF has the 7 arm joints');
+  // One CBF line per safety set, named as the Description names them; event buttons are the
+  // Description's event kinds that have no control of their own.
+  const raw = sc.raw;
+  await page.waitForFunction((n) => window.__dash.plots.charts.find((c) => c.def.id === 'cbf').names.length === n, raw.cbf_names?.length ?? -1, { timeout: 5_000 }).catch(() => {});
+  const cbfLines = await page.evaluate(() => window.__dash.plots.charts.find((c) => c.def.id === 'cbf').names);
+  assert(Array.isArray(raw.cbf_names) && raw.cbf_names.length >= 2, `the description names its safety sets (${JSON.stringify(raw.cbf_names)})`);
+  assert(JSON.stringify(cbfLines) === JSON.stringify(raw.cbf_names.map((n) => `cbf:${n}`).sort()), `one CBF line per safety set: ${cbfLines} vs ${raw.cbf_names}`);
+  const buttons = await page.evaluate(() => [...document.querySelectorAll('#env-events button')].map((b) => b.dataset.event));
+  const expected = (raw.events ?? []).filter((k) => !['set', 'place_stain', 'push'].includes(k));
+  assert(JSON.stringify(buttons) === JSON.stringify(expected), `event buttons ${buttons} = the description's events ${expected}`);
+  console.log(`    CBF lines ${cbfLines.join(', ')}; event buttons ${buttons.join(', ')}`);
   // Frame rate: requestAnimationFrame callbacks over 4 s windows while live frames stream in.
   // The machine is shared (other jobs load it), so up to 3 windows are measured and the best
   // one counts; every window is reported.

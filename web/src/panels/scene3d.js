@@ -80,6 +80,22 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   pushArrow.visible = false;
   scene.add(pushArrow);
 
+  // Recorded demonstrations (teach panel), one coloured line each.
+  const demoPaths = new THREE.Group();
+  scene.add(demoPaths);
+  bus.on('teach-paths', (paths) => {
+    for (const c of demoPaths.children) c.geometry.dispose();
+    demoPaths.clear();
+    for (const d of paths ?? []) {
+      const pts = (d.path_m ?? []).filter(vec3).map((q) => new THREE.Vector3(q[0], q[1], q[2]));
+      if (pts.length < 2) continue;
+      const line = new THREE.Line(new THREE.BufferGeometry().setFromPoints(pts), new THREE.LineBasicMaterial({ color: d.color ?? 0xf5b14c, transparent: true, opacity: d.selected === false ? 0.35 : 0.95 }));
+      line.userData.demo = d.id;
+      demoPaths.add(line);
+    }
+    dirty = true;
+  });
+
   const trailPos = new Float32Array(TRAIL_POINTS * 3);
   const trailGeom = new THREE.BufferGeometry();
   trailGeom.setAttribute('position', new THREE.BufferAttribute(trailPos, 3));
@@ -373,10 +389,12 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     if (ev.button !== 0 || !robot) return;
     const hit = pickAt(ev, [robot]);
     if (!hit) return;
-    // Drag on the robot: a force proportional to the drag in the plane facing the camera.
+    // Drag on the robot: a spring from the grabbed point (which moves with the TCP) to the
+    // pointer, in the plane facing the camera. In compliant teach mode the TCP follows the
+    // pointer; in normal mode the impedance resists and the force stays.
     controls.enabled = false;
     const normal = camera.getWorldDirection(new THREE.Vector3()).negate();
-    push = { start: hit.point.clone(), plane: new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point), force: new THREE.Vector3(), timer: null };
+    push = { start: hit.point.clone(), tcp0: tcp.clone(), mouse: hit.point.clone(), plane: new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point), force: new THREE.Vector3(), timer: null };
     push.timer = setInterval(() => sendPush(false), 100);
     el.setPointerCapture(ev.pointerId);
   });
@@ -385,18 +403,24 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     pickAt(ev, []);
     const p = new THREE.Vector3();
     if (!ray.ray.intersectPlane(push.plane, p)) return;
-    const d = p.sub(push.start);
-    push.force.copy(d.multiplyScalar(PUSH_GAIN_N_PER_M));
+    push.mouse.copy(p);
+    updatePushForce();
+  });
+  /** Spring force from the grabbed point (moved with the TCP since the grab) to the pointer. */
+  function updatePushForce() {
+    const grab = push.start.clone().add(tcp).sub(push.tcp0);
+    push.force.copy(push.mouse).sub(grab).multiplyScalar(PUSH_GAIN_N_PER_M);
     if (push.force.length() > PUSH_MAX_N) push.force.setLength(PUSH_MAX_N);
     const len = push.force.length();
     pushArrow.visible = len > 0.5;
     if (pushArrow.visible) {
-      pushArrow.position.copy(push.start);
+      pushArrow.position.copy(grab);
       pushArrow.setDirection(push.force.clone().normalize());
       pushArrow.setLength(Math.max(0.05, len / PUSH_MAX_N * 0.3), 0.04, 0.025);
     }
     overlay.textContent = `push ${len.toFixed(1)} N`;
-  });
+    dirty = true;
+  }
   const endPointer = (ev) => {
     const moved = down ? Math.hypot(ev.clientX - down.x, ev.clientY - down.y) : 99;
     if (push) {
@@ -420,6 +444,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
 
   function sendPush(final) {
     if (!push) return;
+    if (!final) updatePushForce(); // the TCP moved since the pointer did
     const f = final ? [0, 0, 0] : push.force.toArray();
     if (!final && push.force.length() < 0.5) return;
     actions.push(f, final ? 0 : 0.15);
@@ -509,6 +534,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     eraser: eraser.visible ? eraser.position.toArray() : null,
     reach: reachBall.visible ? { center: reachBall.position.toArray(), radius_m: reachBall.scale.x } : null,
     worldObjects: world.children.length,
+    demoPaths: demoPaths.children.map((l) => ({ id: l.userData.demo, points: l.geometry.attributes.position.count })),
     safetySets: safety.children.length,
   });
 

@@ -1,23 +1,31 @@
 // Teach panel: record demonstrations by guiding the TCP in teach mode (drag the robot in the
 // 3D view), learn a motion from 1-4 recorded demos with progress, and bind it to a controllable
-// proposition of the spec. Owns the teach workflow UI; all calls go through `actions.teach`.
-// When the server has no teach endpoints, the panel says so and stays disabled.
+// proposition of the spec. Owns the teach workflow UI and the demo paths it hands to the 3D
+// view ('teach-paths' on the bus); all calls go through `actions.teach`. When the server has
+// no teach endpoints, the panel says so and stays disabled.
 
 import { h, panel, notify, guarded } from '../ui.js';
 
+const DEMO_COLORS = [0xf5b14c, 0x4fb3ff, 0x3ecf8e, 0xff5d5d];
+const PATH_MIN_STEP_M = 0.002;
+const PATH_MAX_POINTS = 4000;
+const hex = (c) => `#${c.toString(16).padStart(6, '0')}`;
+
 export function mountTeach(root, { bus, actions }) {
   const body = panel(root, 'Teach');
-  const state = { available: null, mode: false, recording: false, demos: [], job: null };
+  const state = { available: null, mode: false, recording: false, demos: [], motions: [], job: null, bound: null, samples: 0 };
   const status = h('div', { id: 'teach-status', class: 'muted' }, 'checking the server…');
   const modeBtn = h('button', { id: 'teach-mode', title: 'soft impedance: drag the robot in the 3D view to guide the TCP' }, 'teach mode');
   const recBtn = h('button', { id: 'teach-record', disabled: true }, '● record');
   const demoList = h('tbody', { id: 'teach-demos' });
   const motionName = h('input', { type: 'text', id: 'teach-name', value: 'learned_1', size: 12 });
   const learnBtn = h('button', { id: 'teach-learn', class: 'primary', disabled: true }, 'learn from selected');
-  const progress = h('div', { class: 'progress', style: { flex: 1 } }, h('div', { style: { width: '0%' } }));
+  const bar = h('div', { style: { width: '0%' } });
+  const progress = h('div', { class: 'progress', id: 'teach-progress', style: { flex: 1 } }, bar);
   const motionSel = h('select', { id: 'teach-motion' });
   const propSel = h('select', { id: 'teach-prop' });
   const bindBtn = h('button', { id: 'teach-bind', disabled: true }, 'bind');
+  const boundInfo = h('div', { id: 'teach-bound', class: 'muted' }, '');
   body.append(
     status,
     h('div', { class: 'row' }, modeBtn, recBtn, h('span', { class: 'muted', id: 'teach-rec-info' }, '')),
@@ -25,12 +33,48 @@ export function mountTeach(root, { bus, actions }) {
     h('div', { class: 'row' }, h('label', { class: 'muted' }, 'motion'), motionName, learnBtn),
     h('div', { class: 'row' }, h('span', { class: 'muted', id: 'teach-job' }, 'no learning job'), progress),
     h('div', { class: 'row' }, h('label', { class: 'muted' }, 'bind'), motionSel, h('span', { class: 'muted' }, 'to'), propSel, bindBtn),
+    boundInfo,
   );
   const recInfo = body.querySelector('#teach-rec-info');
   const jobInfo = body.querySelector('#teach-job');
 
+  // The TCP path of the recording in progress, from the live frames: shown while recording and
+  // kept for a demo whose server entry carries no path of its own.
+  let recPath = [];
+  const clientPaths = new Map(); // demo id → [[x, y, z], ...]
+  bus.on('frame', (f) => {
+    const flags = f.flags ?? [];
+    const recording = flags.includes('recording');
+    if ((recording || state.recording) && Array.isArray(f.tcp)) {
+      const last = recPath[recPath.length - 1];
+      if (!last || Math.hypot(f.tcp[0] - last[0], f.tcp[1] - last[1], f.tcp[2] - last[2]) >= PATH_MIN_STEP_M) {
+        if (recPath.length < PATH_MAX_POINTS) recPath.push([f.tcp[0], f.tcp[1], f.tcp[2]]);
+        if (recPath.length % 5 === 0) emitPaths();
+      }
+    }
+    // Teach mode switched elsewhere (another client): catch up, at most every 2 s.
+    if (state.available && flags.includes('teach') && !state.mode && !pendingRefresh && performance.now() - lastRefresh > 2000) refresh();
+  });
+  let pendingRefresh = false;
+  let lastRefresh = 0;
+
+  function pathOf(d) {
+    return Array.isArray(d.path_m) && d.path_m.length > 1 ? d.path_m : clientPaths.get(String(d.id));
+  }
+  function selectedIds() {
+    return new Set([...demoList.querySelectorAll('input:checked')].map((c) => c.value));
+  }
+  function emitPaths() {
+    const sel = selectedIds();
+    const paths = state.demos.map((d, i) => ({ id: d.id, path_m: pathOf(d), color: DEMO_COLORS[i % DEMO_COLORS.length], selected: sel.has(String(d.id)) }));
+    if (state.recording && recPath.length > 1) paths.push({ id: 'recording', path_m: recPath, color: 0xffffff });
+    bus.emit('teach-paths', paths);
+  }
+
   let probed = null;
   async function refresh() {
+    pendingRefresh = true;
+    lastRefresh = performance.now();
     let res;
     try {
       probed ??= await actions.teach.available().catch(() => false);
@@ -45,72 +89,104 @@ export function mountTeach(root, { bus, actions }) {
         : `teach unavailable: ${err.message}`;
       for (const b of [modeBtn, recBtn, learnBtn, bindBtn]) b.disabled = true;
       return;
+    } finally {
+      pendingRefresh = false;
     }
     state.available = true;
     state.mode = !!res.teach_mode;
     state.recording = !!res.recording;
-    state.demos = res.demos ?? [];
-    status.className = 'muted';
-    status.textContent = state.mode ? 'teach mode: drag the robot in the 3D view to guide the TCP' : 'teach mode off';
+    state.samples = res.recording_samples ?? res.samples ?? 0;
+    state.demos = Array.isArray(res.demos) ? res.demos : [];
+    state.motions = Array.isArray(res.motions) ? res.motions : [];
+    status.className = state.mode ? 'teach-on' : 'muted';
+    status.textContent = state.mode
+      ? (state.recording ? 'recording: drag the robot in the 3D view along the motion, then stop' : 'teach mode: the robot is compliant; record, then drag it in the 3D view')
+      : 'teach mode off: the session runs the spec';
     modeBtn.disabled = false;
     modeBtn.classList.toggle('on', state.mode);
     recBtn.disabled = !state.mode;
     recBtn.textContent = state.recording ? '■ stop' : '● record';
     recBtn.classList.toggle('on', state.recording);
-    recInfo.textContent = state.recording ? `${res.recording_samples ?? 0} samples` : '';
-    const selected = new Set([...demoList.querySelectorAll('input:checked')].map((c) => c.value));
-    demoList.replaceChildren(...state.demos.map((d) => h('tr', {},
-      h('td', {}, h('input', { type: 'checkbox', value: d.id, checked: selected.has(String(d.id)), onchange: updateLearn })),
-      h('td', { class: 'mono' }, String(d.id)),
+    recInfo.textContent = state.recording ? `${state.samples} samples` : '';
+    const selected = selectedIds();
+    demoList.replaceChildren(...state.demos.map((d, i) => h('tr', { dataset: { demo: d.id } },
+      h('td', {}, h('input', { type: 'checkbox', value: d.id, checked: selected.has(String(d.id)), onchange: () => { updateLearn(); emitPaths(); } })),
+      h('td', { class: 'mono' }, h('span', { style: { color: hex(DEMO_COLORS[i % DEMO_COLORS.length]) } }, '━ '), String(d.id)),
       h('td', {}, String(d.samples ?? '')),
-      h('td', {}, d.duration_s != null ? `${d.duration_s.toFixed(1)} s` : ''),
-      h('td', {}, h('button', { onclick: () => guarded('delete demo', async () => { await actions.teach.deleteDemo(d.id); refresh(); }) }, '×')))));
+      h('td', {}, Number.isFinite(d.duration_s) ? `${d.duration_s.toFixed(1)} s` : ''),
+      h('td', {}, h('button', { title: 'delete this demo', onclick: () => guarded('delete demo', async () => { await actions.teach.deleteDemo(d.id); refresh(); }) }, '×')))));
     if (!state.demos.length) demoList.append(h('tr', {}, h('td', { colspan: 5, class: 'muted' }, 'no demonstrations recorded')));
-    motionSel.replaceChildren(...(res.motions ?? []).map((m) => h('option', { value: m.name ?? m }, m.name ?? m)));
-    bindBtn.disabled = !(res.motions ?? []).length;
+    const cur = motionSel.value;
+    motionSel.replaceChildren(...state.motions.map((m) => {
+      const name = m.name ?? String(m);
+      const fit = Number.isFinite(m.fit_error) ? ` (fit ${(m.fit_error * 1000).toFixed(1)} mm)` : '';
+      return h('option', { value: name, selected: name === cur }, `${name}${fit}`);
+    }));
+    bindBtn.disabled = !state.motions.length || !propSel.value;
     updateLearn();
-    if (res.job) showJob(res.job);
+    if (res.job && (!state.job || res.job.id === state.job.id)) showJob(res.job);
+    emitPaths();
   }
 
   function updateLearn() {
-    const n = demoList.querySelectorAll('input:checked').length;
+    const n = selectedIds().size;
     learnBtn.disabled = !state.available || n < 1 || n > 4;
-    learnBtn.title = n > 4 ? 'at most 4 demos' : '';
+    learnBtn.title = n > 4 ? 'at most 4 demos' : n < 1 ? 'select 1-4 demos' : '';
   }
 
   function showJob(job) {
     state.job = job;
-    progress.firstChild.style.width = `${Math.round((job.progress ?? 0) * 100)}%`;
-    jobInfo.textContent = `${job.motion ?? ''}: ${job.status}${job.error ? ` — ${job.error}` : ''}${job.status === 'done' && job.fit_error != null ? ` (fit error ${job.fit_error})` : ''}`;
+    bar.style.width = `${Math.round((job.progress ?? 0) * 100)}%`;
+    const fit = job.status === 'done' && Number.isFinite(job.fit_error) ? ` (fit error ${(job.fit_error * 1000).toFixed(1)} mm)` : '';
+    jobInfo.textContent = `${job.motion ?? ''}: ${job.status}${job.status === 'running' ? ` ${Math.round((job.progress ?? 0) * 100)} %` : ''}${job.error ? ` — ${job.error}` : ''}${fit}`;
   }
 
-  modeBtn.onclick = () => guarded('teach mode', async () => { await actions.teach.mode(!state.mode); refresh(); });
+  modeBtn.onclick = () => guarded('teach mode', async () => { await actions.teach.mode(!state.mode); await refresh(); });
   recBtn.onclick = () => guarded('record demo', async () => {
-    if (state.recording) await actions.teach.stopRecording();
-    else await actions.teach.startRecording();
-    refresh();
+    if (state.recording) {
+      const demo = await actions.teach.stopRecording();
+      if (demo?.id != null) clientPaths.set(String(demo.id), recPath);
+      state.recording = false;
+      recPath = [];
+    } else {
+      recPath = [];
+      await actions.teach.startRecording();
+      state.recording = true;
+    }
+    await refresh();
   });
   learnBtn.onclick = () => guarded('learn', async () => {
-    const demos = [...demoList.querySelectorAll('input:checked')].map((c) => c.value);
+    const demos = [...selectedIds()].map((id) => state.demos.find((d) => String(d.id) === id)?.id ?? id);
     const job = await actions.teach.learn(motionName.value.trim(), demos);
     showJob(job);
     const tick = async () => {
-      const j = await actions.teach.job(job.id).catch((e) => ({ status: 'failed', error: e.message }));
+      const j = await actions.teach.job(job.id).catch((e) => ({ ...state.job, status: 'failed', error: e.message }));
       showJob(j);
-      if (j.status === 'queued' || j.status === 'running') setTimeout(tick, 500);
-      else refresh();
+      if (j.status === 'queued' || j.status === 'running') setTimeout(tick, 250);
+      else {
+        if (j.status === 'failed') notify(`learning ${j.motion ?? ''} failed: ${j.error ?? 'unknown error'}`, { key: 'teach-learn' });
+        await refresh();
+        if (j.status === 'done' && j.motion) motionSel.value = j.motion;
+      }
     };
     tick();
   });
   bindBtn.onclick = () => guarded('bind motion', async () => {
-    await actions.teach.bind(motionSel.value, propSel.value);
-    notify(`bound ${motionSel.value} to ${propSel.value}`, { level: 'info' });
+    const motion = motionSel.value;
+    const prop = propSel.value;
+    await actions.teach.bind(motion, prop);
+    state.bound = { motion, prop };
+    boundInfo.textContent = `${prop} now tracks ${motion}: the session runs it whenever the planner picks ${prop}`;
+    notify(`bound ${motion} to ${prop}`, { level: 'info', key: 'teach-bind' });
+    await refresh();
   });
 
   bus.on('scenario', (sc) => {
-    propSel.replaceChildren(...(sc?.propositions ?? []).filter((p) => p.kind === 'controllable').map((p) => h('option', { value: p.name }, p.name)));
+    const cur = propSel.value;
+    propSel.replaceChildren(...(sc?.propositions ?? []).filter((p) => p.kind === 'controllable').map((p) => h('option', { value: p.name, selected: p.name === cur }, `${p.name} (${p.source || p.behaviour || ''})`)));
+    bindBtn.disabled = !state.motions.length || !propSel.value;
   });
   refresh();
-  let timer = setInterval(() => { if (state.available && (state.recording || state.mode)) refresh(); }, 1000);
-  return { state, refresh, stop: () => clearInterval(timer) };
+  const timer = setInterval(() => { if (state.available && (state.recording || state.mode || state.job?.status === 'running')) refresh(); }, 1000);
+  return { state, refresh, clientPaths, stop: () => clearInterval(timer) };
 }
