@@ -202,6 +202,12 @@ function normLoop(l) {
  * the Description's `cbf_names`), a `{name: h}` map, or just the minimum (older servers).
  */
 function normCbf(rt) {
+  // The server's by-name copy (WS frames) first, else the runtime's array (trace rows).
+  if (rt.cbf_sets && typeof rt.cbf_sets === 'object' && !Array.isArray(rt.cbf_sets)) {
+    const o = {};
+    for (const k in rt.cbf_sets) if (num(rt.cbf_sets[k]) !== undefined) o[k] = rt.cbf_sets[k];
+    if (Object.keys(o).length) return o;
+  }
   if (Array.isArray(rt.cbf)) {
     const n = Math.min(rt.cbf.length, num(rt.cbf_count) ?? (ctx.cbfNames.length || rt.cbf.length));
     if (n > 0) {

@@ -5,6 +5,7 @@
 
 import { mkdirSync, readFileSync, writeFileSync, existsSync, readdirSync, rmSync } from 'node:fs';
 import { join, dirname, resolve } from 'node:path';
+import { loadavg, cpus } from 'node:os';
 import { fileURLToPath } from 'node:url';
 import { launch, watchErrors } from './browser.mjs';
 import { Server } from './server.mjs';
@@ -23,7 +24,9 @@ const MANNEQUIN_HOA = join(repo, '../shared/data/automata/mannequin.hoa');
 const tests = [];
 // `knownFailure: 'why'` keeps a test in the list but skips it, visibly, until the bug is fixed
 // (RUN_KNOWN_FAILURES=1 runs them anyway, to watch a fix land).
-const test = (name, fn, { timeoutMs = 120_000, knownFailure = null } = {}) => tests.push({ name, fn, timeoutMs, knownFailure });
+// `needsPath: '/api/x'` skips a test, visibly, while the server's OpenAPI lacks that path (a
+// feature landing this session); the test runs as soon as the server has it.
+const test = (name, fn, { timeoutMs = 120_000, knownFailure = null, needsPath = null } = {}) => tests.push({ name, fn, timeoutMs, knownFailure, needsPath });
 const report = {}; // measured figures, written to test-results/report.json
 
 function assert(cond, msg) {
@@ -109,8 +112,9 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
     if (windows[i].fps >= 30) break;
   }
   const m = windows.reduce((a, w) => (w.fps > a.fps ? w : a));
-  report.fps = { best: m, windows };
-  console.log(`    fps ${windows.map((w) => w.fps.toFixed(1)).join(' / ')} (best window: ${m.renders} 3D renders, ${m.msgs} WS messages in 4 s, pixel ratio ${m.pixelRatio})`);
+  const load = loadavg().map((x) => Number(x.toFixed(2)));
+  report.fps = { best: m, windows, loadavg: load, cpus: cpus().length };
+  console.log(`    fps ${windows.map((w) => w.fps.toFixed(1)).join(' / ')} (best window: ${m.renders} 3D renders, ${m.msgs} WS messages in 4 s, pixel ratio ${m.pixelRatio}); load average ${load.join(' ')} on ${cpus().length} cores`);
   await shot(page, 'dashboard');
   assert(m.msgs >= 40, `frames stream in (${m.msgs} messages in 4 s)`);
   assert(m.fps >= 30, `>= 30 fps, measured ${m.fps.toFixed(1)}`);
@@ -524,6 +528,110 @@ test('plots pause the view while data keeps buffering, and export the visible ra
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
 
+test('teach: drag the robot to record 2 demos, learn with progress, bind, and the session runs the taught motion', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.click('.tab[data-tab="teach"]');
+  await page.waitForFunction(() => window.__dash.teach.state.available === true, null, { timeout: 10_000 });
+  await page.click('#teach-mode');
+  await page.waitForFunction(() => window.__dash.teach.state.mode === true, null, { timeout: 10_000 });
+  await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('teach'), null, 10_000, 'frames flagged teach');
+  // Guide the TCP: grab the hand and move the pointer around a loop above the grab point.
+  const drag = async (radiusPx, steps, stepMs) => {
+    const p = await page.evaluate(() => window.__dash.scene.linkPosition('panda_hand') ?? window.__dash.scene.linkPosition('panda_link7'));
+    const xy = await page.evaluate((pt) => window.__dash.scene.project(pt), p);
+    assert(xy.visible, 'the hand is in view');
+    assert(await page.evaluate(({ x, y }) => window.__dash.scene.pickKind(x, y), xy) === 'robot', 'the pointer is on the robot');
+    await page.mouse.move(xy.x, xy.y);
+    await page.mouse.down();
+    for (let i = 1; i <= steps; i++) {
+      const a = (2 * Math.PI * i) / steps;
+      await page.mouse.move(xy.x + radiusPx * Math.sin(a), xy.y - radiusPx * (1 - Math.cos(a)));
+      await page.waitForTimeout(stepMs);
+    }
+    await page.waitForTimeout(300);
+    await page.mouse.up();
+  };
+  const spans = [];
+  for (let k = 1; k <= 2; k++) {
+    await page.click('#teach-record');
+    await page.waitForFunction(() => window.__dash.teach.state.recording === true, null, { timeout: 10_000 });
+    await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('recording'), null, 10_000, 'frames flagged recording');
+    await drag(28, 60, 60);
+    await page.click('#teach-record');
+    await page.waitForFunction((n) => window.__dash.teach.state.demos.length === n && !window.__dash.teach.state.recording, k, { timeout: 10_000 });
+    const d = await page.evaluate(() => {
+      const st = window.__dash.teach.state;
+      const demo = st.demos[st.demos.length - 1];
+      const path = demo.path_m ?? window.__dash.teach.clientPaths.get(String(demo.id)) ?? [];
+      const ext = [0, 1, 2].map((i) => Math.max(...path.map((q) => q[i])) - Math.min(...path.map((q) => q[i])));
+      return { id: demo.id, samples: demo.samples, duration_s: demo.duration_s, points: path.length, ext };
+    });
+    spans.push(d);
+    assert(d.samples >= 100, `demo ${k} has ≥ 1 s of 100 Hz samples (${d.samples})`);
+    assert(Math.max(...d.ext) > 0.04, `dragging moved the TCP (extent ${d.ext.map((v) => v.toFixed(3))} m)`);
+  }
+  await page.waitForTimeout(300);
+  const drawn = await page.evaluate(() => window.__dash.scene.markers().demoPaths);
+  assert(drawn.length === 2 && drawn.every((x) => x.points > 10), `both demo paths are drawn in 3D (${JSON.stringify(drawn)})`);
+  await shot(page, 'teach-demos');
+  // Learn from both, watching the job's progress.
+  for (const c of await page.locator('#teach-demos input[type=checkbox]').all()) await c.check();
+  await page.fill('#teach-name', 'taught');
+  const progress = [];
+  const watch = setInterval(async () => progress.push(await page.evaluate(() => window.__dash.teach.state.job?.progress).catch(() => null)), 100);
+  await page.click('#teach-learn');
+  try {
+    await page.waitForFunction(() => ['done', 'failed'].includes(window.__dash.teach.state.job?.status), null, { timeout: 60_000 });
+  } finally {
+    clearInterval(watch);
+  }
+  const job = await page.evaluate(() => window.__dash.teach.state.job);
+  assert(job.status === 'done', `learning finished: ${JSON.stringify(job)}`);
+  assert(job.progress === 1 && (await page.locator('#teach-progress > div').getAttribute('style')).includes('100%'), 'progress reaches 100 %');
+  await page.waitForFunction(() => [...document.querySelectorAll('#teach-motion option')].some((o) => o.value === 'taught'), null, { timeout: 10_000 });
+  // Bind it to w_left and let the planner pick w_left.
+  const prop = 'w_left';
+  await page.selectOption('#teach-motion', 'taught');
+  await page.selectOption('#teach-prop', prop);
+  const descs0 = await page.evaluate(() => window.__dash.bus.count?.('scenario') ?? 0);
+  await page.click('#teach-bind');
+  await page.waitForFunction(() => /now tracks/.test(document.getElementById('teach-bound').textContent), null, { timeout: 20_000 });
+  const desc = await page.evaluate(() => window.__dash.bus.get('scenario').raw);
+  const bound = (desc.behaviours ?? []).find((b) => b.name === prop);
+  console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${job.fit_error}, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)} (scenario events ${descs0})`);
+  assert(JSON.stringify(bound ?? {}).includes('taught'), `the live description's ${prop} behaviour names the taught motion`);
+  if (await page.evaluate(() => window.__dash.teach.state.mode)) {
+    await page.click('#teach-mode');
+    await page.waitForFunction(() => window.__dash.teach.state.mode === false, null, { timeout: 10_000 });
+  }
+  if (!(await frame(page)).sigma_u?.left) await page.keyboard.press('l');
+  await waitFrame(page, (p) => window.__dash.bus.get('frame')?.behaviour === p, prop, 20_000, `the planner to pick ${prop}`);
+  // Track for a few seconds; compare the TCP with the demonstrated paths.
+  const paths = await page.evaluate(() => window.__dash.teach.state.demos.map((d) => d.path_m ?? window.__dash.teach.clientPaths.get(String(d.id))));
+  await page.evaluate(() => {
+    const w = (window.__dash.__teachWatch = { pts: [] });
+    window.__dash.bus.on('frame', (f) => { if (f.behaviour === 'w_left' && f.tcp) w.pts.push({ t: f.t_s, tcp: f.tcp }); });
+  });
+  await page.waitForTimeout(8000);
+  const pts = await page.evaluate(() => window.__dash.__teachWatch.pts);
+  const all = paths.flat();
+  const near = (q) => Math.min(...all.map((a) => Math.hypot(a[0] - q[0], a[1] - q[1], a[2] - q[2])));
+  const t0 = pts[0]?.t ?? 0;
+  const settled = pts.filter((x) => x.t > t0 + 2); // let the mixing and the approach finish
+  const d = settled.map((x) => near(x.tcp)).sort((a, b) => a - b);
+  const med = d[Math.floor(d.length / 2)];
+  const p90 = d[Math.floor(d.length * 0.9)];
+  let travel = 0;
+  for (let i = 1; i < settled.length; i++) travel += Math.hypot(...[0, 1, 2].map((j) => settled[i].tcp[j] - settled[i - 1].tcp[j]));
+  report.teach = { demos: spans, fit_error: job.fit_error, track_median_m: med, track_p90_m: p90, travel_m: travel };
+  console.log(`    ${prop} tracked the taught loop for ${settled.length} frames: distance to the demos median ${(med * 100).toFixed(1)} cm, p90 ${(p90 * 100).toFixed(1)} cm, TCP travelled ${(travel * 100).toFixed(0)} cm`);
+  await shot(page, 'teach-tracking');
+  assert(settled.length > 50, `frames of ${prop} after settling (${settled.length})`);
+  assert(travel > 0.05, `the TCP moves along the motion (${travel.toFixed(3)} m)`);
+  assert(med < 0.03 && p90 < 0.05, `the TCP stays near the demonstrated path (median ${med.toFixed(3)} m, p90 ${p90.toFixed(3)} m)`);
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+}, { timeoutMs: 150_000, needsPath: '/api/teach' });
+
 test('teach panel works or says precisely what the server lacks', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   await page.click('.tab[data-tab="teach"]');
@@ -566,6 +674,14 @@ try {
       skipped++;
       console.log(`  SKIPPED (known failure: ${t.knownFailure})`);
       continue;
+    }
+    if (t.needsPath) {
+      if (!server.proc) await server.start();
+      if (!(await hasPath(server, t.needsPath))) {
+        skipped++;
+        console.log(`  SKIPPED (this server has no ${t.needsPath} yet)`);
+        continue;
+      }
     }
     try {
       if (!server.proc) await server.start();

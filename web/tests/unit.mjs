@@ -169,6 +169,10 @@ export const unitTests = [
     assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [0, 0, 0, 0, 0, 0], cbf_count: 0, cbf_min: 0.5 }).cbf) === '{"min":0.5}', 'count 0');
     assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [NaN, 0.2], cbf_count: 2 }).cbf) === '{"workspace":0.2}', 'NaN dropped');
     assert(normSample({ sim_time_s: 1, qp_time_us: 12 }).qp_us === 12, 'no max field: the tick value');
+    // WS frames: the server's truncated array and its by-name copy agree.
+    const ws = normSample({ sim_time_s: 1, cbf: [0.1, 0.2, -0.3], cbf_sets: { board: 0.1, workspace: 0.2, hand: -0.3 } });
+    assert(JSON.stringify(ws.cbf) === JSON.stringify(s.cbf), `by-name copy: ${JSON.stringify(ws.cbf)}`);
+    assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [0.1, 0.2, -0.3] }).cbf) === JSON.stringify(s.cbf), 'truncated array without a count');
     // Names from the safety list when cbf_names is absent.
     normDescription({ scenario: 'w', propositions: [], safety: [{ kind: 'plane', name: 'board' }, { kind: 'sphere' }] });
     assert(JSON.stringify(Object.keys(normSample({ sim_time_s: 1, cbf: [1, 2, 0, 0, 0, 0], cbf_count: 2 }).cbf)) === '["board","sphere_2"]', 'safety names');

@@ -128,7 +128,7 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     }
     st.labels = document.createElementNS('http://www.w3.org/2000/svg', 'g');
     st.labels.setAttribute('class', 'elabels');
-    info.textContent = `${st.aut.states.length} q · ${st.aut.edges.length} e · ${layoutEngine(st.aut)} ${st.layoutMs.toFixed(0)} ms`;
+    info.textContent = `${st.file ? `${st.file.length > 16 ? `${st.file.slice(0, 15)}…` : st.file}: ` : ''}${st.aut.states.length} q · ${st.aut.edges.length} e`;
     info.title = `${st.aut.states.length} states, ${st.aut.edges.length} edges, laid out once by Graphviz ${layoutEngine(st.aut)} in ${st.layoutMs.toFixed(0)} ms`;
     st.marked.clear();
     fit();

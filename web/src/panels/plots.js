@@ -148,10 +148,16 @@ export function mountPlots(root, { bus, history, timebase }) {
         ch.readout.textContent = '';
         continue;
       }
+      // Short names keep several series on the one-line header; the full text is the tooltip.
+      const label = (n) => {
+        const b = n.replace(/^cbf:/, '').replace(/_mps$|_us$/, '');
+        return ch.names.length > 1 && b.length > 6 ? `${b.slice(0, 5)}…` : b;
+      };
       ch.readout.replaceChildren(
         h('span', { class: 'muted' }, Number.isFinite(t) ? `t=${t.toFixed(2)} ` : ''),
-        ...ch.names.map((n, i) => h('span', { style: { color: COLORS[i % COLORS.length] } }, ` ${n.replace(/^cbf:/, '')} ${fmt(history.valueAt(n, t), 3)}`)),
+        ...ch.names.map((n, i) => h('span', { style: { color: COLORS[i % COLORS.length] } }, ` ${label(n)} ${fmt(history.valueAt(n, t), 3)}`)),
       );
+      ch.readout.title = ch.names.map((n) => `${n.replace(/^cbf:/, '')} = ${fmt(history.valueAt(n, t), 4)}`).join('\n');
     }
   }
 
