@@ -82,6 +82,25 @@ fn motion_model(s: &Scenario) -> Result<MotionModel, Error> {
     Ok(model)
 }
 
+/// Each set's CBF value (the smallest of its rows) from the motion planner's rows, into
+/// `out` (rest zeroed); returns the number of sets written (0 when the rows do not match the
+/// layout, e.g. on a tick without a motion step). No allocation.
+pub fn per_set_cbf(layout: &[(u8, u8)], rows: &[f64], out: &mut [f64; MAX_SAFETY_SETS]) -> u8 {
+    *out = [0.0; MAX_SAFETY_SETS];
+    let fits = layout.len() <= MAX_SAFETY_SETS
+        && layout
+            .iter()
+            .all(|&(first, n)| usize::from(first) + usize::from(n) <= rows.len());
+    if !fits {
+        return 0;
+    }
+    for (slot, &(first, n)) in out.iter_mut().zip(layout) {
+        let (a, b) = (usize::from(first), usize::from(first) + usize::from(n));
+        *slot = rows[a..b].iter().copied().fold(f64::INFINITY, f64::min);
+    }
+    layout.len() as u8
+}
+
 /// Where each safety set's values sit in `rtlplan_motion::StepOutput::safety()`: the motion
 /// planner lists the plane, then the box's six faces, then the spheres in order, whatever
 /// the scenario's order.
@@ -229,5 +248,104 @@ impl CompiledScenario {
 
     pub fn automaton_json(&self) -> AutomatonJson {
         rtlplan_automaton::to_json(&self.automaton)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::behaviours::MotionModel;
+    use proptest::prelude::*;
+    use rtlplan_motion::barrier::{SafetyParams, SafetyRows};
+    use std::path::Path;
+
+    const HEAD: &str = r#"
+name = "sets"
+formula = "G F stir"
+
+[[controllable]]
+name = "stir"
+behaviour = "hold"
+
+[scene]
+name = "sets"
+solids = []
+objects = []
+floor_z_m = -0.9
+
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#;
+
+    fn by_hand(set: &SafetySet, x: [f64; 3]) -> f64 {
+        match set {
+            SafetySet::Plane {
+                point_m,
+                normal,
+                depth_m,
+                ..
+            } => (0..3).map(|k| normal[k] * (x[k] - point_m[k])).sum::<f64>() + depth_m,
+            SafetySet::Box { min_m, max_m, .. } => (0..3)
+                .flat_map(|k| [x[k] - min_m[k], max_m[k] - x[k]])
+                .fold(f64::INFINITY, f64::min),
+            SafetySet::Sphere {
+                center_m, radius_m, ..
+            } => (0..3).map(|k| (x[k] - center_m[k]).powi(2)).sum::<f64>() - radius_m * radius_m,
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(200))]
+        /// Differential: the per-set values picked out of the motion planner's own rows equal
+        /// each set's formula, whatever the order the scenario lists them in.
+        #[test]
+        fn per_set_values_match_each_sets_formula(
+            plane in any::<bool>(),
+            boxed in any::<bool>(),
+            spheres in 0usize..=4,
+            order in any::<u64>(),
+            x in prop::array::uniform3(-1.0f64..1.0),
+            c in prop::array::uniform3(-0.5f64..0.5),
+        ) {
+            let mut sets = Vec::new();
+            if plane {
+                sets.push(format!("[[safety]]\nname = \"p\"\nkind = \"plane\"\npoint_m = [0.0, 0.0, {}]\nnormal = [{}, 0.3, 1.0]\ndepth_m = 0.01\n", c[2], c[0]));
+            }
+            if boxed {
+                sets.push(format!("[[safety]]\nname = \"b\"\nkind = \"box\"\nmin_m = [{}, -0.7, -0.6]\nmax_m = [0.9, {}, 0.7]\n", c[0] - 0.6, c[1] + 0.6));
+            }
+            for k in 0..spheres {
+                sets.push(format!("[[safety]]\nname = \"s{k}\"\nkind = \"sphere\"\ncenter_m = [{}, {}, {}]\nradius_m = 0.{}\n", c[0] + k as f64 * 0.1, c[1], c[2], k + 1));
+            }
+            // A seeded shuffle of the declaration order.
+            let mut seed = order;
+            for i in (1..sets.len()).rev() {
+                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                sets.swap(i, (seed >> 33) as usize % (i + 1));
+            }
+            let src = format!("{HEAD}\n{}", sets.join("\n"));
+            let s = Scenario::parse(&src, "sets.toml", Path::new(".")).unwrap();
+            let m = MotionModel::new(&s).unwrap();
+            let scene = rtlplan_motion::Scene {
+                plane: m.plane,
+                workspace: m.workspace,
+                spheres: &m.spheres,
+            };
+            let mut rows = SafetyRows::default();
+            rows.build(&scene, &nalgebra::Vector3::from(x), &SafetyParams::default());
+            let values: Vec<f64> = rows.rows().iter().map(|r| r.value).collect();
+            let mut out = [0.0; MAX_SAFETY_SETS];
+            let n = per_set_cbf(&cbf_layout(&s.safety), &values, &mut out);
+            prop_assert_eq!(usize::from(n), s.safety.len());
+            for (i, set) in s.safety.iter().enumerate() {
+                let h = by_hand(set, x);
+                prop_assert!((out[i] - h).abs() < 1e-12, "set {} ({}): {} vs {}", i, set.name(), out[i], h);
+            }
+            prop_assert!(out[s.safety.len()..].iter().all(|v| *v == 0.0));
+            // Too few rows (no motion step): nothing is reported.
+            if !values.is_empty() {
+                prop_assert_eq!(per_set_cbf(&cbf_layout(&s.safety), &values[..values.len() - 1], &mut out), 0);
+            }
+        }
     }
 }

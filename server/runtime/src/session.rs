@@ -535,20 +535,8 @@ impl Session {
             0.0
         };
         f.stl_barrier = out.stl_barrier.unwrap_or(0.0);
-        let rows = out.safety();
-        let layout = &self.model.cbf_layout;
-        let fits = layout
-            .iter()
-            .all(|&(first, n)| usize::from(first) + usize::from(n) <= rows.len());
-        f.cbf = [0.0; crate::frame::MAX_SAFETY_SETS];
-        f.cbf_count = 0;
-        if fits {
-            for (slot, &(first, n)) in f.cbf.iter_mut().zip(layout) {
-                let (a, b) = (usize::from(first), usize::from(first) + usize::from(n));
-                *slot = rows[a..b].iter().copied().fold(f64::INFINITY, f64::min);
-            }
-            f.cbf_count = layout.len() as u8;
-        }
+        f.cbf_count =
+            crate::compiled::per_set_cbf(&self.model.cbf_layout, out.safety(), &mut f.cbf);
         match (out.stl_barrier, out.stl_deadline_s, out.stl_clock_s) {
             (Some(b), Some(deadline), Some(clock)) => {
                 f.reach_active = true;
