@@ -75,9 +75,15 @@ async fn fifty_clients_and_twenty_runs() {
             max_queued: 32,
             ..Limits::default()
         },
+        // RTLPLAN_LOAD_NO_RT=1 measures the same load without the raised RT priority.
+        rt_priority: std::env::var_os("RTLPLAN_LOAD_NO_RT").is_none(),
         ..ServerConfig::default()
     };
     let server = rtlplan_api::start(cfg).await.unwrap();
+    eprintln!(
+        "real-time thread: {:?}",
+        server.app.live.counters.priority()
+    );
     let a = server.addr;
 
     // Baseline: 2.2 s unloaded (the statistics window is 1 s).

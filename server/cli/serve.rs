@@ -48,6 +48,9 @@ pub struct Args {
     /// Batch runs allowed to wait (429 past it).
     #[arg(long, default_value_t = 32)]
     pub max_queued: usize,
+    /// Do not ask for SCHED_FIFO / a raised nice value for the real-time thread.
+    #[arg(long)]
+    pub no_rt_priority: bool,
 }
 
 impl Default for Args {
@@ -65,6 +68,7 @@ impl Default for Args {
             request_timeout_s: 30.0,
             workers: 2,
             max_queued: 32,
+            no_rt_priority: false,
         }
     }
 }
@@ -105,6 +109,7 @@ pub fn run(args: Args) -> ExitCode {
         cors_origins: args.cors_origin,
         limits,
         start_paused: false,
+        rt_priority: !args.no_rt_priority,
     };
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

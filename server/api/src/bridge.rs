@@ -83,11 +83,13 @@ impl Live {
     pub fn start(
         session: Session,
         start_paused: bool,
+        rt_priority: bool,
         compile_timeout: Duration,
     ) -> std::io::Result<Arc<Live>> {
         let cur = Arc::new(current_of(&session, 0));
         let cfg = RunnerConfig {
             start_paused,
+            realtime_priority: rt_priority,
             ..RunnerConfig::default()
         };
         let (handle, ports) = spawn_runner(Box::new(session), cfg)?;

@@ -66,6 +66,8 @@ pub struct ServerConfig {
     pub limits: Limits,
     /// Start the live session paused (tests).
     pub start_paused: bool,
+    /// Ask for SCHED_FIFO / a raised nice value for the real-time thread (falls back, logged).
+    pub rt_priority: bool,
 }
 
 impl Default for ServerConfig {
@@ -78,6 +80,7 @@ impl Default for ServerConfig {
             cors_origins: Vec::new(),
             limits: Limits::default(),
             start_paused: false,
+            rt_priority: true,
         }
     }
 }

@@ -125,6 +125,7 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
     let live = Live::start(
         session,
         config.start_paused,
+        config.rt_priority,
         config.limits.translate_timeout * 3,
     )
     .map_err(StartError::Runner)?;

@@ -138,6 +138,18 @@ pub async fn metrics(State(app): State<AppState>) -> impl IntoResponse {
             app.live.counters.reports_dropped.load(Ordering::Relaxed) as f64,
         )],
     );
+    let prio = app.live.counters.priority();
+    let prio_value = match prio {
+        crate::rt::Priority::Fifo(p) => f64::from(p),
+        crate::rt::Priority::Nice(n) => f64::from(n),
+        crate::rt::Priority::Normal => 0.0,
+    };
+    gauge(
+        "rtlplan_rt_priority",
+        "Scheduling of the real-time thread: SCHED_FIFO priority, nice value, or 0 (normal).",
+        "gauge",
+        &[(format!("{{policy=\"{}\"}}", prio.policy()), prio_value)],
+    );
     let c = app.runs.counts();
     gauge(
         "rtlplan_runs",

@@ -5,10 +5,12 @@
 //! tokio, HTTP or JSON: the async side lives in `bridge.rs` and above.
 
 pub mod live_sim;
+pub mod priority;
 pub mod runner;
 mod session_sim;
 pub mod stats;
 
 pub use live_sim::LiveSim;
+pub use priority::Priority;
 pub use runner::{Control, Pace, Published, Report, RunnerHandle, RunnerPorts, spawn_runner};
 pub use stats::{LatencyHistogram, LoopStats, StatsAccumulator};

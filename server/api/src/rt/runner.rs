@@ -18,6 +18,7 @@ use rtrb::{Consumer, Producer, RingBuffer};
 use spin_sleep::{SpinSleeper, SpinStrategy};
 
 use super::live_sim::LiveSim;
+use super::priority::{Priority, lower_current_thread, raise_current_thread};
 use super::stats::{LoopStats, StatsAccumulator};
 
 /// Wall-clock pacing of the simulation.
@@ -104,6 +105,9 @@ pub struct RunnerConfig {
     pub control_capacity: usize,
     pub report_capacity: usize,
     pub frame_capacity: usize,
+    /// Ask the OS for SCHED_FIFO (else a raised nice value) while paced; never while
+    /// running flat out (`Pace::Max`), which would starve a core.
+    pub realtime_priority: bool,
 }
 
 impl Default for RunnerConfig {
@@ -115,6 +119,7 @@ impl Default for RunnerConfig {
             control_capacity: 256,
             report_capacity: 8192,
             frame_capacity: 64,
+            realtime_priority: true,
         }
     }
 }
@@ -139,6 +144,14 @@ pub struct RunnerCounters {
     pub reports_dropped: AtomicU64,
     /// Frames not offered because the frame ring was full.
     pub frames_dropped: AtomicU64,
+    /// The thread's scheduling priority now ([`Priority::to_bits`]).
+    pub priority_bits: AtomicU64,
+}
+
+impl RunnerCounters {
+    pub fn priority(&self) -> Priority {
+        Priority::from_bits(self.priority_bits.load(Ordering::Relaxed))
+    }
 }
 
 impl RunnerHandle {
@@ -179,6 +192,9 @@ pub fn spawn_runner<S: LiveSim>(
         pace: config.pace,
         faulted: false,
         frame_period: Duration::from_secs_f64(1.0 / config.frame_hz.clamp(1.0, 1000.0)),
+        want_priority: config.realtime_priority,
+        priority: Priority::Normal,
+        logged_priority: false,
     };
     let stop = shutdown.clone();
     let thread = std::thread::Builder::new()
@@ -210,10 +226,29 @@ struct Runner<S: LiveSim> {
     pace: Pace,
     faulted: bool,
     frame_period: Duration,
+    want_priority: bool,
+    priority: Priority,
+    logged_priority: bool,
 }
 
 impl<S: LiveSim> Runner<S> {
+    /// Raised while paced, normal while flat out (called at start and on every speed change).
+    fn update_priority(&mut self) {
+        let want = self.want_priority && self.pace != Pace::Max;
+        if want && self.priority == Priority::Normal {
+            self.priority = raise_current_thread(!self.logged_priority);
+            self.logged_priority = true;
+        } else if !want && self.priority != Priority::Normal {
+            lower_current_thread(self.priority);
+            self.priority = Priority::Normal;
+        }
+        self.counters
+            .priority_bits
+            .store(self.priority.to_bits(), Ordering::Relaxed);
+    }
+
     fn run(&mut self, shutdown: &AtomicBool) {
+        self.update_priority();
         let sleeper = SpinSleeper::default().with_spin_strategy(SpinStrategy::YieldThread);
         let mut frame = S::Frame::default();
         let mut last_wall = Instant::now();
@@ -370,6 +405,7 @@ impl<S: LiveSim> Runner<S> {
                     Pace::Times(_) => self.pace,
                     Pace::Max => Pace::Max,
                 };
+                self.update_priority();
                 self.ack(id, true);
             }
             Control::Replace {
@@ -549,6 +585,11 @@ mod tests {
             "as fast as possible ran only {ran} sim s in 0.2 s wall"
         );
         assert_eq!(p.pace, Pace::Max);
+        assert_eq!(
+            h.counters.priority(),
+            Priority::Normal,
+            "flat out never runs with a raised priority"
+        );
         // Out-of-range factors are clamped, NaN ignored.
         let _ = ports.control.push(Control::Speed {
             id: 2,
