@@ -257,6 +257,40 @@ test('dragging the robot in 3D pushes it through the API', async ({ ctx, server 
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
 
+test('the top bar loads mannequin and cooking into the live session: scene, automaton, toggles and CBF lines follow', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const seen = [];
+  try {
+    for (const name of ['mannequin', 'cooking']) {
+      const detail = await fetch(`${server.base}/api/scenarios/${name}`).then((r) => r.json());
+      const d = detail.compiled;
+      await page.selectOption('#scenario-select', name);
+      await page.waitForFunction((n) => window.__dash.bus.get('scenario')?.name === n, name, { timeout: 30_000 });
+      await page.waitForFunction((n) => window.__dash.automaton.st.aut?.states.length === n && window.__dash.automaton.st.svg, d.automaton.states.length, { timeout: 60_000 });
+      await waitFrame(page, () => window.__dash.bus.get('frame')?.t_s > 1, null, 20_000, 'the new session to run');
+      await page.waitForTimeout(500);
+      const v = await page.evaluate(() => ({
+        m: window.__dash.scene.markers(),
+        toggles: [...document.querySelectorAll('#env-toggles button')].map((b) => b.dataset.prop),
+        events: [...document.querySelectorAll('#env-events button')].map((b) => b.dataset.event),
+        cbf: window.__dash.plots.charts.find((c) => c.def.id === 'cbf').names,
+        behaviour: window.__dash.bus.get('frame').behaviour,
+      }));
+      const userProps = d.propositions.filter((p) => /^u/.test(p.kind) && p.source === 'user').map((p) => p.name);
+      seen.push(`${name}: ${d.automaton.states.length} states, ${v.m.worldObjects} scene objects, toggles ${v.toggles.join('/')}, events ${v.events.join('/') || '—'}, CBF ${v.cbf.map((c) => c.slice(4)).join('/')}, running ${v.behaviour}`);
+      await shot(page, `scenario-${name}`);
+      assert(JSON.stringify(v.toggles) === JSON.stringify(userProps), `${name}: one toggle per user proposition (${v.toggles} vs ${userProps})`);
+      assert(JSON.stringify(v.cbf) === JSON.stringify(d.cbf_names.map((n) => `cbf:${n}`).sort()), `${name}: CBF lines ${v.cbf} = ${d.cbf_names}`);
+      assert(v.m.worldObjects >= 3, `${name}: its scene is drawn (${v.m.worldObjects} objects)`);
+    }
+  } finally {
+    await page.selectOption('#scenario-select', 'whiteboard').catch(() => {});
+    await page.waitForFunction(() => window.__dash.bus.get('scenario')?.name === 'whiteboard', null, { timeout: 30_000 }).catch(() => {});
+  }
+  for (const l of seen) console.log(`    ${l}`);
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('a spec with a syntax error shows the diagnostic in place and the session keeps running', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const running = await page.evaluate(() => window.__dash.spec.state.running);

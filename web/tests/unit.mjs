@@ -6,6 +6,7 @@ import { History } from '../src/history.js';
 import { byteToChar } from '../src/spans.js';
 import { parseTimeline, normSample, normDescription, decode, channels } from '../src/protocol.js';
 import { automatonDot } from '../src/automaton-dot.js';
+import { clampRange } from '../src/plot-range.js';
 
 function assert(c, m) {
   if (!c) throw new Error(`assertion failed: ${m}`);
@@ -211,6 +212,22 @@ export const unitTests = [
     for (const m of [null, undefined, 0, 'str', [], {}, { op: 5 }, { op: 'frame' }, { op: 'frame', sim_time_s: {} }, { op: 'hello' }, { op: 'description' }, { op: 'description', description: [] }, { op: 'nope' }]) decode(m, bus, stats);
     assert(!seen.includes('frame'), 'no frame from garbage');
     assert(stats.unknown >= 5, `unknown counted (${stats.unknown})`);
+  }],
+  ['plot range: a far-away safety set does not flatten the others (300 random cases)', () => {
+    for (let seed = 1; seed <= 300; seed++) {
+      const r = rng(seed);
+      const yMax = 0.3;
+      const vals = Array.from({ length: 1 + Math.floor(r() * 5) }, () => (r() < 0.3 ? r() * 2e4 : (r() - 0.3) * 0.4));
+      const lo = Math.min(...vals);
+      const hi = Math.max(...vals);
+      const [a, b] = clampRange(lo, hi, yMax);
+      assert(a < b, `seed ${seed}: ordered`);
+      assert(a <= Math.min(lo, lo >= yMax ? lo : 0), `seed ${seed}: the smallest value (and 0) in view`);
+      // Every value at or below the cap is in view; the view never reaches far above the cap.
+      for (const v of vals) if (v <= yMax || lo >= yMax) assert(v >= a && v <= b, `seed ${seed}: ${v} in [${a}, ${b}]`);
+      if (lo < yMax) assert(b <= yMax + 0.08 * (yMax - Math.min(lo, 0)) + 1e-9, `seed ${seed}: top ${b} near the cap`);
+    }
+    assert(JSON.stringify(clampRange(NaN, 1, 0.3)) === JSON.stringify([-0.015, 0.3]), 'no data');
   }],
   ['dot: ids on every state and edge, accepting states double-circled, labels escaped', () => {
     const dot = automatonDot({ initial: 1, states: [{ id: 0, accepting: false }, { id: 1, accepting: true }], edges: [{ src: 0, dst: 1, label: 'a & "b"' }, { src: 1, dst: 1, label: 'c\\d' }] });

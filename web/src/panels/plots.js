@@ -5,13 +5,16 @@
 import uPlot from 'uplot';
 import 'uplot/dist/uPlot.min.css';
 import { h, panel, download, fmt } from '../ui.js';
+import { clampRange } from '../plot-range.js';
 
 const COLORS = ['#3ecf8e', '#4fb3ff', '#f5b14c', '#ff5d5d', '#c08cff', '#35d0e6', '#e0af68', '#9ece6a'];
 const REDRAW_MS = 66; // 15 Hz: smooth enough for scrolling plots, cheap in software raster
 
 /** What to plot: each chart names its channels (a prefix ending in ':' takes every match). */
 const CHARTS = [
-  { id: 'cbf', title: 'safety CBF h(x)', channels: 'cbf:', zero: true },
+  // A far-away keep-out sphere has h ~ 1e4 m²; what matters is near 0, so the axis stops at
+  // yMax (the readout still shows every value).
+  { id: 'cbf', title: 'safety CBF h(x)', channels: 'cbf:', zero: true, yMax: 0.3 },
   { id: 'clf', title: 'CLF V(x)', channels: ['clf_v'] },
   { id: 'stl', title: 'STL barrier b(x,t)  ┆ deadline', channels: ['stl_b'], zero: true, deadlines: true },
   { id: 'qp', title: 'QP time [µs] (max/frame)', channels: ['qp_us'], budget: 1000 },
@@ -72,7 +75,7 @@ export function mountPlots(root, { bus, history, timebase }) {
       height: hgt,
       padding: [6, 8, 0, 0],
       legend: { show: false },
-      scales: { x: { time: false } },
+      scales: { x: { time: false }, ...(ch.def.yMax !== undefined ? { y: { range: (u, lo, hi) => clampRange(lo, hi, ch.def.yMax) } } : {}) },
       axes: [
         { stroke: '#8591a0', grid: { stroke: '#232a33', width: 1 }, ticks: { stroke: '#2b323c' }, size: 22, font: '10px monospace' },
         { stroke: '#8591a0', grid: { stroke: '#232a33', width: 1 }, ticks: { stroke: '#2b323c' }, size: 44, font: '10px monospace', values: (u, vals) => vals.map(tick) },
