@@ -175,7 +175,7 @@ export function normSample(raw) {
     plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
     sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, ctx.uncontrollable),
     sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, ctx.controllable),
-    flags: Array.isArray(rt.status_flags) ? (rt.faulted ? [...rt.status_flags, 'faulted'] : rt.status_flags) : undefined,
+    flags: normFlags(rt),
     cbf: normCbf(rt),
     clf_v: num(rt.clf_v ?? rt.clf),
     stl_b: stl,
@@ -190,6 +190,20 @@ export function normSample(raw) {
   };
   s.reach = normReach(rt, s);
   return s;
+}
+
+/** Bits of the runtime's `status` (server/runtime/src/frame.rs `status`), for names the server does not send. */
+const STATUS_BITS = ['deadlock', 'replanned', 'mixing', 'deadline_missed', 'qp_fallback', 'non_finite', 'unsafe', 'pushing', 'gripper_closed', 'person_present', 'teach', 'recording'];
+
+/** Status flag names: the server's `status_flags` plus any bit of `status` it did not name. */
+function normFlags(rt) {
+  const named = Array.isArray(rt.status_flags) ? rt.status_flags.filter((x) => typeof x === 'string') : [];
+  const bits = num(rt.status);
+  if (!named.length && bits === undefined && !rt.faulted) return Array.isArray(rt.status_flags) ? [] : undefined;
+  const out = [...named];
+  if (bits !== undefined) STATUS_BITS.forEach((n, i) => { if (Math.floor(bits / 2 ** i) % 2 === 1 && !out.includes(n)) out.push(n); });
+  if (rt.faulted) out.push('faulted');
+  return out;
 }
 
 function normLoop(l) {

@@ -235,6 +235,15 @@ test('dragging the robot in 3D pushes it through the API', async ({ ctx, server 
   const p = await page.evaluate(() => window.__dash.scene.linkPosition('panda_link4'));
   const xy = await page.evaluate((pt) => window.__dash.scene.project(pt), p);
   assert(xy.visible, 'link 4 is in view');
+  // Every frame during the drag (a single sample can fall between two 0.15 s pushes under load).
+  await page.evaluate(() => {
+    const w = (window.__dash.__pushWatch = { maxForce: 0, pushing: 0, frames: 0 });
+    window.__dash.bus.on('frame', (f) => {
+      w.frames++;
+      if (f.force_n) w.maxForce = Math.max(w.maxForce, Math.hypot(...f.force_n));
+      if ((f.flags ?? []).includes('pushing')) w.pushing++;
+    });
+  });
   await page.mouse.move(xy.x, xy.y);
   await page.mouse.down();
   for (let i = 1; i <= 10; i++) {
@@ -251,8 +260,9 @@ test('dragging the robot in 3D pushes it through the API', async ({ ctx, server 
   assert(ok.length >= 3, `push commands were sent and accepted (${pushes.length} sent, statuses ${pushes.map((x) => x.status).join(',')})`);
   assert(maxF > 5, `the drag made a force (${maxF.toFixed(1)} N)`);
   assert(pushes.some((x) => Math.hypot(...x.force) === 0), 'releasing ends the push');
-  const sawForce = (during.force && Math.hypot(...during.force) > 1) || (during.flags ?? []).includes('pushing');
-  assert(sawForce, 'the robot felt the push (frame force or the pushing flag)');
+  const pw = await page.evaluate(() => window.__dash.__pushWatch);
+  console.log(`    over ${pw.frames} frames: max external force ${pw.maxForce.toFixed(1)} N, ${pw.pushing} flagged pushing`);
+  assert(pw.maxForce > 5 && pw.pushing > 0, `the robot felt the push (max frame force ${pw.maxForce.toFixed(1)} N, ${pw.pushing} frames flagged pushing)`);
   await shot(page, 'push');
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });

@@ -197,6 +197,13 @@ export const unitTests = [
     const old = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }, { name: 'p', kind: 'uncontrollable', source: 'presence' }] });
     assert(JSON.stringify(old.events.map((e) => e.kind)) === '["clear_stain","person_enters","person_leaves"]' && old.stains, JSON.stringify(old.events));
   }],
+  ['protocol: status bits the server does not name become flags (teach, recording)', () => {
+    const f = normSample({ sim_time_s: 1, status: (1 << 10) | (1 << 11) | (1 << 7), status_flags: ['pushing'] });
+    assert(JSON.stringify(f.flags) === '["pushing","teach","recording"]', JSON.stringify(f.flags));
+    assert(JSON.stringify(normSample({ sim_time_s: 1, status: 1 << 3 }).flags) === '["deadline_missed"]', 'trace rows: bits only');
+    assert(normSample({ sim_time_s: 1 }).flags === undefined, 'no status at all');
+    assert(JSON.stringify(normSample({ sim_time_s: 1, status: 0, status_flags: [], faulted: true }).flags) === '["faulted"]', 'faulted');
+  }],
   ['protocol: trace rows carry the stain, the object and the gripper for replays', () => {
     normDescription({ scenario: 'w', propositions: [], scene: { board: { center_m: [0.5, 0], size_m: [0.5, 0.8], surface_z_m: 0.2 } } });
     const row = normSample({ t_s: 3, behaviour: -1, stain_present: true, stain_detected: true, stain_box_m: [0.4, 0, 0.5, 0.1], stain_covered: 0.5, object_state: 2, object_pos_m: [0.5, 0.1, 0.3], gripper_width_m: 0.04 });
