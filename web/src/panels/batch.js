@@ -39,6 +39,9 @@ export function mountBatch(root, { bus, actions }) {
     if (sc?.name && !picked && [...scenarioSel.options].some((o) => o.value === sc.name)) scenarioSel.value = sc.name;
     const kinds = actions.timelineKinds(sc);
     evKind.replaceChildren(...kinds.map((k) => h('option', { value: k.template }, k.label)));
+    // An example in this scenario's own events.
+    const example = kinds.filter((k) => !/^clear /.test(k.template)).slice(0, 4).map((k, i) => `${[2, 6, 9, 12][i]} ${k.template}`);
+    timeline.placeholder = ['one event per line:  <t_s> <kind> [args]  (or upload a TOML/JSON timeline)', ...example].join('\n');
   });
 
   addBtn.onclick = () => {

@@ -192,8 +192,13 @@ export function mountPlots(root, { bus, history, timebase }) {
     if (cursorT == null) updateReadouts();
   }
 
+  let sourceKind = 'live';
+  bus.on('source', (src) => {
+    sourceKind = src?.kind === 'replay' ? 'replay' : 'live';
+    if (timebase.mode === 'follow') badge.textContent = sourceKind;
+  });
   bus.on('view', (v) => {
-    badge.textContent = v.mode === 'follow' ? 'live' : 'paused view';
+    badge.textContent = v.mode === 'follow' ? sourceKind : 'paused view';
     badge.className = `badge ${v.mode === 'follow' ? 'live' : 'paused'}`;
     pauseBtn.textContent = v.mode === 'follow' ? 'pause view' : 'follow';
     winSel.value = String(v.window_s);
