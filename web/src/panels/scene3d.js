@@ -11,7 +11,11 @@ import { h, panel, notify } from '../ui.js';
 
 const TRAIL_POINTS = 1500;
 const PUSH_GAIN_N_PER_M = 300;
+/** Damping of the drag spring on the TCP velocity: the teach-mode arm is lightly damped
+ * (15 N·s/m) and the pushes are sampled with a delay, so the spring alone would oscillate. */
+const PUSH_DAMPING_N_S_PER_M = 25;
 const PUSH_MAX_N = 60;
+const PUSH_PERIOD_MS = 50;
 
 export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }) {
   const followBtn = h('button', { title: 'keep the camera on the TCP (F)' }, 'follow TCP');
@@ -395,7 +399,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     controls.enabled = false;
     const normal = camera.getWorldDirection(new THREE.Vector3()).negate();
     push = { start: hit.point.clone(), tcp0: tcp.clone(), mouse: hit.point.clone(), plane: new THREE.Plane().setFromNormalAndCoplanarPoint(normal, hit.point), force: new THREE.Vector3(), timer: null };
-    push.timer = setInterval(() => sendPush(false), 100);
+    push.timer = setInterval(() => sendPush(false), PUSH_PERIOD_MS);
     el.setPointerCapture(ev.pointerId);
   });
   el.addEventListener('pointermove', (ev) => {
@@ -410,6 +414,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   function updatePushForce() {
     const grab = push.start.clone().add(tcp).sub(push.tcp0);
     push.force.copy(push.mouse).sub(grab).multiplyScalar(PUSH_GAIN_N_PER_M);
+    if (latest && vec3(latest.tcp_vel)) push.force.addScaledVector(new THREE.Vector3(...latest.tcp_vel), -PUSH_DAMPING_N_S_PER_M);
     if (push.force.length() > PUSH_MAX_N) push.force.setLength(PUSH_MAX_N);
     const len = push.force.length();
     pushArrow.visible = len > 0.5;
@@ -447,7 +452,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     if (!final) updatePushForce(); // the TCP moved since the pointer did
     const f = final ? [0, 0, 0] : push.force.toArray();
     if (!final && push.force.length() < 0.5) return;
-    actions.push(f, final ? 0 : 0.15);
+    actions.push(f, final ? 0 : (2 * PUSH_PERIOD_MS) / 1000); // lasts until the next one comes
   }
 
   // --- render loop ---------------------------------------------------------------------------
