@@ -167,6 +167,10 @@ pub fn random_runs(name: &str, n: u64, horizon_s: f64, settle_s: f64) -> (u32, u
         "{name}: {n} random runs: satisfied {}, violated {}, deadlock {}",
         counts.0, counts.1, counts.2
     );
+    // Every failing run, one line each (the summary carries the reasons).
+    for (seed, _, info) in results.iter().filter(|r| r.1 != Verdict::Satisfied) {
+        eprintln!("{name}: seed {seed}: {}", info.lines().next().unwrap_or(""));
+    }
     if let Some((seed, _, info)) = results.iter().find(|r| r.1 != Verdict::Satisfied) {
         panic!("{name}: random run {seed} not satisfied:\n{info}");
     }

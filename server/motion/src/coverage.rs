@@ -3,7 +3,14 @@
 //! turns of diameter one stripe so the reference velocity stays continuous — parametrised by
 //! arc length and tracked at a constant speed.
 //!
-//! Owns raster generation and closest-point search on it; fixed capacity, no allocation.
+//! The behaviour's truth (paper Definition 1) is measured, not assumed: a [`CoverMonitor`]
+//! grid records which cells of the region the tool has passed over in contact, and the
+//! coverage is true once the wiped fraction reaches [`CoverageParams::fraction`]. A raster
+//! that ends short of it (the tool lagged, was pushed, or entered the raster mid-way) is
+//! restarted over the bounding box of what is left.
+//!
+//! Owns raster generation, closest-point search on it and the wiping monitor; fixed
+//! capacity, no allocation.
 
 use nalgebra::Vector3;
 
@@ -24,6 +31,22 @@ pub struct CoverRegion {
 }
 
 impl CoverRegion {
+    /// Nothing to cover (the caller has no region: the stain is gone).
+    pub fn empty(z_m: f64) -> CoverRegion {
+        CoverRegion {
+            x_min_m: 0.0,
+            x_max_m: 0.0,
+            y_min_m: 0.0,
+            y_max_m: 0.0,
+            z_m,
+        }
+    }
+
+    /// A region of zero area: covering it is done at once.
+    pub fn is_empty(&self) -> bool {
+        !(self.x_max_m > self.x_min_m && self.y_max_m > self.y_min_m)
+    }
+
     pub fn is_finite(&self) -> bool {
         [
             self.x_min_m,
@@ -43,6 +66,14 @@ pub struct CoverageParams {
     /// Distance between passes (the eraser's width with overlap).
     pub stripe_m: f64,
     pub speed_mps: f64,
+    /// The monitor counts a cell wiped when the tool passes within this radius of its centre.
+    pub wipe_radius_m: f64,
+    /// ... while within this height of the region's plane (in contact).
+    pub contact_m: f64,
+    /// Monitor cell size.
+    pub cell_m: f64,
+    /// Fraction of the cells that must be wiped for the coverage to be true, in (0, 1].
+    pub fraction: f64,
 }
 
 impl Default for CoverageParams {
@@ -50,7 +81,134 @@ impl Default for CoverageParams {
         CoverageParams {
             stripe_m: 0.04,
             speed_mps: 0.1,
+            wipe_radius_m: 0.02,
+            contact_m: 0.01,
+            cell_m: 0.01,
+            fraction: 0.95,
         }
+    }
+}
+
+/// Most monitor cells (a region with more gets coarser cells).
+pub const MAX_CELLS: usize = 4096;
+
+/// Which cells of a region the tool has wiped.
+#[derive(Debug, Clone, Copy)]
+pub struct CoverMonitor {
+    region: CoverRegion,
+    nx: usize,
+    ny: usize,
+    wiped: [bool; MAX_CELLS],
+    n_wiped: usize,
+}
+
+impl Default for CoverMonitor {
+    fn default() -> Self {
+        CoverMonitor {
+            region: CoverRegion::empty(0.0),
+            nx: 0,
+            ny: 0,
+            wiped: [false; MAX_CELLS],
+            n_wiped: 0,
+        }
+    }
+}
+
+impl CoverMonitor {
+    /// Start over on `region` with cells of about `cell_m` (coarser if it has too many).
+    pub fn reset(&mut self, region: &CoverRegion, cell_m: f64) {
+        self.region = *region;
+        self.n_wiped = 0;
+        if region.is_empty() {
+            (self.nx, self.ny) = (0, 0);
+            return;
+        }
+        let (w, h) = (
+            region.x_max_m - region.x_min_m,
+            region.y_max_m - region.y_min_m,
+        );
+        let mut c = cell_m.max(1e-3);
+        let count = |c: f64| {
+            (
+                ((w / c).ceil() as usize).max(1),
+                ((h / c).ceil() as usize).max(1),
+            )
+        };
+        let (mut nx, mut ny) = count(c);
+        while nx * ny > MAX_CELLS {
+            c *= 1.25;
+            (nx, ny) = count(c);
+        }
+        (self.nx, self.ny) = (nx, ny);
+        self.wiped[..nx * ny].fill(false);
+    }
+
+    fn cell_size(&self) -> (f64, f64) {
+        let r = &self.region;
+        (
+            (r.x_max_m - r.x_min_m) / self.nx.max(1) as f64,
+            (r.y_max_m - r.y_min_m) / self.ny.max(1) as f64,
+        )
+    }
+
+    /// The tool at `x`: cells within `radius_m` are wiped if it is within `contact_m` of the
+    /// region's plane.
+    pub fn wipe(&mut self, x: &Vector3<f64>, radius_m: f64, contact_m: f64) {
+        let r = self.region;
+        if self.nx == 0 || (x.z - r.z_m).abs() > contact_m {
+            return;
+        }
+        let (cw, ch) = self.cell_size();
+        let range = |lo: f64, c: f64, v: f64, n: usize| {
+            let a = ((v - radius_m - lo) / c).floor().max(0.0) as usize;
+            let b = (((v + radius_m - lo) / c).ceil().max(0.0) as usize).min(n);
+            (a, b)
+        };
+        let (i0, i1) = range(r.x_min_m, cw, x.x, self.nx);
+        let (j0, j1) = range(r.y_min_m, ch, x.y, self.ny);
+        for i in i0..i1 {
+            let cx = r.x_min_m + (i as f64 + 0.5) * cw;
+            for j in j0..j1 {
+                let cy = r.y_min_m + (j as f64 + 0.5) * ch;
+                let k = i * self.ny + j;
+                if !self.wiped[k] && (cx - x.x).powi(2) + (cy - x.y).powi(2) <= radius_m * radius_m
+                {
+                    self.wiped[k] = true;
+                    self.n_wiped += 1;
+                }
+            }
+        }
+    }
+
+    /// Wiped fraction (1 for an empty region).
+    pub fn fraction(&self) -> f64 {
+        let n = self.nx * self.ny;
+        if n == 0 {
+            1.0
+        } else {
+            self.n_wiped as f64 / n as f64
+        }
+    }
+
+    /// Bounding box of the cells not yet wiped (None when all are).
+    pub fn remaining(&self) -> Option<CoverRegion> {
+        let (cw, ch) = self.cell_size();
+        let (mut lo, mut hi) = ([usize::MAX; 2], [0usize; 2]);
+        for i in 0..self.nx {
+            for j in 0..self.ny {
+                if !self.wiped[i * self.ny + j] {
+                    lo = [lo[0].min(i), lo[1].min(j)];
+                    hi = [hi[0].max(i + 1), hi[1].max(j + 1)];
+                }
+            }
+        }
+        (lo[0] != usize::MAX).then(|| CoverRegion {
+            x_min_m: self.region.x_min_m + lo[0] as f64 * cw,
+            x_max_m: self.region.x_min_m + hi[0] as f64 * cw,
+            y_min_m: self.region.y_min_m + lo[1] as f64 * ch,
+            y_max_m: self.region.y_min_m + hi[1] as f64 * ch,
+            z_m: self.region.z_m,
+        })
     }
 }
 
@@ -245,6 +403,35 @@ mod tests {
             prev = t;
             s += 0.002;
         }
+    }
+
+    /// The monitor counts only cells passed over in contact, and what is left is the box of
+    /// the unwiped cells.
+    #[test]
+    fn monitor_counts_contact_wipes_and_reports_the_rest() {
+        let region = CoverRegion {
+            x_min_m: 0.0,
+            x_max_m: 0.1,
+            y_min_m: 0.0,
+            y_max_m: 0.1,
+            z_m: 0.02,
+        };
+        let mut m = CoverMonitor::default();
+        m.reset(&region, 0.01);
+        m.wipe(&Vector3::new(0.05, 0.05, 0.05), 0.02, 0.01);
+        assert_eq!(m.fraction(), 0.0, "above the contact height");
+        // A pass along y at x = 0.02 wipes the columns x ∈ [0, 0.04].
+        for k in 0..=100 {
+            m.wipe(&Vector3::new(0.02, 0.001 * k as f64, 0.025), 0.02, 0.01);
+        }
+        assert!((m.fraction() - 0.4).abs() < 1e-12, "{}", m.fraction());
+        let rest = m.remaining().unwrap();
+        assert!((rest.x_min_m - 0.04).abs() < 1e-12 && (rest.x_max_m - 0.1).abs() < 1e-12);
+        assert!(rest.y_min_m.abs() < 1e-12 && (rest.y_max_m - 0.1).abs() < 1e-12);
+        let mut e = CoverMonitor::default();
+        e.reset(&CoverRegion::empty(0.0), 0.01);
+        assert_eq!(e.fraction(), 1.0);
+        assert!(e.remaining().is_none());
     }
 
     #[test]

@@ -30,7 +30,7 @@ pub mod qp;
 pub mod stl;
 
 pub use barrier::{Plane, Scene, Sphere, Workspace};
-pub use coverage::CoverRegion;
+pub use coverage::{CoverMonitor, CoverRegion, CoverageParams};
 pub use demo::{Demo, parse_demos_csv, read_demos_csv, write_demos_csv};
 pub use error::MotionError;
 pub use learn::{LearnOptions, LearnReport, learn};

@@ -25,7 +25,7 @@ use nalgebra::{Vector3, Vector4};
 
 use crate::MotionError;
 use crate::barrier::{MAX_SAFETY, SafetyParams, SafetyRows, Scene};
-use crate::coverage::{CoverRegion, CoverageParams, Raster};
+use crate::coverage::{CoverMonitor, CoverRegion, CoverageParams, Raster};
 use crate::motion::{LearnedMotion, MotionKind};
 use crate::qp::{QpProblem, QpSolver, QpStatus};
 use crate::stl::{ReachParams, ReachTask};
@@ -110,6 +110,10 @@ impl PlannerParams {
             ("reach.slack_weight", self.reach.slack_weight),
             ("coverage.stripe_m", self.coverage.stripe_m),
             ("coverage.speed_mps", self.coverage.speed_mps),
+            ("coverage.wipe_radius_m", self.coverage.wipe_radius_m),
+            ("coverage.contact_m", self.coverage.contact_m),
+            ("coverage.cell_m", self.coverage.cell_m),
+            ("coverage.fraction", self.coverage.fraction),
         ];
         for (name, v) in pos {
             if !(v.is_finite() && v > 0.0) {
@@ -132,6 +136,12 @@ impl PlannerParams {
                     "parameter {name} must be finite and ≥ 0, got {v}"
                 )));
             }
+        }
+        if self.coverage.fraction > 1.0 {
+            return Err(MotionError::Invalid(format!(
+                "parameter coverage.fraction must be ≤ 1, got {}",
+                self.coverage.fraction
+            )));
         }
         if self.max_speed_mps > 1.7 {
             return Err(MotionError::Invalid(format!(
@@ -292,6 +302,10 @@ enum Active {
     Cover {
         s_m: f64,
         covered: bool,
+        /// Nothing to cover: done at once, hold where the behaviour started.
+        empty: bool,
+        /// Times the raster was restarted over what was left.
+        restarts: u32,
     },
 }
 
@@ -311,6 +325,7 @@ pub struct MotionPlanner {
     /// Length of the last tick (discrete-time margin of the concave reach barrier).
     tick_s: f64,
     raster: Raster,
+    monitor: CoverMonitor,
     safety: SafetyRows,
     problem: QpProblem,
     solver: QpSolver,
@@ -351,6 +366,7 @@ impl MotionPlanner {
             last_t_s: None,
             tick_s: 1e-3,
             raster: Raster::default(),
+            monitor: CoverMonitor::default(),
             safety: SafetyRows::default(),
             problem: QpProblem::new(1.0),
             solver: QpSolver::new(),
@@ -371,6 +387,19 @@ impl MotionPlanner {
     /// The raster of the active coverage behaviour.
     pub fn raster(&self) -> &Raster {
         &self.raster
+    }
+
+    /// The wiping monitor of the active coverage behaviour.
+    pub fn cover_monitor(&self) -> &CoverMonitor {
+        &self.monitor
+    }
+
+    /// How often the active coverage restarted its raster over what was left.
+    pub fn cover_restarts(&self) -> u32 {
+        match self.active {
+            Active::Cover { restarts, .. } => restarts,
+            _ => 0,
+        }
     }
 
     /// One tick: behaviour from the task planner, measured position, time, scene.
@@ -609,9 +638,13 @@ impl MotionPlanner {
             }
             Behaviour::Cover(region) => {
                 self.raster.generate(&region, &p.coverage);
+                self.monitor.reset(&region, p.coverage.cell_m);
+                let empty = region.is_empty();
                 Active::Cover {
                     s_m: 0.0,
-                    covered: false,
+                    covered: empty,
+                    empty,
+                    restarts: 0,
                 }
             }
         };
@@ -642,7 +675,7 @@ impl MotionPlanner {
     ) -> Objective {
         let p = &lib.params;
         match self.active {
-            Active::None | Active::Hold => Objective {
+            Active::None | Active::Hold | Active::Cover { empty: true, .. } => Objective {
                 drift: Vector3::zeros(),
                 row: None,
                 hard_row: false,
@@ -660,7 +693,7 @@ impl MotionPlanner {
                 let xdot_star = t.d1 * m.phase_rate(target_phase, 1.0);
                 clf_objective(f.velocity_mps, t.pos_m, xdot_star, x, phase, p)
             }
-            Active::Cover { s_m, covered, .. } => {
+            Active::Cover { s_m, .. } => {
                 let len = self.raster.length_m();
                 let v = p.coverage.speed_mps;
                 let s = self.raster.project_ahead(&x, s_m, v * p.search_ahead_s);
@@ -669,11 +702,9 @@ impl MotionPlanner {
                 }
                 let (ps, tangent) = self.raster.at(s);
                 // nominal speed tapers to zero over the last 2 cm: the end becomes an attractor
-                let speed = if covered {
-                    0.0
-                } else {
-                    v * ((len - s) / 0.02).clamp(0.0, 1.0)
-                };
+                // (a covered region is still followed to the end: the extra pass is cheap and
+                // makes up for the monitor's coarseness)
+                let speed = v * ((len - s) / 0.02).clamp(0.0, 1.0);
                 let mut pull = (ps - x) * p.coverage_gain_per_s;
                 if pull.norm() > crate::motion::MAX_CONTRACTION_MPS {
                     pull *= crate::motion::MAX_CONTRACTION_MPS / pull.norm();
@@ -760,12 +791,32 @@ impl MotionPlanner {
                 }
                 *reached
             }
-            Active::Cover { s_m, covered, .. } => {
-                let len = self.raster.length_m();
-                let near = (obj.target - x).norm() <= p.tracking_tolerance_m;
-                if !*covered && *s_m >= len - 1e-3 && near {
+            Active::Cover {
+                s_m,
+                covered,
+                empty,
+                restarts,
+            } => {
+                if *empty {
+                    return true;
+                }
+                let c = &p.coverage;
+                self.monitor.wipe(x, c.wipe_radius_m, c.contact_m);
+                if !*covered && self.monitor.fraction() >= c.fraction {
                     *covered = true;
                     events.insert(Events::COMPLETED);
+                }
+                let len = self.raster.length_m();
+                let near = (obj.target - x).norm() <= p.tracking_tolerance_m;
+                if !*covered
+                    && *s_m >= len - 1e-3
+                    && near
+                    && let Some(rest) = self.monitor.remaining()
+                {
+                    // The raster ended short of the fraction: go over what is left.
+                    self.raster.generate(&rest, c);
+                    *s_m = 0.0;
+                    *restarts += 1;
                 }
                 *covered
             }

@@ -402,8 +402,11 @@ fn coverage_covers_the_region_and_reports_it() {
         let out = planner
             .step(&lib, Behaviour::Cover(region), x, k as f64 * DT, &scene)
             .unwrap();
-        if out.truth {
+        // True once 95 % is wiped; the raster is still followed to its end.
+        if out.truth && done_at.is_none() {
             done_at = Some(k as f64 * DT);
+        }
+        if done_at.is_some_and(|t| k as f64 * DT > t + 3.0) {
             break;
         }
         x += out.xdot_ref_mps * DT;
@@ -431,6 +434,84 @@ fn coverage_covers_the_region_and_reports_it() {
                 p.y
             );
         }
+    }
+}
+
+/// The coverage's truth is the wiped fraction, measured from the path: when the tool is
+/// lifted off the board for part of the raster (a push, a lagging controller), the raster's
+/// end is not "covered"; the raster restarts over what is left and the behaviour turns true
+/// only once the fraction is wiped. (Before, reaching the raster's end was the truth, and a
+/// stain wiped to 93 % stayed on the board with its behaviour reported done.)
+#[test]
+fn coverage_that_misses_cells_restarts_over_the_rest() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &[],
+    };
+    let region = CoverRegion {
+        x_min_m: 0.40,
+        x_max_m: 0.52,
+        y_min_m: -0.30,
+        y_max_m: -0.12,
+        z_m: 0.02,
+    };
+    let mut planner = MotionPlanner::new();
+    let mut x = Vector3::new(0.40, -0.28, 0.02);
+    let mut done_at = None;
+    let mut first_len = None;
+    for k in 0..120_000 {
+        let t = k as f64 * DT;
+        // Held 3 cm up (out of contact) between 2 and 4 s: that stretch wipes nothing.
+        if (2.0..4.0).contains(&t) {
+            x.z = 0.05;
+        }
+        let out = *planner
+            .step(&lib, Behaviour::Cover(region), x, t, &scene)
+            .unwrap();
+        first_len.get_or_insert(planner.raster().length_m());
+        if out.truth {
+            done_at = Some(t);
+            break;
+        }
+        assert!(
+            planner.cover_monitor().fraction() < 0.95,
+            "not true at fraction {}",
+            planner.cover_monitor().fraction()
+        );
+        x += out.xdot_ref_mps * DT;
+    }
+    let t = done_at.expect("coverage never reported covered");
+    assert!(planner.cover_monitor().fraction() >= 0.95);
+    assert!(
+        planner.cover_restarts() >= 1,
+        "the raster should have restarted (done at {t} s)"
+    );
+    // The restart covers the rest, not the whole box again.
+    assert!(planner.raster().length_m() < first_len.unwrap());
+    assert!(t < 60.0, "covered after {t} s");
+}
+
+/// Nothing to cover (the stain is gone): true at once, and the robot holds.
+#[test]
+fn empty_coverage_is_done_at_once_and_holds() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene::default();
+    let mut planner = MotionPlanner::new();
+    let x = Vector3::new(0.45, 0.1, 0.02);
+    for k in 0..2000 {
+        let out = planner
+            .step(
+                &lib,
+                Behaviour::Cover(CoverRegion::empty(0.02)),
+                x,
+                k as f64 * DT,
+                &scene,
+            )
+            .unwrap();
+        assert!(out.truth);
+        assert!(out.xdot_ref_mps.norm() < 1e-12, "{:?}", out.xdot_ref_mps);
     }
 }
 

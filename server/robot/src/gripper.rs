@@ -167,11 +167,14 @@ impl Gripper {
                 }
                 ObjectPhase::Falling => {
                     let half_h = 0.5 * o.extent_along_m(&Vector3::z());
-                    let bottom_before = o.position_m.z - half_h;
+                    // The support it lands on is the highest top below its centre, not below
+                    // its bottom: an eraser released while pressed a few mm into the board
+                    // rests on the board, it does not fall through it to the table.
+                    let centre_before = o.position_m.z;
                     o.vz_m_per_s -= g * dt_s;
                     o.position_m.z += o.vz_m_per_s * dt_s;
                     let support =
-                        scene.support_below_m(o.position_m.x, o.position_m.y, bottom_before + 1e-9);
+                        scene.support_below_m(o.position_m.x, o.position_m.y, centre_before);
                     if o.position_m.z - half_h <= support {
                         // Come to rest flat, keeping the heading.
                         let yaw = o.orientation.euler_angles().2;
@@ -186,5 +189,45 @@ impl Gripper {
             }
         }
         event
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An eraser released while pressed 3 mm into the board (its centre 1.7 cm above the
+    /// board top, half height 2 cm) rests on the board, not inside it on the table below;
+    /// one released off the board lands on the table.
+    #[test]
+    fn released_object_rests_on_the_support_below_its_centre() {
+        let scene = Scene::whiteboard();
+        for (x, y, z, rest_z) in [(0.4, 0.2, 0.017, 0.02), (0.2, 0.0, 0.05, 0.0)] {
+            let mut objects: Vec<ObjectState> =
+                scene.objects.iter().map(ObjectState::from_spec).collect();
+            let tcp = Pose {
+                rot: Matrix3::identity(),
+                trans: Vector3::new(x, y, z),
+            };
+            objects[0].position_m = tcp.trans;
+            objects[0].phase = ObjectPhase::Held;
+            let mut g = Gripper::new(0.08, 0.1, 0.04);
+            g.state.command = GripperCommand::Close;
+            g.state.held_object = Some(0);
+            g.state.command = GripperCommand::Open;
+            assert_eq!(
+                g.update(1e-3, &tcp, &mut objects, &scene),
+                GripperEvent::Released(0)
+            );
+            for _ in 0..2000 {
+                g.update(1e-3, &tcp, &mut objects, &scene);
+            }
+            assert_eq!(objects[0].phase, ObjectPhase::Resting);
+            assert!(
+                (objects[0].position_m.z - rest_z).abs() < 1e-9,
+                "released at z {z}: rests at {}",
+                objects[0].position_m.z
+            );
+        }
     }
 }

@@ -313,8 +313,8 @@ impl Scene {
                     name: "table".into(),
                     role: SolidRole::Support,
                     shape: Shape::Box {
-                        center_m: [0.55, 0.0, -0.04],
-                        half_extents_m: [0.4, 0.8, 0.02],
+                        center_m: [0.475, 0.0, -0.04],
+                        half_extents_m: [0.475, 0.8, 0.02],
                     },
                 },
             ],

@@ -8,12 +8,10 @@
 //! a reach target from the detected stain or the dropped object) is [`resolve`].
 //! Must not plan or solve anything.
 
-use std::path::Path;
-
 use nalgebra::Vector3;
 use rtlplan_motion::{
-    Behaviour as MotionBehaviour, CoverRegion, LearnedMotion, MotionId, MotionLibrary, Plane,
-    PlannerParams, Sphere, Workspace,
+    Behaviour as MotionBehaviour, CoverRegion, MotionId, MotionLibrary, Plane, PlannerParams,
+    Sphere, Workspace,
 };
 
 use crate::error::Error;
@@ -33,14 +31,9 @@ pub struct MotionModel {
     pub person_sphere: Option<(usize, f64)>,
     /// Height of the tool while covering the stain.
     pub cover_z_m: f64,
-}
-
-/// Read a learned motion model file (`rtlplan-motion`'s versioned JSON format).
-pub fn load_motion(path: &Path) -> Result<LearnedMotion, Error> {
-    rtlplan_motion::model_file::load(path).map_err(|e| Error::Block {
-        block: "motion model",
-        message: e.to_string(),
-    })
+    /// The detected box is enlarged by this on each side before covering (two camera noise
+    /// deviations: the real stain may reach that far beyond what the camera reported).
+    pub cover_margin_m: f64,
 }
 
 fn v3(a: [f64; 3]) -> Vector3<f64> {
@@ -59,7 +52,7 @@ impl MotionModel {
             match &b.kind {
                 BehaviourKind::Track { motion, .. } => {
                     motion_ids.push(Some(motions.len()));
-                    motions.push(load_motion(motion)?);
+                    motions.push(motion.load()?);
                 }
                 _ => motion_ids.push(None),
             }
@@ -85,10 +78,23 @@ impl MotionModel {
                 BehaviourKind::Cover {
                     stripe_m,
                     speed_mps,
-                    ..
+                    coverage,
                 } => {
                     p.coverage.stripe_m = *stripe_m;
                     p.coverage.speed_mps = *speed_mps;
+                    // The behaviour's own monitor (its truth) is stricter than the stain
+                    // model that clears the stain: a smaller wipe radius (less two camera
+                    // noise deviations, the detected box being off by about that), a
+                    // tighter contact band and at least the stain's clear fraction. When
+                    // the monitor says covered, the stain is gone too.
+                    let st = &s.environment.stain;
+                    let noise = s.environment.camera.noise_m;
+                    p.coverage.wipe_radius_m =
+                        (st.wipe_radius_m - 2.0 * noise).max(0.5 * st.wipe_radius_m);
+                    p.coverage.contact_m =
+                        (st.contact_height_m - st.tool_height_m).clamp(1e-3, 0.01);
+                    p.coverage.cell_m = st.cell_m;
+                    p.coverage.fraction = coverage.max(st.clear_fraction).min(1.0);
                 }
                 BehaviourKind::Hold => {}
             }
@@ -164,7 +170,30 @@ impl MotionModel {
             spheres,
             person_sphere,
             cover_z_m,
+            cover_margin_m: 2.0 * s.environment.camera.noise_m,
         })
+    }
+
+    /// `p` moved into the safe sets (plane and workspace box) with [`TARGET_MARGIN_M`] to
+    /// spare, so a reach target never asks the robot to leave them.
+    pub fn into_safe_set(&self, p: [f64; 3]) -> [f64; 3] {
+        let mut q = v3(p);
+        if let Some(ws) = &self.workspace {
+            for i in 0..3 {
+                let (lo, hi) = (ws.min_m[i] + TARGET_MARGIN_M, ws.max_m[i] - TARGET_MARGIN_M);
+                if lo <= hi {
+                    q[i] = q[i].clamp(lo, hi);
+                }
+            }
+        }
+        if let Some(pl) = &self.plane {
+            let n = pl.normal.normalize();
+            let h = n.dot(&(q - pl.point_m)) + pl.depth_m;
+            if h < TARGET_MARGIN_M {
+                q += n * (TARGET_MARGIN_M - h);
+            }
+        }
+        [q.x, q.y, q.z]
     }
 
     /// The library for an executed behaviour (None = hold / idle).
@@ -175,6 +204,9 @@ impl MotionModel {
         }
     }
 }
+
+/// Reach targets keep this far inside the safe sets (m).
+pub const TARGET_MARGIN_M: f64 = 0.005;
 
 /// What a behaviour's targets are resolved from on this tick.
 pub struct World<'a> {
@@ -212,9 +244,16 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
                         })
                         .unwrap_or(0.04);
                     // Where the coverage raster starts: its first pass at x_min.
-                    [bx[0], (bx[1] + 0.5 * stripe).min(bx[3]), model.cover_z_m]
+                    let m = model.cover_margin_m;
+                    [
+                        bx[0] - m,
+                        (bx[1] - m + 0.5 * stripe).min(bx[3] + m),
+                        model.cover_z_m,
+                    ]
                 }),
-                ReachTarget::Object => w.object_m,
+                // The object lies where it fell; the reach goes to the nearest point of the
+                // safe set (it is grasped within the gripper's tolerance from there).
+                ReachTarget::Object => w.object_m.map(|p| model.into_safe_set(p)),
                 ReachTarget::Point(name) => w.scenario.point(name),
             };
             match base {
@@ -229,16 +268,21 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
                 None => MotionBehaviour::Hold,
             }
         }
-        BehaviourKind::Cover { .. } => match w.stain_box_m {
-            Some(bx) => MotionBehaviour::Cover(CoverRegion {
-                x_min_m: bx[0],
-                x_max_m: bx[2],
-                y_min_m: bx[1],
-                y_max_m: bx[3],
-                z_m: model.cover_z_m,
-            }),
-            None => MotionBehaviour::Hold,
-        },
+        // No stain known: nothing to wipe, the coverage is done at once (true, holding) —
+        // an owed `w_stain` whose stain is already gone must not stall the robot.
+        BehaviourKind::Cover { .. } => MotionBehaviour::Cover(match w.stain_box_m {
+            Some(bx) => {
+                let m = model.cover_margin_m;
+                CoverRegion {
+                    x_min_m: bx[0] - m,
+                    x_max_m: bx[2] + m,
+                    y_min_m: bx[1] - m,
+                    y_max_m: bx[3] + m,
+                    z_m: model.cover_z_m,
+                }
+            }
+            None => CoverRegion::empty(model.cover_z_m),
+        }),
         BehaviourKind::Hold => MotionBehaviour::Hold,
     }
 }
