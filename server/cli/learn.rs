@@ -96,15 +96,8 @@ pub fn run(args: Args) -> ExitCode {
         }
     };
     let kind = kind.unwrap_or_else(|| {
-        // closed when every demo ends within 5 % of its length from its start
-        let closed = demos
-            .iter()
-            .all(|d| (d.pos_m[d.pos_m.len() - 1] - d.pos_m[0]).norm() < 0.05 * d.path_length_m());
-        let k = if closed {
-            MotionKind::Periodic
-        } else {
-            MotionKind::Open
-        };
+        // the rule teach mode uses: closed when every demo ends near its start
+        let k = rtlplan_runtime::learned::guess_kind(&demos);
         eprintln!("neither --periodic nor --open: the demonstrations look {k:?}");
         k
     });

@@ -15,7 +15,8 @@ use rtlplan_runtime::{CompiledScenario, Scenario, Timeline, Verdict};
 pub struct Args {
     /// A scenario file, or the name of a shipped one (whiteboard, mannequin, cooking).
     pub scenario: String,
-    /// Timeline of timed events (TOML, see specs/README.md).
+    /// Timeline of timed events (TOML, see specs/README.md), or the name of a shipped one
+    /// (whiteboard_fig6, mannequin_fig7).
     #[arg(long)]
     pub events: Option<PathBuf>,
     /// Simulated duration (s).
@@ -38,6 +39,32 @@ fn load_scenario(arg: &str) -> Result<Scenario, rtlplan_runtime::Error> {
     }
 }
 
+/// A timeline file, else a shipped timeline by name (embedded in the binary).
+fn load_timeline(p: &Path, scenario: &Scenario) -> Result<Timeline, rtlplan_runtime::Error> {
+    if p.is_file() {
+        return Timeline::load(p, scenario);
+    }
+    match p
+        .to_str()
+        .and_then(rtlplan_runtime::shipped::timeline_source)
+    {
+        Some(src) => Timeline::parse(src, &p.display().to_string(), scenario),
+        None => {
+            let shipped: Vec<&str> = rtlplan_runtime::shipped::TIMELINES
+                .iter()
+                .map(|(n, _)| *n)
+                .collect();
+            Err(rtlplan_runtime::Error::Io {
+                path: p.display().to_string(),
+                message: format!(
+                    "no such timeline file, nor a shipped timeline (shipped: {})",
+                    shipped.join(", ")
+                ),
+            })
+        }
+    }
+}
+
 pub fn run(args: Args) -> ExitCode {
     let fail = |msg: String| {
         eprintln!("rtlplan run: {msg}");
@@ -48,7 +75,7 @@ pub fn run(args: Args) -> ExitCode {
         Err(e) => return fail(e.to_string()),
     };
     let timeline = match &args.events {
-        Some(p) => match Timeline::load(p, &scenario) {
+        Some(p) => match load_timeline(p, &scenario) {
             Ok(t) => t,
             Err(e) => return fail(e.to_string()),
         },
