@@ -384,6 +384,11 @@ impl Runs {
         c
     }
 
+    /// The worker pool's permits (teach-mode learn jobs share them).
+    pub fn permits(&self) -> Arc<Semaphore> {
+        self.permits.clone()
+    }
+
     pub fn store(&self) -> &Store {
         &self.store
     }

@@ -12,13 +12,15 @@ use std::sync::{Arc, Mutex, RwLock, Weak};
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::Utf8Bytes;
-use rtlplan_runtime::{Frame, Notification, Scenario, Session};
+use rtlplan_runtime::{CompiledScenario, Frame, Notification, Scenario, Session};
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot, watch};
 
 use crate::error::ApiError;
 use crate::rt::runner::{RunnerConfig, RunnerCounters};
-use crate::rt::{Control, Published, Report, RunnerHandle, RunnerPorts, spawn_runner};
+use crate::rt::{
+    Control, Published, Report, RunnerHandle, RunnerPorts, TeachReply, TeachRequest, spawn_runner,
+};
 use crate::wire::{Command, Names, Plan, Planned, frame_json, notification_json, plan_command};
 
 /// The answer of the runner to one control.
@@ -32,6 +34,8 @@ pub struct Ack {
 pub struct Current {
     pub generation: u64,
     pub scenario: Arc<Scenario>,
+    /// The compiled scenario the session runs (teach binds derive new ones from it).
+    pub model: Arc<CompiledScenario>,
     pub seed: u64,
     pub names: Names,
     /// The runtime's `describe()` as JSON.
@@ -50,6 +54,8 @@ pub struct Latest {
 pub struct Live {
     control: Mutex<rtrb::Producer<Control<Session>>>,
     pending: Mutex<HashMap<u64, oneshot::Sender<Ack>>>,
+    /// Requests waiting for a reply; `None` = refused (the session is faulted).
+    pending_replies: Mutex<HashMap<u64, oneshot::Sender<Option<TeachReply>>>>,
     next_id: AtomicU64,
     next_generation: AtomicU64,
     latest_tx: watch::Sender<Arc<Latest>>,
@@ -72,6 +78,7 @@ fn current_of(session: &Session, generation: u64) -> Current {
         generation,
         names: Names::of(&scenario).with_cbf(cbf_names),
         scenario,
+        model: session.model().clone(),
         seed: session.seed(),
         description,
         description_msg: msg.into(),
@@ -107,6 +114,7 @@ impl Live {
         let live = Arc::new(Live {
             control: Mutex::new(control),
             pending: Mutex::new(HashMap::new()),
+            pending_replies: Mutex::new(HashMap::new()),
             next_id: AtomicU64::new(1),
             next_generation: AtomicU64::new(1),
             latest_tx,
@@ -195,8 +203,8 @@ impl Live {
         let cur = self.current();
         match plan_command(cmd, &cur.scenario, 0)? {
             Planned::Reset => {
-                let scenario = (*cur.scenario).clone();
-                self.replace(scenario, cur.seed).await?;
+                // The same compiled model (a bound learned motion included), from t = 0.
+                self.replace_model(cur.model.clone(), cur.seed).await?;
                 Ok(Ack {
                     ok: true,
                     sim_time_s: 0.0,
@@ -217,6 +225,7 @@ impl Live {
                             sim,
                             generation,
                         },
+                        Control::Request { request, .. } => Control::Request { id, request },
                     })
                     .await?;
                 if !ack.ok {
@@ -233,11 +242,71 @@ impl Live {
         }
     }
 
+    /// Send a teach request and wait for the runner's reply (2 s).
+    pub async fn request(&self, request: TeachRequest) -> Result<TeachReply, ApiError> {
+        let id = self.next_id.fetch_add(1, Ordering::Relaxed);
+        let (tx, rx) = oneshot::channel();
+        self.pending_replies
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(id, tx);
+        let pushed = self
+            .control
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .push(Control::Request { id, request });
+        let forget = || {
+            self.pending_replies
+                .lock()
+                .unwrap_or_else(|p| p.into_inner())
+                .remove(&id);
+        };
+        if pushed.is_err() {
+            forget();
+            return Err(ApiError::too_many(
+                "busy",
+                "the real-time session's command queue is full; retry",
+            ));
+        }
+        match tokio::time::timeout(Duration::from_secs(2), rx).await {
+            Ok(Ok(Some(reply))) => Ok(reply),
+            Ok(Ok(None)) => Err(ApiError::conflict(
+                "not_applicable",
+                "the session is faulted; load a scenario or reset",
+            )),
+            _ => {
+                forget();
+                Err(ApiError::unavailable(
+                    "session_unresponsive",
+                    "the real-time session did not answer within 2 s",
+                ))
+            }
+        }
+    }
+
     /// Compile `scenario` off the runtime, then swap it in; the old session runs until then.
     /// A scenario that fails to compile changes nothing.
     pub async fn replace(&self, scenario: Scenario, seed: u64) -> Result<Arc<Current>, ApiError> {
+        self.replace_with(move || Session::new(&scenario, seed))
+            .await
+    }
+
+    /// Swap in a fresh session on an already compiled model (a reset, a teach bind).
+    pub async fn replace_model(
+        &self,
+        model: Arc<CompiledScenario>,
+        seed: u64,
+    ) -> Result<Arc<Current>, ApiError> {
+        self.replace_with(move || Session::with_model(model, seed))
+            .await
+    }
+
+    async fn replace_with(
+        &self,
+        make: impl FnOnce() -> Result<Session, rtlplan_runtime::Error> + Send + 'static,
+    ) -> Result<Arc<Current>, ApiError> {
         let _serial = self.load_lock.lock().await;
-        let compile = tokio::task::spawn_blocking(move || Session::new(&scenario, seed));
+        let compile = tokio::task::spawn_blocking(make);
         let session = match tokio::time::timeout(self.compile_timeout, compile).await {
             Err(_) => {
                 return Err(ApiError::invalid(
@@ -314,6 +383,24 @@ async fn bridge_task(
                         .remove(&id);
                     if let Some(tx) = tx {
                         let _ = tx.send(Ack { ok, sim_time_s });
+                    } else if let Some(tx) = live
+                        .pending_replies
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&id)
+                    {
+                        // A refused request (faulted session) is answered by a failed ack.
+                        let _ = tx.send(None);
+                    }
+                }
+                Report::Reply { id, reply } => {
+                    let tx = live
+                        .pending_replies
+                        .lock()
+                        .unwrap_or_else(|p| p.into_inner())
+                        .remove(&id);
+                    if let Some(tx) = tx {
+                        let _ = tx.send(Some(reply));
                     }
                 }
                 Report::Note { generation, note } => {

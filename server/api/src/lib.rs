@@ -20,6 +20,7 @@ pub mod server;
 pub mod specs;
 pub mod state;
 pub mod store;
+pub mod teach;
 pub mod wire;
 mod ws;
 

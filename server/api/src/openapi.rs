@@ -24,6 +24,15 @@ use utoipa::OpenApi;
         crate::routes::runs::get,
         crate::routes::runs::trace,
         crate::routes::runs::delete,
+        crate::routes::teach::get,
+        crate::routes::teach::mode,
+        crate::routes::teach::start,
+        crate::routes::teach::stop,
+        crate::routes::teach::get_demo,
+        crate::routes::teach::delete_demo,
+        crate::routes::teach::learn,
+        crate::routes::teach::job,
+        crate::routes::teach::bind,
     ),
     components(schemas(crate::error::ErrorBody, crate::wire::Command, crate::batch::EventSpec))
 )]

@@ -20,7 +20,7 @@ use utoipa::OpenApi;
 use crate::batch::Runs;
 use crate::bridge::Live;
 use crate::config::ServerConfig;
-use crate::routes::{assets, automata, health, robot, runs, scenarios, session, specs};
+use crate::routes::{assets, automata, health, robot, runs, scenarios, session, specs, teach};
 use crate::state::{App, AppState};
 use crate::store::Store;
 
@@ -59,6 +59,17 @@ pub fn router(state: AppState) -> Router {
         .route("/api/runs", post(runs::submit).get(runs::list))
         .route("/api/runs/{id}", get(runs::get).delete(runs::delete))
         .route("/api/runs/{id}/trace", get(runs::trace))
+        .route("/api/teach", get(teach::get))
+        .route("/api/teach/mode", post(teach::mode))
+        .route("/api/teach/demos/start", post(teach::start))
+        .route("/api/teach/demos/stop", post(teach::stop))
+        .route(
+            "/api/teach/demos/{id}",
+            get(teach::get_demo).delete(teach::delete_demo),
+        )
+        .route("/api/teach/learn", post(teach::learn))
+        .route("/api/teach/jobs/{id}", get(teach::job))
+        .route("/api/teach/bind", post(teach::bind))
         .route(
             "/api/openapi.json",
             get(|| async { axum::Json(crate::openapi::ApiDoc::openapi()) }),
@@ -138,6 +149,7 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
         ws_frames_dropped: AtomicU64::new(0),
         ws_frames_sent: AtomicU64::new(0),
         descriptions: Default::default(),
+        teach: Default::default(),
     });
     // Health answers 200 once the session runs: wait for its first frame (5 s at most).
     let t0 = std::time::Instant::now();

@@ -25,6 +25,8 @@ pub struct App {
     pub ws_frames_sent: AtomicU64,
     /// Descriptions of shipped scenarios by name, compiled once on first request.
     pub descriptions: Mutex<HashMap<String, Arc<Value>>>,
+    /// Teach mode: demos, learned motions, learn jobs.
+    pub teach: Arc<crate::teach::Teach>,
 }
 
 pub type AppState = Arc<App>;

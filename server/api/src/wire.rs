@@ -216,6 +216,8 @@ const STATUS_NAMES: &[(u32, &str)] = &[
     (status::PUSHING, "pushing"),
     (status::GRIPPER_CLOSED, "gripper_closed"),
     (status::PERSON_PRESENT, "person_present"),
+    (status::TEACH, "teach"),
+    (status::RECORDING, "recording"),
 ];
 
 /// The latest plan from `PlanChanged` notifications (prefix, cycle of automaton states).

@@ -9,3 +9,4 @@ pub mod runs;
 pub mod scenarios;
 pub mod session;
 pub mod specs;
+pub mod teach;

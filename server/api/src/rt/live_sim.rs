@@ -12,6 +12,10 @@ pub trait LiveSim: Send + 'static {
     type Event: Copy + Send + 'static;
     /// A rare, variable-size notification, moved out to the host.
     type Note: Send + 'static;
+    /// A rare request that needs an answer (teach mode, recordings), handled between ticks.
+    type Request: Send + 'static;
+    /// Its answer, moved out to the host (may own heap data, e.g. a recorded demonstration).
+    type Reply: Send + 'static;
 
     /// Advance one tick of `tick_s()` simulated seconds.
     fn step(&mut self);
@@ -21,6 +25,8 @@ pub trait LiveSim: Send + 'static {
     /// ticks since the previous one (the runtime's QP-time maximum), and taking it starts a
     /// new window.
     fn frame(&mut self, out: &mut Self::Frame);
+    /// Answer a request between two ticks.
+    fn request(&mut self, request: Self::Request) -> Self::Reply;
     /// Take the oldest pending notification.
     fn pop_note(&mut self) -> Option<Self::Note>;
     fn sim_time_s(&self) -> f64;

@@ -7,10 +7,11 @@
 pub mod live_sim;
 pub mod priority;
 pub mod runner;
-mod session_sim;
+pub mod session_sim;
 pub mod stats;
 
 pub use live_sim::LiveSim;
 pub use priority::Priority;
 pub use runner::{Control, Pace, Published, Report, RunnerHandle, RunnerPorts, spawn_runner};
+pub use session_sim::{TeachReply, TeachRequest};
 pub use stats::{LatencyHistogram, LoopStats, StatsAccumulator};

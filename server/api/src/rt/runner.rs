@@ -56,6 +56,11 @@ pub enum Control<S: LiveSim> {
         id: u64,
         pace: Pace,
     },
+    /// A request answered by [`Report::Reply`] (or refused with a failed ack when faulted).
+    Request {
+        id: u64,
+        request: S::Request,
+    },
     /// Swap in a new, already compiled session; the old one comes back as [`Report::Retired`].
     Replace {
         id: u64,
@@ -75,6 +80,11 @@ pub enum Report<S: LiveSim> {
     Note {
         generation: u64,
         note: S::Note,
+    },
+    /// The answer to [`Control::Request`] `id`.
+    Reply {
+        id: u64,
+        reply: S::Reply,
     },
     /// The session's `step` panicked; the runner holds it until a `Replace`.
     Fault {
@@ -375,6 +385,15 @@ impl<S: LiveSim> Runner<S> {
                 }
                 self.ack(id, ok);
             }
+            Control::Request { id, request } => {
+                if self.faulted {
+                    self.ack(id, false);
+                } else {
+                    let reply = self.sim.request(request);
+                    self.drain_notes();
+                    self.report(Report::Reply { id, reply });
+                }
+            }
             Control::Pause { id } => {
                 self.paused = true;
                 self.ack(id, true);
@@ -468,6 +487,12 @@ mod tests {
         type Frame = ToyFrame;
         type Event = f64;
         type Note = u64;
+        type Request = f64;
+        type Reply = f64;
+        fn request(&mut self, scale: f64) -> f64 {
+            self.x *= scale;
+            self.x
+        }
         fn step(&mut self) {
             self.ticks += 1;
             if Some(self.ticks) == self.panic_at {
@@ -609,6 +634,53 @@ mod tests {
             latest(&mut ports).unwrap().pace,
             Pace::Times(Pace::MAX_FACTOR)
         );
+        h.stop();
+    }
+
+    /// Requests are answered between ticks by their id; a faulted session refuses them.
+    #[test]
+    fn requests_get_replies_and_faulted_sessions_refuse() {
+        let toy = Toy {
+            x: 1.5,
+            panic_at: Some(3),
+            ..Toy::default()
+        };
+        let cfg = RunnerConfig {
+            start_paused: true,
+            ..RunnerConfig::default()
+        };
+        let (mut h, mut ports) = spawn_runner(Box::new(toy), cfg).unwrap();
+        let reply = |ports: &mut RunnerPorts<Toy>, id: u64| {
+            let deadline = Instant::now() + Duration::from_secs(10);
+            while Instant::now() < deadline {
+                while let Ok(r) = ports.reports.pop() {
+                    match r {
+                        Report::Reply { id: i, reply } if i == id => return Ok(reply),
+                        Report::Ack { id: i, ok, .. } if i == id => return Err(ok),
+                        _ => {}
+                    }
+                }
+                std::thread::sleep(Duration::from_millis(1));
+            }
+            panic!("no answer to {id}");
+        };
+        let _ = ports.control.push(Control::Request {
+            id: 1,
+            request: 2.0,
+        });
+        assert_eq!(reply(&mut ports, 1), Ok(3.0));
+        let _ = ports.control.push(Control::Request {
+            id: 2,
+            request: 0.5,
+        });
+        assert_eq!(reply(&mut ports, 2), Ok(1.5));
+        let _ = ports.control.push(Control::Step { id: 3, ticks: 5 });
+        wait_ack(&mut ports, 3);
+        let _ = ports.control.push(Control::Request {
+            id: 4,
+            request: 2.0,
+        });
+        assert_eq!(reply(&mut ports, 4), Err(false), "faulted: refused");
         h.stop();
     }
 

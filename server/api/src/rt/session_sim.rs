@@ -1,9 +1,29 @@
 //! The runtime's [`Session`] as the runner's [`LiveSim`].
 //!
-//! Owns only the mapping. Events reaching the runner were validated on the async side
-//! (`EventKind::validate` and the proposition range), so `apply` cannot fail here.
+//! Owns only the mapping, and the teach requests ([`TeachRequest`]) the server sends between
+//! ticks. Events reaching the runner were validated on the async side (`EventKind::validate`
+//! and the proposition range), so `apply` cannot fail here.
 
-use rtlplan_runtime::{EventKind, Frame, Notification, Session, TICK_S};
+use rtlplan_runtime::teach::RecordedDemo;
+use rtlplan_runtime::{Error, EventKind, Frame, Notification, Session, TICK_S};
+
+/// Teach-mode operations on the live session (web/NEEDS.md §6).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum TeachRequest {
+    Mode(bool),
+    StartRecording,
+    StopRecording,
+}
+
+/// Their answers. A stopped recording is moved out whole (its buffer was reserved when the
+/// recording started: nothing is allocated on the real-time thread).
+#[derive(Debug)]
+pub enum TeachReply {
+    Mode { teach_mode: bool },
+    Started,
+    Stopped(RecordedDemo),
+    Refused(Error),
+}
 
 use super::live_sim::LiveSim;
 
@@ -11,6 +31,27 @@ impl LiveSim for Session {
     type Frame = Frame;
     type Event = EventKind;
     type Note = Notification;
+    type Request = TeachRequest;
+    type Reply = TeachReply;
+
+    fn request(&mut self, r: TeachRequest) -> TeachReply {
+        match r {
+            TeachRequest::Mode(on) => {
+                self.set_teach_mode(on);
+                TeachReply::Mode {
+                    teach_mode: self.teach_state().teach_mode,
+                }
+            }
+            TeachRequest::StartRecording => match self.start_recording() {
+                Ok(()) => TeachReply::Started,
+                Err(e) => TeachReply::Refused(e),
+            },
+            TeachRequest::StopRecording => match self.stop_recording() {
+                Ok(d) => TeachReply::Stopped(d),
+                Err(e) => TeachReply::Refused(e),
+            },
+        }
+    }
 
     fn step(&mut self) {
         Session::step(self);

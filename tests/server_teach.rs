@@ -1,0 +1,382 @@
+//! Teach mode over real loopback sockets (docs/protocol.md "Teach"): mode on/off, demos
+//! recorded from the live session while pushes drag the compliant robot, learning as a polled
+//! job on the worker pool, binding a controllable proposition to the learned motion, and every
+//! error path (409 outside teach mode, 400 for 0 / 5 / unknown demos, 400 with the field path
+//! for an unknown or uncontrollable proposition). The session is paused and stepped, so the
+//! recorded demos are deterministic.
+
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use rtlplan_api::ServerConfig;
+use serde_json::{Value, json};
+use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+struct Resp {
+    status: u16,
+    body: Value,
+}
+
+async fn http(addr: std::net::SocketAddr, method: &str, path: &str, body: Option<Value>) -> Resp {
+    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
+    let body = body.map(|b| b.to_string()).unwrap_or_default();
+    let req = format!(
+        "{method} {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    );
+    s.write_all(req.as_bytes()).await.unwrap();
+    let mut raw = Vec::new();
+    tokio::time::timeout(Duration::from_secs(30), s.read_to_end(&mut raw))
+        .await
+        .expect("response within 30 s")
+        .unwrap();
+    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
+    let head = String::from_utf8_lossy(&raw[..split]).to_string();
+    assert!(!head.to_ascii_lowercase().contains("chunked"));
+    Resp {
+        status: head.split_whitespace().nth(1).unwrap().parse().unwrap(),
+        body: serde_json::from_slice(&raw[split + 4..]).unwrap_or(Value::Null),
+    }
+}
+
+async fn post(a: std::net::SocketAddr, path: &str, body: Value) -> Resp {
+    http(a, "POST", path, Some(body)).await
+}
+
+async fn get(a: std::net::SocketAddr, path: &str) -> Resp {
+    http(a, "GET", path, None).await
+}
+
+#[track_caller]
+fn assert_error(r: &Resp, status: u16, code: &str) {
+    assert_eq!(r.status, status, "{}", r.body);
+    assert_eq!(r.body["code"], code, "{}", r.body);
+    assert!(r.body["message"].as_str().is_some_and(|m| !m.is_empty()));
+}
+
+#[track_caller]
+fn assert_field(r: &Resp, status: u16, code: &str, path: &str) {
+    assert_error(r, status, code);
+    assert_eq!(r.body["details"][0]["path"], path, "{}", r.body);
+}
+
+async fn step(a: std::net::SocketAddr, ticks: u32) {
+    let r = post(
+        a,
+        "/api/session/commands",
+        json!({"type": "step", "ticks": ticks}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+}
+
+/// Drag the TCP round `loops` circles with a rotating push (the dashboard's drag sends the
+/// same `push` commands), 20 pushes of 0.1 s per loop.
+async fn drag(a: std::net::SocketAddr, loops: usize, force_n: f64) {
+    for k in 0..loops * 20 {
+        let th = k as f64 / 20.0 * std::f64::consts::TAU;
+        let f = [-force_n * th.sin(), force_n * th.cos(), 0.0];
+        let r = post(
+            a,
+            "/api/session/commands",
+            json!({"type": "push", "force_n": f, "duration_s": 0.1}),
+        )
+        .await;
+        assert_eq!(r.status, 200, "{}", r.body);
+        step(a, 100).await;
+    }
+}
+
+fn extent_m(path: &[Value]) -> f64 {
+    let p: Vec<[f64; 3]> = path
+        .iter()
+        .map(|q| {
+            let q = q.as_array().unwrap();
+            [0, 1, 2].map(|i| q[i].as_f64().unwrap())
+        })
+        .collect();
+    let mut e: f64 = 0.0;
+    for i in 0..3 {
+        let lo = p.iter().map(|q| q[i]).fold(f64::INFINITY, f64::min);
+        let hi = p.iter().map(|q| q[i]).fold(f64::NEG_INFINITY, f64::max);
+        e = e.max(hi - lo);
+    }
+    e
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn teach_record_learn_bind() {
+    let dir = std::env::temp_dir().join(format!("rtlplan-teach-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let server = rtlplan_api::start(ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: PathBuf::from(&dir),
+        start_paused: true,
+        ..ServerConfig::default()
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+
+    let o = get(a, "/api/openapi.json").await.body;
+    for p in [
+        "/api/teach",
+        "/api/teach/mode",
+        "/api/teach/demos/start",
+        "/api/teach/demos/stop",
+        "/api/teach/demos/{id}",
+        "/api/teach/learn",
+        "/api/teach/jobs/{id}",
+        "/api/teach/bind",
+    ] {
+        assert!(o["paths"][p].is_object(), "OpenAPI lacks {p}");
+    }
+    let t = get(a, "/api/teach").await.body;
+    assert_eq!(
+        (t["teach_mode"].as_bool(), t["recording"].as_bool()),
+        (Some(false), Some(false))
+    );
+    assert!(t["demos"].as_array().unwrap().is_empty() && t["job"].is_null());
+
+    // Outside teach mode: nothing to record, nothing to stop.
+    assert_error(
+        &post(a, "/api/teach/demos/start", json!({})).await,
+        409,
+        "not_in_teach_mode",
+    );
+    assert_error(
+        &post(a, "/api/teach/demos/stop", json!({})).await,
+        409,
+        "not_recording",
+    );
+    assert_error(
+        &post(a, "/api/teach/mode", json!({"on": "yes"})).await,
+        422,
+        "invalid_body",
+    );
+
+    let r = post(a, "/api/teach/mode", json!({"on": true})).await;
+    assert_eq!((r.status, &r.body["teach_mode"]), (200, &json!(true)));
+    step(a, 50).await;
+    let s = get(a, "/api/session").await.body;
+    assert!(s["behaviour"].is_null(), "the planner pauses: {s}");
+
+    // Two demos, each two loops dragged by pushes (4 s at 100 Hz: 400 samples).
+    let mut ids = Vec::new();
+    for _ in 0..2 {
+        let r = post(a, "/api/teach/demos/start", json!({})).await;
+        assert_eq!((r.status, &r.body["recording"]), (200, &json!(true)));
+        assert_error(
+            &post(a, "/api/teach/demos/start", json!({})).await,
+            409,
+            "already_recording",
+        );
+        drag(a, 2, 3.0).await;
+        tokio::time::sleep(Duration::from_millis(60)).await;
+        let t = get(a, "/api/teach").await.body;
+        assert_eq!(t["recording"], true, "{t}");
+        let live = t["recording_samples"].as_u64().unwrap();
+        assert!((390..=401).contains(&live), "live count {live}");
+        let d = post(a, "/api/teach/demos/stop", json!({})).await;
+        assert_eq!(d.status, 200, "{}", d.body);
+        let n = d.body["samples"].as_u64().unwrap();
+        assert!((399..=401).contains(&n), "4 s at 100 Hz: {n} samples");
+        assert!(
+            (d.body["duration_s"].as_f64().unwrap() - 3.99).abs() < 0.02,
+            "{}",
+            d.body
+        );
+        let path = d.body["path_m"].as_array().unwrap();
+        assert_eq!(path.len(), 200, "decimated to 200 points");
+        let e = extent_m(path);
+        eprintln!("demo {}: {n} samples, extent {:.3} m", d.body["id"], e);
+        assert!(e > 0.02, "the pushes moved the TCP ({e:.4} m)");
+        ids.push(d.body["id"].as_str().unwrap().to_string());
+    }
+    let full = get(a, &format!("/api/teach/demos/{}", ids[0])).await;
+    assert_eq!(full.status, 200);
+    assert_eq!(full.body["id"], ids[0].as_str());
+    let n = full.body["t_s"].as_array().unwrap().len();
+    assert_eq!(full.body["pos_m"].as_array().unwrap().len(), n);
+    assert_eq!(full.body["vel_mps"].as_array().unwrap().len(), n);
+    let t = get(a, "/api/teach").await.body;
+    assert_eq!(t["demos"].as_array().unwrap().len(), 2);
+    assert_eq!(t["recording"], false);
+
+    // Learning: 0 or 5 demos, unknown or repeated ids, bad names are 400 with the field.
+    assert_field(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "taught", "demos": []}),
+        )
+        .await,
+        400,
+        "invalid_demos",
+        "demos",
+    );
+    let five = vec![ids[0].clone(); 5];
+    assert_field(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "taught", "demos": five}),
+        )
+        .await,
+        400,
+        "invalid_demos",
+        "demos",
+    );
+    assert_field(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "taught", "demos": [ids[0], "d9999"]}),
+        )
+        .await,
+        400,
+        "unknown_demo",
+        "demos[1]",
+    );
+    assert_field(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "taught", "demos": [ids[0], ids[0]]}),
+        )
+        .await,
+        400,
+        "invalid_demos",
+        "demos[1]",
+    );
+    assert_field(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "../x", "demos": [ids[0]]}),
+        )
+        .await,
+        400,
+        "invalid_name",
+        "name",
+    );
+    let r = post(
+        a,
+        "/api/teach/learn",
+        json!({"name": "taught", "demos": ids}),
+    )
+    .await;
+    assert_eq!(r.status, 202, "{}", r.body);
+    let job_id = r.body["id"].as_str().unwrap().to_string();
+    let t0 = Instant::now();
+    let job = loop {
+        let j = get(a, &format!("/api/teach/jobs/{job_id}")).await.body;
+        if j["status"] == "done" || j["status"] == "failed" {
+            break j;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "learn job stuck: {j}"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    };
+    assert_eq!(job["status"], "done", "{job}");
+    assert_eq!(job["progress"], 1.0);
+    let fit = job["fit_error"].as_f64().unwrap();
+    eprintln!("learned `taught` in {:?}: fit RMS {fit:.4} m", t0.elapsed());
+    assert!(fit.is_finite() && fit < 0.01, "fit error {fit} m");
+    assert_error(&get(a, "/api/teach/jobs/j9999").await, 404, "unknown_job");
+    let t = get(a, "/api/teach").await.body;
+    assert_eq!(t["motions"][0]["name"], "taught", "{t}");
+    assert_eq!(t["job"]["id"], job_id.as_str());
+
+    // Binding: unknown motion, uncontrollable or unknown proposition are 400 at the field.
+    assert_field(
+        &post(
+            a,
+            "/api/teach/bind",
+            json!({"motion": "nope", "proposition": "w_right"}),
+        )
+        .await,
+        400,
+        "unknown_motion",
+        "motion",
+    );
+    for p in ["right", "zzz"] {
+        assert_field(
+            &post(
+                a,
+                "/api/teach/bind",
+                json!({"motion": "taught", "proposition": p}),
+            )
+            .await,
+            400,
+            "invalid_proposition",
+            "proposition",
+        );
+    }
+    let before = get(a, "/api/session").await.body["generation"]
+        .as_u64()
+        .unwrap();
+    let r = post(
+        a,
+        "/api/teach/bind",
+        json!({"motion": "taught", "proposition": "w_right"}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    assert!(r.body["generation"].as_u64().unwrap() > before);
+    let behaviours = r.body["description"]["behaviours"].as_array().unwrap();
+    let w_right = behaviours
+        .iter()
+        .find(|b| b["name"] == "w_right")
+        .expect("w_right in the description");
+    assert!(
+        w_right.to_string().contains("learned:taught"),
+        "the bound behaviour names the learned motion: {w_right}"
+    );
+    // The swapped session is a fresh one: not in teach mode; it runs the taught motion.
+    let t = get(a, "/api/teach").await.body;
+    assert_eq!(t["teach_mode"], false, "{t}");
+    assert_eq!(t["motions"][0]["bound_to"], "w_right", "{t}");
+    assert_error(
+        &post(a, "/api/teach/demos/start", json!({})).await,
+        409,
+        "not_in_teach_mode",
+    );
+    let r = post(
+        a,
+        "/api/session/commands",
+        json!({"type": "set", "prop": "right", "value": true}),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    step(a, 1000).await;
+    tokio::time::sleep(Duration::from_millis(60)).await;
+    let s = get(a, "/api/session").await.body;
+    assert_eq!(s["behaviour"], "w_right", "{s}");
+    assert!(!s["faulted"].as_bool().unwrap());
+
+    // Demos are deleted by id, once.
+    let r = http(a, "DELETE", &format!("/api/teach/demos/{}", ids[0]), None).await;
+    assert_eq!(r.status, 204);
+    assert_error(
+        &http(a, "DELETE", &format!("/api/teach/demos/{}", ids[0]), None).await,
+        404,
+        "unknown_demo",
+    );
+    assert_error(
+        &get(a, &format!("/api/teach/demos/{}", ids[0])).await,
+        404,
+        "unknown_demo",
+    );
+    assert_eq!(
+        get(a, "/api/teach").await.body["demos"]
+            .as_array()
+            .unwrap()
+            .len(),
+        1
+    );
+    server.stop().await;
+    let _ = std::fs::remove_dir_all(dir);
+}
