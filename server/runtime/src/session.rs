@@ -336,8 +336,12 @@ impl Session {
         // Motion planner: behaviour + measured x → ẋ_ref and the behaviour's truth value.
         if let Some(bx) = self.env.stain.as_ref().and_then(|st| st.detected()) {
             self.stain_box_m = Some(bx);
-        } else if self.stain_box_m.is_some() && !self.runs_stain_behaviour() {
-            // The stain is gone and no stain behaviour is finishing: forget its box.
+        } else if self.stain_box_m.is_some()
+            && self.executed.is_some()
+            && !self.runs_stain_behaviour()
+        {
+            // The stain is gone and another behaviour took over (not just an idle / hold tick
+            // between the reach and the wipe, which still need the box): forget its box.
             self.stain_box_m = None;
         }
         let object_m = self
@@ -990,10 +994,14 @@ mod tests {
         for _ in 0..30_000 {
             session.step();
             ran_after_clear |= session.runs_stain_behaviour();
-            if !session.runs_stain_behaviour() && ran_after_clear {
+            if session.executed.is_some() && !session.runs_stain_behaviour() && ran_after_clear {
                 break;
             }
+            if session.runs_stain_behaviour() {
+                assert!(session.stain_box_m.is_some(), "the box went while wiping");
+            }
         }
+        assert!(ran_after_clear, "the owed wipe never ran");
         assert!(
             !session.runs_stain_behaviour(),
             "still on the stain at {} s",
