@@ -15,8 +15,7 @@ use rtlplan_planner::{Analysis, PlannerModel, analyze};
 use crate::behaviours::MotionModel;
 use crate::error::Error;
 use crate::frame::MAX_SAFETY_SETS;
-use crate::scenario::{BehaviourKind, SafetySet, Scenario};
-use rtlplan_motion::MotionLibrary;
+use crate::scenario::{SafetySet, Scenario};
 
 #[derive(Debug)]
 pub struct CompiledScenario {
@@ -34,52 +33,6 @@ pub struct CompiledScenario {
     /// For safety set i (scenario order): its rows in the motion planner's barrier list
     /// (first row, number of rows), see [`cbf_layout`].
     pub cbf_layout: Vec<(u8, u8)>,
-}
-
-/// The scenario's motion model, with each track behaviour's motion taken from its
-/// [`crate::scenario::MotionRef`] (a file, a shipped motion or one learned in memory) rather than from a path:
-/// the libraries are built over a copy whose track behaviours are holds, then rebuilt with
-/// the loaded motions and the tracks' tolerances (the same library parameters
-/// `MotionModel::new` sets for a track).
-fn motion_model(s: &Scenario) -> Result<MotionModel, Error> {
-    let mut shell = s.clone();
-    let mut motions = Vec::new();
-    let mut ids = Vec::with_capacity(s.controllable.len());
-    let mut tolerances = Vec::with_capacity(s.controllable.len());
-    for b in &mut shell.controllable {
-        if let BehaviourKind::Track {
-            motion,
-            tolerance_m,
-        } = &b.kind
-        {
-            ids.push(Some(motions.len()));
-            tolerances.push(Some(*tolerance_m));
-            motions.push(motion.load().map_err(|e| match e {
-                Error::Block { block, message } => Error::Block {
-                    block,
-                    message: format!("{}: behaviour `{}`: {message}", s.file, b.name),
-                },
-                e => e,
-            })?);
-            b.kind = BehaviourKind::Hold;
-        } else {
-            ids.push(None);
-            tolerances.push(None);
-        }
-    }
-    let mut model = MotionModel::new(&shell)?;
-    for (i, lib) in model.libraries.iter_mut().enumerate() {
-        let mut p = lib.params;
-        if let Some(Some(t)) = tolerances.get(i) {
-            p.tracking_tolerance_m = *t;
-        }
-        *lib = MotionLibrary::new(motions.clone(), p).map_err(|e| Error::Block {
-            block: "motion planner",
-            message: format!("{}: {e}", s.file),
-        })?;
-    }
-    model.motion_ids = ids;
-    Ok(model)
 }
 
 /// Each set's CBF value (the smallest of its rows) from the motion planner's rows, into
@@ -170,7 +123,7 @@ impl CompiledScenario {
         let planner = PlannerModel::new(automaton.clone(), &un, &cn)
             .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
         let analysis = analyze(&planner);
-        let motion = motion_model(scenario)?;
+        let motion = MotionModel::new(scenario)?;
         if scenario.safety.len() > MAX_SAFETY_SETS {
             return Err(Error::Spec(format!(
                 "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
@@ -207,7 +160,7 @@ impl CompiledScenario {
                 scenario.file
             )));
         }
-        let motion = motion_model(&scenario)?;
+        let motion = MotionModel::new(&scenario)?;
         Ok(Arc::new(CompiledScenario {
             automaton: self.automaton.clone(),
             planner: self.planner.clone(),

@@ -195,20 +195,6 @@ impl Serialize for MotionRef {
     }
 }
 
-/// Transitional: `behaviours.rs` still passes the reference where a path is expected; the
-/// compiled scenario loads the motions itself (`MotionRef::load`), so this path is used only
-/// for naming. Shipped and learned motions name no file on disk.
-impl std::ops::Deref for MotionRef {
-    type Target = Path;
-    fn deref(&self) -> &Path {
-        match self {
-            MotionRef::File(p) => p,
-            MotionRef::Shipped(rel) => Path::new(rel),
-            MotionRef::Learned(_) => Path::new("<learned>"),
-        }
-    }
-}
-
 /// Where the model files a scenario names may come from.
 #[derive(Clone, Debug)]
 enum Models<'a> {
