@@ -4,7 +4,10 @@
 //! uncontrollable propositions (σ_u) in simulated seconds, the behaviour monitors that produce
 //! the controllable ones (σ_c), the one place where the blocks are wired ([`Session`]), the
 //! telemetry snapshot ([`Frame`]) and notifications, the trace recorder, event timelines, and
-//! the independent verification of a run ([`verify`]) that yields the [`Summary`].
+//! the independent verification of a run ([`verify`]) that yields the [`Summary`]; the
+//! shipped scenarios embedded in the binary ([`shipped`]); and the runtime side of teach
+//! mode: the compliant session and its recorder ([`teach`]), learning and binding a taught
+//! motion ([`learned`]).
 //!
 //! Must not touch: the blocks' own logic. Formulas, automata, the task planner, the motion
 //! planner and the robot live in their crates; this crate only feeds them inputs and routes
@@ -39,6 +42,7 @@ pub use notify::{Notification, NotificationQueue};
 pub use scenario::Scenario;
 pub use session::Session;
 pub use summary::{Summary, Verdict};
+pub use teach::{RecordedDemo, TeachState};
 pub use timeline::{TimedEvent, Timeline};
 
 /// The fixed simulation / motion-planner / controller step: 1 kHz.

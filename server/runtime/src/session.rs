@@ -278,14 +278,10 @@ impl Session {
             }
         }
 
-        if self.teaching {
-            self.teach_tick(t);
-            return;
-        }
-
-        // Task planner, at its own rate, reads [σ_c, σ_u].
+        // Task planner, at its own rate, reads [σ_c, σ_u]; paused in teach mode (no
+        // switching: nothing executes, so the motion planner holds below).
         let mut replanned = false;
-        if self.tick.is_multiple_of(self.planner_every) {
+        if !self.teaching && self.tick.is_multiple_of(self.planner_every) {
             let (u, c) = self.model.letter(self.sigma_u, self.sigma_c);
             let out = self.planner.step(&self.model.planner, u, c);
             self.letters
@@ -448,34 +444,24 @@ impl Session {
             self.robot.set_gripper(GripperCommand::Open);
         }
 
-        // Controller and simulated robot.
+        // Controller and simulated robot. In teach mode the controller is compliant (the
+        // robot crate's teach mode: gravity compensation, light damping) and ignores the
+        // motion planner's hold, which keeps running so that its last command is 0 and the
+        // behaviour after teaching mixes in from rest; the recorder samples the TCP.
         let xdot = out.xdot_ref_mps;
-        let cmd = if xdot.iter().all(|v| v.is_finite()) {
+        let cmd = if self.teaching {
+            Command::teach()
+        } else if xdot.iter().all(|v| v.is_finite()) {
             Command::velocity(xdot)
         } else {
             Command::hold()
         };
         self.advance_robot(&cmd);
-        self.end_tick(replanned);
-    }
-
-    /// A teach-mode tick: the environment ran; the task planner and the motion planner do
-    /// not (no switching, ẋ_ref = 0); the controller is compliant (gravity compensation and
-    /// light damping, the robot crate's teach mode), so pushes move the TCP; the recorder
-    /// samples it.
-    fn teach_tick(&mut self, t: f64) {
-        self.sigma_c = 0;
-        self.motion_out = MotionOutput {
-            target_m: Vector3::from(self.tcp_m),
-            ..MotionOutput::default()
-        };
-        if self.env_out.release_object {
-            self.robot.set_gripper(GripperCommand::Open);
+        if self.teaching {
+            let v: [f64; 3] = self.robot.tcp_velocity().into();
+            self.recorder.tick(self.tick, t + TICK_S, self.tcp_m, v);
         }
-        self.advance_robot(&Command::teach());
-        let v: [f64; 3] = self.robot.tcp_velocity().into();
-        self.recorder.tick(self.tick, t + TICK_S, self.tcp_m, v);
-        self.end_tick(false);
+        self.end_tick(replanned);
     }
 
     /// Step the controller and the simulated robot, then read the TCP and the margins.
@@ -719,8 +705,8 @@ impl Session {
     /// Enter or leave teach mode (a live command, between ticks). Entering stops the executed
     /// behaviour (the planner is paused: no switching while teaching) and makes the robot
     /// compliant; leaving stops a recording (its samples stay for
-    /// [`Session::stop_recording`]), restarts the motion planner from the current state and
-    /// resumes the task planner, which picks the behaviour again on its next tick.
+    /// [`Session::stop_recording`]) and resumes the task planner, which picks the behaviour
+    /// again on its next tick (mixed in from rest). No allocation.
     pub fn set_teach_mode(&mut self, on: bool) {
         if on == self.teaching {
             return;
@@ -742,7 +728,6 @@ impl Session {
         } else {
             self.recorder.stop();
             self.teach_push_until_s = 0.0;
-            self.motion = MotionPlanner::new();
         }
         self.fill_frame();
     }

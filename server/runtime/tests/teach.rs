@@ -2,8 +2,9 @@
 //! pushes (a spring hand, ≤ 20 N), two loops are recorded at 100 Hz, a motion is learned from
 //! them and bound to `w_right`, and a fresh session on the new model tracks the taught path.
 //! Tolerances: the taught path is the recorded TCP path; the bound behaviour's TCP stays
-//! within 5 mm RMS (15 mm max) of it after 8 s (measured: 2.0 mm RMS, 7.3 mm max) and passes
-//! within 2 cm of every part of it.
+//! within 3 mm RMS (8 mm max) of it after 8 s (measured: 0.77 mm RMS, 1.2 mm max) and passes
+//! within 2 cm of every part of it; leaving teach mode mixes the next behaviour in from rest
+//! (ẋ_ref changes by < 0.01 m/s per tick).
 
 use nalgebra::Vector3;
 use rtlplan_motion::MotionKind;
@@ -39,11 +40,13 @@ struct Hand {
     centre: Vector3<f64>,
     z: f64,
     t0: f64,
+    /// Angle of the start point (the TCP) on the circle.
+    th0: f64,
 }
 
 impl Hand {
     fn force(&self, t: f64, x: [f64; 3], v: [f64; 3]) -> [f64; 3] {
-        let th = std::f64::consts::TAU * (t - self.t0) / PERIOD_S;
+        let th = self.th0 + std::f64::consts::TAU * (t - self.t0) / PERIOD_S;
         let goal = self.centre + Vector3::new(R_M * th.cos(), R_M * th.sin(), 0.0);
         let goal = Vector3::new(goal.x, goal.y, self.z);
         let w = std::f64::consts::TAU / PERIOD_S;
@@ -97,10 +100,16 @@ fn teach_record_learn_bind_and_track_the_taught_circle() {
     session.frame(&mut f);
     assert_eq!(f.behaviour, -1);
     assert!(session.teach_state().teach_mode);
+    // The circle starts at the TCP and lies towards the workspace's middle (inside the safe
+    // set: the person guides, the robot's CBFs are not active while teaching).
+    let x0 = Vector3::from(f.tcp_pos_m);
+    let towards = Vector3::new(0.55 - x0.x, -x0.y, 0.0).normalize();
+    assert!(towards.x.is_finite());
     let hand = Hand {
-        centre: Vector3::from(f.tcp_pos_m) - Vector3::new(R_M, 0.0, 0.0),
+        centre: x0 + towards * R_M,
         z: f.tcp_pos_m[2],
         t0: session.sim_time_s(),
+        th0: (-towards.y).atan2(-towards.x),
     };
     // Half a loop to get going, then two recorded loops. A user proposition changes midway:
     // the planner is paused, so nothing switches.
@@ -150,12 +159,30 @@ fn teach_record_learn_bind_and_track_the_taught_circle() {
             "{speed}"
         );
     }
+    assert!(
+        f.status & status::UNSAFE == 0,
+        "taught outside the safe set"
+    );
     // Leaving teach mode resumes the planner (now `left` holds: w_left).
+    // The motion planner restarts from rest and mixes in: no jump in ẋ_ref.
     session.set_teach_mode(false);
+    let mut last = [0.0; 3];
+    let mut jump: f64 = 0.0;
     for _ in 0..1500 {
         session.step();
+        session.frame(&mut f);
+        let d: f64 = (0..3)
+            .map(|k| (f.xdot_ref_mps[k] - last[k]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        jump = jump.max(d);
+        last = f.xdot_ref_mps;
     }
-    session.frame(&mut f);
+    eprintln!("largest ẋ_ref change per tick after teach mode: {jump:.5} m/s");
+    assert!(
+        jump < 0.01,
+        "ẋ_ref jumped by {jump} m/s in one tick after teach mode"
+    );
     assert!(f.status & status::TEACH == 0);
     assert_eq!(f.behaviour, i32::from(s.controllable_id("w_left").unwrap()));
 
@@ -207,8 +234,8 @@ fn teach_record_learn_bind_and_track_the_taught_circle() {
         rms * 1e3,
         worst * 1e3
     );
-    assert!(rms < 0.005, "RMS {rms}");
-    assert!(worst < 0.015, "max {worst}");
+    assert!(rms < 0.003, "RMS {rms}");
+    assert!(worst < 0.008, "max {worst}");
     let uncovered = demos[0]
         .pos_m
         .iter()
