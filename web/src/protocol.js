@@ -220,7 +220,7 @@ function normCbf(rt) {
   if (rt.cbf_sets && typeof rt.cbf_sets === 'object' && !Array.isArray(rt.cbf_sets)) {
     const o = {};
     for (const k in rt.cbf_sets) if (num(rt.cbf_sets[k]) !== undefined) o[k] = rt.cbf_sets[k];
-    if (Object.keys(o).length) return o;
+    if (Object.keys(o).length || Array.isArray(rt.cbf)) return o; // {} while no set is evaluated (teach mode)
   }
   if (Array.isArray(rt.cbf)) {
     const n = Math.min(rt.cbf.length, num(rt.cbf_count) ?? (ctx.cbfNames.length || rt.cbf.length));

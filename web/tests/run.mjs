@@ -198,7 +198,7 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
       w.minD = Math.min(w.minD, dist);
     });
   });
-  await page.selectOption('#speed', '5'); // the UI's speed control, to keep the test short
+  await page.selectOption('#speed', '2'); // the UI's speed control: shorter, and frames still 1.3 cm of travel apart
   const t0 = Date.now();
   let shotTaken = false;
   let w;
@@ -214,15 +214,11 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   await shot(page, 'stain-cleared');
   await page.selectOption('#speed', '1');
   assert(minD < 0.06, `the TCP came within 6 cm of the stain (min ${minD.toFixed(3)} m)`);
+  const cover = (await page.evaluate(() => window.__dash.bus.get('scenario').propositions)).filter((x) => x.behaviour === 'cover' || x.source === 'cover').map((x) => x.name);
+  assert(w.behaviours.some((b) => cover.includes(b)), `a cover behaviour (${cover}) ran: ${w.behaviours.join(' → ')}`);
   assert(cleared, `the stain cleared (max covered fraction ${w.coveredMax?.toFixed(3)}; last frame ${JSON.stringify(w.last)})`);
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
-}, {
-  timeoutMs: 150_000,
-  // The click lands where intended now (the GUI picked the board's outline before). 2 of 3 live
-  // runs still end their raster at 19/21 = 0.905 covered and hold w_stain forever
-  // (/work/notes/s2/requests-scenarios.md; motion's Active::Cover).
-  knownFailure: 'live wiping can end at 90.5 % covered and hold forever (issue 6, motion Cover)',
-});
+}, { timeoutMs: 150_000 });
 
 test('dragging the robot in 3D pushes it through the API', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
@@ -600,7 +596,7 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     await page.click('#teach-record');
     await page.waitForFunction(() => window.__dash.teach.state.recording === true, null, { timeout: 10_000 });
     await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('recording'), null, 10_000, 'frames flagged recording');
-    await drag(28, 60, 60);
+    await drag(28, 30, 50);
     await page.click('#teach-record');
     await page.waitForFunction((n) => window.__dash.teach.state.demos.length === n && !window.__dash.teach.state.recording, k, { timeout: 10_000 });
     const d = await page.evaluate(() => {
@@ -637,12 +633,11 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   const prop = 'w_left';
   await page.selectOption('#teach-motion', 'taught');
   await page.selectOption('#teach-prop', prop);
-  const descs0 = await page.evaluate(() => window.__dash.bus.count?.('scenario') ?? 0);
   await page.click('#teach-bind');
   await page.waitForFunction(() => /now tracks/.test(document.getElementById('teach-bound').textContent), null, { timeout: 20_000 });
   const desc = await page.evaluate(() => window.__dash.bus.get('scenario').raw);
   const bound = (desc.behaviours ?? []).find((b) => b.name === prop);
-  console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${job.fit_error}, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)} (scenario events ${descs0})`);
+  console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${job.fit_error}, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)}`);
   assert(JSON.stringify(bound ?? {}).includes('taught'), `the live description's ${prop} behaviour names the taught motion`);
   if (await page.evaluate(() => window.__dash.teach.state.mode)) {
     await page.click('#teach-mode');
@@ -656,7 +651,7 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     const w = (window.__dash.__teachWatch = { pts: [] });
     window.__dash.bus.on('frame', (f) => { if (f.behaviour === 'w_left' && f.tcp) w.pts.push({ t: f.t_s, tcp: f.tcp }); });
   });
-  await page.waitForTimeout(8000);
+  await page.waitForTimeout(6000);
   const pts = await page.evaluate(() => window.__dash.__teachWatch.pts);
   const all = paths.flat();
   const near = (q) => Math.min(...all.map((a) => Math.hypot(a[0] - q[0], a[1] - q[1], a[2] - q[2])));

@@ -174,6 +174,7 @@ export const unitTests = [
     const ws = normSample({ sim_time_s: 1, cbf: [0.1, 0.2, -0.3], cbf_sets: { board: 0.1, workspace: 0.2, hand: -0.3 } });
     assert(JSON.stringify(ws.cbf) === JSON.stringify(s.cbf), `by-name copy: ${JSON.stringify(ws.cbf)}`);
     assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [0.1, 0.2, -0.3] }).cbf) === JSON.stringify(s.cbf), 'truncated array without a count');
+    assert(JSON.stringify(normSample({ sim_time_s: 1, cbf: [], cbf_sets: {}, cbf_min: 0 }).cbf) === '{}', 'no set evaluated (teach mode): no line, not a min line');
     // Names from the safety list when cbf_names is absent.
     normDescription({ scenario: 'w', propositions: [], safety: [{ kind: 'plane', name: 'board' }, { kind: 'sphere' }] });
     assert(JSON.stringify(Object.keys(normSample({ sim_time_s: 1, cbf: [1, 2, 0, 0, 0, 0], cbf_count: 2 }).cbf)) === '["board","sphere_2"]', 'safety names');
