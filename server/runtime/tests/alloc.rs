@@ -1,34 +1,10 @@
-//! `Session::step`, `Session::frame` and `Session::take_frame` allocate nothing in steady state (no switch, no
-//! replan): counted with a global allocator over 5 000 ticks of wiping.
+//! `Session::step`, `Session::frame` and `Session::take_frame` allocate nothing in steady
+//! state (no switch, no replan) and in teach mode (pushes every tick, recording): this
+//! thread's allocations (allocation-counter) counted over 5 000 ticks each.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use rtlplan_runtime::{EventKind, Frame, Scenario, Session};
 
-use rtlplan_runtime::{Frame, Scenario, Session};
-
-struct Counting;
-
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, l: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(l) }
-    }
-    unsafe fn dealloc(&self, p: *mut u8, l: Layout) {
-        unsafe { System.dealloc(p, l) }
-    }
-    unsafe fn realloc(&self, p: *mut u8, l: Layout, n: usize) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.realloc(p, l, n) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-#[test]
-fn steady_state_ticks_do_not_allocate() {
+fn wiping_session() -> Session {
     let s = Scenario::shipped("whiteboard").unwrap();
     let mut session = Session::new(&s, 3).unwrap();
     // Start-up: first plan, first switch, mixing.
@@ -36,36 +12,59 @@ fn steady_state_ticks_do_not_allocate() {
         session.step();
         while session.poll_notification().is_some() {}
     }
-    let mut frame = Frame::default();
-    let before = ALLOCS.load(Ordering::Relaxed);
-    for i in 0..5000 {
-        session.step();
-        if i % 33 == 0 {
-            session.take_frame(&mut frame);
-        } else {
-            session.frame(&mut frame);
-        }
-    }
-    let after = ALLOCS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "allocations in 5000 steady-state ticks");
-    assert!(frame.sim_time_s > 7.9 && frame.behaviour >= 0);
+    session
+}
 
-    // Teach mode: pushes every tick and a recording (its buffer is reserved at the start).
-    // Kept in this one test: the counter is global to the process.
+#[test]
+fn steady_state_ticks_do_not_allocate() {
+    let mut session = wiping_session();
+    let mut frame = Frame::default();
+    let info = allocation_counter::measure(|| {
+        for i in 0..5000 {
+            session.step();
+            if i % 33 == 0 {
+                session.take_frame(&mut frame);
+            } else {
+                session.frame(&mut frame);
+            }
+        }
+    });
+    assert_eq!(
+        info.count_total, 0,
+        "{} allocations in 5000 steady-state ticks",
+        info.count_total
+    );
+    assert!(frame.sim_time_s > 7.9 && frame.behaviour >= 0);
+}
+
+#[test]
+fn teach_mode_ticks_do_not_allocate() {
+    let mut session = wiping_session();
+    let mut frame = Frame::default();
+    // Entering teach mode switches the behaviour off (a notification) and starting a
+    // recording reserves its buffer: both before the measured ticks.
     session.set_teach_mode(true);
     session.start_recording().unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
-    for i in 0..5000 {
-        session
-            .apply(rtlplan_runtime::EventKind::Push {
-                force_n: [5.0 * (i as f64 * 1e-3).sin(), 5.0, 0.0],
-                duration_s: 0.002,
-            })
-            .unwrap();
-        session.step();
-        session.take_frame(&mut frame);
-    }
-    let after = ALLOCS.load(Ordering::Relaxed);
-    assert_eq!(after - before, 0, "allocations in 5000 teach-mode ticks");
+    while session.poll_notification().is_some() {}
+    let info = allocation_counter::measure(|| {
+        for i in 0..5000 {
+            session
+                .apply(EventKind::Push {
+                    force_n: [5.0 * (i as f64 * 1e-3).sin(), 5.0, 0.0],
+                    duration_s: 0.002,
+                })
+                .unwrap();
+            session.step();
+            session.take_frame(&mut frame);
+        }
+        // Leaving teach mode and the first ticks after it (planner resumes, mixing).
+        session.set_teach_mode(false);
+    });
+    assert_eq!(
+        info.count_total, 0,
+        "{} allocations in 5000 teach-mode ticks",
+        info.count_total
+    );
     assert_eq!(session.teach_state().samples, 500);
+    assert!(frame.external_force_n[1] == 5.0);
 }
