@@ -18,6 +18,11 @@
 //! the latter once per wall-clock millisecond. Rates: task planner at the scenario's
 //! `planner_hz` (default 500 Hz, ≥ 200 Hz), motion planner, controller and simulator at 1 kHz.
 //!
+//! Teach mode ([`Session::set_teach_mode`]) is the same diagram with the task planner paused
+//! (nothing executes, the motion planner holds), the controller switched to the robot's
+//! compliant mode, pushes routed to the robot as a guiding hand instead of the environment,
+//! and the recorder ([`crate::teach::Recorder`]) sampling the TCP.
+//!
 //! Must not contain block logic (planning, QPs, dynamics): only routing, the clock, telemetry,
 //! notifications and the records the verifier needs. `step` allocates nothing in steady state
 //! (the letter log and trace grow only when letters change / at the trace rate, into reserved
