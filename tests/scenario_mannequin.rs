@@ -103,10 +103,11 @@ fn fig7_legs_hands_back_dry_dip_squeeze_resume() {
 
 /// 100 seeded random timelines (switches, gestures, drying, a person coming and going,
 /// pushes): every run verified, no violation, no deadlock.
-// Known failing (measured at 08:17): 90 satisfied, 10 violated of 100 — reach deadline misses (b_p / d_p) after switches from the wiping motions. Kept, not weakened:
-// run with `cargo test --test scenario_mannequin -- --ignored`.
+/// (Session 1 measured 90 / 10 / 0: d_p / b_p deadline misses — a reach that rode the
+/// shrinking ball to its deadline, inside a 0.67 s mixing ramp longer than short deadlines,
+/// and after reaching a barrier row singular at the ball's centre. Fixed in the motion
+/// planner: reaches approach at 2 v_u, blend over at most t*/4, drop the row once true.)
 #[test]
-#[ignore = "90 satisfied, 10 violated of 100 random timelines; see the comment above"]
 fn random_timelines_all_verify() {
     let (ok, violated, deadlock) = random_runs("mannequin", 100, 5.0, 9.0);
     assert_eq!((ok, violated, deadlock), (100, 0, 0));

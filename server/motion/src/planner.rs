@@ -108,6 +108,12 @@ impl PlannerParams {
             ("reach.rate_per_s", self.reach.rate_per_s),
             ("reach.alpha_per_s", self.reach.alpha_per_s),
             ("reach.slack_weight", self.reach.slack_weight),
+            (
+                "reach.approach_speed_factor",
+                self.reach.approach_speed_factor,
+            ),
+            ("reach.approach_gain_per_s", self.reach.approach_gain_per_s),
+            ("reach.mix_fraction", self.reach.mix_fraction),
             ("coverage.stripe_m", self.coverage.stripe_m),
             ("coverage.speed_mps", self.coverage.speed_mps),
             ("coverage.wipe_radius_m", self.coverage.wipe_radius_m),
@@ -319,6 +325,8 @@ pub struct MotionPlanner {
     phase_motion: Option<MotionId>,
     mix_from: Vector3<f64>,
     mix_start_s: f64,
+    /// Length of the running ramp (the library's Δt; shorter for a short reach).
+    mix_duration_s: f64,
     mixing: bool,
     last_cmd: Vector3<f64>,
     last_t_s: Option<f64>,
@@ -361,6 +369,7 @@ impl MotionPlanner {
             phase_motion: None,
             mix_from: Vector3::zeros(),
             mix_start_s: 0.0,
+            mix_duration_s: 0.0,
             mixing: false,
             last_cmd: Vector3::zeros(),
             last_t_s: None,
@@ -468,8 +477,8 @@ impl MotionPlanner {
         // (3) mixing, then the safety filter on the mixed command
         let mut beta = 1.0;
         if self.mixing {
-            beta = if p.mix_duration_s > 0.0 {
-                ((t_s - self.mix_start_s) / p.mix_duration_s).clamp(0.0, 1.0)
+            beta = if self.mix_duration_s > 0.0 {
+                ((t_s - self.mix_start_s) / self.mix_duration_s).clamp(0.0, 1.0)
             } else {
                 1.0
             };
@@ -479,7 +488,11 @@ impl MotionPlanner {
             } else {
                 let mixed = self.mix_from * (1.0 - beta) + cmd * beta;
                 let row = match &self.active {
-                    Active::Reach { task, .. } => {
+                    Active::Reach {
+                        task,
+                        reached: false,
+                        ..
+                    } => {
                         let b = task.barrier(&x, t_s);
                         // ∂B·(mixed + w) + ∂B/∂t ≥ −αB
                         let margin = self.tick_s * self.last_cmd.norm_squared();
@@ -593,6 +606,7 @@ impl MotionPlanner {
         self.mixing = true;
         self.mix_from = self.last_cmd;
         self.mix_start_s = t_s;
+        self.mix_duration_s = p.mix_duration_s;
         // a behaviour without a DS forgets the phase: the next DS re-projects globally
         if matches!(
             b,
@@ -613,12 +627,14 @@ impl MotionPlanner {
                 if let Some(id) = drift {
                     self.init_phase(lib, id, &x);
                 }
+                let deadline_s = (x - target_m).norm() / p.reach.v_u_mps;
+                self.mix_duration_s = p.mix_duration_s.min(p.reach.mix_fraction * deadline_s);
                 let task = ReachTask::start_mixing(
                     target_m,
                     x,
                     t_s,
                     p.reach,
-                    p.mix_duration_s,
+                    self.mix_duration_s,
                     self.last_cmd.norm(),
                 );
                 // infeasible: the shrinking ball (plus a drift allowance) outruns the speed
@@ -726,7 +742,8 @@ impl MotionPlanner {
                         let phase = self.advance_phase(m, &x, p.search_ahead_s);
                         m.field(&x, phase).velocity_mps
                     }
-                    _ => Vector3::zeros(),
+                    // straight at the target (and holding there once reached)
+                    _ => p.reach.approach(&x, &task.target_m, p.max_speed_mps),
                 };
                 let mut task = task;
                 if task.clock_s(t_s) > task.deadline_s && !reached {
@@ -742,11 +759,17 @@ impl MotionPlanner {
                 let margin = self.tick_s * self.last_cmd.norm_squared();
                 Objective {
                     drift: d,
-                    // ∂B·(d + v) + ∂B/∂t ≥ −αB  ⇔  −∂B·v − η ≤ ∂B·d + ∂B/∂t + αB
-                    row: Some((
-                        -b.dbdx,
-                        b.dbdx.dot(&d) + b.dbdt + p.reach.alpha_per_s * b.value - margin,
-                    )),
+                    // ∂B·(d + v) + ∂B/∂t ≥ −αB  ⇔  −∂B·v − η ≤ ∂B·d + ∂B/∂t + αB.
+                    // Once reached, F_[0,t*] is satisfied and the row is dropped: near the
+                    // centre ∂B → 0 while ∂B/∂t + αB can be < 0 (the ball still shrinking
+                    // faster than α recovers), and the row would demand metres per second
+                    // from a robot already at the target.
+                    row: (!reached).then(|| {
+                        (
+                            -b.dbdx,
+                            b.dbdx.dot(&d) + b.dbdt + p.reach.alpha_per_s * b.value - margin,
+                        )
+                    }),
                     hard_row: true,
                     slack_weight: p.reach.slack_weight,
                     target: task.target_m,

@@ -43,6 +43,17 @@ pub struct ReachParams {
     /// barrier starts with slack (the authors' ε_margin, AUTHORS-IMPLEMENTATION §1.5) and the
     /// command does not jump at the switch. m = 0 is the paper's printed γ.
     pub initial_margin_m: f64,
+    /// Nominal approach f̂ of a reach without a DS drift: straight at the target at
+    /// `approach_speed_factor · v_u`, slowing as `approach_gain_per_s · ‖x* − x‖` near it.
+    /// With f̂ = 0 the minimum-norm QP rides the shrinking ball's boundary and arrives exactly
+    /// at t*, where the paper's γ makes the ball's radius shrink ever faster (|γ̇(t*)| / 2ε):
+    /// the impedance-controlled arm lags, overshoots and misses. Approaching at twice v_u
+    /// arrives at about half the deadline, with the barrier as the guarantee behind it.
+    pub approach_speed_factor: f64,
+    pub approach_gain_per_s: f64,
+    /// A reach blends out of the previous behaviour over at most this fraction of its
+    /// deadline (a 0.27 s reach would otherwise spend it all inside a 0.67 s ramp).
+    pub mix_fraction: f64,
 }
 
 impl Default for ReachParams {
@@ -56,11 +67,31 @@ impl Default for ReachParams {
             alpha_per_s: 5.0,
             slack_weight: 1e6,
             initial_margin_m: 0.05,
+            approach_speed_factor: 2.0,
+            approach_gain_per_s: 8.0,
+            mix_fraction: 0.25,
         }
     }
 }
 
 impl ReachParams {
+    /// The nominal approach velocity at `x` towards `target` (m/s), capped at `max_speed_mps`.
+    pub fn approach(
+        &self,
+        x: &Vector3<f64>,
+        target: &Vector3<f64>,
+        max_speed_mps: f64,
+    ) -> Vector3<f64> {
+        let e = target - x;
+        let d = e.norm();
+        let v = (self.approach_speed_factor * self.v_u_mps).min(max_speed_mps);
+        if d < 1e-12 {
+            Vector3::zeros()
+        } else {
+            e * (self.approach_gain_per_s.min(v / d))
+        }
+    }
+
     /// Final radius of the barrier's ball.
     pub fn barrier_radius_m(&self) -> f64 {
         self.epsilon_m * self.barrier_fraction

@@ -189,8 +189,12 @@ fn reach_tasks_meet_their_deadlines() {
                 !out.events.contains(Events::DEADLINE_MISSED),
                 "task {task} missed its deadline {deadline:.3} s"
             );
-            if let Some(b) = out.stl_barrier {
-                // concave barrier: up to dt²‖ẋ‖² per tick below the continuous bound (stl docs)
+            if let Some(b) = out.stl_barrier
+                && reached_at.is_none()
+            {
+                // concave barrier: up to dt²‖ẋ‖² per tick below the continuous bound (stl
+                // docs); once the reach is true the row is dropped (F_[0,t*] holds) and the
+                // robot converges on the target
                 assert!(b >= -1e-5, "task {task} tick {k}: STL barrier {b}");
             }
             if out.truth && reached_at.is_none() {
@@ -491,6 +495,70 @@ fn coverage_that_misses_cells_restarts_over_the_rest() {
     // The restart covers the rest, not the whole box again.
     assert!(planner.raster().length_m() < first_len.unwrap());
     assert!(t < 60.0, "covered after {t} s");
+}
+
+/// A reach approaches the target at about 2 v_u (arriving well before t*, not riding the
+/// shrinking ball to the deadline, where the paper's γ makes the ball outrun any arm), and
+/// once true it holds at the target with a calm command: the barrier row, singular at the
+/// ball's centre, is no longer imposed. Short reaches blend out of the previous motion over a
+/// quarter of their deadline, so they too arrive in time.
+#[test]
+fn reach_arrives_early_and_holds_calmly() {
+    let lib = library(PlannerParams::default());
+    let scene = Scene {
+        plane: Some(common::board_plane()),
+        workspace: Some(common::workspace()),
+        spheres: &[],
+    };
+    for (dist, v_prev) in [(0.12, 0.0), (0.3, 0.0), (0.06, 0.15), (0.2, 0.2)] {
+        let target = Vector3::new(0.45, 0.1, 0.05);
+        let mut x = target + Vector3::new(0.0, -dist, 0.0);
+        let mut planner = MotionPlanner::new();
+        // A previous behaviour moving away from the target (a reach further on, for 0.8 s).
+        let mut t = 0.0;
+        if v_prev > 0.0 {
+            let away = Behaviour::Reach {
+                target_m: x + (x - target).normalize() * 0.4,
+                drift: None,
+            };
+            for _ in 0..800 {
+                let out = *planner.step(&lib, away, x, t, &scene).unwrap();
+                x += out.xdot_ref_mps * DT;
+                t += DT;
+            }
+            let v = planner.output().xdot_ref_mps.norm();
+            assert!(v > v_prev, "moving away at {v} m/s");
+        }
+        let b = Behaviour::Reach {
+            target_m: target,
+            drift: None,
+        };
+        let t0 = t;
+        let deadline = (x - target).norm() / lib.params.reach.v_u_mps;
+        let mut reached = None;
+        let mut peak: f64 = 0.0;
+        while t < t0 + deadline + 1.0 {
+            let out = *planner.step(&lib, b, x, t, &scene).unwrap();
+            if out.truth && reached.is_none() {
+                reached = Some(t - t0);
+            }
+            if reached.is_some() {
+                peak = peak.max(out.xdot_ref_mps.norm());
+            }
+            x += out.xdot_ref_mps * DT;
+            t += DT;
+        }
+        let r = reached.expect("reached");
+        assert!(
+            r <= 0.75 * deadline,
+            "{dist} m: reached at {r:.3} s of t* = {deadline:.3} s"
+        );
+        assert!(
+            peak <= 2.0 * lib.params.reach.v_u_mps + 1e-9,
+            "{dist} m: {peak} m/s after the reach was true"
+        );
+        assert!((x - target).norm() < 0.005, "{dist} m: holds at {x:?}");
+    }
 }
 
 /// Nothing to cover (the stain is gone): true at once, and the robot holds.
