@@ -588,7 +588,9 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
       await page.mouse.move(xy.x + radiusPx * Math.sin(a), xy.y - radiusPx * (1 - Math.cos(a)));
       await page.waitForTimeout(stepMs);
     }
-    await page.waitForTimeout(300);
+    // Hold at the start until the compliant TCP has caught up: the demo closes its loop (the
+    // learner calls a demo periodic when it ends within 5 % of its length from its start).
+    await page.waitForTimeout(900);
     await page.mouse.up();
   };
   const spans = [];
@@ -596,7 +598,9 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     await page.click('#teach-record');
     await page.waitForFunction(() => window.__dash.teach.state.recording === true, null, { timeout: 10_000 });
     await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('recording'), null, 10_000, 'frames flagged recording');
-    await drag(28, 30, 50);
+    // Slow enough for the damped spring to keep the TCP on the pointer (time constant ≈ 0.13 s),
+    // so the two demos have the same shape whatever the machine's load.
+    await drag(28, 36, 80);
     await page.click('#teach-record');
     await page.waitForFunction((n) => window.__dash.teach.state.demos.length === n && !window.__dash.teach.state.recording, k, { timeout: 10_000 });
     const d = await page.evaluate(() => {
@@ -637,8 +641,13 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   await page.waitForFunction(() => /now tracks/.test(document.getElementById('teach-bound').textContent), null, { timeout: 20_000 });
   const desc = await page.evaluate(() => window.__dash.bus.get('scenario').raw);
   const bound = (desc.behaviours ?? []).find((b) => b.name === prop);
-  console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${job.fit_error}, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)}`);
+  console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${(job.fit_error * 1000).toFixed(1)} mm, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)}`);
   assert(JSON.stringify(bound ?? {}).includes('taught'), `the live description's ${prop} behaviour names the taught motion`);
+  // The panel refreshes its motion list after the bind reply.
+  await page.waitForFunction((p) => document.querySelector('#teach-motion option[value="taught"]')?.textContent.includes(`→ ${p}`), prop, { timeout: 10_000 })
+    .catch(async () => { throw new Error(`the motion list says where it is bound: ${await page.locator('#teach-motion option[value="taught"]').textContent()}`); });
+  const motion = await page.evaluate(() => window.__dash.teach.state.motions.find((m) => m.name === 'taught'));
+  assert(motion.kind === 'periodic', `the closed loops learn as a periodic motion (${JSON.stringify(motion)})`);
   if (await page.evaluate(() => window.__dash.teach.state.mode)) {
     await page.click('#teach-mode');
     await page.waitForFunction(() => window.__dash.teach.state.mode === false, null, { timeout: 10_000 });
@@ -651,7 +660,7 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     const w = (window.__dash.__teachWatch = { pts: [] });
     window.__dash.bus.on('frame', (f) => { if (f.behaviour === 'w_left' && f.tcp) w.pts.push({ t: f.t_s, tcp: f.tcp }); });
   });
-  await page.waitForTimeout(6000);
+  await page.waitForTimeout(5000);
   const pts = await page.evaluate(() => window.__dash.__teachWatch.pts);
   const all = paths.flat();
   const near = (q) => Math.min(...all.map((a) => Math.hypot(a[0] - q[0], a[1] - q[1], a[2] - q[2])));
@@ -666,7 +675,8 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   console.log(`    ${prop} tracked the taught loop for ${settled.length} frames: distance to the demos median ${(med * 100).toFixed(1)} cm, p90 ${(p90 * 100).toFixed(1)} cm, TCP travelled ${(travel * 100).toFixed(0)} cm`);
   await shot(page, 'teach-tracking');
   assert(settled.length > 50, `frames of ${prop} after settling (${settled.length})`);
-  assert(travel > 0.05, `the TCP moves along the motion (${travel.toFixed(3)} m)`);
+  const loopLen = Math.PI * Math.max(...spans.map((x) => Math.max(...x.ext)));
+  assert(travel > 0.25 * loopLen, `the TCP keeps going round the loop (${travel.toFixed(3)} m in 3 s, loop ≈ ${loopLen.toFixed(2)} m)`);
   assert(med < 0.03 && p90 < 0.05, `the TCP stays near the demonstrated path (median ${med.toFixed(3)} m, p90 ${p90.toFixed(3)} m)`);
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 }, { timeoutMs: 150_000, needsPath: '/api/teach' });

@@ -15,6 +15,8 @@ const PUSH_GAIN_N_PER_M = 300;
  * (15 N·s/m) and the pushes are sampled with a delay, so the spring alone would oscillate. */
 const PUSH_DAMPING_N_S_PER_M = 25;
 const PUSH_MAX_N = 60;
+/** In teach mode the arm is compliant: 20 N flings it about a metre (server measurement). */
+const PUSH_MAX_TEACH_N = 25;
 const PUSH_PERIOD_MS = 50;
 
 export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }) {
@@ -415,7 +417,8 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     const grab = push.start.clone().add(tcp).sub(push.tcp0);
     push.force.copy(push.mouse).sub(grab).multiplyScalar(PUSH_GAIN_N_PER_M);
     if (latest && vec3(latest.tcp_vel)) push.force.addScaledVector(new THREE.Vector3(...latest.tcp_vel), -PUSH_DAMPING_N_S_PER_M);
-    if (push.force.length() > PUSH_MAX_N) push.force.setLength(PUSH_MAX_N);
+    const maxN = (latest?.flags ?? []).includes('teach') ? PUSH_MAX_TEACH_N : PUSH_MAX_N;
+    if (push.force.length() > maxN) push.force.setLength(maxN);
     const len = push.force.length();
     pushArrow.visible = len > 0.5;
     if (pushArrow.visible) {

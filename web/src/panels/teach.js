@@ -119,8 +119,8 @@ export function mountTeach(root, { bus, actions }) {
     const cur = motionSel.value;
     motionSel.replaceChildren(...state.motions.map((m) => {
       const name = m.name ?? String(m);
-      const fit = Number.isFinite(m.fit_error) ? ` (fit ${(m.fit_error * 1000).toFixed(1)} mm)` : '';
-      return h('option', { value: name, selected: name === cur }, `${name}${fit}`);
+      const facts = [m.kind, Number.isFinite(m.fit_error) ? `fit ${(m.fit_error * 1000).toFixed(1)} mm` : null, m.bound_to ? `→ ${m.bound_to}` : null].filter(Boolean);
+      return h('option', { value: name, selected: name === cur, title: Number.isFinite(m.rollout_rms_m) ? `roll-out RMS ${(m.rollout_rms_m * 1000).toFixed(1)} mm over ${m.demos ?? '?'} demos` : '' }, `${name}${facts.length ? ` (${facts.join(', ')})` : ''}`);
     }));
     bindBtn.disabled = !state.motions.length || !propSel.value;
     updateLearn();
@@ -138,7 +138,8 @@ export function mountTeach(root, { bus, actions }) {
     state.job = job;
     bar.style.width = `${Math.round((job.progress ?? 0) * 100)}%`;
     const fit = job.status === 'done' && Number.isFinite(job.fit_error) ? ` (fit error ${(job.fit_error * 1000).toFixed(1)} mm)` : '';
-    jobInfo.textContent = `${job.motion ?? ''}: ${job.status}${job.status === 'running' ? ` ${Math.round((job.progress ?? 0) * 100)} %` : ''}${job.error ? ` — ${job.error}` : ''}${fit}`;
+    const line = job.status === 'running' && job.last_line ? ` — ${String(job.last_line).slice(0, 60)}` : '';
+    jobInfo.textContent = `${job.motion ?? ''}: ${job.status}${job.status === 'running' ? ` ${Math.round((job.progress ?? 0) * 100)} %` : ''}${line}${job.error ? ` — ${job.error}` : ''}${fit}`;
   }
 
   modeBtn.onclick = () => guarded('teach mode', async () => { await actions.teach.mode(!state.mode); await refresh(); });
