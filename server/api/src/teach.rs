@@ -187,15 +187,22 @@ impl Teach {
         };
     }
 
-    /// Keep a demo taken from the session; 409 when the store is full.
-    pub fn add_demo(&self, demo: RecordedDemo) -> Result<DemoInfo, ApiError> {
-        let mut g = self.lock();
-        if g.demos.len() >= MAX_DEMOS {
+    /// 409 when no further demo can be kept (checked before a recording is taken out of the
+    /// session, so a full store never loses one).
+    pub fn check_room(&self) -> Result<(), ApiError> {
+        if self.lock().demos.len() >= MAX_DEMOS {
             return Err(ApiError::conflict(
                 "too_many_demos",
                 format!("{MAX_DEMOS} demos are stored; delete some first"),
             ));
         }
+        Ok(())
+    }
+
+    /// Keep a demo taken from the session; 409 when the store is full.
+    pub fn add_demo(&self, demo: RecordedDemo) -> Result<DemoInfo, ApiError> {
+        self.check_room()?;
+        let mut g = self.lock();
         let id = format!("d{:04}", self.next_demo.fetch_add(1, Ordering::Relaxed) + 1);
         let info = summarise(&id, &demo);
         g.demos.insert(id, Arc::new(demo));
@@ -425,6 +432,26 @@ mod tests {
         assert_eq!(d[PATH_POINTS - 1], pos[1000]);
         assert!(d.windows(2).all(|w| w[1][0] > w[0][0]));
         assert_eq!(decimate(&pos[..5], PATH_POINTS).len(), 5);
+    }
+
+    #[test]
+    fn demo_store_is_bounded_and_ids_are_unique() {
+        let t = Teach::default();
+        let mut ids = std::collections::HashSet::new();
+        for _ in 0..MAX_DEMOS {
+            ids.insert(t.add_demo(RecordedDemo::default()).unwrap().id);
+        }
+        assert_eq!(ids.len(), MAX_DEMOS);
+        assert_eq!(t.check_room().unwrap_err().body.code, "too_many_demos");
+        assert_eq!(
+            t.add_demo(RecordedDemo::default()).unwrap_err().status,
+            axum::http::StatusCode::CONFLICT
+        );
+        let first = ids.iter().next().unwrap().clone();
+        assert!(t.delete_demo(&first) && !t.delete_demo(&first));
+        assert!(t.check_room().is_ok());
+        let again = t.add_demo(RecordedDemo::default()).unwrap().id;
+        assert!(!ids.contains(&again), "ids are never reused");
     }
 
     #[test]

@@ -115,6 +115,7 @@ pub async fn start(State(app): State<AppState>) -> Result<axum::Json<Recording>,
     (status = 409, description = "no recording, or the demo store is full", body = crate::error::ErrorBody)))]
 pub async fn stop(State(app): State<AppState>) -> Result<axum::Json<DemoInfo>, ApiError> {
     let generation = app.live.current().generation;
+    app.teach.check_room()?;
     match app.live.request(TeachRequest::StopRecording).await? {
         TeachReply::Stopped(demo) => {
             let (teach_mode, _) = app.teach.mode(generation);
