@@ -53,6 +53,7 @@ actions.openReplay = (id) => guarded('open replay', async () => {
       notify(`replay of ${name}: the server sends no automaton or scene for it, only its propositions`, { level: 'info', key: 'replay' });
     }
   } else if (scenario) proto.normDescription(scenario.raw);
+  else if (run?.request?.scenario_toml) notify(`replay of run ${id}: its scenario was sent inline and the server keeps no description of it; names follow the live scenario`, { level: 'info', key: 'replay' });
   const trace = await actions.fetchTrace(id);
   const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.rows ?? [];
   const frames = rows.map(proto.normSample).filter(Boolean);
