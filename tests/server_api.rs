@@ -162,6 +162,7 @@ async fn rest_endpoints_and_error_paths() {
         "rtlplan_tick_overruns_total",
         "rtlplan_real_time_factor",
         "rtlplan_runs{status=\"done\"}",
+        "rtlplan_rt_priority{policy=",
     ] {
         assert!(m.text().contains(k), "metrics lack {k}:\n{}", m.text());
     }
