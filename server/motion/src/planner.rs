@@ -30,6 +30,9 @@ use crate::motion::{LearnedMotion, MotionKind};
 use crate::qp::{QpProblem, QpSolver, QpStatus};
 use crate::stl::{ReachParams, ReachTask};
 
+/// Blend from the reach's last command to the hold at its target over this long (s).
+pub const REACH_SETTLE_MIX_S: f64 = 0.3;
+
 /// Index of a motion in the library.
 pub type MotionId = usize;
 
@@ -646,10 +649,16 @@ impl MotionPlanner {
                 if infeasible {
                     events.insert(Events::REACH_INFEASIBLE);
                 }
+                // Already within ε at the switch: true at once (t* ≈ 0 would otherwise make
+                // the first tick's barrier row demand the speed limit).
+                let reached = (x - target_m).norm() <= p.reach.epsilon_m;
+                if reached {
+                    events.insert(Events::COMPLETED);
+                }
                 Active::Reach {
                     task,
                     drift,
-                    reached: false,
+                    reached,
                 }
             }
             Behaviour::Cover(region) => {
@@ -811,6 +820,13 @@ impl MotionPlanner {
                 {
                     *reached = true;
                     events.insert(Events::COMPLETED);
+                    // The command changes from the barrier's push to the hold at the target:
+                    // blend it like a switch (a step of ~0.4 m/s jolts the arm).
+                    self.mixing = true;
+                    self.mix_from = self.last_cmd;
+                    self.mix_start_s = t_s;
+                    self.mix_duration_s = p.mix_duration_s.min(REACH_SETTLE_MIX_S);
+                    return true;
                 }
                 *reached
             }

@@ -143,8 +143,12 @@ impl ReachTask {
     ) -> Self {
         let dist = (x0_m - target_m).norm();
         let eps2 = params.barrier_radius_m().powi(2);
-        let mut k_m2 = if params.initial_margin_m > 0.0 {
-            ((dist + params.initial_margin_m).powi(2) - eps2).max(0.0)
+        // The margin is at most half the distance: a short reach has a short deadline, and a
+        // ball that must shrink by a fixed 5 cm in, say, 0.1 s makes ∂B/∂t so large that the
+        // QP demands ~0.5 m/s for a 2 cm reach (and the arm, jolted, oscillates).
+        let margin_m = params.initial_margin_m.min(0.5 * dist);
+        let mut k_m2 = if margin_m > 0.0 {
+            ((dist + margin_m).powi(2) - eps2).max(0.0)
         } else {
             dist * dist
         };
@@ -160,7 +164,7 @@ impl ReachTask {
             task.k_m2 = 1.0;
             let frac = task.gamma(mix_s).0;
             if frac >= 0.25 {
-                let need = (dist + params.initial_margin_m + mix_s * speed_mps).powi(2) - eps2;
+                let need = (dist + margin_m + mix_s * speed_mps).powi(2) - eps2;
                 k_m2 = k_m2.max(need / frac);
             }
             task.k_m2 = k_m2;
