@@ -157,10 +157,15 @@ fn small_push_keeps_the_eraser_and_commanded_drop_is_picked_up() {
 
 /// 100 seeded random timelines (stains, switches, pushes, drops): every run verified by the
 /// independent checks, no violation, no deadlock.
-// Known failing (measured at 08:17): 70 satisfied, 30 violated of 100 — safety margin: after some drops/pushes the TCP leaves the board plane / workspace by up to 17 cm (the eraser can land off the board, below the safe set, and the reach follows it). Kept, not weakened:
-// run with `cargo test --test scenario_whiteboard -- --ignored`.
+/// (Session 1 measured 70 / 30 / 0. The causes found and fixed: a dropped eraser fell through
+/// the board onto the table inside it (landing support looked up below its bottom, pressed
+/// into the board) and the reach followed it under the board plane; a stain wiped off before
+/// its raster ended left `w_stain` owed with no stain to cover (cover now done when nothing is
+/// left); a raster ending at < 95 % reported done; reaches that rode the shrinking ball to t*
+/// and a barrier row singular at the ball's centre (see motion's planner); a 5 cm barrier
+/// margin that made 2 cm reaches demand ~1 m/s; a short restarted raster "completed" by
+/// projection without being traversed.)
 #[test]
-#[ignore = "70 satisfied, 30 violated of 100 random timelines; see the comment above"]
 fn random_timelines_all_verify() {
     let (ok, violated, deadlock) = random_runs("whiteboard", 100, 5.0, 9.0);
     assert_eq!((ok, violated, deadlock), (100, 0, 0));

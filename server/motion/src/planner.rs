@@ -721,7 +721,13 @@ impl MotionPlanner {
             Active::Cover { s_m, .. } => {
                 let len = self.raster.length_m();
                 let v = p.coverage.speed_mps;
-                let s = self.raster.project_ahead(&x, s_m, v * p.search_ahead_s);
+                // Progress along the raster by traversal only: the projection may advance at
+                // most twice the nominal speed per tick. (With the search window of the DS
+                // tracker, a TCP at the far end of a short raster — a restart over a few
+                // cells left — "completed" it by projection without wiping anything.)
+                let s = self
+                    .raster
+                    .project_ahead(&x, s_m, 2.0 * v * self.tick_s.max(1e-3));
                 if let Active::Cover { s_m, .. } = &mut self.active {
                     *s_m = s;
                 }
