@@ -462,7 +462,7 @@ impl Session {
             Command::hold()
         };
         self.advance_robot(&cmd);
-        if self.teaching {
+        if self.recorder.due(self.tick) {
             let v: [f64; 3] = self.robot.tcp_velocity().into();
             self.recorder.tick(self.tick, t + TICK_S, self.tcp_m, v);
         }

@@ -90,10 +90,16 @@ impl Recorder {
         self.start_tick = tick;
     }
 
+    /// Whether `tick` is on the recording grid of a running recording.
+    #[inline]
+    pub fn due(&self, tick: u64) -> bool {
+        self.recording && (tick - self.start_tick).is_multiple_of(RECORD_EVERY_TICKS)
+    }
+
     /// Called every tick; samples on the recording grid. Never allocates.
     #[inline]
     pub fn tick(&mut self, tick: u64, t_s: f64, pos_m: [f64; 3], vel_mps: [f64; 3]) {
-        if !self.recording || !(tick - self.start_tick).is_multiple_of(RECORD_EVERY_TICKS) {
+        if !self.due(tick) {
             return;
         }
         if self.demo.t_s.len() >= MAX_RECORD_SAMPLES {
