@@ -192,6 +192,7 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
       if (f.cbf) for (const [k, v] of Object.entries(f.cbf)) if (!(w.cbfMin?.h <= v)) w.cbfMin = { set: k, h: v, t_s: f.t_s, behaviour: f.behaviour };
       if (Number.isFinite(f.speed_mps)) w.maxSpeed = Math.max(w.maxSpeed ?? 0, f.speed_mps);
       if ((f.flags ?? []).includes('unsafe')) w.unsafe = (w.unsafe ?? 0) + 1;
+      if (f.reach && !w.reach) w.reach = { behaviour: f.behaviour, t_s: f.t_s, radius_m: f.reach.radius_m, t_deadline_s: f.reach.t_deadline_s, ball: window.__dash.scene.markers().reach };
       const st = f.stains[0];
       if (Number.isFinite(st.covered)) w.coveredMax = Math.max(w.coveredMax ?? 0, st.covered);
       w.last = { t_s: f.t_s, behaviour: f.behaviour, covered: st.covered, detected: st.detected, tcp: f.tcp?.map((v) => Number(v.toFixed(3))), target: f.target?.map((v) => Number(v.toFixed(3))), speed_mps: f.speed_mps, ref_speed_mps: f.ref_speed_mps, flags: f.flags };
@@ -221,6 +222,8 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   console.log(`    safety while wiping: min CBF ${JSON.stringify(w.cbfMin)}, max TCP speed ${w.maxSpeed?.toFixed(2)} m/s, ${w.unsafe ?? 0} frames flagged unsafe`);
   const cover = (await page.evaluate(() => window.__dash.bus.get('scenario').propositions)).filter((x) => x.behaviour === 'cover' || x.source === 'cover').map((x) => x.name);
   assert(w.behaviours.some((b) => cover.includes(b)), `a cover behaviour (${cover}) ran: ${w.behaviours.join(' → ')}`);
+  console.log(`    live reach ball: ${JSON.stringify(w.reach)}`);
+  assert(w.reach && w.reach.radius_m > 0 && w.reach.t_deadline_s > w.reach.t_s, `the approach shows the STL reach ball with a deadline ahead (${JSON.stringify(w.reach)})`);
   assert(!w.unsafe && w.cbfMin.h > -1e-3, `approach and wiping stay in the safe set (min CBF ${JSON.stringify(w.cbfMin)}, ${w.unsafe ?? 0} unsafe frames)`);
   assert(cleared, `the stain cleared (max covered fraction ${w.coveredMax?.toFixed(3)}; last frame ${JSON.stringify(w.last)})`);
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
