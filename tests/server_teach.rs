@@ -289,6 +289,68 @@ async fn teach_record_learn_bind() {
     let t = get(a, "/api/teach").await.body;
     assert_eq!(t["motions"][0]["name"], "taught", "{t}");
     assert_eq!(t["job"]["id"], job_id.as_str());
+    // The learned reference lies on the demonstrated paths (every point within 2 cm of one).
+    let demo_pts: Vec<[f64; 3]> = t["demos"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|d| d["path_m"].as_array().unwrap().clone())
+        .map(|q| [0, 1, 2].map(|i| q[i].as_f64().unwrap()))
+        .collect();
+    let refp = t["motions"][0]["path_m"].as_array().unwrap();
+    assert_eq!(refp.len(), 200);
+    let worst = refp
+        .iter()
+        .map(|q| [0, 1, 2].map(|i| q[i].as_f64().unwrap()))
+        .map(|p| {
+            demo_pts
+                .iter()
+                .map(|d| {
+                    ((p[0] - d[0]).powi(2) + (p[1] - d[1]).powi(2) + (p[2] - d[2]).powi(2)).sqrt()
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    eprintln!(
+        "learned reference: farthest point {worst:.4} m from the demos ({})",
+        t["motions"][0]["kind"]
+    );
+    assert!(worst < 0.02, "reference strays {worst} m from the demos");
+    // An explicit kind overrides the guess; an unknown one is refused.
+    assert_error(
+        &post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "s", "demos": [ids[0]], "kind": "zigzag"}),
+        )
+        .await,
+        422,
+        "invalid_body",
+    );
+    let r = post(
+        a,
+        "/api/teach/learn",
+        json!({"name": "stroke", "demos": [ids[0]], "kind": "open"}),
+    )
+    .await;
+    assert_eq!(r.status, 202, "{}", r.body);
+    let id2 = r.body["id"].as_str().unwrap().to_string();
+    let t0 = Instant::now();
+    while get(a, &format!("/api/teach/jobs/{id2}")).await.body["status"] != "done" {
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "second learn job stuck"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+    let t = get(a, "/api/teach").await.body;
+    let stroke = t["motions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "stroke")
+        .unwrap();
+    assert_eq!(stroke["kind"], "open", "{stroke}");
 
     // Binding: unknown motion, uncontrollable or unknown proposition are 400 at the field.
     assert_field(
@@ -338,7 +400,13 @@ async fn teach_record_learn_bind() {
     // The swapped session is a fresh one: not in teach mode; it runs the taught motion.
     let t = get(a, "/api/teach").await.body;
     assert_eq!(t["teach_mode"], false, "{t}");
-    assert_eq!(t["motions"][0]["bound_to"], "w_right", "{t}");
+    let taught = t["motions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|m| m["name"] == "taught")
+        .unwrap();
+    assert_eq!(taught["bound_to"], "w_right", "{t}");
     assert_error(
         &post(a, "/api/teach/demos/start", json!({})).await,
         409,

@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
-use rtlplan_motion::LearnedMotion;
+use rtlplan_motion::{LearnedMotion, MotionKind};
 use rtlplan_runtime::learned::{MAX_TEACH_DEMOS, learn_from_recordings};
 use rtlplan_runtime::teach::RecordedDemo;
 use serde::Serialize;
@@ -83,6 +83,8 @@ pub struct MotionInfo {
     pub kind: String,
     /// The controllable proposition it was last bound to.
     pub bound_to: Option<String>,
+    /// The learned reference x*(φ) over one period / the stroke, at most 200 points (m).
+    pub path_m: Vec<[f64; 3]>,
 }
 
 /// `GET /api/teach`.
@@ -257,6 +259,7 @@ impl Teach {
         self: &Arc<Self>,
         name: &str,
         demo_ids: &[String],
+        kind: Option<MotionKind>,
         permits: Arc<Semaphore>,
     ) -> Result<Job, ApiError> {
         if !valid_motion_name(name) {
@@ -348,7 +351,7 @@ impl Teach {
         }
         let me = self.clone();
         let name = name.to_string();
-        tokio::spawn(async move { me.run_job(name, recordings, ctl, permits).await });
+        tokio::spawn(async move { me.run_job(name, recordings, kind, ctl, permits).await });
         Ok(job)
     }
 
@@ -356,6 +359,7 @@ impl Teach {
         self: Arc<Self>,
         name: String,
         recordings: Vec<Arc<RecordedDemo>>,
+        kind: Option<MotionKind>,
         ctl: Arc<JobCtl>,
         permits: Arc<Semaphore>,
     ) {
@@ -365,7 +369,7 @@ impl Teach {
         let n = name.clone();
         let out = tokio::task::spawn_blocking(move || {
             let owned: Vec<RecordedDemo> = recordings.iter().map(|d| (**d).clone()).collect();
-            learn_from_recordings(&n, &owned, None, &mut |f, line| {
+            learn_from_recordings(&n, &owned, kind, &mut |f, line| {
                 c.progress_bits.store(f.to_bits(), Ordering::Relaxed);
                 c.job.lock().unwrap_or_else(|p| p.into_inner()).last_line = Some(line.into());
             })
@@ -385,6 +389,7 @@ impl Teach {
                     rollout_rms_m: learned.report.rms_m.clone(),
                     kind: format!("{:?}", learned.kind).to_lowercase(),
                     bound_to: None,
+                    path_m: reference_path(&learned.motion, PATH_POINTS),
                 };
                 self.lock().motions.insert(
                     name,
@@ -407,6 +412,22 @@ impl Teach {
         drop(j);
         self.active_jobs.fetch_sub(1, Ordering::AcqRel);
     }
+}
+
+/// `n` points of the motion's reference: one period (the end point left out, it is the
+/// start) or the whole stroke.
+fn reference_path(m: &LearnedMotion, n: usize) -> Vec<[f64; 3]> {
+    let n = n.max(2);
+    let denom = match m.kind {
+        MotionKind::Periodic => n as f64,
+        MotionKind::Open => (n - 1) as f64,
+    };
+    (0..n)
+        .map(|i| {
+            let p = m.reference(i as f64 / denom).pos_m;
+            [p.x, p.y, p.z]
+        })
+        .collect()
 }
 
 fn summarise(id: &str, d: &RecordedDemo) -> DemoInfo {

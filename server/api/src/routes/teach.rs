@@ -172,6 +172,10 @@ pub struct LearnRequest {
     pub name: String,
     /// 1-4 demo ids.
     pub demos: Vec<String>,
+    /// `periodic` or `open`; guessed when absent (periodic when every demo ends within 5 %
+    /// of its path length from its start).
+    #[schema(value_type = Option<String>)]
+    pub kind: Option<rtlplan_motion::MotionKind>,
 }
 
 /// Learn a motion from 1-4 demos on the worker pool: 202 with the job to poll.
@@ -188,7 +192,9 @@ pub async fn learn(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<LearnRequest>,
 ) -> Result<Response, ApiError> {
-    let job = app.teach.learn(&req.name, &req.demos, app.runs.permits())?;
+    let job = app
+        .teach
+        .learn(&req.name, &req.demos, req.kind, app.runs.permits())?;
     Ok((StatusCode::ACCEPTED, axum::Json(job)).into_response())
 }
 
