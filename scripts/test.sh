@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The one test command (README). Runs, in order, and stops at the first failure:
-#   1. formatting and lints (cargo fmt --check, clippy -D warnings on every target);
+#   1. formatting and lints (cargo fmt --check, clippy -D warnings on every target,
+#      hadolint on the Dockerfile);
 #   2. the browser tests (builds web/ and the server, drives Debian's chromium);
 #   3. schema-driven fuzzing of the REST API (schemathesis, time-bounded);
 #   4. every Rust test: unit, property, differential, closed-loop, server and
@@ -16,6 +17,9 @@ cargo fmt --all -- --check
 
 stage "cargo clippy -D warnings"
 cargo clippy --workspace --all-targets --locked -- -D warnings
+
+stage "Dockerfile lint (hadolint)"
+bash scripts/lint-docker.sh
 
 stage "browser tests"
 bash scripts/web-test.sh
