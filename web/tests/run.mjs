@@ -592,11 +592,18 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     assert(await page.evaluate(({ x, y }) => window.__dash.scene.pickKind(x, y), xy) === 'robot', 'the pointer is on the robot');
     await page.mouse.move(xy.x, xy.y);
     await page.mouse.down();
-    for (let i = 1; i <= steps; i++) {
-      const a = (2 * Math.PI * i) / steps;
-      await page.mouse.move(xy.x + radiusPx * Math.sin(a), xy.y - radiusPx * (1 - Math.cos(a)));
-      await page.waitForTimeout(stepMs);
-    }
+    // The loop's moves are dispatched in the page on a timer (the real pointer went down and
+    // comes up; the canvas holds its capture): exact pacing, no per-move round trip.
+    await page.evaluate(({ x, y, r, n, ms }) => new Promise((done) => {
+      const el = window.__dash.scene.renderer.domElement;
+      let i = 0;
+      const t = setInterval(() => {
+        i++;
+        const a = (2 * Math.PI * i) / n;
+        el.dispatchEvent(new PointerEvent('pointermove', { clientX: x + r * Math.sin(a), clientY: y - r * (1 - Math.cos(a)), pointerId: 1, pointerType: 'mouse', buttons: 1, bubbles: true }));
+        if (i >= n) { clearInterval(t); done(); }
+      }, ms);
+    }), { x: xy.x, y: xy.y, r: radiusPx, n: steps, ms: stepMs });
     // Hold at the start until the compliant TCP has caught up: the demo closes its loop (the
     // learner calls a demo periodic when it ends within 5 % of its length from its start).
     await page.waitForTimeout(900);
@@ -607,9 +614,9 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
     await page.click('#teach-record');
     await page.waitForFunction(() => window.__dash.teach.state.recording === true, null, { timeout: 10_000 });
     await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('recording'), null, 10_000, 'frames flagged recording');
-    // Slow enough for the damped spring to keep the TCP on the pointer (time constant ≈ 0.13 s),
-    // so the two demos have the same shape whatever the machine's load.
-    await drag(28, 36, 80);
+    // One loop in 5 s: slow enough for the damped spring to keep the TCP on the pointer (time
+    // constant ≈ 0.13 s; at 3 s per loop it lags and rings), so the two demos agree.
+    await drag(28, 48, 105);
     await page.click('#teach-record');
     await page.waitForFunction((n) => window.__dash.teach.state.demos.length === n && !window.__dash.teach.state.recording, k, { timeout: 10_000 });
     const d = await page.evaluate(() => {
@@ -656,7 +663,7 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   await page.waitForFunction((p) => document.querySelector('#teach-motion option[value="taught"]')?.textContent.includes(`→ ${p}`), prop, { timeout: 10_000 })
     .catch(async () => { throw new Error(`the motion list says where it is bound: ${await page.locator('#teach-motion option[value="taught"]').textContent()}`); });
   const motion = await page.evaluate(() => window.__dash.teach.state.motions.find((m) => m.name === 'taught'));
-  assert(motion.kind === 'periodic', `the closed loops learn as a periodic motion (${JSON.stringify(motion)})`);
+  assert(motion.kind === 'periodic', `the closed loops learn as a periodic motion (${JSON.stringify({ ...motion, path_m: undefined })})`);
   if (await page.evaluate(() => window.__dash.teach.state.mode)) {
     await page.click('#teach-mode');
     await page.waitForFunction(() => window.__dash.teach.state.mode === false, null, { timeout: 10_000 });
