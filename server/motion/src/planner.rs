@@ -41,6 +41,9 @@ pub type MotionId = usize;
 pub enum Behaviour {
     /// Zero reference velocity (idle, deadlock); safety still enforced.
     Hold,
+    /// The behaviour's goal is already met (its target is gone: no stain left to reach or
+    /// wipe): hold like [`Behaviour::Hold`], and report the behaviour true.
+    Done,
     /// Track a learned motion.
     Track(MotionId),
     /// Reach a target within the deadline t* = ‖x(0) − x*‖ / v_u, with an optional DS drift.
@@ -572,6 +575,7 @@ impl MotionPlanner {
         match (self.behaviour, b) {
             (None, _) => true,
             (Some(Behaviour::Hold), Behaviour::Hold) => false,
+            (Some(Behaviour::Done), Behaviour::Done) => false,
             (Some(Behaviour::Track(a)), Behaviour::Track(c)) => a != *c,
             (
                 Some(Behaviour::Reach {
@@ -613,12 +617,15 @@ impl MotionPlanner {
         // a behaviour without a DS forgets the phase: the next DS re-projects globally
         if matches!(
             b,
-            Behaviour::Hold | Behaviour::Cover(_) | Behaviour::Reach { drift: None, .. }
+            Behaviour::Hold
+                | Behaviour::Done
+                | Behaviour::Cover(_)
+                | Behaviour::Reach { drift: None, .. }
         ) {
             self.phase_motion = None;
         }
         self.active = match b {
-            Behaviour::Hold => Active::Hold,
+            Behaviour::Hold | Behaviour::Done => Active::Hold,
             Behaviour::Track(id) => {
                 self.init_phase(lib, id, &x);
                 Active::Track {
@@ -963,7 +970,7 @@ fn validate_behaviour(lib: &MotionLibrary, b: &Behaviour) -> Result<(), MotionEr
         }
     };
     match b {
-        Behaviour::Hold => Ok(()),
+        Behaviour::Hold | Behaviour::Done => Ok(()),
         Behaviour::Track(id) => check_id(*id),
         Behaviour::Reach { target_m, drift } => {
             if !target_m.iter().all(|v| v.is_finite()) {

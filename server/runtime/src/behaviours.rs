@@ -257,6 +257,8 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
                 ReachTarget::Point(name) => w.scenario.point(name),
             };
             match base {
+                // No stain left to reach (wiped off on the way, or cleared): nothing to do.
+                None if *target == ReachTarget::Stain => MotionBehaviour::Done,
                 Some(p) => MotionBehaviour::Reach {
                     target_m: Vector3::new(
                         p[0] + offset_m[0],
@@ -270,19 +272,66 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
         }
         // No stain known: nothing to wipe, the coverage is done at once (true, holding) —
         // an owed `w_stain` whose stain is already gone must not stall the robot.
-        BehaviourKind::Cover { .. } => MotionBehaviour::Cover(match w.stain_box_m {
+        BehaviourKind::Cover { .. } => match w.stain_box_m {
             Some(bx) => {
                 let m = model.cover_margin_m;
-                CoverRegion {
+                MotionBehaviour::Cover(CoverRegion {
                     x_min_m: bx[0] - m,
                     x_max_m: bx[2] + m,
                     y_min_m: bx[1] - m,
                     y_max_m: bx[3] + m,
                     z_m: model.cover_z_m,
-                }
+                })
             }
-            None => CoverRegion::empty(model.cover_z_m),
-        }),
+            None => MotionBehaviour::Done,
+        },
         BehaviourKind::Hold => MotionBehaviour::Hold,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// With no stain known, the stain behaviours have nothing to do: `Done` (true, holding),
+    /// not a hold that leaves an owed `s_p` / `w_stain` false forever. With a stain, the
+    /// cover spans the detected box enlarged by two camera deviations, and a dropped object
+    /// below the board plane is reached at the nearest safe point.
+    #[test]
+    fn stain_behaviours_without_a_stain_are_done_and_targets_are_safe() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let m = MotionModel::new(&s).unwrap();
+        let id = |n: &str| s.controllable_id(n).unwrap();
+        let w = World {
+            stain_box_m: None,
+            object_m: Some([0.4, 0.1, -0.5]),
+            scenario: &s,
+        };
+        assert_eq!(resolve(&m, Some(id("w_stain")), &w), MotionBehaviour::Done);
+        assert_eq!(resolve(&m, Some(id("s_p")), &w), MotionBehaviour::Done);
+        match resolve(&m, Some(id("e_p")), &w) {
+            MotionBehaviour::Reach { target_m, .. } => {
+                // board plane z ≥ −0.01 (+ 5 mm), workspace z ≥ −0.05
+                assert!(
+                    (target_m.z - (-0.01 + TARGET_MARGIN_M)).abs() < 1e-12,
+                    "{target_m:?}"
+                );
+            }
+            other => panic!("{other:?}"),
+        }
+        let w = World {
+            stain_box_m: Some([0.4, 0.1, 0.5, 0.2]),
+            ..w
+        };
+        match resolve(&m, Some(id("w_stain")), &w) {
+            MotionBehaviour::Cover(r) => {
+                let e = 2.0 * s.environment.camera.noise_m;
+                assert!(
+                    (r.x_min_m - (0.4 - e)).abs() < 1e-12 && (r.y_max_m - (0.2 + e)).abs() < 1e-12
+                );
+                assert!((r.z_m - m.cover_z_m).abs() < 1e-12);
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }
