@@ -576,6 +576,25 @@ async fn hoa_upload_and_scenario_detail() {
     let ok = post(a, "/api/specs/check", &json!({"scenario_toml": src})).await;
     assert_eq!(ok.status, 200, "{}", ok.text());
     assert_eq!(ok.json()["ok"], true);
+    // A run of inline text keeps its compiled Description (replays have no shipped one to
+    // fetch); shipped-scenario runs and the run list do not carry it.
+    let r = post(
+        a,
+        "/api/runs",
+        &json!({"scenario_toml": src, "duration_s": 1.0}),
+    )
+    .await;
+    assert_eq!(r.status, 202, "{}", r.text());
+    let id = r.json()["id"].as_str().unwrap().to_string();
+    let done = wait_run(a, &id, 60).await;
+    assert_eq!(done["status"], "done", "{done}");
+    assert_eq!(done["compiled"]["scenario"], "whiteboard");
+    assert_eq!(done["compiled"]["cbf_names"], wb["compiled"]["cbf_names"]);
+    let listed = get(a, "/api/runs").await.json();
+    assert!(
+        listed[0].get("compiled").is_none(),
+        "the list omits descriptions"
+    );
     server.stop().await;
 }
 

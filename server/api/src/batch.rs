@@ -65,6 +65,8 @@ pub struct RunAccepted {
 
 struct Prepared {
     scenario: Scenario,
+    /// From the request's `scenario_toml` (the run record then keeps its Description).
+    inline: bool,
     timeline: Timeline,
     duration_s: f64,
     seed: u64,
@@ -122,6 +124,7 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
     })?;
     Ok(Prepared {
         scenario,
+        inline: req.scenario_toml.is_some(),
         timeline,
         duration_s,
         seed: req.seed.unwrap_or(0),
@@ -154,6 +157,7 @@ fn now_unix_s() -> f64 {
 
 pub struct Output {
     summary: Value,
+    compiled: Option<Value>,
     csv: String,
     json: String,
 }
@@ -195,12 +199,21 @@ fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
     };
     let summary =
         serde_json::to_value(&out.summary).map_err(|e| fail("internal", e.to_string()))?;
+    let compiled = if p.inline {
+        Some(
+            serde_json::to_value(rtlplan_runtime::session::describe(&model))
+                .map_err(|e| fail("internal", e.to_string()))?,
+        )
+    } else {
+        None
+    };
     let trace = out
         .trace
         .ok_or_else(|| fail("internal", "the run recorded no trace".into()))?;
     let json = serde_json::to_string(&trace.rows).map_err(|e| fail("internal", e.to_string()))?;
     Ok(Output {
         summary,
+        compiled,
         csv: trace.to_csv(),
         json,
     })
@@ -263,6 +276,7 @@ impl Runs {
             request: raw,
             summary: None,
             error: None,
+            compiled: None,
         };
         self.save(&rec);
         self.records
@@ -316,7 +330,7 @@ impl Runs {
                 .store
                 .write_traces(&id, o.csv.as_bytes(), o.json.as_bytes())
             {
-                Ok(()) => Ok(o.summary),
+                Ok(()) => Ok((o.summary, o.compiled)),
                 Err(e) => Err(RunError {
                     code: "storage".into(),
                     message: format!("could not store the trace: {e}"),
@@ -327,10 +341,11 @@ impl Runs {
         if let Some(r) = self.update(&id, |r| {
             r.finished_unix_s = Some(now_unix_s());
             match result {
-                Ok(summary) => {
+                Ok((summary, compiled)) => {
                     r.status = RunStatus::Done;
                     r.progress = 1.0;
                     r.summary = Some(summary);
+                    r.compiled = compiled;
                 }
                 Err(e) => {
                     r.status = RunStatus::Failed;
@@ -358,7 +373,7 @@ impl Runs {
         Some(r)
     }
 
-    /// Newest first.
+    /// Newest first, without the (large) `compiled` descriptions.
     pub fn list(&self) -> Vec<RunRecord> {
         let ids: Vec<String> = self
             .records
@@ -368,7 +383,13 @@ impl Runs {
             .rev()
             .cloned()
             .collect();
-        ids.iter().filter_map(|id| self.get(id)).collect()
+        ids.iter()
+            .filter_map(|id| self.get(id))
+            .map(|mut r| {
+                r.compiled = None;
+                r
+            })
+            .collect()
     }
 
     pub fn counts(&self) -> [usize; 4] {

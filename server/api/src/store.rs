@@ -48,6 +48,11 @@ pub struct RunRecord {
     #[schema(value_type = Object)]
     pub summary: Option<Value>,
     pub error: Option<RunError>,
+    /// The compiled scenario's Description, for a run of an inline `scenario_toml` once done
+    /// (a replay has no shipped scenario to fetch it from). Omitted in `GET /api/runs`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Object)]
+    pub compiled: Option<Value>,
 }
 
 pub struct Store {
@@ -183,6 +188,7 @@ mod tests {
             request: serde_json::json!({"scenario": "whiteboard"}),
             summary: None,
             error: None,
+            compiled: None,
         }
     }
 
