@@ -123,10 +123,17 @@ impl Timeline {
                 "stain" => {
                     need(e.center_m.is_some(), "center_m")?;
                     need(e.size_m.is_some(), "size_m")?;
-                    EventKind::PlaceStain {
-                        center_m: e.center_m.unwrap_or_default(),
-                        size_m: e.size_m.unwrap_or_default(),
+                    let (center_m, size_m) =
+                        (e.center_m.unwrap_or_default(), e.size_m.unwrap_or_default());
+                    // Refused here as it would be live: off the board or out of reach.
+                    if let Some(st) = stain_model(scenario)
+                        && center_m.iter().chain(&size_m).all(|v| v.is_finite())
+                        && size_m.iter().all(|v| *v > 0.0)
+                    {
+                        st.check(center_m, size_m)
+                            .map_err(|m| loc.err(&p.key("center_m"), m))?;
                     }
+                    EventKind::PlaceStain { center_m, size_m }
                 }
                 "clear_stain" => EventKind::ClearStain,
                 "drop" => EventKind::DropObject,
@@ -200,10 +207,17 @@ impl Timeline {
     }
 }
 
+/// The scenario's stain model (board, camera, reachability), if it has a board.
+fn stain_model(s: &Scenario) -> Option<crate::env::stain::Stain> {
+    s.scene.board.clone().map(|b| {
+        crate::env::stain::Stain::new(b, s.environment.camera.clone(), s.environment.stain.clone())
+    })
+}
+
 /// Seeded random timelines for property tests and demos: events that apply to the scenario's
-/// environment models (user propositions of a group switched, stains on the board, pushes of
-/// 10-50 N parallel to the support, drops, gestures, the towel drying, a person entering and
-/// leaving), at times in `[0.5, horizon_s]`.
+/// environment models (user propositions of a group switched, stains on the reachable part of
+/// the board, pushes of 10-50 N parallel to the support, drops, gestures, the towel drying, a
+/// person entering and leaving), at times in `[0.5, horizon_s]`.
 pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
     use rand::{RngExt, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
@@ -238,21 +252,29 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
                         0.03 + 0.05 * rng.random::<f64>(),
                     ];
                     let margin = [0.05 + size[0] / 2.0, 0.05 + size[1] / 2.0];
-                    let c = [
-                        b.center_m[0]
-                            + (rng.random::<f64>() - 0.5)
-                                * (b.size_m[0] - 2.0 * margin[0]).max(0.0),
-                        b.center_m[1]
-                            + (rng.random::<f64>() - 0.5)
-                                * (b.size_m[1] - 2.0 * margin[1]).max(0.0),
-                    ];
-                    events.push(TimedEvent {
-                        at_s: at(&mut rng),
-                        event: EventKind::PlaceStain {
-                            center_m: c,
-                            size_m: size,
-                        },
-                    });
+                    let model = stain_model(scenario);
+                    let at_s = at(&mut rng);
+                    // Drawn on the board until it lands where the robot can wipe it.
+                    for _ in 0..64 {
+                        let c = [
+                            b.center_m[0]
+                                + (rng.random::<f64>() - 0.5)
+                                    * (b.size_m[0] - 2.0 * margin[0]).max(0.0),
+                            b.center_m[1]
+                                + (rng.random::<f64>() - 0.5)
+                                    * (b.size_m[1] - 2.0 * margin[1]).max(0.0),
+                        ];
+                        if model.as_ref().is_none_or(|m| m.check(c, size).is_ok()) {
+                            events.push(TimedEvent {
+                                at_s,
+                                event: EventKind::PlaceStain {
+                                    center_m: c,
+                                    size_m: size,
+                                },
+                            });
+                            break;
+                        }
+                    }
                 }
             }
             Source::GripperObject => {
@@ -310,4 +332,33 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
         });
     }
     Timeline::new(events)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A timeline stain out of the robot's reach is refused with file, line and field; random
+    /// timelines only place stains the robot can wipe.
+    #[test]
+    fn unreachable_stains_are_refused_and_random_ones_are_reachable() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let src = "[[event]]\nat_s = 1.0\nkind = \"stain\"\ncenter_m = [0.68, -0.46]\nsize_m = [0.04, 0.04]\n";
+        let e = Timeline::parse(src, "t.toml", &s).unwrap_err().to_string();
+        assert!(e.contains("t.toml") && e.contains("center_m"), "{e}");
+        assert!(e.contains("out of the robot's reach"), "{e}");
+        let ok = src.replace("[0.68, -0.46]", "[0.45, -0.25]");
+        assert_eq!(Timeline::parse(&ok, "t.toml", &s).unwrap().events.len(), 1);
+        let model = stain_model(&s).unwrap();
+        let mut stains = 0;
+        for seed in 0..300 {
+            for te in random(&s, seed, 5.0).events {
+                if let EventKind::PlaceStain { center_m, size_m } = te.event {
+                    stains += 1;
+                    assert!(model.check(center_m, size_m).is_ok(), "seed {seed}: {te:?}");
+                }
+            }
+        }
+        assert!(stains > 150, "{stains} stains in 300 timelines");
+    }
 }

@@ -9,6 +9,7 @@
 
 pub mod gesture;
 pub mod pan;
+pub mod reach;
 pub mod stain;
 pub mod towel;
 
@@ -117,6 +118,17 @@ impl Environment {
             drop_force_n: e.gripper.drop_force_n,
             // Separate stream from any other consumer of the seed.
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0fe4_u64),
+        }
+    }
+
+    /// Why `ev` would be refused here (a stain out of the board or of the robot's reach),
+    /// before applying it; events that merely do not apply are not errors.
+    pub fn check(&self, ev: &EventKind) -> Result<(), String> {
+        match (ev, &self.stain) {
+            (EventKind::PlaceStain { center_m, size_m }, Some(s)) => {
+                s.check(*center_m, *size_m).map(|_| ())
+            }
+            _ => Ok(()),
         }
     }
 

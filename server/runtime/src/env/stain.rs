@@ -6,9 +6,12 @@
 //! wiped off, because wiping is what removes it). Times are simulated seconds.
 //! Must not know about behaviours: coverage is measured from the TCP path alone.
 
+use std::sync::Arc;
+
 use rand::RngExt;
 use rand_chacha::ChaCha8Rng;
 
+use super::reach::BoardReach;
 use crate::scenario::{BoardSpec, CameraParams, StainParams};
 
 /// Most cells a stain can have (1 m × 1 m at 1 cm would be 10 000; sizes are validated).
@@ -28,6 +31,8 @@ pub struct Stain {
     ny: usize,
     cells: Vec<bool>,
     wiped: usize,
+    /// Where the robot can wipe (a stain elsewhere is refused).
+    reach: Arc<BoardReach>,
 }
 
 fn rand_normal(rng: &mut ChaCha8Rng) -> f64 {
@@ -39,7 +44,9 @@ fn rand_normal(rng: &mut ChaCha8Rng) -> f64 {
 
 impl Stain {
     pub fn new(board: BoardSpec, camera: CameraParams, params: StainParams) -> Stain {
+        let reach = BoardReach::shared(&board, board.surface_z_m + params.tool_height_m);
         Stain {
+            reach,
             board,
             camera,
             params,
@@ -53,9 +60,20 @@ impl Stain {
         }
     }
 
-    /// Place a stain (replacing any other), clipped to the board. Returns false when it misses
-    /// the board entirely.
+    /// Place a stain (replacing any other). Returns false when [`Stain::check`] refuses it.
     pub fn place(&mut self, center_m: [f64; 2], size_m: [f64; 2], now_s: f64) -> bool {
+        let Ok(bx) = self.check(center_m, size_m) else {
+            return false;
+        };
+        self.place_box(bx, now_s);
+        true
+    }
+
+    /// The box a stain placed here would have: clipped to the board (ink cannot lie beyond
+    /// its edge), and refused with the reason when it misses the board or when any part of it
+    /// is out of the robot's reach with the tool down (a stain it cannot wipe would leave the
+    /// arm stalled at full stretch with the task owed forever).
+    pub fn check(&self, center_m: [f64; 2], size_m: [f64; 2]) -> Result<[f64; 4], String> {
         let b = &self.board;
         let lo = [
             b.center_m[0] - b.size_m[0] / 2.0,
@@ -72,8 +90,26 @@ impl Stain {
             (center_m[1] + size_m[1] / 2.0).min(hi[1]),
         ];
         if bx[2] - bx[0] < 1e-3 || bx[3] - bx[1] < 1e-3 {
-            return false;
+            return Err(format!(
+                "stain at ({:.3}, {:.3}) m of size {:.3} × {:.3} m misses the board \
+                 (x {:.3}..{:.3}, y {:.3}..{:.3})",
+                center_m[0], center_m[1], size_m[0], size_m[1], lo[0], hi[0], lo[1], hi[1]
+            ));
         }
+        if !self.reach.contains_box(bx) {
+            let r = self.reach.reachable_bounds().unwrap_or([0.0; 4]);
+            return Err(format!(
+                "stain box x {:.3}..{:.3}, y {:.3}..{:.3} m is partly out of the robot's reach \
+                 with the tool down at the wiping height (the reachable part of the board spans \
+                 at most x {:.3}..{:.3}, y {:.3}..{:.3} m, less near its far corners); place it \
+                 nearer the robot",
+                bx[0], bx[2], bx[1], bx[3], r[0], r[2], r[1], r[3]
+            ));
+        }
+        Ok(bx)
+    }
+
+    fn place_box(&mut self, bx: [f64; 4], now_s: f64) {
         let mut cell = self.params.cell_m;
         let mut nx = ((bx[2] - bx[0]) / cell).ceil() as usize;
         let mut ny = ((bx[3] - bx[1]) / cell).ceil() as usize;
@@ -90,7 +126,11 @@ impl Stain {
         self.present = Some(bx);
         self.appeared_s = now_s;
         self.detected = None;
-        true
+    }
+
+    /// The reachable part of the board.
+    pub fn reach(&self) -> &BoardReach {
+        &self.reach
     }
 
     pub fn clear(&mut self) {
@@ -219,5 +259,35 @@ mod tests {
         let mut s = stain();
         assert!(!s.place([5.0, 5.0], [0.1, 0.1], 0.0));
         assert!(s.present().is_none());
+        let e = s.check([5.0, 5.0], [0.1, 0.1]).unwrap_err();
+        assert!(e.contains("misses the board"), "{e}");
+    }
+
+    /// A stain the robot cannot wipe with the tool down (the whiteboard's far corner, where
+    /// the arm stalled at full stretch) is refused with the reason; one in reach is clipped to
+    /// the board edge and accepted.
+    #[test]
+    fn unreachable_stain_is_refused_with_the_reason() {
+        let board = BoardSpec {
+            center_m: [0.475, 0.0],
+            size_m: [0.45, 1.0],
+            surface_z_m: 0.0,
+        };
+        let mut s = Stain::new(
+            board,
+            CameraParams {
+                latency_s: 0.3,
+                noise_m: 0.004,
+            },
+            StainParams::default(),
+        );
+        let e = s.check([0.68, -0.46], [0.04, 0.04]).unwrap_err();
+        assert!(e.contains("out of the robot's reach"), "{e}");
+        assert!(!s.place([0.68, -0.46], [0.04, 0.04], 0.0));
+        assert!(s.present().is_none());
+        // Near the robot-side edge: clipped to the board (x ≥ 0.25), accepted.
+        let bx = s.check([0.26, 0.1], [0.06, 0.06]).unwrap();
+        assert!((bx[0] - 0.25).abs() < 1e-12, "{bx:?}");
+        assert!(s.place([0.45, -0.25], [0.10, 0.12], 0.0));
     }
 }
