@@ -330,6 +330,30 @@ async fn rest_endpoints_and_error_paths() {
         422,
         "invalid_command",
     );
+    // A stain the robot cannot reach (the board's far corner) is refused with the reason,
+    // before it reaches the session; a reachable one is placed.
+    let far = post(
+        a,
+        "/api/session/commands",
+        &json!({"type": "place_stain", "center_m": [0.68, -0.46], "size_m": [0.1, 0.1]}),
+    )
+    .await;
+    assert_error(&far, 422, "invalid_command");
+    assert_eq!(
+        far.json()["details"][0]["path"],
+        "command.center_m",
+        "{}",
+        far.text()
+    );
+    let near = post(
+        a,
+        "/api/session/commands",
+        &json!({"type": "place_stain", "center_m": [0.45, -0.25], "size_m": [0.1, 0.12]}),
+    )
+    .await;
+    assert_eq!(near.status, 200, "{}", near.text());
+    let r = post(a, "/api/session/commands", &json!({"type": "clear_stain"})).await;
+    assert_eq!(r.status, 200, "{}", r.text());
     // `left` makes the planner switch to left wiping within 0.5 s of sim time.
     let r = post(
         a,

@@ -12,11 +12,12 @@ use std::sync::{Arc, Mutex, RwLock, Weak};
 use std::time::{Duration, Instant};
 
 use axum::extract::ws::Utf8Bytes;
-use rtlplan_runtime::{CompiledScenario, Frame, Notification, Scenario, Session};
+use rtlplan_runtime::env::stain::Stain;
+use rtlplan_runtime::{CompiledScenario, EventKind, Frame, Notification, Scenario, Session};
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot, watch};
 
-use crate::error::ApiError;
+use crate::error::{ApiError, Detail};
 use crate::rt::runner::{RunnerConfig, RunnerCounters};
 use crate::rt::{
     Control, Published, Report, RunnerHandle, RunnerPorts, TeachReply, TeachRequest, spawn_runner,
@@ -42,6 +43,9 @@ pub struct Current {
     pub description: Value,
     /// `{"op":"description", ...}`, serialised once.
     pub description_msg: Utf8Bytes,
+    /// The scenario's stain model, to refuse a stain off the board or out of the robot's
+    /// reach before it reaches the session (as a timeline would be refused).
+    stain_check: Option<Stain>,
 }
 
 /// The newest frame, serialised once for every client.
@@ -70,6 +74,13 @@ pub struct Live {
 
 fn current_of(session: &Session, generation: u64) -> Current {
     let scenario = Arc::new(session.scenario().clone());
+    let stain_check = scenario.scene.board.clone().map(|b| {
+        Stain::new(
+            b,
+            scenario.environment.camera.clone(),
+            scenario.environment.stain.clone(),
+        )
+    });
     let described = session.describe();
     let cbf_names = described.cbf_names.clone();
     let description = serde_json::to_value(described).unwrap_or(Value::Null);
@@ -79,6 +90,7 @@ fn current_of(session: &Session, generation: u64) -> Current {
         names: Names::of(&scenario).with_cbf(cbf_names),
         scenario,
         model: session.model().clone(),
+        stain_check,
         seed: session.seed(),
         description,
         description_msg: msg.into(),
@@ -211,6 +223,26 @@ impl Live {
                 })
             }
             Planned::Control(c) => {
+                if let Control::Event {
+                    event: EventKind::PlaceStain { center_m, size_m },
+                    ..
+                } = &c
+                    && cur.stain_check.is_some()
+                {
+                    let (center_m, size_m) = (*center_m, *size_m);
+                    let c2 = cur.clone();
+                    // The first check of a board computes its reachable grid (IK): off the
+                    // async workers.
+                    let verdict = tokio::task::spawn_blocking(move || {
+                        c2.stain_check.as_ref().map(|s| s.check(center_m, size_m))
+                    })
+                    .await
+                    .map_err(|_| ApiError::internal("the stain check panicked"))?;
+                    if let Some(Err(m)) = verdict {
+                        return Err(ApiError::invalid("invalid_command", m.clone())
+                            .with_details(vec![Detail::field("command.center_m", m)]));
+                    }
+                }
                 let ack = self
                     .control(move |id| match c {
                         Control::Event { event, .. } => Control::Event { id, event },
