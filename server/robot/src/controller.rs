@@ -13,7 +13,7 @@ use nalgebra::{Matrix3, Quaternion, Rotation3, SMatrix, UnitQuaternion, Vector3,
 use serde::{Deserialize, Serialize};
 
 use crate::data::Data;
-use crate::dynamics::{body_inertias_from_kinematics, rnea_from_kinematics};
+use crate::dynamics::{body_inertias_from_kinematics, rnea_from_kinematics, solve_spd};
 use crate::kinematics::kinematics_and_jacobian;
 use crate::model::Model;
 use crate::torque_filter::{clamp_abs, limit_step, lowpass, lowpass_gain};
@@ -442,8 +442,8 @@ impl Controller {
                 let lam2 = c.pseudo_inverse_damping * c.pseudo_inverse_damping;
                 let jjt: SMatrix<f64, 6, 6> =
                     j * j.transpose() + SMatrix::<f64, 6, 6>::identity() * lam2;
-                let tau_ns = match jjt.cholesky() {
-                    Some(ch) => y - j.transpose() * ch.solve(&(j * y)),
+                let tau_ns = match solve_spd(&jjt, &(j * y)) {
+                    Some(x) => y - j.transpose() * x,
                     None => Vector7::zeros(),
                 };
                 self.terms.force_n = force;

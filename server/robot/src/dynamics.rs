@@ -6,7 +6,7 @@
 //! fixed-size nalgebra types; nothing allocates. Must not integrate or control: that is
 //! [`crate::sim`] and [`crate::controller`].
 
-use nalgebra::Vector3;
+use nalgebra::{SMatrix, SVector, Vector3};
 
 use crate::data::Data;
 use crate::kinematics::forward_kinematics;
@@ -198,8 +198,59 @@ pub fn forward_dynamics_after_crba(
     // Coriolis only; gravity came with the CRBA pass.
     rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
     let rhs = tau - data.tau_nm - data.gravity_nm;
-    let chol = data.mass_matrix.cholesky().ok_or(SingularMassMatrix)?;
-    Ok(chol.solve(&rhs))
+    solve_spd(&data.mass_matrix, &rhs).ok_or(SingularMassMatrix)
+}
+
+/// x = A⁻¹ b for a symmetric positive-definite `a` (only its lower triangle is read), by a
+/// Cholesky factorisation on the stack; `None` if a pivot is not > 0 (not PD, or NaN).
+///
+/// Why not nalgebra's `cholesky().solve()`: for 6×6 and 7×7 its generic factorisation and
+/// triangular solves are out-of-line loops over views and took ~16 % of a whole session tick;
+/// this fully unrolls for the fixed size and keeps L in registers/stack.
+// Index loops mirror the triangular formulas; iterators would obscure them.
+#[allow(clippy::needless_range_loop)]
+#[inline]
+pub fn solve_spd<const N: usize>(
+    a: &SMatrix<f64, N, N>,
+    b: &SVector<f64, N>,
+) -> Option<SVector<f64, N>> {
+    // l[i][j] (j ≤ i) is L_ij; the diagonal holds 1 / L_jj.
+    let mut l = [[0.0f64; N]; N];
+    for j in 0..N {
+        let mut d = a[(j, j)];
+        for k in 0..j {
+            d -= l[j][k] * l[j][k];
+        }
+        if d.is_nan() || d <= 0.0 {
+            return None;
+        }
+        let inv = 1.0 / d.sqrt();
+        l[j][j] = inv;
+        for i in j + 1..N {
+            let mut s = a[(i, j)];
+            for k in 0..j {
+                s -= l[i][k] * l[j][k];
+            }
+            l[i][j] = s * inv;
+        }
+    }
+    let mut y = [0.0f64; N];
+    for i in 0..N {
+        let mut s = b[i];
+        for k in 0..i {
+            s -= l[i][k] * y[k];
+        }
+        y[i] = s * l[i][i];
+    }
+    let mut x = SVector::<f64, N>::zeros();
+    for i in (0..N).rev() {
+        let mut s = y[i];
+        for k in i + 1..N {
+            s -= l[k][i] * x[k];
+        }
+        x[i] = s * l[i][i];
+    }
+    Some(x)
 }
 
 /// Forward dynamics q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)).
@@ -226,4 +277,42 @@ pub fn potential_energy(model: &Model, data: &mut Data, q: &Vector7) -> f64 {
     (0..NJ)
         .map(|i| -model.body_inertia[i].mass_kg * model.gravity_m_per_s2.dot(&data.com_world_m[i]))
         .sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        /// Differential: agrees with nalgebra's Cholesky solve on random SPD systems.
+        #[test]
+        fn solve_spd_matches_nalgebra_cholesky(
+            entries in proptest::collection::vec(-2.0f64..2.0, 49),
+            rhs in proptest::collection::vec(-10.0f64..10.0, 7),
+            shift in 0.01f64..3.0,
+        ) {
+            let g = SMatrix::<f64, 7, 7>::from_column_slice(&entries);
+            let a = g * g.transpose() + SMatrix::<f64, 7, 7>::identity() * shift;
+            let b = SVector::<f64, 7>::from_column_slice(&rhs);
+            let want = a.cholesky().unwrap().solve(&b);
+            let got = solve_spd(&a, &b).unwrap();
+            let scale = want.amax().max(1.0);
+            prop_assert!((got - want).amax() <= 1e-9 * scale, "{got} vs {want}");
+            prop_assert!((a * got - b).amax() <= 1e-8 * b.amax().max(1.0));
+        }
+    }
+
+    #[test]
+    fn solve_spd_refuses_indefinite_and_nan() {
+        let mut a = SMatrix::<f64, 6, 6>::identity();
+        let b = SVector::<f64, 6>::repeat(1.0);
+        assert_eq!(solve_spd(&a, &b), Some(b));
+        a[(3, 3)] = -1.0;
+        assert_eq!(solve_spd(&a, &b), None);
+        a[(3, 3)] = 0.0;
+        assert_eq!(solve_spd(&a, &b), None);
+        a[(3, 3)] = f64::NAN;
+        assert_eq!(solve_spd(&a, &b), None);
+    }
 }

@@ -158,17 +158,22 @@ fn rk4_conserves_energy_to_1e_4_over_10s_of_free_swinging() {
 
 #[test]
 fn midpoint_energy_error_is_second_order() {
-    // The cheaper option (2 evaluations per step): 6.8e-4 of the exchanged energy at 1 ms over
-    // 10 s of violent free swinging, ~6x less at 0.5 ms.
+    // The cheaper option (2 evaluations per step): ~6.6e-4 of the exchanged energy at 1 ms
+    // over 10 s of violent free swinging. The order is checked over the first 1 s (ratio
+    // 0.25 measured at 1 ms vs 0.5 ms): the free swing is chaotic, so over 10 s a last-bit
+    // change in the arithmetic (another Cholesky) moved the 0.5 ms error by 2x (9.8e-5 vs
+    // 2.0e-4), while over 1 s both step sizes follow the same trajectory.
     let (_, de, t_max) = free_swing(Integrator::Midpoint, 1, 10.0);
-    let (_, de2, _) = free_swing(Integrator::Midpoint, 2, 10.0);
+    let (_, de_1s, t_1s) = free_swing(Integrator::Midpoint, 1, 1.0);
+    let (_, de2_1s, _) = free_swing(Integrator::Midpoint, 2, 1.0);
     eprintln!(
-        "midpoint 10 s: relative ΔE {:.3e} (1 ms), {:.3e} (0.5 ms)",
+        "midpoint: relative ΔE {:.3e} over 10 s (1 ms); over 1 s {:.3e} (1 ms), {:.3e} (0.5 ms)",
         de / t_max,
-        de2 / t_max
+        de_1s / t_1s,
+        de2_1s / t_1s
     );
     assert!(de / t_max < 2e-3);
-    assert!(de2 < 0.3 * de);
+    assert!(de2_1s < 0.3 * de_1s);
 }
 
 #[test]
