@@ -125,35 +125,33 @@ pub fn crba_from_kinematics(model: &Model, data: &mut Data) {
     let moment_arm: [Vector3<f64>; NJ] =
         std::array::from_fn(|j| data.body_pos_m[j].cross(&data.axis_world[j]));
     let up = -model.gravity_m_per_s2;
+    // Composite of bodies i..6 about the base origin: mass, first moment h = Σ m c and
+    // rotational inertia I_O = Σ I_c + m (|c|² 1 − c cᵀ). About a fixed point the composite
+    // is a plain sum (no CoM re-shifting per body, no division).
     let mut mass = 0.0;
-    let mut com = Vector3::zeros();
+    let mut first_moment = Vector3::zeros();
     let mut inertia = nalgebra::Matrix3::zeros();
     for i in (0..NJ).rev() {
         let mi = model.body_inertia[i].mass_kg;
         let ci = data.com_world_m[i];
-        let m_new = mass + mi;
-        let c_new = if m_new > 0.0 {
-            (com * mass + ci * mi) / m_new
-        } else {
-            ci
-        };
-        let d_old = com - c_new;
-        let d_i = ci - c_new;
-        let shift = |d: &Vector3<f64>, m: f64| {
-            let mut s =
-                nalgebra::Matrix3::from_diagonal_element(d.norm_squared()) - d * d.transpose();
-            s *= m;
-            s
-        };
-        inertia += shift(&d_old, mass) + data.inertia_world[i] + shift(&d_i, mi);
-        mass = m_new;
-        com = c_new;
+        let hi = ci * mi;
+        let mut shift = hi * (-ci.transpose());
+        let d = hi.dot(&ci);
+        shift[(0, 0)] += d;
+        shift[(1, 1)] += d;
+        shift[(2, 2)] += d;
+        inertia += data.inertia_world[i] + shift;
+        mass += mi;
+        first_moment += hi;
 
         let z = data.axis_world[i];
         let p = data.body_pos_m[i];
-        data.gravity_nm[i] = z.dot(&(com - p).cross(&(up * mass)));
-        let f = z.cross(&(com - p)) * mass;
-        let n = inertia * z + com.cross(&f);
+        // m (com − p) of the composite.
+        let lever = first_moment - p * mass;
+        data.gravity_nm[i] = z.dot(&lever.cross(&up));
+        // Unit acceleration of joint i: f = z × m(c − p), N = I_O z + h × (p × z).
+        let f = z.cross(&lever);
+        let n = inertia * z + first_moment.cross(&moment_arm[i]);
         for (j, arm) in moment_arm.iter().enumerate().take(i + 1) {
             let mji = data.axis_world[j].dot(&n) + arm.dot(&f);
             data.mass_matrix[(j, i)] = mji;
