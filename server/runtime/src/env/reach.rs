@@ -26,6 +26,8 @@ pub const STRETCH_MARGIN_M: f64 = 0.03;
 #[derive(Debug, PartialEq)]
 pub struct BoardReach {
     lo_m: [f64; 2],
+    /// Board extent: the grid's nodes span it evenly (spacing about [`GRID_M`]).
+    size_m: [f64; 2],
     n: [usize; 2],
     z_m: f64,
     ok: Vec<bool>,
@@ -74,7 +76,13 @@ impl BoardReach {
             },
             &Model::home_configuration(),
         ) else {
-            return BoardReach { lo_m, n, z_m, ok };
+            return BoardReach {
+                lo_m,
+                size_m: board.size_m,
+                n,
+                z_m,
+                ok,
+            };
         };
         let down = robot.controller().desired_orientation();
         let home = Model::home_configuration();
@@ -100,24 +108,31 @@ impl BoardReach {
                 }
             }
         }
-        BoardReach { lo_m, n, z_m, ok }
+        BoardReach {
+            lo_m,
+            size_m: board.size_m,
+            n,
+            z_m,
+            ok,
+        }
     }
 
     fn node(&self, i: usize, j: usize) -> bool {
         self.ok[i * self.n[1] + j]
     }
 
-    fn size_m(&self) -> [f64; 2] {
-        [
-            GRID_M * (self.n[0] - 1) as f64,
-            GRID_M * (self.n[1] - 1) as f64,
-        ]
+    /// Position of node (i, j).
+    fn at(&self, i: usize, j: usize) -> (f64, f64) {
+        (
+            self.lo_m[0] + self.size_m[0] * i as f64 / (self.n[0] - 1).max(1) as f64,
+            self.lo_m[1] + self.size_m[1] * j as f64 / (self.n[1] - 1).max(1) as f64,
+        )
     }
 
     /// Is every point of the box (min x, min y, max x, max y) reachable? The box must lie on
     /// the board and every grid cell it touches must have all four corners reachable.
     pub fn contains_box(&self, bx: [f64; 4]) -> bool {
-        let s = self.size_m();
+        let s = self.size_m;
         let step = [
             s[0] / (self.n[0] - 1).max(1) as f64,
             s[1] / (self.n[1] - 1).max(1) as f64,
@@ -154,10 +169,7 @@ impl BoardReach {
         for i in 0..self.n[0] {
             for j in 0..self.n[1] {
                 if self.node(i, j) {
-                    let (x, y) = (
-                        self.lo_m[0] + GRID_M * i as f64,
-                        self.lo_m[1] + GRID_M * j as f64,
-                    );
+                    let (x, y) = self.at(i, j);
                     b = Some(match b {
                         None => [x, y, x, y],
                         Some(v) => [v[0].min(x), v[1].min(y), v[2].max(x), v[3].max(y)],
