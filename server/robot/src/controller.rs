@@ -366,6 +366,27 @@ impl Controller {
         v: &Vector7,
         cmd: &Command,
     ) -> Result<Vector7, CommandError> {
+        let coriolis = if self.config.coriolis_compensation {
+            body_inertias_from_kinematics(model, data);
+            rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
+            data.tau_nm
+        } else {
+            Vector7::zeros()
+        };
+        self.step_with_coriolis(data, q, v, cmd, &coriolis)
+    }
+
+    /// [`Controller::step_from_kinematics`] with C(q, q̇) q̇ already known (the plant's first
+    /// RK4 stage computes it at the same state, [`crate::Sim::prepare_step`]); `data` is only
+    /// read. Ignored when `coriolis_compensation` is off.
+    pub fn step_with_coriolis(
+        &mut self,
+        data: &Data,
+        q: &Vector7,
+        v: &Vector7,
+        cmd: &Command,
+        coriolis_nm: &Vector7,
+    ) -> Result<Vector7, CommandError> {
         for (axis, value) in cmd.xdot_ref_m_per_s.iter().enumerate() {
             if !value.is_finite() {
                 return Err(CommandError::NonFiniteVelocity {
@@ -384,9 +405,7 @@ impl Controller {
         }
         let c = &self.config;
         let coriolis = if c.coriolis_compensation {
-            body_inertias_from_kinematics(model, data);
-            rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
-            data.tau_nm
+            *coriolis_nm
         } else {
             Vector7::zeros()
         };

@@ -195,6 +195,15 @@ pub fn forward_dynamics_after_crba(
 ) -> Result<Vector7, SingularMassMatrix> {
     // Coriolis only; gravity came with the CRBA pass.
     rnea_from_kinematics(model, data, v, &Vector7::zeros(), &Vector3::zeros());
+    forward_dynamics_after_bias(data, tau)
+}
+
+/// The last part of [`forward_dynamics_after_crba`] when C q̇ at the same (q, q̇) is already
+/// in `data.tau_nm` as well (the simulator shares it with the controller).
+pub fn forward_dynamics_after_bias(
+    data: &Data,
+    tau: &Vector7,
+) -> Result<Vector7, SingularMassMatrix> {
     let rhs = tau - data.tau_nm - data.gravity_nm;
     solve_spd(&data.mass_matrix, &rhs).ok_or(SingularMassMatrix)
 }

@@ -107,6 +107,17 @@ impl Robot {
     /// One 1 ms tick: controller on the current state, then the plant step.
     pub fn step(&mut self, cmd: &Command) -> Result<(), RobotError> {
         let (q, v) = (*self.sim.q(), *self.sim.v());
+        if self.sim.control_model_is_plant_model() {
+            // The plant's first RK4 stage needs C(q, q̇) q̇ of the same model at the same
+            // state: compute it once, for both.
+            let data = self.sim.prepare_step();
+            let coriolis = data.tau_nm;
+            let tau = self
+                .controller
+                .step_with_coriolis(data, &q, &v, cmd, &coriolis)?;
+            self.sim.step(&tau)?;
+            return Ok(());
+        }
         // Kinematics at q are current in the plant's workspace; reuse them.
         self.data.clone_from(self.sim.data());
         let tau = self.controller.step_from_kinematics(

@@ -21,8 +21,8 @@ use serde::{Deserialize, Serialize};
 use crate::data::Data;
 use crate::dynamics::{
     SingularMassMatrix, body_inertias_from_kinematics, crba_from_kinematics,
-    forward_dynamics_after_crba, forward_dynamics_from_kinematics, kinetic_energy,
-    potential_energy, update_body_inertias,
+    forward_dynamics_after_bias, forward_dynamics_after_crba, forward_dynamics_from_kinematics,
+    kinetic_energy, potential_energy, rnea_from_kinematics, update_body_inertias,
 };
 use crate::gripper::{
     Gripper, GripperCommand, GripperEvent, GripperState, ObjectPhase, ObjectState,
@@ -122,6 +122,16 @@ fn check_finite(what: &'static str, v: &[f64]) -> Result<(), SimError> {
     }
 }
 
+/// What the workspace already holds at an integration stage's (q, q̇).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Known {
+    Nothing,
+    /// M and g (the step's first stage: CRBA ran at the step's q).
+    MassGravity,
+    /// M, g and C q̇ ([`Sim::prepare_step`] ran).
+    MassGravityBias,
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct ActiveWrench {
     wrench: Vector6<f64>,
@@ -145,6 +155,9 @@ pub struct Sim {
     gripper: Gripper,
     objects: Vec<ObjectState>,
     scene: Scene,
+    /// `data` also holds M, g and C q̇ of the dynamics model at the current (q, q̇)
+    /// ([`Sim::prepare_step`]); cleared by every state change.
+    prepared: bool,
 }
 
 impl Sim {
@@ -212,6 +225,7 @@ impl Sim {
             wrench: None,
             objects: scene.objects.iter().map(ObjectState::from_spec).collect(),
             scene,
+            prepared: false,
         };
         sim.set_state(q0, &Vector7::zeros())?;
         Ok(sim)
@@ -234,7 +248,28 @@ impl Sim {
         self.q = *q;
         self.v = *v;
         kinematics_and_jacobian(&self.model, &mut self.data, &self.q);
+        self.prepared = false;
         Ok(())
+    }
+
+    /// Whether the controller's model ([`Sim::control_model`]) has the same inertias as the
+    /// plant's in the next step, so the plant's C(q, q̇) q̇ is the controller's too.
+    pub fn control_model_is_plant_model(&self) -> bool {
+        self.gripper.state.held_object.is_none() || self.config.payload_in_gravity_compensation
+    }
+
+    /// Compute the first RK4 stage's q-terms now (M, g and C q̇ of the plant at the current
+    /// state) and return the workspace: kinematics, Jacobian, and C q̇ in `tau_nm`. The next
+    /// [`Sim::step`] reuses them, so a controller reading them costs no extra RNEA.
+    pub fn prepare_step(&mut self) -> &Data {
+        let held = self.gripper.state.held_object.is_some();
+        let model = if held { &self.loaded } else { &self.model };
+        let data = &mut self.data;
+        body_inertias_from_kinematics(model, data);
+        crba_from_kinematics(model, data);
+        rnea_from_kinematics(model, data, &self.v, &Vector7::zeros(), &Vector3::zeros());
+        self.prepared = true;
+        &self.data
     }
 
     pub fn model(&self) -> &Model {
@@ -344,7 +379,7 @@ impl Sim {
         &self.objects
     }
 
-    /// q̈ at (q, q̇); `fresh` = M and g at this q are already in `data` (first stage).
+    /// q̈ at (q, q̇), reusing what `data` already holds at this state.
     fn acceleration(
         model: &Model,
         data: &mut Data,
@@ -352,14 +387,16 @@ impl Sim {
         v: &Vector7,
         tau: &Vector7,
         damping: &Vector7,
-        fresh: bool,
+        known: Known,
     ) -> Result<Vector7, SingularMassMatrix> {
         let tau = tau - damping.component_mul(v);
-        if fresh {
-            forward_dynamics_after_crba(model, data, v, &tau)
-        } else {
-            update_body_inertias(model, data, q);
-            forward_dynamics_from_kinematics(model, data, v, &tau)
+        match known {
+            Known::MassGravityBias => forward_dynamics_after_bias(data, &tau),
+            Known::MassGravity => forward_dynamics_after_crba(model, data, v, &tau),
+            Known::Nothing => {
+                update_body_inertias(model, data, q);
+                forward_dynamics_from_kinematics(model, data, v, &tau)
+            }
         }
     }
 
@@ -376,8 +413,11 @@ impl Sim {
         };
         // `data` holds the kinematics and Jacobian at q (invariant kept by every state change).
         let data = &mut self.data;
-        body_inertias_from_kinematics(dynamics_model, data);
-        crba_from_kinematics(dynamics_model, data);
+        let prepared = std::mem::take(&mut self.prepared);
+        if !prepared {
+            body_inertias_from_kinematics(dynamics_model, data);
+            crba_from_kinematics(dynamics_model, data);
+        }
         let mut tau = *tau_cmd_nm;
         if self.config.gravity_compensation {
             if std::ptr::eq(comp_model, dynamics_model) {
@@ -403,35 +443,67 @@ impl Sim {
         let h = self.config.dt_s / self.config.substeps as f64;
         let (mut q, mut v) = (self.q, self.v);
         for sub in 0..self.config.substeps {
-            let fresh = sub == 0;
+            let known = match (sub, prepared) {
+                (0, true) => Known::MassGravityBias,
+                (0, false) => Known::MassGravity,
+                _ => Known::Nothing,
+            };
             match self.config.integrator {
                 Integrator::SemiImplicitEuler => {
                     let a =
-                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, fresh)?;
+                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, known)?;
                     v += a * h;
                     q += v * h;
                 }
                 Integrator::Midpoint => {
                     let a1 =
-                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, fresh)?;
+                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, known)?;
                     let (q2, v2) = (q + v * (0.5 * h), v + a1 * (0.5 * h));
-                    let a2 =
-                        Self::acceleration(dynamics_model, data, &q2, &v2, &tau, &damping, false)?;
+                    let a2 = Self::acceleration(
+                        dynamics_model,
+                        data,
+                        &q2,
+                        &v2,
+                        &tau,
+                        &damping,
+                        Known::Nothing,
+                    )?;
                     q += v2 * h;
                     v += a2 * h;
                 }
                 Integrator::Rk4 => {
                     let a1 =
-                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, fresh)?;
+                        Self::acceleration(dynamics_model, data, &q, &v, &tau, &damping, known)?;
                     let (q2, v2) = (q + v * (0.5 * h), v + a1 * (0.5 * h));
-                    let a2 =
-                        Self::acceleration(dynamics_model, data, &q2, &v2, &tau, &damping, false)?;
+                    let a2 = Self::acceleration(
+                        dynamics_model,
+                        data,
+                        &q2,
+                        &v2,
+                        &tau,
+                        &damping,
+                        Known::Nothing,
+                    )?;
                     let (q3, v3) = (q + v2 * (0.5 * h), v + a2 * (0.5 * h));
-                    let a3 =
-                        Self::acceleration(dynamics_model, data, &q3, &v3, &tau, &damping, false)?;
+                    let a3 = Self::acceleration(
+                        dynamics_model,
+                        data,
+                        &q3,
+                        &v3,
+                        &tau,
+                        &damping,
+                        Known::Nothing,
+                    )?;
                     let (q4, v4) = (q + v3 * h, v + a3 * h);
-                    let a4 =
-                        Self::acceleration(dynamics_model, data, &q4, &v4, &tau, &damping, false)?;
+                    let a4 = Self::acceleration(
+                        dynamics_model,
+                        data,
+                        &q4,
+                        &v4,
+                        &tau,
+                        &damping,
+                        Known::Nothing,
+                    )?;
                     q += (v + (v2 + v3) * 2.0 + v4) * (h / 6.0);
                     v += (a1 + (a2 + a3) * 2.0 + a4) * (h / 6.0);
                 }
