@@ -7,7 +7,7 @@
 //! at 1 ms its energy error over 10 s of violent free swinging is ~1e-6 of the exchanged
 //! energy (property test), so integrator energy never masks the controller's passivity, and
 //! it is amply stable with the controller's damping; it costs four dynamics evaluations
-//! (~3.9 µs CPU for a full tick incl. the controller). Cheaper options: explicit midpoint
+//! (full tick incl. the controller: 2.8–3.2 µs median at load 3, was 4.6 µs). Cheaper: midpoint
 //! (2 evaluations, ~7e-4 over the same 10 s) and semi-implicit Euler (1 evaluation, ~0.16
 //! over 2 s: not symplectic with a configuration-dependent M). Stops and velocity limits are
 //! applied after each step as projections (inelastic stop: the velocity into the stop is
