@@ -182,11 +182,16 @@ impl Session {
         self.trace = Some(Trace::with_capacity(rows));
     }
 
-    /// A live command, applied before the next tick. Invalid parameters are refused with the
-    /// reason; events that do not apply to this scenario (a stain without a board) are
-    /// accepted and ignored, with a notification.
+    /// A live command, applied before the next tick. Invalid parameters, and a stain off the
+    /// board or out of the robot's reach, are refused with the reason; events that do not
+    /// apply to this scenario (a stain without a board) are accepted and ignored, with a
+    /// notification.
     pub fn apply(&mut self, event: EventKind) -> Result<(), Error> {
         event.validate().map_err(|m| Error::Block {
+            block: "event",
+            message: m,
+        })?;
+        self.env.check(&event).map_err(|m| Error::Block {
             block: "event",
             message: m,
         })?;
