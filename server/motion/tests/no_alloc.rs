@@ -1,34 +1,15 @@
 //! The per-tick path allocates nothing (closed-form fast path; clarabel's own solve()
-//! allocates a little internally): a counting global allocator around 4 000 planner
+//! allocates a little internally): this thread's allocations (allocation-counter) around 4 000 planner
 //! steps over every behaviour type (including a switch, mixing and the safety filter).
 
 mod common;
-
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
 
 use nalgebra::Vector3;
 use rtlplan_motion::{
     Behaviour, CoverRegion, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
 };
 
-struct Counting;
-static ALLOCS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCS.fetch_add(1, Ordering::Relaxed);
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
-#[global_allocator]
-static GLOBAL: Counting = Counting;
-
-fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> usize {
+fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
     let sphere = [Sphere {
         centre_m: Vector3::new(0.45, -0.2, 0.05),
         radius_m: 0.05,
@@ -57,13 +38,14 @@ fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> usize {
     let mut x = lib.motion(0).unwrap().reference(0.0).pos_m;
     // warm-up tick outside the count (first use of the solver)
     planner.step(lib, behaviours[0], x, 0.0, &scene).unwrap();
-    let before = ALLOCS.load(Ordering::Relaxed);
-    for k in 1..4000 {
-        let b = behaviours[k / 1000];
-        let out = planner.step(lib, b, x, k as f64 * 1e-3, &scene).unwrap();
-        x += out.xdot_ref_mps * 1e-3;
-    }
-    ALLOCS.load(Ordering::Relaxed) - before
+    allocation_counter::measure(|| {
+        for k in 1..4000 {
+            let b = behaviours[k / 1000];
+            let out = planner.step(lib, b, x, k as f64 * 1e-3, &scene).unwrap();
+            x += out.xdot_ref_mps * 1e-3;
+        }
+    })
+    .count_total
 }
 
 #[test]
