@@ -8,8 +8,10 @@ use std::time::{Duration, Instant};
 use futures_util::{SinkExt, StreamExt};
 use rtlplan_api::{Limits, ServerConfig};
 use serde_json::{Value, json};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
 use tokio_tungstenite::tungstenite::Message;
+
+mod server_support;
+use server_support::{Resp, assert_error_shape, http, http_typed};
 
 fn data_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rtlplan-server-test-{tag}-{}", std::process::id()));
@@ -29,86 +31,6 @@ fn config(tag: &str) -> ServerConfig {
     }
 }
 
-struct Resp {
-    status: u16,
-    headers: String,
-    body: Vec<u8>,
-}
-
-impl Resp {
-    fn json(&self) -> Value {
-        serde_json::from_slice(&self.body)
-            .unwrap_or_else(|e| panic!("not JSON ({e}): {}", String::from_utf8_lossy(&self.body)))
-    }
-    fn text(&self) -> String {
-        String::from_utf8_lossy(&self.body).into_owned()
-    }
-}
-
-/// A minimal HTTP/1.1 client (one request per connection) over a real socket.
-async fn http(
-    addr: std::net::SocketAddr,
-    method: &str,
-    path: &str,
-    body: Option<&[u8]>,
-    extra: &str,
-) -> Resp {
-    http_typed(addr, method, path, body, "application/json", extra).await
-}
-
-async fn http_typed(
-    addr: std::net::SocketAddr,
-    method: &str,
-    path: &str,
-    body: Option<&[u8]>,
-    content_type: &str,
-    extra: &str,
-) -> Resp {
-    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let body = body.unwrap_or(b"");
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: test\r\nConnection: close\r\nContent-Type: {content_type}\r\nContent-Length: {}\r\n{extra}\r\n",
-        body.len()
-    );
-    s.write_all(head.as_bytes()).await.unwrap();
-    s.write_all(body).await.unwrap();
-    let mut raw = Vec::new();
-    tokio::time::timeout(Duration::from_secs(30), s.read_to_end(&mut raw))
-        .await
-        .expect("response within 30 s")
-        .unwrap();
-    let split = raw
-        .windows(4)
-        .position(|w| w == b"\r\n\r\n")
-        .expect("header end");
-    let headers = String::from_utf8_lossy(&raw[..split]).to_string();
-    let status: u16 = headers.split_whitespace().nth(1).unwrap().parse().unwrap();
-    let mut body = raw[split + 4..].to_vec();
-    if headers
-        .to_ascii_lowercase()
-        .contains("transfer-encoding: chunked")
-    {
-        let mut out = Vec::new();
-        let mut rest = &body[..];
-        loop {
-            let nl = rest.windows(2).position(|w| w == b"\r\n").unwrap();
-            let n = usize::from_str_radix(std::str::from_utf8(&rest[..nl]).unwrap().trim(), 16)
-                .unwrap();
-            if n == 0 {
-                break;
-            }
-            out.extend_from_slice(&rest[nl + 2..nl + 2 + n]);
-            rest = &rest[nl + 4 + n..];
-        }
-        body = out;
-    }
-    Resp {
-        status,
-        headers,
-        body,
-    }
-}
-
 async fn get(addr: std::net::SocketAddr, path: &str) -> Resp {
     http(addr, "GET", path, None, "").await
 }
@@ -117,12 +39,10 @@ async fn post(addr: std::net::SocketAddr, path: &str, v: &Value) -> Resp {
     http(addr, "POST", path, Some(v.to_string().as_bytes()), "").await
 }
 
+#[track_caller]
 fn assert_error(r: &Resp, status: u16, code: &str) {
-    assert_eq!(r.status, status, "body: {}", r.text());
-    let v = r.json();
-    assert_eq!(v["code"], code, "{v}");
-    assert!(v["message"].as_str().is_some_and(|m| !m.is_empty()), "{v}");
-    assert!(v["details"].is_array(), "{v}");
+    let body = serde_json::from_slice(&r.body).unwrap_or_else(|_| Value::String(r.text()));
+    assert_error_shape(r.status, &body, status, code);
 }
 
 async fn wait_run(addr: std::net::SocketAddr, id: &str, secs: u64) -> Value {

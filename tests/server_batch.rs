@@ -9,7 +9,8 @@ use std::time::{Duration, Instant};
 
 use rtlplan_api::{Limits, ServerConfig};
 use serde_json::{Value, json};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+mod server_support;
 
 /// Wall-clock fields: they differ between any two runs.
 const WALL_FIELDS: [&str; 2] = ["wall_seconds", "real_time_factor"];
@@ -22,26 +23,8 @@ fn temp_dir(tag: &str) -> PathBuf {
 }
 
 async fn http(addr: std::net::SocketAddr, method: &str, path: &str, body: &str) -> (u16, Vec<u8>) {
-    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let head = format!(
-        "{method} {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n",
-        body.len()
-    );
-    s.write_all(head.as_bytes()).await.unwrap();
-    s.write_all(body.as_bytes()).await.unwrap();
-    let mut raw = Vec::new();
-    tokio::time::timeout(Duration::from_secs(60), s.read_to_end(&mut raw))
-        .await
-        .expect("response within 60 s")
-        .unwrap();
-    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
-    let head = String::from_utf8_lossy(&raw[..split]).to_string();
-    let status = head.split_whitespace().nth(1).unwrap().parse().unwrap();
-    assert!(
-        !head.to_ascii_lowercase().contains("chunked"),
-        "test client reads plain bodies only"
-    );
-    (status, raw[split + 4..].to_vec())
+    let r = server_support::http(addr, method, path, Some(body.as_bytes()), "").await;
+    (r.status, r.body)
 }
 
 /// The timeline as `rtlplan run --events` reads it (TOML `[[event]]` tables).

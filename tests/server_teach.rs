@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 
 use rtlplan_api::ServerConfig;
 use serde_json::{Value, json};
-use tokio::io::{AsyncReadExt, AsyncWriteExt};
+
+mod server_support;
 
 struct Resp {
     status: u16,
@@ -18,25 +19,8 @@ struct Resp {
 }
 
 async fn http(addr: std::net::SocketAddr, method: &str, path: &str, body: Option<Value>) -> Resp {
-    let mut s = tokio::net::TcpStream::connect(addr).await.unwrap();
-    let body = body.map(|b| b.to_string()).unwrap_or_default();
-    let req = format!(
-        "{method} {path} HTTP/1.1\r\nHost: t\r\nConnection: close\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
-        body.len()
-    );
-    s.write_all(req.as_bytes()).await.unwrap();
-    let mut raw = Vec::new();
-    tokio::time::timeout(Duration::from_secs(30), s.read_to_end(&mut raw))
-        .await
-        .expect("response within 30 s")
-        .unwrap();
-    let split = raw.windows(4).position(|w| w == b"\r\n\r\n").unwrap();
-    let head = String::from_utf8_lossy(&raw[..split]).to_string();
-    assert!(!head.to_ascii_lowercase().contains("chunked"));
-    Resp {
-        status: head.split_whitespace().nth(1).unwrap().parse().unwrap(),
-        body: serde_json::from_slice(&raw[split + 4..]).unwrap_or(Value::Null),
-    }
+    let (status, body) = server_support::json_request(addr, method, path, body.as_ref()).await;
+    Resp { status, body }
 }
 
 async fn post(a: std::net::SocketAddr, path: &str, body: Value) -> Resp {
@@ -49,9 +33,7 @@ async fn get(a: std::net::SocketAddr, path: &str) -> Resp {
 
 #[track_caller]
 fn assert_error(r: &Resp, status: u16, code: &str) {
-    assert_eq!(r.status, status, "{}", r.body);
-    assert_eq!(r.body["code"], code, "{}", r.body);
-    assert!(r.body["message"].as_str().is_some_and(|m| !m.is_empty()));
+    server_support::assert_error_shape(r.status, &r.body, status, code);
 }
 
 #[track_caller]
