@@ -211,36 +211,27 @@ impl Session {
     fn apply_now(&mut self, event: EventKind) {
         let t = self.sim_time_s();
         let n = self.model.scenario.uncontrollable.len();
-        if self.teaching
-            && let EventKind::Push {
-                force_n,
-                duration_s,
-            } = event
-        {
-            // A guiding hand, not an event of the task: straight to the robot, not recorded,
-            // never strong enough to knock the object out (the environment is not told).
-            let f = Vector3::new(force_n[0], force_n[1], force_n[2]);
-            if self
-                .robot
-                .apply_wrench(f, Vector3::zeros(), duration_s)
-                .is_ok()
-            {
-                self.teach_push_n = force_n;
-                self.teach_push_until_s = t + duration_s;
-            }
-            return;
-        }
         if let EventKind::Push {
             force_n,
             duration_s,
         } = event
         {
             let f = Vector3::new(force_n[0], force_n[1], force_n[2]);
-            if self
+            let applied = self
                 .robot
                 .apply_wrench(f, Vector3::zeros(), duration_s)
-                .is_err()
-            {
+                .is_ok();
+            if self.teaching {
+                // A guiding hand, not an event of the task: straight to the robot, not
+                // recorded, never strong enough to knock the object out (the environment is
+                // not told).
+                if applied {
+                    self.teach_push_n = force_n;
+                    self.teach_push_until_s = t + duration_s;
+                }
+                return;
+            }
+            if !applied {
                 return;
             }
         }
