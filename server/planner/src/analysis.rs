@@ -88,15 +88,7 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
     let n = model.num_states();
     let envs = model.num_envs();
     let slots = model.slots();
-    let env_names = |e: usize| -> Vec<String> {
-        let v = model.env_valuation(e);
-        model
-            .uncontrollables()
-            .iter()
-            .filter(|u| aut.ap_index(u).is_some_and(|i| v >> i & 1 == 1))
-            .cloned()
-            .collect()
-    };
+    let env_names = |e: usize| model.env_names(e);
 
     // Shortest one-hot letter paths from the initial state (witness tree).
     let mut parent: Vec<Option<(StateId, usize, u16)>> = vec![None; n];

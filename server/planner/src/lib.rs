@@ -56,11 +56,16 @@
 
 mod analysis;
 mod error;
+pub mod game;
 pub mod model;
 pub mod state;
 
 pub use analysis::{Analysis, Violation, WitnessStep, analyze, behaviour_names};
 pub use error::PlannerError;
+pub use game::report::{Guarantees, guarantee};
+pub use game::strategy::StrategyTable;
+pub use game::witness::{CounterPlay, WitnessTick, counter_play};
+pub use game::{Method, SolveOptions, Synthesis, Verdict, solve};
 pub use model::{
     Behaviour, Lasso, MAX_CONTROLLABLE, MAX_TABLE_ENTRIES, MAX_UNCONTROLLABLE, PlannerModel,
 };

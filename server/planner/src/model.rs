@@ -32,6 +32,7 @@
 use rtlplan_automaton::{Automaton, StateId, Valuation};
 
 use crate::error::PlannerError;
+use crate::game::strategy::StrategyTable;
 
 /// Largest number of uncontrollables the automaton may mention (2^16 tables).
 pub const MAX_UNCONTROLLABLE: usize = 16;
@@ -61,7 +62,7 @@ pub(crate) struct Move {
 }
 
 impl Move {
-    const NONE: Move = Move {
+    pub(crate) const NONE: Move = Move {
         next: NONE,
         slot: 0,
     };
@@ -93,6 +94,8 @@ pub struct PlannerModel {
     cycle_dist: Vec<u32>,
     cycle_move: Vec<Move>,
     cycle_target: Vec<StateId>,
+    /// The robot's winning strategy, when attached ([`PlannerModel::set_strategy`]).
+    strategy: Option<StrategyTable>,
 }
 
 fn index_of(aut: &Automaton, name: &str) -> Option<usize> {
@@ -164,6 +167,7 @@ impl PlannerModel {
             cycle_dist: Vec::new(),
             cycle_move: Vec::new(),
             cycle_target: Vec::new(),
+            strategy: None,
         };
         let mut any_edge = vec![Vec::new(); n];
         for (q, s) in m.aut.states.iter().enumerate() {
@@ -338,6 +342,20 @@ impl PlannerModel {
         }
     }
 
+    /// Attach (or drop) the robot's winning strategy: from then on runs follow
+    /// it from every winning (state, σ_u) and report `guaranteed` (see
+    /// [`crate::state`]). Build it with [`StrategyTable::new`] from this model's
+    /// [`crate::game::solve`].
+    pub fn set_strategy(&mut self, strategy: Option<StrategyTable>) {
+        self.strategy = strategy;
+    }
+
+    /// The attached strategy.
+    #[inline]
+    pub fn strategy(&self) -> Option<&StrategyTable> {
+        self.strategy.as_ref()
+    }
+
     /// Name of a behaviour: the controllable's name, `idle` or `hold`.
     pub fn behaviour_name(&self, b: Behaviour) -> &str {
         match b {
@@ -355,6 +373,16 @@ impl PlannerModel {
             e |= ((sigma_u >> ap & 1) as usize) << i;
         }
         e
+    }
+
+    /// Names of the uncontrollables true in table index `e` (for reports).
+    pub fn env_names(&self, e: usize) -> Vec<String> {
+        let v = self.env_valuation(e);
+        self.uncontrollable
+            .iter()
+            .filter(|u| self.aut.ap_index(u).is_some_and(|i| v >> i & 1 == 1))
+            .cloned()
+            .collect()
     }
 
     /// The σ_u valuation (automaton-AP bits) of a table index.
@@ -546,7 +574,7 @@ impl Lasso {
 
 /// Tie-break rank of slot `s` given running slot `r` (lower is preferred).
 #[inline]
-fn rank(s: u16, r: u16) -> (u8, u16) {
+pub(crate) fn rank(s: u16, r: u16) -> (u8, u16) {
     let class = if s == 0 {
         0
     } else if s == r {

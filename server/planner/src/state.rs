@@ -31,9 +31,26 @@
 //! forever; that run prefix plus the lasso is an accepting run on the whole
 //! word, so the word satisfies the specification, whichever run the other
 //! members of the set would have taken.
+//!
+//! # With a winning strategy (beyond the paper)
+//! When the model carries a [`crate::StrategyTable`] (see [`crate::game`]),
+//! the plan from a committed state `q` under σ_u index `e` where the robot
+//! wins `(q, e)` is the strategy's walk under constant σ_u (closed at the first
+//! repeated (state, running slot)), and [`PlannerState::choose`] answers the
+//! strategy's move for the σ_u just observed. After a tick whose letter carried
+//! the strategy's slot, the committed state is the strategy's destination (on a
+//! nondeterministic automaton: the run the strategy resolved). Recommitting
+//! prefers winning members of the set (lowest attractor level). So in the
+//! Mealy loop (choose, then step with the chosen behaviour), every tick from a
+//! winning position takes a progress move and the run is accepting whatever
+//! the environment does; [`StepOutput::guaranteed`] says whether the current
+//! plan is the strategy's (false: "outside guarantees", Algorithm 1 as before).
+//! With [`PlannerState::step`] alone the behaviour is decided one tick before
+//! the σ_u it meets (Moore order), which the game does not cover.
 
 use rtlplan_automaton::{StateId, Valuation};
 
+use crate::game::strategy::StrategyTable;
 use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
 
 /// What happened on a tick.
@@ -59,6 +76,8 @@ pub struct StepOutput {
     pub status: Status,
     /// Edges of the current plan already taken (wraps inside the cycle).
     pub progress: usize,
+    /// The plan is the winning strategy's (false: outside guarantees, or no strategy).
+    pub guaranteed: bool,
 }
 
 /// The current plan, borrowed from a [`PlannerState`].
@@ -100,6 +119,10 @@ pub struct PlannerState {
     running: u16,
     plan: PlanBuf,
     pos: usize,
+    /// The current plan is the strategy's walk.
+    guided: bool,
+    /// Scratch for closing strategy walks: position + 1 per (state, slot).
+    walk_seen: Vec<u32>,
     last: StepOutput,
 }
 
@@ -113,6 +136,7 @@ impl PlannerState {
             plan,
             self.running,
             self.pos,
+            self.guided,
         )
     }
 }
@@ -137,6 +161,11 @@ impl PlannerState {
         let n = model.num_states();
         let words = n.div_ceil(64);
         let q0 = model.automaton().initial;
+        // Strategy walks visit each (state, running slot) at most once.
+        let cap = match model.strategy() {
+            Some(st) => n * st.slots(),
+            None => n,
+        };
         let mut s = PlannerState {
             set: vec![0; words],
             next: vec![0; words],
@@ -145,13 +174,16 @@ impl PlannerState {
             has_env: false,
             has_plan: false,
             running: 0,
-            plan: PlanBuf::new(n),
+            plan: PlanBuf::new(cap),
             pos: 0,
+            guided: false,
+            walk_seen: vec![0; if model.strategy().is_some() { cap } else { 0 }],
             last: StepOutput {
                 behaviour: Behaviour::Hold,
                 state: q0,
                 status: Status::Replanned,
                 progress: 0,
+                guaranteed: false,
             },
         };
         s.set[q0 as usize / 64] = 1 << (q0 % 64);
@@ -168,12 +200,14 @@ impl PlannerState {
         self.has_plan = false;
         self.running = 0;
         self.pos = 0;
+        self.guided = false;
         self.plan.clear();
         self.last = StepOutput {
             behaviour: Behaviour::Hold,
             state: q0,
             status: Status::Replanned,
             progress: 0,
+            guaranteed: false,
         };
     }
 
@@ -190,6 +224,7 @@ impl PlannerState {
             (sigma_u & model.uncontrollable_mask()) | (sigma_c & model.controllable_mask());
         let e = model.env_index(sigma_u);
         let r = model.slot_of(sigma_c);
+        let (prev_committed, prev_running) = (self.committed, self.running);
         self.running = r;
         let planned = if self.has_plan && self.has_env && self.env == e {
             let (from, to, _) = self.next_edge();
@@ -223,6 +258,18 @@ impl PlannerState {
         let status = if !any {
             self.replan(model, e, r);
             Status::Violation
+        } else if let Some(st) = model.strategy() {
+            std::mem::swap(&mut self.set, &mut self.next);
+            self.settle_guided(
+                model,
+                st,
+                e,
+                r,
+                prev_committed,
+                prev_running,
+                took_plan,
+                stayed && planned.is_some(),
+            )
         } else {
             std::mem::swap(&mut self.set, &mut self.next);
             if took_plan {
@@ -241,8 +288,95 @@ impl PlannerState {
             state: self.committed,
             status,
             progress: self.pos,
+            guaranteed: self.has_plan && self.guided,
         };
         self.last
+    }
+
+    /// The tick's outcome when a strategy is attached (the set is already stepped).
+    #[allow(clippy::too_many_arguments)]
+    fn settle_guided(
+        &mut self,
+        model: &PlannerModel,
+        st: &StrategyTable,
+        e: usize,
+        r: u16,
+        prev: StateId,
+        prev_running: u16,
+        took_plan: bool,
+        stayed_on_plan: bool,
+    ) -> Status {
+        // The strategy's move for this tick's σ_u (what `choose` answered) was taken.
+        if st.wins(prev, e) {
+            let m = st.mv(prev, e, prev_running);
+            if m.slot == r && self.contains(m.next) {
+                if took_plan && self.guided {
+                    self.advance();
+                    return Status::Following;
+                }
+                self.committed = m.next;
+                self.pos = 0;
+                self.write_guided(st, e, m.next, r);
+                return Status::Replanned;
+            }
+        }
+        if (took_plan || stayed_on_plan) && (self.guided || !st.wins(self.next_state(took_plan), e))
+        {
+            if took_plan {
+                self.advance();
+            }
+            return Status::Following;
+        }
+        if self.replan(model, e, r) {
+            Status::Replanned
+        } else {
+            Status::Deadlock
+        }
+    }
+
+    /// The committed state after a tick that took the plan (or stayed).
+    fn next_state(&self, took_plan: bool) -> StateId {
+        if took_plan {
+            self.next_edge().1
+        } else {
+            self.committed
+        }
+    }
+
+    /// Write the strategy's walk from `(q, e)` with running slot `r` as the
+    /// plan: prefix up to the first repeated (state, slot), cycle from there.
+    fn write_guided(&mut self, st: &StrategyTable, e: usize, q: StateId, r: u16) {
+        let slots = st.slots();
+        let b = &mut self.plan;
+        b.clear();
+        let (mut q, mut r) = (q, r);
+        let (q0, r0) = (q, r);
+        let entry = loop {
+            let key = q as usize * slots + r as usize;
+            if self.walk_seen[key] != 0 {
+                break self.walk_seen[key] as usize - 1;
+            }
+            self.walk_seen[key] = b.prefix.len() as u32 + 1;
+            b.prefix.push(q);
+            let m = st.mv(q, e, r);
+            b.prefix_slots.push(m.slot);
+            q = m.next;
+            r = m.slot;
+        };
+        // Reset the scratch along the walk.
+        let (mut wq, mut wr) = (q0, r0);
+        for i in 0..b.prefix.len() {
+            self.walk_seen[wq as usize * slots + wr as usize] = 0;
+            wr = b.prefix_slots[i];
+            wq = b.prefix.get(i + 1).copied().unwrap_or(q);
+        }
+        b.cycle.extend_from_slice(&b.prefix[entry..]);
+        b.cycle.push(q);
+        b.cycle_slots.extend_from_slice(&b.prefix_slots[entry..]);
+        b.prefix.truncate(entry + 1);
+        b.prefix_slots.truncate(entry);
+        self.has_plan = true;
+        self.guided = true;
     }
 
     /// What to execute *now* if the current σ_u is `sigma_u`, without reading a
@@ -250,6 +384,14 @@ impl PlannerState {
     /// [`step`](Self::step) with the chosen behaviour's letter).
     pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> Behaviour {
         let e = model.env_index(sigma_u);
+        if let Some(st) = model.strategy() {
+            if st.wins(self.committed, e) {
+                return slot_behaviour(st.mv(self.committed, e, self.running).slot);
+            }
+            if let Some(q) = self.best_winning_member(st, e) {
+                return slot_behaviour(st.mv(q, e, self.running).slot);
+            }
+        }
         if self.has_plan && self.has_env && self.env == e {
             return slot_behaviour(self.next_edge().2);
         }
@@ -294,13 +436,25 @@ impl PlannerState {
 
     /// Member of the set with the shortest plan under `e` (ties: lowest number).
     fn best_member(&self, model: &PlannerModel, e: usize) -> Option<StateId> {
+        self.min_member(|q| model.plan_distance(e, q))
+    }
+
+    /// Member of the set the robot wins from under `e`, lowest attractor level
+    /// first (ties: lowest number).
+    fn best_winning_member(&self, st: &StrategyTable, e: usize) -> Option<StateId> {
+        self.min_member(|q| st.wins(q, e).then(|| st.level(q, e)))
+    }
+
+    /// The member with the least `key` (members without one skipped; ties:
+    /// lowest number). No allocation.
+    fn min_member(&self, key: impl Fn(StateId) -> Option<u32>) -> Option<StateId> {
         let mut best: Option<(u32, StateId)> = None;
         for (w, &word) in self.set.iter().enumerate() {
             let mut bits = word;
             while bits != 0 {
                 let q = (w * 64 + bits.trailing_zeros() as usize) as StateId;
                 bits &= bits - 1;
-                if let Some(d) = model.plan_distance(e, q)
+                if let Some(d) = key(q)
                     && best.is_none_or(|b| (d, q) < b)
                 {
                     best = Some((d, q));
@@ -313,6 +467,14 @@ impl PlannerState {
     /// Commit to the best member and write its plan. False on deadlock.
     fn replan(&mut self, model: &PlannerModel, e: usize, r: u16) -> bool {
         self.pos = 0;
+        self.guided = false;
+        if let Some(st) = model.strategy()
+            && let Some(q) = self.best_winning_member(st, e)
+        {
+            self.committed = q;
+            self.write_guided(st, e, q, r);
+            return true;
+        }
         match self.best_member(model, e) {
             Some(q) => {
                 self.committed = q;

@@ -57,3 +57,44 @@ fn ticks_allocate_nothing() {
         );
     }
 }
+
+/// The same with a winning strategy attached (issue 12): random realizable
+/// RTL specs, the guided planner's ticks allocate nothing either.
+#[test]
+fn guided_ticks_allocate_nothing() {
+    use rtlplan_automaton::{TranslateOptions, translate};
+    use rtlplan_planner::{PlannerModel, SolveOptions, StrategyTable, Verdict, solve};
+    let unc = ["u0", "u1", "u2"];
+    let ctrl = ["c0", "c1", "c2"];
+    let mut tested = 0;
+    for seed in 0..40u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let f = rtlplan_logic::random::rtl_spec(&mut rng, &unc, &ctrl, 3);
+        let aut = translate(&f, &TranslateOptions::default()).unwrap();
+        let Ok(mut m) = PlannerModel::new(aut, &unc, &ctrl) else {
+            continue;
+        };
+        let syn = solve(&m, None, &SolveOptions::default());
+        if syn.verdict != Verdict::Realizable {
+            continue;
+        }
+        m.set_strategy(Some(StrategyTable::new(&m, &syn)));
+        let mut st = PlannerState::new(&m);
+        let letters: Vec<u64> = (0..5_000)
+            .map(|_| m.env_valuation(rng.random_range(0..m.num_envs())))
+            .collect();
+        let mut guaranteed = 0usize;
+        let info = allocation_counter::measure(|| {
+            for (i, &u) in letters.iter().enumerate() {
+                let u = if i % 9 < 5 { letters[i - i % 9] } else { u };
+                let b = st.choose(&m, u);
+                let out = st.step(&m, u, m.behaviour_letter(b));
+                guaranteed += out.guaranteed as usize;
+            }
+        });
+        assert_eq!(info.count_total, 0, "seed {seed}: {f}");
+        assert_eq!(guaranteed, letters.len(), "seed {seed}: {f}");
+        tested += 1;
+    }
+    assert!(tested >= 10, "only {tested} realizable specs");
+}

@@ -9,9 +9,12 @@ use rtlplan_automaton::{Automaton, Cube, Label, StateId, Valuation, parse_hoa};
 use rtlplan_planner::{Behaviour, Lasso, PlannerModel};
 
 pub fn authors(name: &str) -> Automaton {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/automata")
-        .join(name);
+    // RTLPLAN_SHARED_DATA overrides ../shared/data (e.g. from a git worktree).
+    let data = std::env::var_os("RTLPLAN_SHARED_DATA").map_or_else(
+        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
+        PathBuf::from,
+    );
+    let p = data.join("automata").join(name);
     let text = std::fs::read_to_string(&p).unwrap_or_else(|e| {
         panic!(
             "reference automaton {} missing ({e}): tests need ../shared/data next to the repo",

@@ -1,0 +1,104 @@
+//! The explicit game arena of a compiled automaton under the robot's legal letters.
+//!
+//! Owns: enumerating, for every automaton state `q`, environment valuation `e`
+//! (σ_u, dense index of [`PlannerModel`]) and robot slot `s` (0 idle, `i+1` =
+//! controllable `i` alone: the one-hot rule is the robot's move set, not an
+//! assumption), the automaton successors on the letter `σ_u(e) | onehot(s)`.
+//! Must not solve anything (see [`super::buchi`], [`super::counting`]).
+//!
+//! Positions of the game (Mealy, environment first): an *environment position*
+//! is a state `q`; a *robot position* is a pair `(q, e)` (the environment has
+//! just chosen σ_u); the robot then picks a slot and, on a nondeterministic
+//! automaton, which run to follow (a successor `d`).
+
+use rtlplan_automaton::{Automaton, StateId, Valuation};
+
+use crate::model::PlannerModel;
+
+/// A robot move out of a robot position: slot and destination state.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+pub struct GameMove {
+    pub slot: u16,
+    pub dst: StateId,
+}
+
+/// The arena: moves of every robot position `(q, e)`, sorted by (slot, dst).
+#[derive(Clone, Debug)]
+pub struct Arena {
+    pub n: usize,
+    pub envs: usize,
+    pub slots: usize,
+    pub initial: StateId,
+    pub accepting: Vec<bool>,
+    /// `moves[start[p]..start[p+1]]` are the moves of robot position `p = q*envs + e`.
+    pub start: Vec<u32>,
+    pub moves: Vec<GameMove>,
+    /// Some `(q, e, s)` has two different successors: the game on this arena,
+    /// where the robot also picks the run, is then only sound for the robot.
+    pub deterministic: bool,
+}
+
+impl Arena {
+    /// The arena of `aut` with environment letters `env_letters[e]` and robot
+    /// letters `slot_letters[s]` (both over `aut`'s AP bits).
+    pub fn new(aut: &Automaton, env_letters: &[Valuation], slot_letters: &[Valuation]) -> Arena {
+        let n = aut.num_states();
+        let (envs, slots) = (env_letters.len(), slot_letters.len());
+        let mut start = Vec::with_capacity(n * envs + 1);
+        let mut moves = Vec::new();
+        let mut deterministic = true;
+        let mut buf: Vec<GameMove> = Vec::new();
+        start.push(0);
+        for st in &aut.states {
+            for &base in env_letters {
+                buf.clear();
+                for (s, &c) in slot_letters.iter().enumerate() {
+                    let letter = base | c;
+                    let before = buf.len();
+                    for edge in &st.edges {
+                        if edge.label.eval(letter) {
+                            buf.push(GameMove {
+                                slot: s as u16,
+                                dst: edge.dst,
+                            });
+                        }
+                    }
+                    // Edges have distinct destinations: two matches are two runs.
+                    if buf.len() > before + 1 {
+                        deterministic = false;
+                    }
+                }
+                moves.extend_from_slice(&buf);
+                start.push(moves.len() as u32);
+            }
+        }
+        Arena {
+            n,
+            envs,
+            slots,
+            initial: aut.initial,
+            accepting: aut.states.iter().map(|s| s.accepting).collect(),
+            start,
+            moves,
+            deterministic,
+        }
+    }
+
+    /// The arena of a compiled planner model.
+    pub fn of_model(model: &PlannerModel) -> Arena {
+        let envs: Vec<Valuation> = (0..model.num_envs())
+            .map(|e| model.env_valuation(e))
+            .collect();
+        let slots: Vec<Valuation> = (0..model.slots() as u16)
+            .map(|s| model.slot_letter(s))
+            .collect();
+        Arena::new(model.automaton(), &envs, &slots)
+    }
+
+    /// Moves of robot position `(q, e)`.
+    #[inline]
+    pub fn moves(&self, q: StateId, e: usize) -> &[GameMove] {
+        let p = q as usize * self.envs + e;
+        &self.moves[self.start[p] as usize..self.start[p + 1] as usize]
+    }
+}

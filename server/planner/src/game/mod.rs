@@ -1,0 +1,279 @@
+//! Realizability and winning strategies: the two-player game on a compiled
+//! specification (beyond the paper, whose Assumption 1 this replaces by a
+//! guarantee wherever one exists).
+//!
+//! Owns: the verdict `realizable` / `unrealizable` / `unknown` ([`Verdict`]),
+//! the winning region over (state, σ_u) pairs, the robot's strategy tables the
+//! planner follows ([`strategy`]) and the environment's counter-strategy
+//! ([`witness`]). Must not change the model's plan tables or step a run.
+//!
+//! # Semantics
+//! Mealy, environment first (Spot's `ltlsynt --ins=A_u --outs=A_c`, Strix):
+//! each tick the environment picks σ_u, then the robot picks σ_c with at most
+//! one controllable true (idle allowed: the one-hot rule is the robot's move
+//! set), and the automaton reads (σ_u, σ_c). The robot wins a play iff the run
+//! is accepting (a letter without transition ends the run: the robot loses).
+//!
+//! # Method (never a wrong verdict)
+//! 1. [`arena`]: the game arena under legal letters. When every (state, σ_u,
+//!    slot) has at most one successor — the automaton is deterministic on the
+//!    letters the game can produce, which is what the translator's
+//!    deterministic constructions give and weaker than `is_deterministic` —
+//!    the Büchi game [`buchi`] is exact: [`Method::BuchiGame`].
+//! 2. Otherwise the same Büchi game with the robot also choosing the run is
+//!    solved; a robot win is a real win (sound), [`Method::BuchiGameRobotRuns`].
+//! 3. Otherwise bounded synthesis ([`counting`], Finkbeiner–Schewe): the
+//!    environment's counting game on the specification's automaton read as a
+//!    universal co-Büchi automaton of the negation, for k = 0, 1, …; an
+//!    environment win proves unrealizability ([`Method::BoundedEnv`]). When
+//!    the caller supplies an automaton of the negated specification (formula
+//!    inputs: translate ¬φ), the robot's counting game on it is played for the
+//!    same k, and a robot win proves realizability ([`Method::BoundedRobot`]).
+//!    Both are complete as k grows (a winner has a finite-memory strategy, and
+//!    the runs of the losing side's automaton are then bounded), so with a
+//!    formula only the budget can end in `unknown`; without one (HOA input
+//!    whose runs the robot cannot resolve), `unknown` also covers a
+//!    realizable specification that only a determinization would show.
+//!
+//! Budget ([`SolveOptions`]): bound `k ≤ max_k`, at most `max_nodes`
+//! counting functions per game, a time budget and the caller's
+//! `rtlplan_budget::Budget` (deadline, cancellation) polled in every loop. Exhausting any of them gives [`Verdict::Unknown`].
+
+pub mod arena;
+pub mod buchi;
+pub mod counting;
+pub mod report;
+pub mod strategy;
+pub mod witness;
+
+use std::time::{Duration, Instant};
+
+use rtlplan_budget::Budget;
+
+use rtlplan_automaton::{Automaton, StateId, Valuation};
+use serde::Serialize;
+
+use crate::model::PlannerModel;
+use arena::Arena;
+use buchi::BuchiSolution;
+use counting::{CountingGame, Outcome, SafetyPlayer};
+
+/// Budget of a solve.
+#[derive(Clone, Debug)]
+pub struct SolveOptions {
+    /// Largest counter bound of bounded synthesis (default 8).
+    pub max_k: u8,
+    /// Most counting functions per bounded game (default 50 000).
+    pub max_nodes: usize,
+    /// Wall-clock budget (default 2 s).
+    pub time_budget: Duration,
+    /// The caller's budget (deadline, cancellation), polled in every loop
+    /// besides `time_budget` (default unlimited).
+    pub budget: Budget,
+}
+
+impl Default for SolveOptions {
+    fn default() -> Self {
+        SolveOptions {
+            max_k: 8,
+            max_nodes: 50_000,
+            time_budget: Duration::from_secs(2),
+            budget: Budget::unlimited(),
+        }
+    }
+}
+
+/// Realizability of the specification under the game semantics.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Verdict {
+    Realizable,
+    Unrealizable,
+    /// A budget of [`SolveOptions`] ran out first.
+    Unknown,
+}
+
+impl Verdict {
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Verdict::Realizable => "realizable",
+            Verdict::Unrealizable => "unrealizable",
+            Verdict::Unknown => "unknown",
+        }
+    }
+}
+
+/// Which method decided.
+#[derive(Clone, Copy, PartialEq, Eq, Debug, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case")]
+pub enum Method {
+    /// Exact Büchi game (deterministic on legal letters).
+    BuchiGame,
+    /// Büchi game with the robot choosing the run (nondeterministic automaton; robot wins).
+    BuchiGameRobotRuns,
+    /// Environment wins the counting game with bound `k` on the specification's automaton.
+    BoundedEnv { k: u8 },
+    /// Robot wins the counting game with bound `k` on the negation's automaton.
+    BoundedRobot { k: u8 },
+    /// Nothing decided within the budget.
+    None,
+}
+
+/// The environment's winning strategy, as the witness plays it.
+#[derive(Clone, Debug)]
+pub enum EnvStrategy {
+    /// Memoryless on the automaton state (exact Büchi game): σ_u per state.
+    PerState(Vec<u32>),
+    /// Counting game: σ_u per counting function, tracked along the play.
+    Counting { game: Box<CountingGame> },
+}
+
+/// Everything a solve found.
+#[derive(Clone, Debug)]
+pub struct Synthesis {
+    pub verdict: Verdict,
+    pub method: Method,
+    /// The automaton is deterministic on the letters the game can produce.
+    pub deterministic_on_legal_letters: bool,
+    /// The Büchi game on the arena (robot choosing runs when nondeterministic).
+    pub game: BuchiSolution,
+    pub env_strategy: Option<EnvStrategy>,
+    pub elapsed: Duration,
+    pub(crate) arena: Arena,
+}
+
+impl Synthesis {
+    /// Robot wins from robot position `(q, e)` (σ_u index `e` just chosen), by
+    /// the Büchi game's strategy (the one the planner can follow).
+    pub fn wins(&self, q: StateId, e: usize) -> bool {
+        self.game.win_pair[q as usize * self.arena.envs + e]
+    }
+
+    /// Robot wins from state `q` whatever σ_u comes next.
+    pub fn wins_state(&self, q: StateId) -> bool {
+        self.game.win_state[q as usize]
+    }
+
+    /// (state, σ_u) pairs the robot wins from, over the states `keep` accepts.
+    pub fn winning_pairs(&self, keep: impl Fn(StateId) -> bool) -> (usize, usize) {
+        let (mut win, mut all) = (0, 0);
+        for q in 0..self.arena.n as StateId {
+            if !keep(q) {
+                continue;
+            }
+            for e in 0..self.arena.envs {
+                all += 1;
+                win += self.wins(q, e) as usize;
+            }
+        }
+        (win, all)
+    }
+}
+
+/// Decide realizability of `model`'s specification. `negation`: an automaton
+/// of the negated specification over APs with the same names (for formula
+/// inputs; enables [`Method::BoundedRobot`]).
+pub fn solve(model: &PlannerModel, negation: Option<&Automaton>, opts: &SolveOptions) -> Synthesis {
+    let start = Instant::now();
+    let deadline = start + opts.time_budget;
+    let cancelled = || opts.budget.check().is_err() || Instant::now() > deadline;
+    let arena = Arena::of_model(model);
+    let det = arena.deterministic;
+    let Some(game) = buchi::solve(&arena, &cancelled) else {
+        return unknown(arena, det, start);
+    };
+    let robot_wins = game.win_state[arena.initial as usize];
+    let mut out = Synthesis {
+        verdict: Verdict::Unknown,
+        method: Method::None,
+        deterministic_on_legal_letters: det,
+        env_strategy: None,
+        elapsed: Duration::ZERO,
+        game,
+        arena,
+    };
+    if robot_wins {
+        out.verdict = Verdict::Realizable;
+        out.method = if det {
+            Method::BuchiGame
+        } else {
+            Method::BuchiGameRobotRuns
+        };
+    } else if det {
+        out.verdict = Verdict::Unrealizable;
+        out.method = Method::BuchiGame;
+        out.env_strategy = Some(EnvStrategy::PerState(out.game.env_choice.clone()));
+    } else {
+        let neg_arena = negation.map(|neg| negation_arena(model, neg));
+        for k in 0..=opts.max_k {
+            match counting::solve(&out.arena, SafetyPlayer::Env, k, opts.max_nodes, &cancelled) {
+                Outcome::SafetyWins(game) => {
+                    out.verdict = Verdict::Unrealizable;
+                    out.method = Method::BoundedEnv { k };
+                    out.env_strategy = Some(EnvStrategy::Counting { game });
+                    break;
+                }
+                Outcome::SafetyLoses => {}
+                Outcome::Exhausted => break,
+            }
+            if let Some(na) = &neg_arena {
+                match counting::solve(na, SafetyPlayer::Robot, k, opts.max_nodes, &cancelled) {
+                    Outcome::SafetyWins(_) => {
+                        out.verdict = Verdict::Realizable;
+                        out.method = Method::BoundedRobot { k };
+                        break;
+                    }
+                    Outcome::SafetyLoses => {}
+                    Outcome::Exhausted => break,
+                }
+            }
+        }
+    }
+    out.elapsed = start.elapsed();
+    out
+}
+
+fn unknown(arena: Arena, det: bool, start: Instant) -> Synthesis {
+    let n = arena.n;
+    Synthesis {
+        verdict: Verdict::Unknown,
+        method: Method::None,
+        deterministic_on_legal_letters: det,
+        game: BuchiSolution {
+            win_state: vec![false; n],
+            win_pair: vec![false; n * arena.envs],
+            level: vec![crate::model::NONE; n + n * arena.envs],
+            env_choice: vec![crate::model::NONE; n],
+            rounds: 0,
+        },
+        env_strategy: None,
+        elapsed: start.elapsed(),
+        arena,
+    }
+}
+
+/// The arena of `neg` under `model`'s σ_u valuations and robot slots, APs
+/// matched by name (an AP `neg` lacks is simply not set).
+pub fn negation_arena(model: &PlannerModel, neg: &Automaton) -> Arena {
+    let aut = model.automaton();
+    let translate = |v: Valuation| -> Valuation {
+        let mut out = 0;
+        for (i, name) in aut.aps.iter().enumerate() {
+            if v >> i & 1 == 1
+                && let Some(j) = neg.ap_index(name)
+            {
+                out |= 1 << j;
+            }
+        }
+        out
+    };
+    let envs: Vec<Valuation> = (0..model.num_envs())
+        .map(|e| translate(model.env_valuation(e)))
+        .collect();
+    // Controllables the model's automaton lacks are still robot moves for `neg`.
+    let mut slots: Vec<Valuation> = vec![0];
+    for name in model.controllables() {
+        slots.push(neg.ap_index(name).map_or(0, |j| 1 << j));
+    }
+    Arena::new(neg, &envs, &slots)
+}

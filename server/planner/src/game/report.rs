@@ -1,0 +1,126 @@
+//! One serialisable realizability report, and attaching the strategy to a model:
+//! what `rtlplan check`, `rtlplan plan`, the REST spec check and the runtime
+//! call, so the pipeline is written once.
+//!
+//! Owns: [`guarantee`] (solve, build the strategy tables, play the
+//! counter-strategy against the planner) and [`Guarantees`]. Must not solve
+//! games itself (see [`super::solve`]).
+
+use rtlplan_automaton::Automaton;
+use serde::Serialize;
+
+use super::strategy::StrategyTable;
+use super::witness::{CounterPlay, counter_play};
+use super::{Method, SolveOptions, Synthesis, Verdict, solve};
+use crate::model::PlannerModel;
+
+/// The realizability part of a specification report.
+#[derive(Clone, Debug, Serialize)]
+pub struct Guarantees {
+    pub verdict: Verdict,
+    pub method: Method,
+    /// The automaton is deterministic on the letters the game can produce
+    /// (else the robot's strategy also resolves the run).
+    pub deterministic_on_legal_letters: bool,
+    /// (reachable state, σ_u) pairs the robot wins from with the planner's strategy.
+    pub winning_pairs: usize,
+    /// All (reachable state, σ_u) pairs.
+    pub pairs: usize,
+    /// The robot wins from the initial state whatever σ_u comes first.
+    pub initial_winning: bool,
+    /// Robot positions where the strategy's move differs from Algorithm 1's.
+    pub strategy_deviations: usize,
+    pub solve_ms: f64,
+    /// For unrealizable specifications: the environment's strategy played
+    /// against the planner (story and σ_u timeline).
+    pub counter_strategy: Option<CounterPlay>,
+}
+
+/// Solve `model`'s game, attach the strategy when the robot wins anywhere,
+/// and report. `negation`: an automaton of the negated specification (formula
+/// inputs), only built when the automaton is nondeterministic on legal letters.
+pub fn guarantee(
+    model: &mut PlannerModel,
+    negation: &dyn Fn() -> Option<Automaton>,
+    opts: &SolveOptions,
+) -> (Guarantees, Synthesis) {
+    let mut syn = solve(model, None, opts);
+    if syn.verdict == Verdict::Unknown
+        && !syn.deterministic_on_legal_letters
+        && let Some(neg) = negation()
+    {
+        syn = solve(model, Some(&neg), opts);
+    }
+    let (winning_pairs, pairs) = syn.winning_pairs(|q| model.is_reachable(q));
+    let table = StrategyTable::new(model, &syn);
+    let deviations = table.deviations;
+    model.set_strategy((winning_pairs > 0).then_some(table));
+    let counter_strategy = counter_play(model, &syn);
+    let g = Guarantees {
+        verdict: syn.verdict,
+        method: syn.method,
+        deterministic_on_legal_letters: syn.deterministic_on_legal_letters,
+        winning_pairs,
+        pairs,
+        initial_winning: syn.wins_state(model.automaton().initial),
+        strategy_deviations: deviations,
+        solve_ms: syn.elapsed.as_secs_f64() * 1e3,
+        counter_strategy,
+    };
+    (g, syn)
+}
+
+impl Guarantees {
+    /// Report lines for text output (`rtlplan check`).
+    pub fn lines(&self) -> Vec<String> {
+        let how = match self.method {
+            Method::BuchiGame => "exact Büchi game".to_string(),
+            Method::BuchiGameRobotRuns => {
+                "Büchi game, robot resolving the automaton's runs".to_string()
+            }
+            Method::BoundedEnv { k } => format!("bounded synthesis, environment wins with k = {k}"),
+            Method::BoundedRobot { k } => {
+                format!("bounded synthesis on the negation, robot wins with k = {k}")
+            }
+            Method::None => "budget exhausted".to_string(),
+        };
+        let mut out = vec![format!(
+            "realizability:  {} ({how}; Mealy, environment first, one behaviour at a time), solved in {:.3} ms",
+            self.verdict.as_str().to_uppercase(),
+            self.solve_ms
+        )];
+        out.push(format!(
+            "winning region: {} of {} (reachable state, σ_u) pairs{}",
+            self.winning_pairs,
+            self.pairs,
+            if self.winning_pairs > 0 {
+                "; the planner follows the winning strategy there, Algorithm 1 (\"outside guarantees\") elsewhere"
+            } else {
+                ""
+            }
+        ));
+        if let Some(play) = &self.counter_strategy {
+            out.push(format!("counter-strategy: {}", play.story));
+            let ticks: Vec<String> = play
+                .ticks
+                .iter()
+                .map(|t| {
+                    if t.env.is_empty() {
+                        "{}".to_string()
+                    } else {
+                        format!("{{{}}}", t.env.join(", "))
+                    }
+                })
+                .collect();
+            out.push(format!(
+                "  σ_u per tick:  {}{}",
+                ticks.join(" "),
+                match play.cycle_start {
+                    Some(c) => format!("  (repeat from tick {c})"),
+                    None => String::new(),
+                }
+            ));
+        }
+        out
+    }
+}

@@ -1,0 +1,437 @@
+//! Realizability (issue 12): fixed cases with their verdicts, a differential
+//! test against independent methods, certificate checks of both players'
+//! strategies by product emptiness, and the closed loop of the guided planner.
+//!
+//! Oracles, independent of the Büchi-game solver under test:
+//! - bounded synthesis (counting games) on *nondeterministic* automata of φ
+//!   (environment side) and of ¬φ (robot side), translated without the
+//!   deterministic constructions;
+//! - the guided planner itself (strategy attached, choose-then-step) in product
+//!   with an NBA of ¬φ: no reachable accepting cycle, i.e. every play the
+//!   environment can produce satisfies φ;
+//! - the environment's strategy against every robot move in product with an
+//!   NBA of φ: no reachable accepting cycle, i.e. every play violates φ.
+
+mod common;
+
+use std::collections::HashMap;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rtlplan_automaton::translate::tgba::scc_ids;
+use rtlplan_automaton::{Automaton, StateId, TranslateOptions, Valuation, translate};
+use rtlplan_logic::{Formula, lasso::holds, parse, random::rtl_spec};
+use rtlplan_planner::game::counting::{self, Outcome, SafetyPlayer};
+use rtlplan_planner::game::{EnvStrategy, arena::Arena, negation_arena};
+use rtlplan_planner::{
+    Behaviour, PlannerModel, PlannerState, SolveOptions, Status, StrategyTable, Verdict,
+    counter_play, solve,
+};
+
+fn tr(f: &Formula, aps: &[String], det: bool) -> Automaton {
+    translate(
+        f,
+        &TranslateOptions {
+            aps: Some(aps.to_vec()),
+            determinize: det,
+            ..TranslateOptions::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{f}: {e}"))
+}
+
+fn model_of(f: &Formula, unc: &[&str], ctrl: &[&str]) -> PlannerModel {
+    let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+    PlannerModel::new(tr(f, &aps, true), unc, ctrl).unwrap()
+}
+
+fn guided(
+    mut m: PlannerModel,
+    neg: Option<&Automaton>,
+) -> (PlannerModel, rtlplan_planner::Synthesis) {
+    let syn = solve(&m, neg, &SolveOptions::default());
+    let table = StrategyTable::new(&m, &syn);
+    m.set_strategy(Some(table));
+    (m, syn)
+}
+
+/// Does `succ` (explicit graph, every node reachable from 0) have a cycle
+/// through an `acc` node? (SCCs by the translator's Tarjan.)
+fn accepting_cycle(succ: &[Vec<usize>], acc: &[bool]) -> bool {
+    let g: Vec<Vec<(usize, u64)>> = succ
+        .iter()
+        .map(|s| s.iter().map(|&d| (d, 0)).collect())
+        .collect();
+    let comp = scc_ids(&g);
+    (0..succ.len()).any(|v| acc[v] && succ[v].iter().any(|&w| comp[w] == comp[v]))
+}
+
+/// Letter of (σ_u index, behaviour) over `aut`'s APs, by name.
+fn letter_on(m: &PlannerModel, aut: &Automaton, e: usize, b: Behaviour) -> Valuation {
+    let own = m.env_valuation(e) | m.behaviour_letter(b);
+    let mut v = 0;
+    for (i, name) in m.automaton().aps.iter().enumerate() {
+        if own >> i & 1 == 1 {
+            v |= 1 << aut.ap_index(name).unwrap();
+        }
+    }
+    v
+}
+
+/// Every play of the guided planner (choose, then step) against every σ_u
+/// sequence: does some play satisfy ¬φ (an accepting cycle of `neg`)? Also
+/// fails if the planner ever holds or leaves its guarantees.
+fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> {
+    type Node = (PlannerState, StateId);
+    let mut index: HashMap<Node, usize> = HashMap::new();
+    let mut nodes: Vec<Node> = Vec::new();
+    let mut succ: Vec<Vec<usize>> = Vec::new();
+    let start = (PlannerState::new(m), neg.initial);
+    index.insert(start.clone(), 0);
+    nodes.push(start);
+    let mut i = 0;
+    while i < nodes.len() {
+        if nodes.len() > 300_000 {
+            return Err("product too large".into());
+        }
+        let (st, p) = nodes[i].clone();
+        let mut out = Vec::new();
+        for e in 0..m.num_envs() {
+            let v = m.env_valuation(e);
+            let b = st.choose(m, v);
+            if b == Behaviour::Hold {
+                return Err(format!(
+                    "planner holds at state {} under σ_u {e}",
+                    st.state()
+                ));
+            }
+            let mut next = st.clone();
+            let o = next.step(m, v, m.behaviour_letter(b));
+            if o.status == Status::Violation || !o.guaranteed {
+                return Err(format!(
+                    "status {:?} guaranteed {} at {}",
+                    o.status,
+                    o.guaranteed,
+                    st.state()
+                ));
+            }
+            for d in neg.successors(p, letter_on(m, neg, e, b)) {
+                let node = (next.clone(), d);
+                let j = *index.entry(node.clone()).or_insert_with(|| {
+                    nodes.push(node);
+                    nodes.len() - 1
+                });
+                out.push(j);
+            }
+        }
+        succ.push(out);
+        i += 1;
+    }
+    let acc: Vec<bool> = nodes
+        .iter()
+        .map(|(_, p)| neg.states[*p as usize].accepting)
+        .collect();
+    if accepting_cycle(&succ, &acc) {
+        return Err("a play of the guided planner satisfies the negation".into());
+    }
+    Ok(())
+}
+
+/// The environment's memoryless strategy (on the deterministic automaton's
+/// state) against every robot move: does some play satisfy φ (an accepting
+/// cycle of `pos`, an NBA of φ)?
+fn env_certificate(m: &PlannerModel, choice: &[u32], pos: &Automaton) -> Result<(), String> {
+    const DEAD: StateId = StateId::MAX;
+    let aut = m.automaton();
+    let mut behaviours = vec![Behaviour::Idle];
+    behaviours.extend((0..m.controllables().len()).map(Behaviour::Run));
+    let mut index: HashMap<(StateId, StateId), usize> = HashMap::new();
+    let mut nodes = vec![(aut.initial, pos.initial)];
+    index.insert(nodes[0], 0);
+    let mut succ: Vec<Vec<usize>> = Vec::new();
+    let mut i = 0;
+    while i < nodes.len() {
+        let (q, p) = nodes[i];
+        let e = if q == DEAD {
+            0
+        } else {
+            let c = choice[q as usize];
+            if c == u32::MAX {
+                return Err(format!("no environment move at state {q}"));
+            }
+            c as usize
+        };
+        let mut out = Vec::new();
+        for &b in &behaviours {
+            let own = m.env_valuation(e) | m.behaviour_letter(b);
+            let qs: Vec<StateId> = if q == DEAD {
+                vec![]
+            } else {
+                aut.successors(q, own).collect()
+            };
+            if qs.len() > 1 {
+                return Err("nondeterministic on a legal letter".into());
+            }
+            let q2 = qs.first().copied().unwrap_or(DEAD);
+            for d in pos.successors(p, letter_on(m, pos, e, b)) {
+                let j = *index.entry((q2, d)).or_insert_with(|| {
+                    nodes.push((q2, d));
+                    nodes.len() - 1
+                });
+                out.push(j);
+            }
+        }
+        succ.push(out);
+        i += 1;
+    }
+    let acc: Vec<bool> = nodes
+        .iter()
+        .map(|&(_, p)| pos.states[p as usize].accepting)
+        .collect();
+    if accepting_cycle(&succ, &acc) {
+        return Err("a play against the environment's strategy satisfies φ".into());
+    }
+    Ok(())
+}
+
+/// Bounded synthesis on both sides, k up to `max_k`: Some(verdict) or None (undecided).
+fn bounded_verdict(
+    m: &PlannerModel,
+    pos: &Automaton,
+    neg: &Automaton,
+    max_k: u8,
+) -> Option<Verdict> {
+    let pos_model = PlannerModel::new(
+        pos.clone(),
+        &names(m.uncontrollables()),
+        &names(m.controllables()),
+    );
+    let pa = match &pos_model {
+        Ok(pm) => Arena::of_model(pm),
+        Err(_) => negation_arena(m, pos),
+    };
+    let na = negation_arena(m, neg);
+    let never = || false;
+    for k in 0..=max_k {
+        if let Outcome::SafetyWins(_) = counting::solve(&pa, SafetyPlayer::Env, k, 200_000, &never)
+        {
+            return Some(Verdict::Unrealizable);
+        }
+        if let Outcome::SafetyWins(_) =
+            counting::solve(&na, SafetyPlayer::Robot, k, 200_000, &never)
+        {
+            return Some(Verdict::Realizable);
+        }
+    }
+    None
+}
+
+/// The guided planner (choose, then step) against a random eventually periodic
+/// σ_u sequence; never holds; returns the closed lasso word over `aps` order
+/// (the model's automaton APs, which the tests build as unc ++ ctrl).
+fn random_closed_loop(m: &PlannerModel, rng: &mut ChaCha8Rng) -> (Vec<Valuation>, Vec<Valuation>) {
+    let envs = m.num_envs();
+    let prefix: Vec<usize> = (0..rng.random_range(0..12))
+        .map(|_| rng.random_range(0..envs))
+        .collect();
+    let period: Vec<usize> = (0..rng.random_range(1..5))
+        .map(|_| rng.random_range(0..envs))
+        .collect();
+    let mut st = PlannerState::new(m);
+    let mut word = Vec::new();
+    let mut seen: HashMap<(PlannerState, usize), usize> = HashMap::new();
+    for t in 0..100_000 {
+        if t >= prefix.len() {
+            let k = (t - prefix.len()) % period.len();
+            if let Some(&t0) = seen.get(&(st.clone(), k)) {
+                let cycle = word[t0..].to_vec();
+                word.truncate(t0);
+                return (word, cycle);
+            }
+            seen.insert((st.clone(), k), t);
+        }
+        let e = if t < prefix.len() {
+            prefix[t]
+        } else {
+            period[(t - prefix.len()) % period.len()]
+        };
+        let v = m.env_valuation(e);
+        let b = st.choose(m, v);
+        assert_ne!(b, Behaviour::Hold, "the guided planner held at tick {t}");
+        st.step(m, v, m.behaviour_letter(b));
+        word.push(v | m.behaviour_letter(b));
+    }
+    panic!("no lasso within 100000 ticks");
+}
+
+fn names(v: &[String]) -> Vec<&str> {
+    v.iter().map(|s| s.as_str()).collect()
+}
+
+fn spec_case(
+    text: &str,
+    unc: &[&str],
+    ctrl: &[&str],
+) -> (PlannerModel, rtlplan_planner::Synthesis, Automaton) {
+    let f = parse(text).unwrap();
+    let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+    let neg = tr(&Formula::not(f.clone()), &aps, false);
+    let (m, syn) = guided(model_of(&f, unc, ctrl), Some(&neg));
+    (m, syn, neg)
+}
+
+#[test]
+fn fig3_is_realizable_and_the_guided_planner_never_fails() {
+    // The hand-built Fig. 3 automaton and the translated formula agree.
+    let mut m = PlannerModel::new(common::fig3(), &["h"], &["s", "p"]).unwrap();
+    let syn = solve(&m, None, &SolveOptions::default());
+    assert_eq!(syn.verdict, Verdict::Realizable);
+    m.set_strategy(Some(StrategyTable::new(&m, &syn)));
+    let (tm, tsyn, neg) = spec_case("G(h -> s) & G(!h -> F p)", &["h"], &["s", "p"]);
+    assert_eq!(tsyn.verdict, Verdict::Realizable);
+    planner_certificate(&tm, &neg).unwrap();
+    let f = parse("G(h -> s) & G(!h -> F p)").unwrap();
+    let neg_fig = tr(&Formula::not(f), &m.automaton().aps.clone(), false);
+    planner_certificate(&m, &neg_fig).unwrap();
+    // State 1 (`F p` owed) under h is lost (h forever blocks p: pressing and
+    // stirring at once is not a move); the strategy never enters state 1, so
+    // every other pair is winning, the initial state under either σ_u included.
+    let (win, all) = syn.winning_pairs(|q| m.is_reachable(q));
+    assert_eq!((win, all), (3, 4));
+    let h = m.env_index(m.env_from_bools(&[true]));
+    assert!(!syn.wins(1, h) && syn.wins(1, 1 - h) && syn.wins_state(0));
+}
+
+#[test]
+fn paper_f2_and_f4_with_one_hot_are_unrealizable_with_a_violating_witness() {
+    let f2 = rtlplan_logic::anchors::anchors()
+        .into_iter()
+        .find(|a| a.name == "F2")
+        .unwrap();
+    let f4 = rtlplan_logic::anchors::anchors()
+        .into_iter()
+        .find(|a| a.name == "F4")
+        .unwrap();
+    for (f, unc, ctrl) in [
+        (
+            f2.formula,
+            vec!["eraser", "left", "right", "stain"],
+            vec!["wl", "wr", "ws", "sp", "ep"],
+        ),
+        (
+            f4.formula,
+            vec!["wet", "leg", "hand", "back", "human"],
+            vec!["wleg", "whand", "wback", "dp", "bp"],
+        ),
+    ] {
+        let (m, syn, _) = spec_case(&f, &unc, &ctrl);
+        assert_eq!(syn.verdict, Verdict::Unrealizable, "{f}");
+        let play = counter_play(&m, &syn).expect("a counter-strategy");
+        assert!(play.violating, "{f}: {}", play.story);
+        // The independent lasso evaluator agrees that the played word violates φ.
+        let phi = parse(&f).unwrap();
+        let aps = m.automaton().aps.clone();
+        let letters: Vec<Valuation> = play
+            .ticks
+            .iter()
+            .map(|t| {
+                let mut v = 0;
+                for (i, a) in aps.iter().enumerate() {
+                    if t.env.contains(a) || t.behaviour == *a {
+                        v |= 1 << i;
+                    }
+                }
+                v
+            })
+            .collect();
+        let (prefix, cycle) = match play.cycle_start {
+            Some(c) => (letters[..c].to_vec(), letters[c..].to_vec()),
+            None => (letters.clone(), vec![0]),
+        };
+        assert!(!holds(&phi, &aps, &prefix, &cycle), "{f}: {}", play.story);
+        if let Some(EnvStrategy::PerState(choice)) = &syn.env_strategy {
+            let pos = tr(&phi, &aps, false);
+            env_certificate(&m, choice, &pos).unwrap();
+        }
+        println!("{}: {}", &f[..20], play.story);
+    }
+}
+
+#[test]
+fn authors_automata_verdicts() {
+    for (file, expect) in [
+        ("two_DS.hoa", Verdict::Unrealizable),
+        ("mannequin.hoa", Verdict::Unrealizable),
+        ("cooking.hoa", Verdict::Unrealizable),
+    ] {
+        let m = common::authors_model(file);
+        let syn = solve(&m, None, &SolveOptions::default());
+        let (win, all) = syn.winning_pairs(|q| m.is_reachable(q));
+        println!(
+            "{file}: {:?} by {:?}, det on legal letters {}, winning pairs {win}/{all}, {:?}",
+            syn.verdict, syn.method, syn.deterministic_on_legal_letters, syn.elapsed
+        );
+        assert_eq!(syn.verdict, expect, "{file}");
+        if let Some(play) = counter_play(&m, &syn) {
+            assert!(play.violating, "{file}: {}", play.story);
+            println!("  {}", play.story);
+        }
+    }
+}
+
+#[test]
+fn differential_against_bounded_synthesis_and_certificates() {
+    let unc = ["u0", "u1", "u2"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut agree, mut undecided, mut counts) = (0, 0, [0usize; 3]);
+    for seed in 0..2000u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=3);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=4);
+        let f = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let pos = tr(&f, &aps, false);
+        let neg = tr(&Formula::not(f.clone()), &aps, false);
+        let (m, syn) = guided(
+            PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap(),
+            Some(&neg),
+        );
+        counts[syn.verdict as usize] += 1;
+        assert_ne!(syn.verdict, Verdict::Unknown, "seed {seed}: {f}");
+        match bounded_verdict(&m, &pos, &neg, 4) {
+            Some(v) => {
+                assert_eq!(v, syn.verdict, "seed {seed}: {f}");
+                agree += 1;
+            }
+            None => undecided += 1,
+        }
+        match syn.verdict {
+            Verdict::Realizable => {
+                planner_certificate(&m, &neg).unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
+                // Random environments (eventually periodic): never a hold, and
+                // the independent lasso evaluator accepts every closed word.
+                for w in 0..3 {
+                    let (prefix, cycle) = random_closed_loop(&m, &mut rng);
+                    assert!(
+                        holds(&f, &aps, &prefix, &cycle),
+                        "seed {seed} word {w}: {f}"
+                    );
+                }
+            }
+            Verdict::Unrealizable => {
+                if let Some(EnvStrategy::PerState(choice)) = &syn.env_strategy {
+                    env_certificate(&m, choice, &pos)
+                        .unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
+                }
+                let play = counter_play(&m, &syn).unwrap();
+                assert!(play.violating, "seed {seed}: {f}: {}", play.story);
+            }
+            Verdict::Unknown => {}
+        }
+    }
+    println!(
+        "verdicts [realizable, unrealizable, unknown] {counts:?}; bounded agrees on {agree}, undecided {undecided}"
+    );
+    assert!(agree > 1000, "the oracle decided too few: {agree}");
+}
