@@ -15,19 +15,16 @@ fn plan(args: &[&str]) -> Output {
         .expect("run rtlplan")
 }
 
-fn mannequin_path() -> PathBuf {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared/data/automata/mannequin.hoa");
-    assert!(
-        p.is_file(),
-        "reference automaton {} missing: tests need ../shared/data next to the repo",
-        p.display()
-    );
-    p
+/// The authors' mannequin automaton, or None when the reference data is absent (skip).
+fn mannequin_path() -> Option<PathBuf> {
+    rtlplan_testdata::path("automata/mannequin.hoa")
 }
 
 #[test]
 fn all_pairs_of_the_mannequin_automaton() {
-    let path = mannequin_path();
+    let Some(path) = mannequin_path() else {
+        return;
+    };
     let o = plan(&[
         path.to_str().unwrap(),
         "--uncontrollable",
@@ -179,12 +176,14 @@ fn errors_have_exit_codes() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let path = mannequin_path();
-    let o = plan(&[path.to_str().unwrap(), "-u", "w,x,y", "-c", "a,b,c,d,e"]);
-    assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stderr).contains("`z`"));
-    let o = plan(&[path.to_str().unwrap()]);
-    assert_eq!(o.status.code(), Some(2));
+    // The authors' automaton with an AP left out of the partition, then no partition at all.
+    if let Some(path) = mannequin_path() {
+        let o = plan(&[path.to_str().unwrap(), "-u", "w,x,y", "-c", "a,b,c,d,e"]);
+        assert_eq!(o.status.code(), Some(1));
+        assert!(String::from_utf8_lossy(&o.stderr).contains("`z`"));
+        let o = plan(&[path.to_str().unwrap()]);
+        assert_eq!(o.status.code(), Some(2));
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }
 

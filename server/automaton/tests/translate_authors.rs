@@ -6,25 +6,16 @@
 //! against the lasso evaluator, so a mismatch says whether the reconstructed
 //! formula or the authors' automaton differs, not whether we translated wrongly.
 
-use std::path::PathBuf;
-
 use rand::{Rng, RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::translate::anchors;
 use rtlplan_automaton::{Automaton, TranslateOptions, parse_hoa, translate};
 use rtlplan_logic::{lasso, parse};
 
-fn data(name: &str) -> Automaton {
-    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../../shared/data/automata")
-        .join(name);
-    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!(
-            "reference automaton {} missing ({e}): the tests need ../shared/data next to the repo",
-            p.display()
-        )
-    });
-    parse_hoa(&text).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+/// The authors' automaton `name`, or None when the reference data is absent (skip).
+fn data(name: &str) -> Option<Automaton> {
+    let text = rtlplan_testdata::read_to_string(&format!("automata/{name}"))?;
+    Some(parse_hoa(&text).unwrap_or_else(|e| panic!("{name}: {e}")))
 }
 
 /// A letter with exactly one of the first five APs (the behaviours a..e) and
@@ -68,8 +59,9 @@ struct Report {
     theirs_only: usize,
 }
 
-fn compare(name: &str, file: &str, seed: u64) -> Report {
-    let theirs = data(file);
+/// None: the reference data is absent (the test skips).
+fn compare(name: &str, file: &str, seed: u64) -> Option<Report> {
+    let theirs = data(file)?;
     let an = anchors::authors()
         .into_iter()
         .find(|a| a.name == name)
@@ -118,18 +110,22 @@ fn compare(name: &str, file: &str, seed: u64) -> Report {
         "{name}: {} words, {} accepted only by the formula, {} only by the authors' automaton",
         r.words, r.ours_only, r.theirs_only
     );
-    r
+    Some(r)
 }
 
 #[test]
 fn two_ds_matches_the_authors_automaton() {
-    let r = compare("two_DS", "two_DS.hoa", 1);
+    let Some(r) = compare("two_DS", "two_DS.hoa", 1) else {
+        return;
+    };
     assert_eq!((r.ours_only, r.theirs_only), (0, 0));
 }
 
 #[test]
 fn mannequin_matches_the_authors_automaton() {
-    let r = compare("mannequin", "mannequin.hoa", 2);
+    let Some(r) = compare("mannequin", "mannequin.hoa", 2) else {
+        return;
+    };
     assert_eq!((r.ours_only, r.theirs_only), (0, 0));
 }
 
@@ -138,7 +134,9 @@ fn mannequin_matches_the_authors_automaton() {
 /// assert that shape: never a word only the authors' automaton accepts.
 #[test]
 fn cooking_differs_from_the_authors_automaton_only_as_documented() {
-    let r = compare("cooking", "cooking.hoa", 3);
+    let Some(r) = compare("cooking", "cooking.hoa", 3) else {
+        return;
+    };
     assert_eq!(r.theirs_only, 0);
     assert!(
         r.ours_only * 100 <= r.words,

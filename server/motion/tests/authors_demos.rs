@@ -5,20 +5,16 @@ use std::path::PathBuf;
 
 use rtlplan_motion::{LearnOptions, MotionKind, learn, read_demos_csv};
 
-fn demos_dir() -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/demos");
-    assert!(
-        dir.is_dir(),
-        "the authors' demonstrations are missing: expected them at {} (../shared/data/demos next to the repository)",
-        dir.display()
-    );
-    dir
+/// The authors' demonstrations folder, or None when the reference data is absent (skip).
+fn demos_dir() -> Option<PathBuf> {
+    rtlplan_testdata::path("demos")
 }
 
 /// The authors' protocol (AUTHORS-IMPLEMENTATION §3.4): one model per file, learned from
 /// and rolled out against demonstration 0 (the only one their NODEs were trained on).
-fn check(file: &str, kind: MotionKind) -> Vec<f64> {
-    let mut demos = read_demos_csv(&demos_dir().join(file)).unwrap();
+/// None: the reference data is absent (the test skips).
+fn check(file: &str, kind: MotionKind) -> Option<Vec<f64>> {
+    let mut demos = read_demos_csv(&demos_dir()?.join(file)).unwrap();
     demos.truncate(1);
     let (_, report) = learn(file, &demos, &LearnOptions::new(kind), &mut |line| {
         eprintln!("{line}")
@@ -37,7 +33,7 @@ fn check(file: &str, kind: MotionKind) -> Vec<f64> {
             rms * 1e3
         );
     }
-    report.rms_m
+    Some(report.rms_m)
 }
 
 #[test]
@@ -66,7 +62,10 @@ fn wiping_back_under_5mm() {
 /// between them (spatial residual well under the spread) and train fast.
 #[test]
 fn wiping_right_two_demos_fit_between_them() {
-    let demos = read_demos_csv(&demos_dir().join("wiping_right.csv")).unwrap();
+    let Some(dir) = demos_dir() else {
+        return;
+    };
+    let demos = read_demos_csv(&dir.join("wiping_right.csv")).unwrap();
     assert_eq!(demos.len(), 2);
     let (_, report) = learn(
         "right2",

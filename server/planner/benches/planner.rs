@@ -44,11 +44,11 @@ fn model_of(aut: Automaton) -> PlannerModel {
 
 fn workloads() -> Vec<(String, PlannerModel)> {
     let mut out = Vec::new();
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data/automata");
+    // The authors' automata (left out, with a SKIPPED line, without the reference data).
     for name in ["mannequin", "two_DS", "cooking"] {
-        let p = dir.join(format!("{name}.hoa"));
-        let text = std::fs::read_to_string(&p)
-            .unwrap_or_else(|e| panic!("{}: {e} (benches need ../shared/data)", p.display()));
+        let Some(text) = rtlplan_testdata::read_to_string(&format!("automata/{name}.hoa")) else {
+            break;
+        };
         out.push((
             format!("hoa_{name}"),
             model_of(parse_hoa(&text).expect("HOA")),

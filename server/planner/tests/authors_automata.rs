@@ -100,8 +100,9 @@ fn check_tie_break(
     );
 }
 
-fn exhaustive(file: &str) -> (usize, usize) {
-    let m = authors_model(file);
+/// (plans, deadlocks) over every pair; None when the reference data is absent (skip).
+fn exhaustive(file: &str) -> Option<(usize, usize)> {
+    let m = authors_model(file)?;
     let an = analyze(&m);
     let aut = m.automaton();
     let n = aut.num_states();
@@ -251,23 +252,29 @@ fn exhaustive(file: &str) -> (usize, usize) {
         an.closed_loop_configs,
         an.closed_loop_deadlocks
     );
-    (plan, deadlock)
+    Some((plan, deadlock))
 }
 
 #[test]
 fn two_ds_every_pair() {
-    let (plan, deadlock) = exhaustive("two_DS.hoa");
+    let Some((plan, deadlock)) = exhaustive("two_DS.hoa") else {
+        return;
+    };
     assert_eq!(plan + deadlock, 45 * 16);
 }
 
 #[test]
 fn mannequin_every_pair() {
-    let (plan, deadlock) = exhaustive("mannequin.hoa");
+    let Some((plan, deadlock)) = exhaustive("mannequin.hoa") else {
+        return;
+    };
     assert_eq!(plan + deadlock, 64 * 16);
 }
 
 #[test]
 fn cooking_every_pair() {
-    let (plan, deadlock) = exhaustive("cooking.hoa");
+    let Some((plan, deadlock)) = exhaustive("cooking.hoa") else {
+        return;
+    };
     assert_eq!(plan + deadlock, 43 * 8);
 }

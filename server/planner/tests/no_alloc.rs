@@ -11,7 +11,9 @@ use rtlplan_planner::PlannerState;
 #[test]
 fn ticks_allocate_nothing() {
     for file in ["mannequin.hoa", "two_DS.hoa", "cooking.hoa"] {
-        let m = common::authors_model(file);
+        let Some(m) = common::authors_model(file) else {
+            return;
+        };
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let letters: Vec<(u64, u64)> = (0..20_000)
             .map(|_| {

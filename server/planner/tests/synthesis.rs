@@ -364,7 +364,9 @@ fn authors_automata_verdicts() {
         ("mannequin.hoa", Verdict::Unrealizable),
         ("cooking.hoa", Verdict::Unrealizable),
     ] {
-        let m = common::authors_model(file);
+        let Some(m) = common::authors_model(file) else {
+            return;
+        };
         let syn = solve(&m, None, &SolveOptions::default());
         let (win, all) = syn.winning_pairs(|q| m.is_reachable(q));
         println!(

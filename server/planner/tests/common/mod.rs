@@ -3,30 +3,20 @@
 #![allow(dead_code)]
 
 use std::collections::VecDeque;
-use std::path::PathBuf;
 
 use rtlplan_automaton::{Automaton, Cube, Label, StateId, Valuation, parse_hoa};
 use rtlplan_planner::{Behaviour, Lasso, PlannerModel};
 
-pub fn authors(name: &str) -> Automaton {
-    // RTLPLAN_SHARED_DATA overrides ../shared/data (e.g. from a git worktree).
-    let data = std::env::var_os("RTLPLAN_SHARED_DATA").map_or_else(
-        || PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../../shared/data"),
-        PathBuf::from,
-    );
-    let p = data.join("automata").join(name);
-    let text = std::fs::read_to_string(&p).unwrap_or_else(|e| {
-        panic!(
-            "reference automaton {} missing ({e}): tests need ../shared/data next to the repo",
-            p.display()
-        )
-    });
-    parse_hoa(&text).unwrap_or_else(|e| panic!("{name}: {e}"))
+/// The authors' automaton `name`, or None when the reference data is absent (skip).
+pub fn authors(name: &str) -> Option<Automaton> {
+    let text = rtlplan_testdata::read_to_string(&format!("automata/{name}"))?;
+    Some(parse_hoa(&text).unwrap_or_else(|e| panic!("{name}: {e}")))
 }
 
-/// The partition the authors used: a..e controllable, the rest uncontrollable.
-pub fn authors_model(name: &str) -> PlannerModel {
-    let aut = authors(name);
+/// The partition the authors used: a..e controllable, the rest uncontrollable; None when the
+/// reference data is absent (skip).
+pub fn authors_model(name: &str) -> Option<PlannerModel> {
+    let aut = authors(name)?;
     let ctrl = ["a", "b", "c", "d", "e"];
     let unc: Vec<&str> = aut
         .aps
@@ -36,7 +26,7 @@ pub fn authors_model(name: &str) -> PlannerModel {
         .collect();
     let unc: Vec<String> = unc.iter().map(|s| s.to_string()).collect();
     let unc: Vec<&str> = unc.iter().map(|s| s.as_str()).collect();
-    PlannerModel::new(aut.clone(), &unc, &ctrl).unwrap()
+    Some(PlannerModel::new(aut.clone(), &unc, &ctrl).unwrap())
 }
 
 pub fn cube(lits: &[(usize, bool)]) -> Label {
