@@ -58,8 +58,10 @@ pub fn path(rel: &str) -> Option<PathBuf> {
         let test = std::thread::current()
             .name()
             .map_or_else(|| "test".to_string(), str::to_string);
-        // Straight to the process's stderr: the harness captures only print!/eprint!.
-        let _ = writeln!(std::io::stderr().lock(), "SKIPPED {test}: {why}");
+        // Straight to the process's stderr, in one write: the harness captures only
+        // print!/eprint!, so this line shows in `cargo test` output.
+        let line = format!("SKIPPED {test}: {why}\n");
+        let _ = std::io::stderr().lock().write_all(line.as_bytes());
         return None;
     }
     let p = root.join(rel);
