@@ -213,6 +213,11 @@ fn shipped_scenarios_plan_everywhere() {
             lines.iter().all(|v| v["status"] == "plan"),
             "{name}: a deadlock"
         );
+        // Shipped specifications are realizable from every reachable pair (issue 12).
+        assert!(
+            lines.iter().all(|v| v["winning"] == true),
+            "{name}: a losing pair"
+        );
         let o = plan(&[p]);
         let a: Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(a["assumption1"], true, "{name}");

@@ -5,6 +5,11 @@
 //! checking and simplification are `rtlplan_logic`'s, translation is
 //! `rtlplan_automaton`'s.
 //!
+//! The report includes realizability (`rtlplan_planner::game`): the verdict,
+//! the winning region's size, the environment's counter-strategy when there is
+//! one, and the deadlocks left with the strategy attached (`realizability` in
+//! the JSON). An unrealizable specification is still a valid one (exit 0).
+//!
 //! Exit codes: 0 the specification is valid (RTL, or general LTL with
 //! `--allow-ltl`) and translates; 1 it is not (syntax error, RTL errors, or
 //! the translation gave up); 2 usage errors (clap's own, or missing lists).
@@ -39,8 +44,8 @@ struct Outcome {
     parsed: Result<(Formula, RtlReport), ParseError>,
     simplified: Option<Formula>,
     translation: Option<Result<TranslateStats, String>>,
-    /// The planner's specification analysis (Assumption 1, ...), when translated.
-    analysis: Option<Result<rtlplan_planner::Analysis, String>>,
+    /// The planner's specification analysis (Assumption 1, realizability, ...), when translated.
+    analysis: Option<Result<crate::plan::SpecReport, String>>,
 }
 
 impl Outcome {
@@ -120,6 +125,7 @@ fn evaluate(src: &str, sig: &Signature, opts: &CheckOptions) -> Outcome {
                     aut,
                     &sig.uncontrollable,
                     &sig.controllable,
+                    Some(&simplified),
                 ));
                 stats
             })
@@ -187,7 +193,10 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome) -> String {
         None => {}
     }
     match &o.analysis {
-        Some(Ok(a)) => crate::plan::analysis_lines(a).into_iter().for_each(line),
+        Some(Ok(r)) => crate::plan::analysis_lines(&r.analysis)
+            .into_iter()
+            .chain(crate::plan::guarantee_lines(r))
+            .for_each(line),
         Some(Err(e)) => line(format!("planner:        {e}")),
         None => {}
     }
@@ -236,8 +245,12 @@ fn to_json(src: &str, sig: &Signature, o: &Outcome) -> Value {
         Some(Err(e)) => v["translate_error"] = json!(e),
         None => {}
     }
-    if let Some(Ok(a)) = &o.analysis {
-        v["planner"] = serde_json::to_value(a).unwrap_or(Value::Null);
+    if let Some(Ok(r)) = &o.analysis {
+        v["planner"] = serde_json::to_value(&r.analysis).unwrap_or(Value::Null);
+        let mut g = serde_json::to_value(&r.guarantees).unwrap_or(Value::Null);
+        g["deadlocks_algorithm1"] = json!(r.analysis.closed_loop_deadlocks);
+        g["deadlocks_guided"] = json!(r.deadlocks_guided);
+        v["realizability"] = g;
     }
     v
 }

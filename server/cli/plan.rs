@@ -2,8 +2,10 @@
 //!
 //! Owns: the planner's black-box command line. With `--all`, one JSON line per
 //! (reachable state, σ_u valuation of the declared uncontrollables):
-//! `{"state": 3, "env": {"w": true, ...}, "status": "plan" | "deadlock",
+//! `{"state": 3, "env": {"w": true, ...}, "winning": true | false, "status": "plan" | "deadlock",
 //! "prefix": [3, 7], "cycle": [7, 9, 7], "behaviour": "b" | "idle" | "hold"}`
+//! (`winning`: the robot wins the realizability game from this (state, σ_u),
+//! see `rtlplan_planner::game`; the plan shown is Algorithm 1's)
 //! (states numbered as in the HOA input; "reachable" means with letters of at
 //! most one controllable true). Without it, the specification analysis as one
 //! JSON object. A scenario file brings its own formula and proposition lists
@@ -17,7 +19,7 @@ use std::fmt::Write;
 use std::process::ExitCode;
 
 use rtlplan_automaton::{Automaton, TranslateOptions, parse_hoa, translate};
-use rtlplan_planner::{PlannerModel, analyze};
+use rtlplan_planner::{PlannerModel, SolveOptions, analyze, guarantee};
 
 /// Most declared uncontrollables `--all` enumerates (2^k lines per state).
 const MAX_ALL_UNCONTROLLABLE: usize = 20;
@@ -111,7 +113,7 @@ pub fn run(args: Args) -> ExitCode {
     };
     let u: Vec<&str> = unc.iter().map(String::as_str).collect();
     let c: Vec<&str> = ctrl.iter().map(String::as_str).collect();
-    let model = match PlannerModel::new(aut, &u, &c) {
+    let mut model = match PlannerModel::new(aut, &u, &c) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("rtlplan plan: {e}");
@@ -126,6 +128,9 @@ pub fn run(args: Args) -> ExitCode {
         );
         return ExitCode::SUCCESS;
     }
+    // The game decides "winning"; formula inputs are deterministic on legal
+    // letters after translation, or else reported unknown pairs as not winning.
+    let (_, syn) = guarantee(&mut model, &|| None, &SolveOptions::default());
     let quote = |s: &str| serde_json::to_string(s).expect("string serialises");
     let mut out = String::new();
     for q in 0..model.num_states() as u32 {
@@ -139,7 +144,8 @@ pub fn run(args: Args) -> ExitCode {
                 let sep = if i > 0 { ", " } else { "" };
                 let _ = write!(out, "{sep}{}: {}", quote(name), bits >> i & 1 == 1);
             }
-            out.push_str("}, ");
+            let winning = syn.wins(q, model.env_index(sigma_u));
+            let _ = write!(out, "}}, \"winning\": {winning}, ");
             match model.plan(sigma_u, q, None) {
                 Some(p) => {
                     let _ = writeln!(
@@ -160,18 +166,60 @@ pub fn run(args: Args) -> ExitCode {
     ExitCode::SUCCESS
 }
 
-/// Compile the planner for a translated specification and analyse it (for
-/// `rtlplan check`).
+/// What `rtlplan check` reports about the planner: the analysis of
+/// Algorithm 1 alone, realizability, and the closed-loop deadlocks left once
+/// the winning strategy is attached.
+pub struct SpecReport {
+    pub analysis: rtlplan_planner::Analysis,
+    pub guarantees: rtlplan_planner::Guarantees,
+    /// Deadlocks the environment can drive the strategy-guided planner into.
+    pub deadlocks_guided: usize,
+}
+
+/// Compile the planner for a translated specification, analyse it and solve
+/// its game (for `rtlplan check`). `formula`: the specification the automaton
+/// came from, whose negation bounded synthesis may need.
 pub fn analyze_automaton(
     aut: Automaton,
     unc: &[String],
     ctrl: &[String],
-) -> Result<rtlplan_planner::Analysis, String> {
+    formula: Option<&rtlplan_logic::Formula>,
+) -> Result<SpecReport, String> {
     let u: Vec<&str> = unc.iter().map(String::as_str).collect();
     let c: Vec<&str> = ctrl.iter().map(String::as_str).collect();
-    PlannerModel::new(aut, &u, &c)
-        .map(|m| analyze(&m))
-        .map_err(|e| e.to_string())
+    let aps = aut.aps.clone();
+    let mut model = PlannerModel::new(aut, &u, &c).map_err(|e| e.to_string())?;
+    let analysis = analyze(&model);
+    let negation = || {
+        let f = rtlplan_logic::Formula::not(formula?.clone());
+        let opts = TranslateOptions {
+            aps: Some(aps.clone()),
+            determinize: false,
+            ..TranslateOptions::default()
+        };
+        translate(&f, &opts).ok()
+    };
+    let (guarantees, _) = guarantee(&mut model, &negation, &SolveOptions::default());
+    let deadlocks_guided = if model.strategy().is_some() {
+        analyze(&model).closed_loop_deadlocks
+    } else {
+        analysis.closed_loop_deadlocks
+    };
+    Ok(SpecReport {
+        analysis,
+        guarantees,
+        deadlocks_guided,
+    })
+}
+
+/// Realizability lines of a report (for `rtlplan check`'s text output).
+pub fn guarantee_lines(r: &SpecReport) -> Vec<String> {
+    let mut out = r.guarantees.lines();
+    out.push(format!(
+        "deadlocks:      the environment can drive Algorithm 1 into {}, the strategy-guided planner into {}",
+        r.analysis.closed_loop_deadlocks, r.deadlocks_guided
+    ));
+    out
 }
 
 /// The analysis as report lines (for `rtlplan check`'s text output).
