@@ -132,8 +132,14 @@ fn realizability_verdict_region_and_counter_strategy() {
     let o = check(&["G(h -> s) & G(!h -> F p)", "-u", "h", "-c", "s,p"]);
     let out = stdout(&o);
     assert_eq!(o.status.code(), Some(0), "{out}");
-    assert!(out.contains("realizability:  REALIZABLE (exact Büchi game"), "{out}");
-    assert!(out.contains("winning region: 3 of 4 (reachable state, σ_u) pairs"), "{out}");
+    assert!(
+        out.contains("realizability:  REALIZABLE (exact Büchi game"),
+        "{out}"
+    );
+    assert!(
+        out.contains("winning region: 3 of 4 (reachable state, σ_u) pairs"),
+        "{out}"
+    );
     // Two reactions that clash under the one-hot rule: unrealizable, with a story.
     let o = check(&["G(a -> x) & G(b -> y)", "-u", "a,b", "-c", "x,y", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -141,6 +147,9 @@ fn realizability_verdict_region_and_counter_strategy() {
     assert_eq!(r["verdict"], "unrealizable", "{v}");
     assert_eq!(r["winning_pairs"], 0, "{v}");
     let story = r["counter_strategy"]["story"].as_str().unwrap();
-    assert!(story.contains("a & b") && story.contains("x and y"), "{story}");
+    assert!(
+        story.contains("a & b") && story.contains("x and y"),
+        "{story}"
+    );
     assert_eq!(r["counter_strategy"]["violating"], true, "{v}");
 }
