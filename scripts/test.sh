@@ -4,7 +4,8 @@
 #      hadolint on the Dockerfile);
 #   2. the browser tests (builds web/ and the server, drives Debian's chromium);
 #   3. schema-driven fuzzing of the REST API (schemathesis, time-bounded);
-#   4. every Rust test: unit, property, differential, closed-loop, server and
+#   4. a run's MCAP recording read back with the official Python `mcap` library;
+#   5. every Rust test: unit, property, differential, closed-loop, server and
 #      scenario acceptance tests (last, so its summary closes the log).
 # Needs what .ci/run installs: chromium, python3-venv, node + npm.
 set -euo pipefail
@@ -26,6 +27,9 @@ bash scripts/web-test.sh
 
 stage "REST API fuzzing"
 bash scripts/fuzz-api.sh "${RTLPLAN_FUZZ_SECONDS:-60}"
+
+stage "MCAP recording read back (Python mcap)"
+bash scripts/mcap-check.sh
 
 stage "cargo test"
 cargo test --workspace --locked

@@ -792,6 +792,37 @@ async fn batch_runs_and_restart_safety() {
             lines.len() - 1,
             "CSV and JSON traces have the same rows"
         );
+        // The MCAP recording (read back and checked in depth by scripts/mcap-check.sh).
+        let mcap = get(a, &format!("/api/runs/{id}/trace?format=mcap")).await;
+        assert_eq!(mcap.status, 200);
+        assert!(
+            mcap.headers.contains("application/octet-stream"),
+            "{}",
+            mcap.headers
+        );
+        assert!(
+            mcap.headers.contains(&format!("filename=\"{id}.mcap\"")),
+            "{}",
+            mcap.headers
+        );
+        assert!(
+            mcap.body.starts_with(b"\x89MCAP0\r\n"),
+            "MCAP magic at the start"
+        );
+        assert!(
+            mcap.body.ends_with(b"\x89MCAP0\r\n"),
+            "MCAP magic at the end"
+        );
+        let body = String::from_utf8_lossy(&mcap.body);
+        for topic in [
+            "/tf",
+            "/joint_states",
+            "/scene",
+            "/log",
+            "foxglove.SceneUpdate",
+        ] {
+            assert!(body.contains(topic), "{topic} in the MCAP file");
+        }
     }
 
     // Restart mid-run: a long run is running when the server stops.

@@ -2,7 +2,8 @@
 //! the closed loop headless, as fast as the CPU allows, verified.
 //!
 //! Prints the one-line JSON summary on stdout; with `--out`, writes `trace.csv`, `trace.json`
-//! (summary, applied events, notifications and rows) and `summary.json` there. Exit code 0 when
+//! (summary, applied events, notifications and rows), `summary.json` and `run.mcap` (the run
+//! as Foxglove channels, see `rtlplan-foxglove`) there. Exit code 0 when
 //! the verdict is `satisfied`, 1 when `violated` or `deadlock`, 2 on bad input.
 
 use std::path::{Path, PathBuf};
@@ -25,7 +26,7 @@ pub struct Args {
     /// Seed of the environment's randomness (camera noise).
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Directory for trace.csv, trace.json and summary.json.
+    /// Directory for trace.csv, trace.json, summary.json and run.mcap.
     #[arg(long)]
     pub out: Option<PathBuf>,
 }
@@ -100,6 +101,12 @@ pub fn run(args: Args) -> ExitCode {
             return fail(format!("{}: {e}", dir.display()));
         }
         let trace = out.trace.unwrap_or_default();
+        let description = rtlplan_runtime::session::describe(&model);
+        let mcap = match rtlplan_foxglove::write_run(&description, &trace.rows, &out.notifications)
+        {
+            Ok(b) => b,
+            Err(e) => return fail(e.to_string()),
+        };
         let json = serde_json::json!({
             "summary": out.summary,
             "timeline": timeline,
@@ -108,13 +115,17 @@ pub fn run(args: Args) -> ExitCode {
             "rows": trace.rows,
         });
         let writes = [
-            ("trace.csv", trace.to_csv()),
-            ("trace.json", json.to_string()),
-            ("summary.json", out.summary.to_json_line() + "\n"),
+            ("trace.csv", trace.to_csv().into_bytes()),
+            ("trace.json", json.to_string().into_bytes()),
+            (
+                "summary.json",
+                (out.summary.to_json_line() + "\n").into_bytes(),
+            ),
+            ("run.mcap", mcap),
         ];
-        for (name, text) in writes {
+        for (name, bytes) in writes {
             let p = dir.join(name);
-            if let Err(e) = std::fs::write(&p, text) {
+            if let Err(e) = std::fs::write(&p, bytes) {
                 return fail(format!("{}: {e}", p.display()));
             }
         }

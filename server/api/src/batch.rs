@@ -22,7 +22,7 @@ use crate::config::Limits;
 use crate::error::{ApiError, Detail};
 use crate::runtime_error::to_api_in;
 use crate::scenarios::resolve_scenario;
-use crate::store::{RunError, RunRecord, RunStatus, Store};
+use crate::store::{RunError, RunRecord, RunStatus, Store, TraceFormat};
 
 /// One timed event, the JSON form of a `rtlplan run --events` timeline entry.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
@@ -160,6 +160,7 @@ pub struct Output {
     compiled: Option<Value>,
     csv: String,
     json: String,
+    mcap: Vec<u8>,
 }
 
 /// Run one request to completion (or cancellation) on the calling thread: the runtime's
@@ -176,7 +177,8 @@ fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
         duration_s: p.duration_s,
         seed: p.seed,
         record_trace: true,
-        keep_notifications: false,
+        // The MCAP file's /log channel.
+        keep_notifications: true,
     };
     let outcome = run_with(&model, &p.timeline, &opts, &mut |pr: &Progress| {
         ctl.progress_bits
@@ -211,11 +213,15 @@ fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
         .trace
         .ok_or_else(|| fail("internal", "the run recorded no trace".into()))?;
     let json = serde_json::to_string(&trace.rows).map_err(|e| fail("internal", e.to_string()))?;
+    let description = rtlplan_runtime::session::describe(&model);
+    let mcap = rtlplan_foxglove::write_run(&description, &trace.rows, &out.notifications)
+        .map_err(|e| fail("internal", e.to_string()))?;
     Ok(Output {
         summary,
         compiled,
         csv: trace.to_csv(),
         json,
+        mcap,
     })
 }
 
@@ -328,8 +334,11 @@ impl Runs {
         let result = match out {
             Ok(o) => match self
                 .store
-                .write_traces(&id, o.csv.as_bytes(), o.json.as_bytes())
-            {
+                .write_trace(&id, TraceFormat::Mcap, &o.mcap)
+                .and_then(|()| {
+                    self.store
+                        .write_traces(&id, o.csv.as_bytes(), o.json.as_bytes())
+                }) {
                 Ok(()) => Ok((o.summary, o.compiled)),
                 Err(e) => Err(RunError {
                     code: "storage".into(),

@@ -1,7 +1,7 @@
 //! The on-disk store of batch runs: one JSON record per run plus its trace files.
 //!
 //! Owns the data directory layout (`<data-dir>/runs/<id>.json`, `<id>.trace.csv`,
-//! `<id>.trace.json`) and crash safety: every file is written to a temporary name, fsynced
+//! `<id>.trace.json`, `<id>.run.mcap`) and crash safety: every file is written to a temporary name, fsynced
 //! and renamed over the final name (atomic on POSIX), so a reader or a restart sees either
 //! the old or the new file, never a torn one. A run's traces are written before the record
 //! that says `done`, so a `done` record always has its traces. On open, leftover temporary
@@ -64,6 +64,8 @@ pub struct Store {
 pub enum TraceFormat {
     Csv,
     Json,
+    /// The run as Foxglove channels (`rtlplan-foxglove`); absent for runs stored before it.
+    Mcap,
 }
 
 impl Store {
@@ -125,12 +127,18 @@ impl Store {
         match format {
             TraceFormat::Csv => self.dir.join(format!("{id}.trace.csv")),
             TraceFormat::Json => self.dir.join(format!("{id}.trace.json")),
+            TraceFormat::Mcap => self.dir.join(format!("{id}.run.mcap")),
         }
     }
 
     pub fn write_record(&self, r: &RunRecord) -> io::Result<()> {
         let bytes = serde_json::to_vec_pretty(r).map_err(io::Error::other)?;
         write_atomic(&self.record_path(&r.id), &bytes)
+    }
+
+    /// Write one trace file (atomically).
+    pub fn write_trace(&self, id: &str, format: TraceFormat, bytes: &[u8]) -> io::Result<()> {
+        write_atomic(&self.trace_path(id, format), bytes)
     }
 
     pub fn write_traces(&self, id: &str, csv: &[u8], json: &[u8]) -> io::Result<()> {
@@ -143,6 +151,7 @@ impl Store {
         for p in [
             self.trace_path(id, TraceFormat::Csv),
             self.trace_path(id, TraceFormat::Json),
+            self.trace_path(id, TraceFormat::Mcap),
             self.record_path(id),
         ] {
             match fs::remove_file(&p) {
@@ -201,6 +210,9 @@ mod tests {
         let mut done = rec("r000001", RunStatus::Done);
         done.summary = Some(serde_json::json!({"verdict": "satisfied"}));
         store.write_traces("r000001", b"t_s\n0\n", b"[]").unwrap();
+        store
+            .write_trace("r000001", TraceFormat::Mcap, b"\x89MCAP0\r\n")
+            .unwrap();
         store.write_record(&done).unwrap();
         store
             .write_record(&rec("r000002", RunStatus::Running))
@@ -232,6 +244,7 @@ mod tests {
         assert_eq!(again[1].status, RunStatus::Failed);
         store.delete("r000001").unwrap();
         assert!(!store.trace_path("r000001", TraceFormat::Json).exists());
+        assert!(!store.trace_path("r000001", TraceFormat::Mcap).exists());
         store.delete("r000001").unwrap();
         let _ = fs::remove_dir_all(&dir);
     }

@@ -57,6 +57,8 @@ pub struct Frame {
     pub sim_time_s: f64,
     pub q_rad: [f64; 7],
     pub dq_rad_s: [f64; 7],
+    /// Motor torque the simulated arm applies, gravity compensation included (N·m).
+    pub tau_nm: [f64; 7],
     /// Tool-centre point position and orientation (w, x, y, z) in the base frame.
     pub tcp_pos_m: [f64; 3],
     pub tcp_quat: [f64; 4],

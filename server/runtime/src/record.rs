@@ -146,6 +146,9 @@ pub struct ReachEpisode {
 pub struct TraceRow {
     pub t_s: f64,
     pub q_rad: [f64; 7],
+    /// Joint velocities and motor torques (not in the CSV; in trace.json and the MCAP file).
+    pub dq_rad_s: [f64; 7],
+    pub tau_nm: [f64; 7],
     pub tcp_pos_m: [f64; 3],
     pub tcp_vel_mps: [f64; 3],
     pub xdot_ref_mps: [f64; 3],
@@ -181,6 +184,8 @@ impl TraceRow {
         TraceRow {
             t_s: f.sim_time_s,
             q_rad: f.q_rad,
+            dq_rad_s: f.dq_rad_s,
+            tau_nm: f.tau_nm,
             tcp_pos_m: f.tcp_pos_m,
             tcp_vel_mps: f.tcp_vel_mps,
             xdot_ref_mps: f.xdot_ref_mps,

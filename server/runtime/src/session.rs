@@ -509,9 +509,11 @@ impl Session {
         f.tcp_pos_m = self.tcp_m;
         let q = self.robot.q();
         let v = self.robot.v();
+        let tau = self.robot.sim().applied_torque_nm();
         for j in 0..7 {
             f.q_rad[j] = q[j];
             f.dq_rad_s[j] = v[j];
+            f.tau_nm[j] = tau[j];
         }
         let o = self.robot.tcp_orientation();
         f.tcp_quat = [o.w, o.i, o.j, o.k];

@@ -68,12 +68,14 @@ pub async fn get(
 
 #[derive(Deserialize, IntoParams, ToSchema)]
 pub struct TraceQuery {
-    /// csv (default) or json
+    /// csv (default), json, or mcap (the run as Foxglove channels: README, docs/protocol.md)
     pub format: Option<String>,
 }
 
 #[utoipa::path(get, path = "/api/runs/{id}/trace", params(("id" = String, Path), TraceQuery), responses(
-    (status = 200, content_type = "text/csv", body = String), (status = 400, body = crate::error::ErrorBody),
+    (status = 200, description = "the trace: CSV, JSON rows, or the MCAP file", content(
+        (String = "text/csv"), (Object = "application/json"), (Vec<u8> = "application/octet-stream"))),
+    (status = 400, body = crate::error::ErrorBody),
     (status = 404, body = crate::error::ErrorBody), (status = 409, body = crate::error::ErrorBody)))]
 pub async fn trace(
     State(app): State<AppState>,
@@ -85,10 +87,11 @@ pub async fn trace(
     let (format, ctype) = match q.format.as_deref() {
         None | Some("csv") => (TraceFormat::Csv, "text/csv"),
         Some("json") => (TraceFormat::Json, "application/json"),
+        Some("mcap") => (TraceFormat::Mcap, "application/octet-stream"),
         Some(other) => {
             return Err(ApiError::bad_request(
                 "invalid_query",
-                format!("format `{other}`: expected csv or json"),
+                format!("format `{other}`: expected csv, json or mcap"),
             ));
         }
     };
@@ -103,7 +106,27 @@ pub async fn trace(
     let bytes = tokio::task::spawn_blocking(move || std::fs::read(path))
         .await
         .map_err(|_| ApiError::internal("trace reader panicked"))?
-        .map_err(|e| ApiError::internal(format!("trace of `{id}` unreadable: {e}")))?;
+        .map_err(|e| {
+            if format == TraceFormat::Mcap && e.kind() == std::io::ErrorKind::NotFound {
+                ApiError::not_found(
+                    "no_mcap",
+                    format!("run `{id}` was stored before MCAP recordings; run it again"),
+                )
+            } else {
+                ApiError::internal(format!("trace of `{id}` unreadable: {e}"))
+            }
+        })?;
+    if format == TraceFormat::Mcap {
+        let disposition = format!("attachment; filename=\"{id}.mcap\"");
+        return Ok((
+            [
+                (header::CONTENT_TYPE, ctype.to_string()),
+                (header::CONTENT_DISPOSITION, disposition),
+            ],
+            bytes,
+        )
+            .into_response());
+    }
     Ok(([(header::CONTENT_TYPE, ctype)], bytes).into_response())
 }
 
