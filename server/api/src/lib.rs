@@ -1,8 +1,8 @@
 //! The axum dashboard server: real-time session, WebSockets, REST batch runs.
 //!
 //! Owns everything between the network and `rtlplan_runtime`: the real-time runner thread
-//! ([`rt`]), the async bridge that fans its telemetry out, the REST routes, the WebSocket,
-//! the on-disk run store and the batch worker pool. Must not touch the closed loop itself:
+//! ([`rt`]), the async bridge that fans its telemetry out, the REST routes, the WebSocket
+//! `/ws`, the Foxglove WebSocket endpoint `/foxglove` ([`foxglove_ws`]), the on-disk run store and the batch worker pool. Must not touch the closed loop itself:
 //! sessions, batch runs and spec compilation are the runtime's and the logic crates'.
 //! Protocol: docs/protocol.md; OpenAPI at `/api/openapi.json`.
 
@@ -11,6 +11,7 @@ pub mod batch;
 pub mod bridge;
 pub mod config;
 pub mod error;
+mod foxglove_ws;
 mod openapi;
 mod routes;
 pub mod rt;

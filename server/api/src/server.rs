@@ -81,6 +81,7 @@ pub fn router(state: AppState) -> Router {
         ));
     let mut r = api
         .route("/ws", any(crate::ws::upgrade))
+        .route("/foxglove", any(crate::foxglove_ws::upgrade))
         .fallback(assets::fallback)
         .layer(axum::middleware::from_fn_with_state(
             state.clone(),

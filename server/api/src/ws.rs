@@ -28,10 +28,31 @@ const SEND_TIMEOUT: Duration = Duration::from_millis(250);
 const PING_EVERY: Duration = Duration::from_secs(15);
 const SILENT_LIMIT: Duration = Duration::from_secs(45);
 
+/// The query of both WebSocket routes (`/ws`, `/foxglove`).
 #[derive(Deserialize)]
 pub struct WsQuery {
-    rate_hz: Option<f64>,
-    token: Option<String>,
+    pub(crate) rate_hz: Option<f64>,
+    pub(crate) token: Option<String>,
+}
+
+/// The checks before either WebSocket upgrade: a well-formed query, room under the client limit.
+pub(crate) fn admit(
+    app: &AppState,
+    q: Result<Query<WsQuery>, QueryRejection>,
+) -> Result<WsQuery, Response> {
+    let Ok(Query(q)) = q else {
+        return Err(ApiError::bad_request(
+            "invalid_query",
+            "rate_hz must be a number, token a string",
+        )
+        .into_response());
+    };
+    if app.ws_clients.load(Ordering::Relaxed) as usize >= app.config.limits.max_ws_clients {
+        return Err(
+            ApiError::unavailable("too_many_clients", "too many WebSocket clients").into_response(),
+        );
+    }
+    Ok(q)
 }
 
 #[derive(Deserialize)]
@@ -65,14 +86,10 @@ pub async fn upgrade(
     q: Result<Query<WsQuery>, QueryRejection>,
     ws: WebSocketUpgrade,
 ) -> Response {
-    let Ok(Query(q)) = q else {
-        return ApiError::bad_request("invalid_query", "rate_hz must be a number, token a string")
-            .into_response();
+    let q = match admit(&app, q) {
+        Ok(q) => q,
+        Err(r) => return r,
     };
-    if app.ws_clients.load(Ordering::Relaxed) as usize >= app.config.limits.max_ws_clients {
-        return ApiError::unavailable("too_many_clients", "too many WebSocket clients")
-            .into_response();
-    }
     let rate = clamp_rate(q.rate_hz.unwrap_or(30.0));
     let authed = token_matches(app.config.token.as_deref(), q.token.as_deref());
     ws.max_message_size(64 * 1024)
@@ -202,12 +219,14 @@ fn error_msg(id: Option<u64>, e: &ApiError) -> String {
     json!({"op": "error", "id": id, "code": e.body.code, "message": e.body.message, "details": e.body.details}).to_string()
 }
 
-enum SendError {
+/// Why a send failed: its 250 ms timeout passed, or the socket is gone.
+pub(crate) enum SendError {
     Timeout,
     Closed,
 }
 
-async fn send<S>(sink: &mut S, msg: Message) -> Result<(), SendError>
+/// Send with the 250 ms timeout (also used by `/foxglove`).
+pub(crate) async fn send<S>(sink: &mut S, msg: Message) -> Result<(), SendError>
 where
     S: futures_util::Sink<Message> + Unpin,
 {
