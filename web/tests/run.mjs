@@ -357,6 +357,10 @@ test('a batch run submitted from the page finishes and opens as a replay', async
   const row = page.locator('#batch-list tr[data-status="done"]').first();
   const verdict = await row.locator('td').nth(4).textContent();
   const id = await row.getAttribute('data-run');
+  // The run list offers the MCAP recording; the link serves an MCAP file (magic \x89MCAP0\r\n).
+  const mcapHref = await row.locator('a.mcap-download').getAttribute('href');
+  const mcap = new Uint8Array(await (await fetch(`${server.base}${mcapHref}`)).arrayBuffer());
+  assert(mcap[0] === 0x89 && String.fromCharCode(...mcap.slice(1, 6)) === 'MCAP0', `${mcapHref} is an MCAP file (${mcap.length} bytes)`);
   await row.locator('button.open-replay').click();
   await page.waitForFunction(() => window.__dash.source === 'replay' && window.__dash.history.len > 20, null, { timeout: 30_000 });
   await page.waitForTimeout(1500);

@@ -95,7 +95,8 @@ export function mountBatch(root, { bus, actions }) {
         h('td', { style: { whiteSpace: 'nowrap' } },
           h('button', { disabled: !done, class: 'open-replay', title: 'open in the plots, 3D and automaton views', onclick: () => actions.openReplay(r.id) }, '▶ replay'), ' ',
           done ? h('a', { href: actions.traceUrl(r.id, 'csv'), download: `run-${r.id}.csv`, style: { color: 'var(--accent)' } }, 'csv') : '', ' ',
-          done ? h('a', { href: actions.traceUrl(r.id, 'json'), download: `run-${r.id}.json`, style: { color: 'var(--accent)' } }, 'json') : '',
+          done ? h('a', { href: actions.traceUrl(r.id, 'json'), download: `run-${r.id}.json`, style: { color: 'var(--accent)' } }, 'json') : '', ' ',
+          done ? h('a', { href: actions.traceUrl(r.id, 'mcap'), download: `run-${r.id}.mcap`, class: 'mcap-download', title: 'the run as an MCAP recording: open it in Foxglove (README)', style: { color: 'var(--accent)' } }, 'mcap') : '',
           ' ', h('button', { title: 'delete', onclick: () => guarded('delete run', async () => { await actions.deleteRun(r.id); refresh(); }) }, '×')));
     }));
     if (!list.length) listBody.append(h('tr', {}, h('td', { colspan: 6, class: 'muted' }, 'no runs yet')));
