@@ -10,7 +10,7 @@ use std::time::Instant;
 use rtlplan_automaton::{AutomatonJson, TranslateOptions, to_json, translate_with_stats};
 use rtlplan_logic::rtl::{self, CheckOptions, Severity, Signature};
 use rtlplan_logic::{parse_spanned, simplify};
-use rtlplan_planner::{Analysis, PlannerModel, analyze};
+use rtlplan_planner::{Analysis, Guarantees, PlannerModel, SolveOptions, analyze, guarantee};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -67,6 +67,10 @@ pub struct CheckReport {
     /// The planner's Assumption-1 analysis; null when the formula did not translate.
     #[schema(value_type = Object)]
     pub assumption1: Option<Analysis>,
+    /// Realizability (issue 12): verdict, winning region, counter-strategy;
+    /// null when the formula did not translate.
+    #[schema(value_type = Object)]
+    pub realizability: Option<Guarantees>,
     #[schema(value_type = Object)]
     pub automaton: Option<AutomatonJson>,
     pub stats: Option<TranslationStats>,
@@ -159,6 +163,7 @@ pub fn check_formula(
         formula: src.to_string(),
         diagnostics: Vec::new(),
         assumption1: None,
+        realizability: None,
         automaton: None,
         stats: None,
     };
@@ -245,8 +250,25 @@ pub fn check_formula(
     let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
     let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
     match PlannerModel::new(aut, &u, &c) {
-        Ok(model) => {
+        Ok(mut model) => {
             let a = analyze(&model);
+            let (g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
+            if g.verdict != rtlplan_planner::Verdict::Realizable {
+                let why = g
+                    .counter_strategy
+                    .as_ref()
+                    .map_or(String::new(), |p| format!(": {}", p.story));
+                report.diagnostics.push(diag(
+                    "warning",
+                    "realizability",
+                    format!("the specification is {}{why}", g.verdict.as_str()),
+                    path,
+                    src,
+                    0,
+                    None,
+                ));
+            }
+            report.realizability = Some(g);
             if !a.assumption1 {
                 report.diagnostics.push(diag(
                     "warning",

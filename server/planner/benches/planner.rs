@@ -8,7 +8,9 @@
 //! Criterion reports the mean per tick of a trace with rare σ_u changes
 //! (`step_*`) and of one where σ_u changes every tick (`replan_*`); before that,
 //! a timing loop prints per-tick p50 / p99 / max by status (criterion gives no
-//! percentiles).
+//! percentiles). Realizability (issue 12): `solve_under_50ms/*` times the game
+//! solve per workload and `guided_step_under_1us/*` a tick of the planner
+//! following the winning strategy (workloads the robot wins somewhere).
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -19,7 +21,9 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::translate::anchors;
 use rtlplan_automaton::{Automaton, TranslateOptions, Valuation, parse_hoa, translate};
-use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status};
+use rtlplan_planner::{
+    Behaviour, PlannerModel, PlannerState, SolveOptions, Status, guarantee, solve,
+};
 
 const CONTROLLABLE: [&str; 17] = [
     "s", "p", "wl", "wr", "ws", "sp", "ep", "wleg", "whand", "wback", "dp", "bp", "a", "b", "c",
@@ -184,6 +188,45 @@ fn bench(c: &mut Criterion) {
                         st.reset(&m);
                     }
                     let (u, ctl) = tr[i];
+                    i += 1;
+                    black_box(st.step(&m, u, ctl))
+                })
+            });
+        }
+    }
+    // Realizability (issue 12): solve time per workload (goal < 50 ms), and the
+    // strategy-guided planner's tick where the robot wins (goal < 1 µs).
+    for (name, mut m) in workloads() {
+        let t = Instant::now();
+        let (g, _) = guarantee(&mut m, &|| None, &SolveOptions::default());
+        println!(
+            "{name:<16} {} by {:?}: solve {:.3} ms, with strategy tables and witness {:.3} ms; winning {}/{} pairs, {} deviate from Algorithm 1",
+            g.verdict.as_str(),
+            g.method,
+            g.solve_ms,
+            t.elapsed().as_secs_f64() * 1e3,
+            g.winning_pairs,
+            g.pairs,
+            g.strategy_deviations
+        );
+        let plain = PlannerModel::clone(&m);
+        c.bench_function(&format!("solve_under_50ms/{name}"), |b| {
+            b.iter(|| solve(black_box(&plain), None, &SolveOptions::default()).verdict)
+        });
+        if m.strategy().is_some() {
+            let steady = trace(&m, 0.005, 20_000);
+            let busy = trace(&m, 1.0, 20_000);
+            percentiles(&format!("{name} guided steady"), &m, &steady);
+            percentiles(&format!("{name} guided busy"), &m, &busy);
+            let mut st = PlannerState::new(&m);
+            let mut i = 0;
+            c.bench_function(&format!("guided_step_under_1us/{name}"), |b| {
+                b.iter(|| {
+                    if i == steady.len() {
+                        i = 0;
+                        st.reset(&m);
+                    }
+                    let (u, ctl) = steady[i];
                     i += 1;
                     black_box(st.step(&m, u, ctl))
                 })

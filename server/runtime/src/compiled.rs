@@ -10,7 +10,7 @@ use std::sync::Arc;
 
 use rtlplan_automaton::{Automaton, AutomatonJson, TranslateOptions, translate};
 use rtlplan_logic::rtl::{self, CheckOptions, Signature};
-use rtlplan_planner::{Analysis, PlannerModel, analyze};
+use rtlplan_planner::{Analysis, Guarantees, PlannerModel, SolveOptions, analyze, guarantee};
 
 use crate::behaviours::MotionModel;
 use crate::error::Error;
@@ -23,6 +23,9 @@ pub struct CompiledScenario {
     pub automaton: Automaton,
     pub planner: PlannerModel,
     pub analysis: Analysis,
+    /// Realizability (issue 12); the planner model carries the winning strategy
+    /// when the robot wins anywhere (runs then follow it: `StepOutput::guaranteed`).
+    pub guarantees: Guarantees,
     /// Learned motions, per-behaviour motion libraries and safety sets.
     pub motion: MotionModel,
     /// Bit of each uncontrollable / controllable proposition in automaton letters.
@@ -74,6 +77,18 @@ pub fn cbf_layout(sets: &[SafetySet]) -> Vec<(u8, u8)> {
         .collect()
 }
 
+/// The formula the planner compiles: the scenario's, under its assumptions.
+pub fn game_formula(scenario: &Scenario) -> rtlplan_logic::Formula {
+    if scenario.assume.is_empty() {
+        scenario.formula.clone()
+    } else {
+        rtlplan_logic::Formula::implies(
+            rtlplan_logic::Formula::and(scenario.assume.clone()),
+            scenario.formula.clone(),
+        )
+    }
+}
+
 impl CompiledScenario {
     /// RTL-check, translate, compile the planner and run the Assumption-1 analysis.
     /// Specifications with an Assumption-1 violation are accepted (the planner reports the
@@ -108,8 +123,12 @@ impl CompiledScenario {
             aps: Some(ap_names.clone()),
             ..TranslateOptions::default()
         };
-        let automaton = translate(&scenario.formula, &opts)
-            .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
+        // With environment assumptions the compiled specification is
+        // `(∧ assume) -> formula` (the robot cannot falsify them: they range
+        // over uncontrollables only).
+        let spec = game_formula(scenario);
+        let automaton =
+            translate(&spec, &opts).map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
         let un: Vec<&str> = scenario
             .uncontrollable
             .iter()
@@ -120,9 +139,27 @@ impl CompiledScenario {
             .iter()
             .map(|b| b.name.as_str())
             .collect();
-        let planner = PlannerModel::new(automaton.clone(), &un, &cn)
+        let mut planner = PlannerModel::new(automaton.clone(), &un, &cn)
             .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
         let analysis = analyze(&planner);
+        let negation = || {
+            let neg = rtlplan_logic::Formula::not(spec.clone());
+            let opts = TranslateOptions {
+                aps: Some(ap_names.clone()),
+                determinize: false,
+                ..TranslateOptions::default()
+            };
+            translate(&neg, &opts).ok()
+        };
+        let (mut guarantees, _) = guarantee(&mut planner, &negation, &SolveOptions::default());
+        if !scenario.assume.is_empty() {
+            // Does the verdict hold only thanks to the assumptions?
+            let alone = translate(&scenario.formula, &opts)
+                .ok()
+                .and_then(|aut| PlannerModel::new(aut, &un, &cn).ok())
+                .map(|m| rtlplan_planner::solve(&m, None, &SolveOptions::default()).verdict);
+            guarantees.depends_on_assumptions = alone.map(|v| v != guarantees.verdict);
+        }
         let motion = MotionModel::new(scenario)?;
         if scenario.safety.len() > MAX_SAFETY_SETS {
             return Err(Error::Spec(format!(
@@ -140,6 +177,7 @@ impl CompiledScenario {
             automaton,
             planner,
             analysis,
+            guarantees,
             motion,
             u_bits,
             c_bits,
@@ -165,6 +203,7 @@ impl CompiledScenario {
             automaton: self.automaton.clone(),
             planner: self.planner.clone(),
             analysis: self.analysis.clone(),
+            guarantees: self.guarantees.clone(),
             motion,
             u_bits: self.u_bits.clone(),
             c_bits: self.c_bits.clone(),
@@ -229,6 +268,69 @@ floor_z_m = -0.9
 [robot]
 q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
 "#;
+
+    const ASSUMING: &str = r#"
+name = "assume"
+formula = "G(hot -> stir) & G F press"
+assume = ASSUMPTIONS
+
+[[uncontrollable]]
+name = "hot"
+source = "user"
+
+[[controllable]]
+name = "stir"
+behaviour = "hold"
+
+[[controllable]]
+name = "press"
+behaviour = "hold"
+
+[scene]
+name = "assume"
+solids = []
+objects = []
+floor_z_m = -0.9
+
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#;
+
+    /// Issue 12: `hot` forever blocks `press` (one behaviour at a time), so the
+    /// guarantee alone is unrealizable; assuming `hot` drops infinitely often
+    /// makes it realizable, and the report says the verdict depends on it.
+    #[test]
+    fn assumptions_decide_realizability_and_are_reported() {
+        use rtlplan_planner::Verdict;
+        let compile = |assume: &str| {
+            let src = ASSUMING.replace("ASSUMPTIONS", assume);
+            let sc = Scenario::parse(&src, "assume.toml", Path::new(".")).unwrap();
+            CompiledScenario::new(&sc).unwrap()
+        };
+        let none = compile("[]");
+        assert_eq!(none.guarantees.verdict, Verdict::Unrealizable);
+        assert_eq!(none.guarantees.depends_on_assumptions, None);
+        let fair = compile(r#"["G F !hot"]"#);
+        assert_eq!(fair.guarantees.verdict, Verdict::Realizable);
+        assert_eq!(fair.guarantees.depends_on_assumptions, Some(true));
+        // `(G F !hot) -> …` has no deterministic Büchi automaton: bounded
+        // synthesis on the negation decides it. The planner's strategy tables
+        // come from the Büchi game only, so this run is "outside guarantees"
+        // (Algorithm 1) although the specification is realizable.
+        assert!(
+            matches!(
+                fair.guarantees.method,
+                rtlplan_planner::Method::BoundedRobot { .. }
+            ),
+            "{:?}",
+            fair.guarantees
+        );
+        // An assumption may not mention a behaviour.
+        let src = ASSUMING.replace("ASSUMPTIONS", r#"["G F press"]"#);
+        let err = Scenario::parse(&src, "assume.toml", Path::new(".")).unwrap_err();
+        assert!(err.to_string().contains("assume[0]"), "{err}");
+        assert!(err.to_string().contains("not an uncontrollable"), "{err}");
+    }
 
     fn by_hand(set: &SafetySet, x: [f64; 3]) -> f64 {
         match set {

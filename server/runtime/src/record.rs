@@ -65,6 +65,9 @@ pub struct RunStats {
     #[serde(skip)]
     pub in_deadlock: bool,
     pub planner_violations: u32,
+    /// Planner ticks whose plan was not the winning strategy's ("outside
+    /// guarantees": unrealizable from there, or no strategy; issue 12).
+    pub planner_ticks_outside_guarantees: u32,
     pub events: u32,
     pub reaches: u32,
     /// Reach deadlines missed, measured by the session from x(t).
@@ -100,6 +103,7 @@ impl RunStats {
             deadlocks: 0,
             in_deadlock: false,
             planner_violations: 0,
+            planner_ticks_outside_guarantees: 0,
             events: 0,
             reaches: 0,
             deadline_misses: 0,

@@ -29,6 +29,12 @@ pub struct Scenario {
     pub formula_text: String,
     #[serde(skip)]
     pub formula: Formula,
+    /// Environment assumptions (`assume = ["G F clean", ...]`), formulas over
+    /// uncontrollable propositions only: the realizability game is played on
+    /// `(∧ assume) -> formula` (issue 12).
+    pub assume_text: Vec<String>,
+    #[serde(skip)]
+    pub assume: Vec<Formula>,
     pub rates: Rates,
     pub uncontrollable: Vec<Uncontrollable>,
     pub controllable: Vec<Behaviour>,
@@ -502,6 +508,8 @@ struct RawScenario {
     description: String,
     formula: Spanned<String>,
     #[serde(default)]
+    assume: Vec<Spanned<String>>,
+    #[serde(default)]
     rates: Rates,
     #[serde(default)]
     uncontrollable: Vec<RawUncontrollable>,
@@ -885,6 +893,35 @@ impl Scenario {
             }
         }
 
+        // Assumptions: formulas over uncontrollable propositions only (the
+        // robot must not be able to falsify them).
+        let mut assume = Vec::new();
+        let mut assume_text = Vec::new();
+        for (i, a) in raw.assume.iter().enumerate() {
+            let p = FieldPath::root("assume").index(i);
+            let text = a.get_ref().clone();
+            let off = formula_content_offset(src, a.span().start);
+            let f = rtlplan_logic::parse(&text).map_err(|e| {
+                loc.at_offset(
+                    off + e.span.start.min(text.len()),
+                    &p,
+                    format!("assumption: expected {}, found {}", e.expected, e.found),
+                )
+            })?;
+            for ap in f.aps() {
+                if !uncontrollable.iter().any(|u| u.name == ap) {
+                    return Err(loc.err(
+                        &p,
+                        format!(
+                            "the assumption uses `{ap}`, which is not an uncontrollable proposition (assumptions may only constrain the environment)"
+                        ),
+                    ));
+                }
+            }
+            assume.push(f);
+            assume_text.push(text);
+        }
+
         // Safety sets.
         let mut safety = Vec::new();
         for (i, s) in raw.safety.iter().enumerate() {
@@ -1083,6 +1120,8 @@ impl Scenario {
             base_dir,
             formula_text,
             formula,
+            assume_text,
+            assume,
             rates: raw.rates,
             uncontrollable,
             controllable,

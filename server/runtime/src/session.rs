@@ -316,6 +316,9 @@ impl Session {
                 Status::Following => {}
             }
             self.stats.in_deadlock = out.status == Status::Deadlock;
+            if !out.guaranteed {
+                self.stats.planner_ticks_outside_guarantees += 1;
+            }
             let next = behaviour_index(out.behaviour);
             if next != self.executed {
                 self.stats.switches += 1;

@@ -28,9 +28,15 @@ pub struct Guarantees {
     pub pairs: usize,
     /// The robot wins from the initial state whatever σ_u comes first.
     pub initial_winning: bool,
+    /// Reachable states the robot does not win from under every σ_u (the
+    /// dashboard colours them).
+    pub losing_states: Vec<rtlplan_automaton::StateId>,
     /// Robot positions where the strategy's move differs from Algorithm 1's.
     pub strategy_deviations: usize,
     pub solve_ms: f64,
+    /// With environment assumptions: whether the verdict differs without them
+    /// (set by the caller that knows the assumptions; `None`: there are none).
+    pub depends_on_assumptions: Option<bool>,
     /// For unrealizable specifications: the environment's strategy played
     /// against the planner (story and σ_u timeline).
     pub counter_strategy: Option<CounterPlay>,
@@ -63,8 +69,12 @@ pub fn guarantee(
         winning_pairs,
         pairs,
         initial_winning: syn.wins_state(model.automaton().initial),
+        losing_states: (0..model.num_states() as rtlplan_automaton::StateId)
+            .filter(|&q| model.is_reachable(q) && !syn.wins_state(q))
+            .collect(),
         strategy_deviations: deviations,
         solve_ms: syn.elapsed.as_secs_f64() * 1e3,
+        depends_on_assumptions: None,
         counter_strategy,
     };
     (g, syn)
@@ -99,6 +109,16 @@ impl Guarantees {
                 ""
             }
         ));
+        match self.depends_on_assumptions {
+            Some(true) => out.push(
+                "assumptions:    the verdict holds only thanks to the environment assumptions"
+                    .to_string(),
+            ),
+            Some(false) => {
+                out.push("assumptions:    the verdict is the same without them".to_string())
+            }
+            None => {}
+        }
         if let Some(play) = &self.counter_strategy {
             out.push(format!("counter-strategy: {}", play.story));
             let ticks: Vec<String> = play
