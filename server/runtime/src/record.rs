@@ -150,8 +150,11 @@ pub struct ReachEpisode {
 pub struct TraceRow {
     pub t_s: f64,
     pub q_rad: [f64; 7],
-    /// Joint velocities and motor torques (not in the CSV; in trace.json and the MCAP file).
+    /// Joint velocities and motor torques, for the MCAP file only: skipped in trace.json so
+    /// its rows keep the CSV's columns one for one.
+    #[serde(skip)]
     pub dq_rad_s: [f64; 7],
+    #[serde(skip)]
     pub tau_nm: [f64; 7],
     pub tcp_pos_m: [f64; 3],
     pub tcp_vel_mps: [f64; 3],
