@@ -197,7 +197,7 @@ async fn teach_record_learn_bind() {
         "invalid_demos",
         "demos",
     );
-    let five = vec![ids[0].clone(); 5];
+    let five = vec![ids[0].clone(); 33]; // one more than MAX_TEACH_DEMOS
     assert_field(
         &post(
             a,

@@ -1,15 +1,21 @@
-//! `rtlplan learn <demos.csv> [--periodic|--open] --out <model.json>`, and with
-//! `--generate <pattern> [--seed N] [--demos K]` first writes the project's own seeded
+//! `rtlplan learn <demos.csv> [--periodic|--open] --out <model.json> [--rollouts DIR]`, and
+//! with `--generate <pattern> [--seed N] [--demos K]` first writes the project's own seeded
 //! demonstrations of a shipped pattern to `<demos.csv>`.
 //!
-//! Owns the command line of learning: arguments, progress on stderr, the one-line JSON
-//! summary `{"rms_m": [...], "train_seconds": t}` on stdout, exit codes (0 ok, 1 failure,
-//! 2 usage). The method itself is `rtlplan_motion::learn`'s.
+//! Owns the command line of learning: arguments, progress and per-demonstration figures on
+//! stderr, the one-line JSON summary on stdout (per demonstration `rms_m`, `dtw_m`,
+//! `shape_rms_m`, `goal_error_m` / `period_error_s`, `orientation_error_deg`; `loo` with the
+//! same figures from the leave-one-out models; `mean_pairwise_dtw_m` between the
+//! demonstrations; `train_seconds`, `evaluate_seconds`), the roll-out CSVs
+//! (`DIR/rollout_<i>.csv`, `DIR/loo_<i>.csv`, the demonstration CSV format), exit codes
+//! (0 ok, 1 failure, 2 usage). The method itself is `rtlplan_motion::learn`'s.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use rtlplan_motion::generate::{self, Pattern};
+use rtlplan_motion::learn::DemoFigures;
+use rtlplan_motion::metrics::mean_pairwise_dtw_m;
 use rtlplan_motion::model_file::{self, TrainingInfo};
 use rtlplan_motion::{LearnOptions, MotionKind, learn, read_demos_csv, write_demos_csv};
 
@@ -45,6 +51,22 @@ pub struct Args {
     /// Chebyshev degree (open).
     #[arg(long, default_value_t = 45)]
     pub degree: usize,
+    /// Write the roll-outs of the learned field (rollout_<i>.csv, and loo_<i>.csv with 2 or
+    /// more demonstrations) into this directory (created if missing).
+    #[arg(long)]
+    pub rollouts: Option<PathBuf>,
+}
+
+/// The figures of several demonstrations as JSON arrays (null where a figure does not apply).
+fn figures_json(figs: &[DemoFigures]) -> serde_json::Value {
+    serde_json::json!({
+        "rms_m": figs.iter().map(|f| f.rms_m).collect::<Vec<_>>(),
+        "dtw_m": figs.iter().map(|f| f.dtw_m).collect::<Vec<_>>(),
+        "shape_rms_m": figs.iter().map(|f| f.shape_rms_m).collect::<Vec<_>>(),
+        "goal_error_m": figs.iter().map(|f| f.goal_error_m).collect::<Vec<_>>(),
+        "period_error_s": figs.iter().map(|f| f.period_error_s).collect::<Vec<_>>(),
+        "orientation_error_deg": figs.iter().map(|f| f.orientation_error_deg).collect::<Vec<_>>(),
+    })
 }
 
 pub fn run(args: Args) -> ExitCode {
@@ -122,11 +144,11 @@ pub fn run(args: Args) -> ExitCode {
     let training = TrainingInfo {
         method: match kind {
             MotionKind::Periodic => format!(
-                "phase-aligned penalised Fourier fit, {} harmonics",
+                "autonomous DS around a phase-aligned penalised Fourier fit, {} harmonics",
                 options.harmonics
             ),
             MotionKind::Open => format!(
-                "phase-aligned penalised Chebyshev fit, degree {}",
+                "autonomous DS around a phase-aligned penalised Chebyshev fit, degree {}",
                 options.degree
             ),
         },
@@ -135,6 +157,8 @@ pub fn run(args: Args) -> ExitCode {
         rms_m: report.rms_m.clone(),
         fit_rms_m: report.fit_rms_m,
         path_rms_m: report.path_rms_m.clone(),
+        dtw_m: report.per_demo.iter().map(|f| f.dtw_m).collect(),
+        loo_dtw_m: report.leave_one_out.iter().map(|f| f.dtw_m).collect(),
         train_seconds: report.train_seconds,
     };
     if let Err(e) = model_file::save(&args.out, &motion, Some(training)) {
@@ -142,9 +166,46 @@ pub fn run(args: Args) -> ExitCode {
         return ExitCode::from(1);
     }
     eprintln!("wrote {}", args.out.display());
-    println!(
-        "{}",
-        serde_json::json!({ "rms_m": report.rms_m, "train_seconds": report.train_seconds })
-    );
+    if let Some(dir) = &args.rollouts {
+        let write = |file: String, demo: &rtlplan_motion::Demo| -> Result<(), String> {
+            let path = dir.join(file);
+            std::fs::write(&path, write_demos_csv(std::slice::from_ref(demo)))
+                .map_err(|e| format!("cannot write {}: {e}", path.display()))
+        };
+        let result = std::fs::create_dir_all(dir)
+            .map_err(|e| format!("cannot create {}: {e}", dir.display()))
+            .and_then(|()| {
+                for (i, r) in report.rollouts.iter().enumerate() {
+                    write(format!("rollout_{i}.csv"), r)?;
+                }
+                for (i, r) in report.loo_rollouts.iter().enumerate() {
+                    write(format!("loo_{i}.csv"), r)?;
+                }
+                Ok(())
+            });
+        if let Err(e) = result {
+            eprintln!("rtlplan learn: {e}");
+            return ExitCode::from(1);
+        }
+        eprintln!(
+            "wrote {} roll-out(s) and {} leave-one-out roll-out(s) into {}",
+            report.rollouts.len(),
+            report.loo_rollouts.len(),
+            dir.display()
+        );
+    }
+    let positions: Vec<&[_]> = demos.iter().map(|d| &d.pos_m[..]).collect();
+    let mut summary = figures_json(&report.per_demo);
+    summary["kind"] = serde_json::json!(kind);
+    summary["loo"] = if report.leave_one_out.is_empty() {
+        serde_json::Value::Null
+    } else {
+        figures_json(&report.leave_one_out)
+    };
+    summary["mean_pairwise_dtw_m"] = serde_json::json!(mean_pairwise_dtw_m(&positions));
+    summary["fit_rms_m"] = serde_json::json!(report.fit_rms_m);
+    summary["train_seconds"] = serde_json::json!(report.train_seconds);
+    summary["evaluate_seconds"] = serde_json::json!(report.evaluate_seconds);
+    println!("{summary}");
     ExitCode::SUCCESS
 }

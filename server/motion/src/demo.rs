@@ -7,14 +7,26 @@ use nalgebra::Vector3;
 
 use crate::MotionError;
 
-/// One demonstration: strictly increasing times (s, starting anywhere) and positions (m).
+/// One demonstration: strictly increasing times (s, starting anywhere), positions (m) and,
+/// for full-pose demonstrations, the tool orientation at each sample.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Demo {
     pub t_s: Vec<f64>,
     pub pos_m: Vec<Vector3<f64>>,
+    /// Orientation quaternions (w, x, y, z), one per sample, or empty (position only).
+    pub quat_wxyz: Vec<[f64; 4]>,
 }
 
 impl Demo {
+    /// A position-only demonstration.
+    pub fn new(t_s: Vec<f64>, pos_m: Vec<Vector3<f64>>) -> Self {
+        Demo {
+            t_s,
+            pos_m,
+            quat_wxyz: Vec::new(),
+        }
+    }
+
     /// Duration from the first to the last sample.
     pub fn duration_s(&self) -> f64 {
         self.t_s.last().copied().unwrap_or(0.0) - self.t_s.first().copied().unwrap_or(0.0)
@@ -30,8 +42,9 @@ impl Demo {
 pub const CSV_HEADER: &str = "demo_index,t,x,y,z,vx,vy,vz,tau,qw,qx,qy,qz";
 
 /// Parses demonstrations from CSV text. The first line must be a header whose first five
-/// names are `demo_index,t,x,y,z`; further columns are ignored. Rows of one demo are
-/// contiguous; times must increase strictly within a demo.
+/// names are `demo_index,t,x,y,z`; when it also names `qw,qx,qy,qz` those columns are read as
+/// the orientation (every row must then hold finite values), other columns are ignored. Rows
+/// of one demo are contiguous; times must increase strictly within a demo.
 pub fn parse_demos_csv(text: &str, source_name: &str) -> Result<Vec<Demo>, MotionError> {
     let err = |line: usize, message: String| MotionError::Csv {
         source_name: source_name.to_string(),
@@ -48,6 +61,13 @@ pub fn parse_demos_csv(text: &str, source_name: &str) -> Result<Vec<Demo>, Motio
             format!("header must start with demo_index,t,x,y,z, found {header:?}"),
         ));
     }
+    let quat_cols: Option<[usize; 4]> = {
+        let at = |n: &str| names.iter().position(|h| *h == n);
+        match (at("qw"), at("qx"), at("qy"), at("qz")) {
+            (Some(w), Some(x), Some(y), Some(z)) => Some([w, x, y, z]),
+            _ => None,
+        }
+    };
     let mut demos: Vec<Demo> = Vec::new();
     let mut current_index: Option<i64> = None;
     for (i, line) in lines {
@@ -92,10 +112,7 @@ pub fn parse_demos_csv(text: &str, source_name: &str) -> Result<Vec<Demo>, Motio
                 ));
             }
             current_index = Some(index);
-            demos.push(Demo {
-                t_s: Vec::new(),
-                pos_m: Vec::new(),
-            });
+            demos.push(Demo::new(Vec::new(), Vec::new()));
         }
         let demo = demos.last_mut().expect("pushed above");
         if let Some(&last) = demo.t_s.last()
@@ -105,6 +122,24 @@ pub fn parse_demos_csv(text: &str, source_name: &str) -> Result<Vec<Demo>, Motio
                 line_no,
                 format!("t = {} does not increase (previous {last})", vals[0]),
             ));
+        }
+        if let Some(cols) = quat_cols {
+            let mut q = [0.0f64; 4];
+            for (k, (&c, name)) in cols.iter().zip(["qw", "qx", "qy", "qz"]).enumerate() {
+                let v: f64 = fields
+                    .get(c)
+                    .ok_or_else(|| err(line_no, format!("missing column {name}")))?
+                    .parse()
+                    .map_err(|_| err(line_no, format!("{name} {:?} is not a number", fields[c])))?;
+                if !v.is_finite() {
+                    return Err(err(line_no, format!("{name} is not finite")));
+                }
+                q[k] = v;
+            }
+            if q.iter().map(|v| v * v).sum::<f64>() < 1e-12 {
+                return Err(err(line_no, "quaternion qw,qx,qy,qz is zero".into()));
+            }
+            demo.quat_wxyz.push(q);
         }
         demo.t_s.push(vals[0]);
         demo.pos_m.push(Vector3::new(vals[1], vals[2], vals[3]));
@@ -125,7 +160,8 @@ pub fn read_demos_csv(path: &std::path::Path) -> Result<Vec<Demo>, MotionError> 
 }
 
 /// Writes demonstrations in the authors' column layout. Velocities are central differences,
-/// `tau` the normalised time, orientation the tool pointing down (`qw,qx,qy,qz = 0,1,0,0`).
+/// `tau` the normalised time, orientation the demo's own or, for a position-only demo, the
+/// tool pointing down (`qw,qx,qy,qz = 0,1,0,0`).
 pub fn write_demos_csv(demos: &[Demo]) -> String {
     let mut out = String::from(CSV_HEADER);
     out.push('\n');
@@ -141,8 +177,13 @@ pub fn write_demos_csv(demos: &[Demo]) -> String {
                 Vector3::zeros()
             };
             let p = demo.pos_m[k];
+            let q = demo
+                .quat_wxyz
+                .get(k)
+                .copied()
+                .unwrap_or([0.0, 1.0, 0.0, 0.0]);
             out.push_str(&format!(
-                "{d},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},0.000000,1.000000,0.000000,0.000000\n",
+                "{d},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6},{:.6}\n",
                 demo.t_s[k] - t0,
                 p.x,
                 p.y,
@@ -150,7 +191,11 @@ pub fn write_demos_csv(demos: &[Demo]) -> String {
                 v.x,
                 v.y,
                 v.z,
-                (demo.t_s[k] - t0) / dur
+                (demo.t_s[k] - t0) / dur,
+                q[0],
+                q[1],
+                q[2],
+                q[3]
             ));
         }
     }
@@ -170,11 +215,24 @@ mod tests {
                 Vector3::new(0.2, 0.2, 0.3),
                 Vector3::new(0.3, 0.2, 0.3),
             ],
+            quat_wxyz: vec![
+                [1.0, 0.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+                [0.6, 0.8, 0.0, 0.0],
+            ],
         }];
         let text = write_demos_csv(&demos);
         let back = parse_demos_csv(&text, "mem").unwrap();
         assert_eq!(back.len(), 1);
         assert!((back[0].pos_m[2] - demos[0].pos_m[2]).norm() < 1e-6);
+        assert_eq!(back[0].quat_wxyz, demos[0].quat_wxyz);
+        let e = parse_demos_csv(
+            "demo_index,t,x,y,z,qw,qx,qy,qz\n0,0,1,2,3,0,0,0,0\n",
+            "f.csv",
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains(":2") && e.contains("zero"), "{e}");
 
         let e = parse_demos_csv("a,b\n", "f.csv").unwrap_err().to_string();
         assert!(e.contains("f.csv:1"), "{e}");

@@ -204,10 +204,7 @@ pub fn generate(pattern: Pattern, n_demos: usize, seed: u64) -> Result<Vec<Demo>
         let total = cum_t[m];
         // normalised path-time of vertex i; open strokes add a minimum-jerk law below
         let time_of = |i: usize| -> f64 { cum_t[i] / total };
-        let mut demo = Demo {
-            t_s: Vec::with_capacity(SAMPLES),
-            pos_m: Vec::with_capacity(SAMPLES),
-        };
+        let mut demo = Demo::new(Vec::with_capacity(SAMPLES), Vec::with_capacity(SAMPLES));
         let mut j = 0;
         for k in 0..SAMPLES {
             let tn = k as f64 / (SAMPLES - 1) as f64;

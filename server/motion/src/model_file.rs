@@ -5,8 +5,12 @@
 //! { "format": "rtlplan-motion", "version": 1, "name": "wipe_left", "kind": "periodic",
 //!   "period_s": 11.3, "gain_per_s": 10.0, "basis": "fourier",
 //!   "coefficients": [[x, y, z], ...],
+//!   "orientation": { "mean_wxyz": [w, x, y, z], "coefficients": [[rx, ry, rz], ...] },
 //!   "training": { "method": "...", "demos": 3, "rms_m": [...], "fit_rms_m": 0.001, ... } }
 //! ```
+//! `orientation` is optional (absent: the motion commands no orientation of its own): the
+//! tool orientation along the phase, `q*(τ) = q̄ ⊗ exp(r(τ))` with q̄ = `mean_wxyz` and the
+//! rotation vector r(τ) (rad) in the motion's `basis` (see `orientation`).
 //! `coefficients[j]` multiplies basis function j of `basis` (see `curve`): for `fourier`
 //! c0, cos 2πτ, sin 2πτ, cos 4πτ, ...; for `chebyshev` T_0(2τ−1), T_1(2τ−1), ...; τ ∈ [0, 1]
 //! is the phase, advancing at 1/period_s. `kind` periodic requires basis fourier, open
@@ -35,7 +39,19 @@ pub struct TrainingInfo {
     pub fit_rms_m: f64,
     #[serde(default)]
     pub path_rms_m: Vec<f64>,
+    /// DTW per aligned pair of each roll-out against its demonstration (m).
+    #[serde(default)]
+    pub dtw_m: Vec<f64>,
+    /// Leave-one-out DTW per demonstration (m); empty with one demonstration.
+    #[serde(default)]
+    pub loo_dtw_m: Vec<f64>,
     pub train_seconds: f64,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+struct OrientationV1 {
+    mean_wxyz: [f64; 4],
+    coefficients: Vec<[f64; 3]>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -48,6 +64,8 @@ struct FileV1 {
     gain_per_s: f64,
     basis: Basis,
     coefficients: Vec<[f64; 3]>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    orientation: Option<OrientationV1>,
     #[serde(default)]
     training: Option<TrainingInfo>,
 }
@@ -63,6 +81,10 @@ pub fn to_json(motion: &LearnedMotion, training: Option<TrainingInfo>) -> String
         gain_per_s: motion.gain_per_s,
         basis: motion.curve.basis,
         coefficients: motion.curve.coefficients.clone(),
+        orientation: motion.orientation.as_ref().map(|o| OrientationV1 {
+            mean_wxyz: o.mean_wxyz,
+            coefficients: o.curve.coefficients.clone(),
+        }),
         training,
     };
     serde_json::to_string_pretty(&file).expect("plain data serialises")
@@ -118,6 +140,37 @@ pub fn from_json(text: &str, path: &str) -> Result<LearnedMotion, MotionError> {
     if f.name.trim().is_empty() {
         return Err(err("\"name\" is empty".into()));
     }
+    let orientation = match f.orientation {
+        None => None,
+        Some(o) => {
+            if crate::orientation::quat_from_wxyz(&o.mean_wxyz).is_none() {
+                return Err(err(
+                    "\"orientation.mean_wxyz\" is not a finite non-zero quaternion".into(),
+                ));
+            }
+            if o.coefficients.is_empty() || o.coefficients.len() > 1024 {
+                return Err(err(format!(
+                    "\"orientation.coefficients\" must hold 1-1024 rows, has {}",
+                    o.coefficients.len()
+                )));
+            }
+            if let Some(i) = o
+                .coefficients
+                .iter()
+                .position(|c| !c.iter().all(|x| x.is_finite()))
+            {
+                return Err(err(format!("orientation.coefficients[{i}] is not finite")));
+            }
+            let n = o.mean_wxyz.iter().map(|v| v * v).sum::<f64>().sqrt();
+            Some(crate::orientation::OrientationPath {
+                mean_wxyz: o.mean_wxyz.map(|v| v / n),
+                curve: Curve {
+                    basis: f.basis,
+                    coefficients: o.coefficients,
+                },
+            })
+        }
+    };
     Ok(LearnedMotion::new(
         f.name,
         f.kind,
@@ -127,7 +180,8 @@ pub fn from_json(text: &str, path: &str) -> Result<LearnedMotion, MotionError> {
         },
         f.period_s,
         f.gain_per_s,
-    ))
+    )
+    .with_orientation(orientation))
 }
 
 /// Loads a model file.
@@ -175,6 +229,23 @@ mod tests {
         let back = from_json(&to_json(&m, None), "mem").unwrap();
         assert_eq!(back.curve, m.curve);
         assert_eq!(back.period_s, 4.0);
+        assert_eq!(back.orientation, None);
+        let path = crate::orientation::OrientationPath {
+            mean_wxyz: [0.0, 1.0, 0.0, 0.0],
+            curve: Curve {
+                basis: Basis::Fourier,
+                coefficients: vec![[0.0, 0.0, 0.1], [0.05, 0.0, 0.0]],
+            },
+        };
+        let m = motion().with_orientation(Some(path.clone()));
+        let back = from_json(&to_json(&m, None), "mem").unwrap();
+        assert_eq!(back.orientation, Some(path));
+        let bad = to_json(&m, None).replace(
+            "\"mean_wxyz\": [\n      0.0,\n      1.0",
+            "\"mean_wxyz\": [\n      0.0,\n      0.0",
+        );
+        let e = from_json(&bad, "m.json").unwrap_err().to_string();
+        assert!(e.contains("mean_wxyz") && e.contains("m.json"), "{e}");
     }
 
     #[test]

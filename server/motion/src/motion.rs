@@ -12,12 +12,18 @@
 //! On the reference the field reproduces the demonstrated velocity; off it, the normal error
 //! decays at rate K (the reference is an orbitally contracting cycle / a converging stroke).
 //!
+//! The phase is the runtime's tracker state ([`LearnedMotion::start_phase`], then
+//! [`LearnedMotion::track`] every tick), so f is one autonomous field of the position (with
+//! the tracker's memory of where along a self-crossing loop it is); the motion planner and the
+//! learner's roll-outs ([`LearnedMotion::rollout`]) run the very same code.
+//!
 //! Owns evaluation, phase projection and roll-outs; never fits (see `learn`) nor solves QPs.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::curve::{Curve, CurvePoint};
+use crate::orientation::OrientationPath;
 
 /// Periodic loop or open stroke.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -34,11 +40,12 @@ pub const TABLE_LEN: usize = 2048;
 /// stays continuous at the end point, which becomes an attractor).
 pub const OPEN_END_TAPER: f64 = 0.01;
 
+/// The runtime's default closest-point search window ahead of the tracked phase, in time at
+/// the nominal rate (`PlannerParams::search_ahead_s`); the learner's roll-outs use it too.
+pub const DEFAULT_SEARCH_AHEAD_S: f64 = 0.5;
+
 /// Saturation of the field's contraction term.
 pub const MAX_CONTRACTION_MPS: f64 = 0.25;
-
-/// Coupling c of the roll-out's phase dynamics (1/s).
-pub const PHASE_COUPLING_PER_S: f64 = 2.0;
 
 /// One learned motion (immutable, shared by every planner that uses it).
 #[derive(Debug, Clone)]
@@ -50,6 +57,8 @@ pub struct LearnedMotion {
     pub period_s: f64,
     /// Orbital contraction gain K of the field.
     pub gain_per_s: f64,
+    /// The tool orientation along the phase, when learned from full-pose demonstrations.
+    pub orientation: Option<OrientationPath>,
     table: Vec<Vector3<f64>>,
 }
 
@@ -78,12 +87,24 @@ impl LearnedMotion {
             curve,
             period_s,
             gain_per_s,
+            orientation: None,
             table: Vec::new(),
         };
         motion.table = (0..TABLE_LEN)
             .map(|i| motion.curve.eval(motion.table_tau(i)).pos_m)
             .collect();
         motion
+    }
+
+    /// The same motion commanding the orientation path `orientation`.
+    pub fn with_orientation(mut self, orientation: Option<OrientationPath>) -> Self {
+        self.orientation = orientation;
+        self
+    }
+
+    /// The learned tool orientation at phase τ (`None` if none was learned). No allocation.
+    pub fn orientation_at(&self, tau: f64) -> Option<UnitQuaternion<f64>> {
+        self.orientation.as_ref().map(|o| o.at(tau))
     }
 
     fn table_tau(&self, i: usize) -> f64 {
@@ -138,18 +159,28 @@ impl LearnedMotion {
         }
     }
 
-    /// The field f̂ at x given its phase φ (see [`Self::project`]), nominal timing.
-    pub fn field(&self, x: &Vector3<f64>, phase: f64) -> FieldSample {
-        self.field_scaled(x, phase, 1.0)
+    /// The point the field contracts to at phase φ and its velocity ẋ*(φ) = ṡ x*'(φ): the
+    /// reference, except over an open stroke's end taper (φ ≥ 1 − [`OPEN_END_TAPER`]),
+    /// where it is the goal x*(1) itself, so the goal is an attractor whatever the fitted
+    /// curve does over its last samples (the phase search only moves forward: once in the
+    /// taper, the field is K(x*(1) − x) plus a feed-forward that vanishes at φ = 1).
+    pub fn target(&self, phase: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let p = self.curve.eval(phase);
+        let xdot_ref = p.d1 * self.phase_rate(phase, 1.0);
+        let pos = if self.kind == MotionKind::Open && phase >= 1.0 - OPEN_END_TAPER {
+            self.curve.eval(1.0).pos_m
+        } else {
+            p.pos_m
+        };
+        (pos, xdot_ref)
     }
 
-    /// The field with the phase rate scaled (a demo recorded faster or slower).
-    pub fn field_scaled(&self, x: &Vector3<f64>, phase: f64, rate_scale: f64) -> FieldSample {
-        let p = self.curve.eval(phase);
-        let xdot_ref = p.d1 * self.phase_rate(phase, rate_scale);
+    /// The field f at x given its phase φ (see [`Self::track`]).
+    pub fn field(&self, x: &Vector3<f64>, phase: f64) -> FieldSample {
+        let (target, xdot_ref) = self.target(phase);
         FieldSample {
-            velocity_mps: xdot_ref + self.contraction(&(p.pos_m - x)),
-            reference_m: p.pos_m,
+            velocity_mps: xdot_ref + self.contraction(&(target - x)),
+            reference_m: target,
             reference_velocity_mps: xdot_ref,
         }
     }
@@ -188,20 +219,26 @@ impl LearnedMotion {
                 best = (d2, (i as f64 + s) * step);
             }
         }
-        let mut tau = self.wrap(best.1);
-        // Keep the result inside the window (the table's rounding may step a little behind).
-        match self.kind {
-            MotionKind::Periodic => {
-                let delta = (tau - from + 0.5).rem_euclid(1.0) - 0.5;
-                if delta < -back {
-                    tau = self.wrap(from - back);
-                }
-            }
-            MotionKind::Open => {
-                tau = tau.clamp((from - back).max(0.0), (from + ahead).min(1.0));
+        // Refine on the smooth curve (Newton on (x*(u) − x)·x*'(u) = 0, steps of at most one
+        // table segment): the chord projection alone is off by the chord-arc gap, and the
+        // forward-only window below would turn that jitter into a systematic phase lead.
+        let mut u = best.1;
+        for _ in 0..2 {
+            let p = self.curve.eval(u);
+            let e = p.pos_m - x;
+            let g = e.dot(&p.d1);
+            let dg = p.d1.norm_squared() + e.dot(&p.d2);
+            if dg > 0.0 {
+                u -= (g / dg).clamp(-step, step);
             }
         }
-        tau
+        // Keep the result inside the window.
+        let (lo_u, hi_u) = (from - back, from + ahead);
+        let u = match self.kind {
+            MotionKind::Periodic => u.clamp(lo_u, hi_u),
+            MotionKind::Open => u.clamp(lo_u.max(0.0), hi_u.min(1.0)),
+        };
+        self.wrap(u)
     }
 
     /// Global closest-point phase (whole reference).
@@ -212,57 +249,58 @@ impl LearnedMotion {
         }
     }
 
-    /// Integrates the augmented autonomous system from `(x0, φ0)` (explicit Euler, 1 ms
-    /// steps) and returns x at each of `times_s` (relative to the first):
-    /// `ẋ = ṡ(φ) x*'(φ) + K (x*(φ) − x)`, `φ̇ = ṡ(φ) + c x*'(φ)·(x − x*(φ)) / ‖x*'(φ)‖²`.
-    /// The φ-equation is a gradient flow on ½‖x − x*(φ)‖² (rate c = [`PHASE_COUPLING_PER_S`])
-    /// riding on the nominal phase rate, as the phase oscillators of rhythmic movement
-    /// primitives; its fixed point is the closest-point phase, so this is f̂(x) with φ = φ(x)
-    /// relaxed in time. `rate_scale` scales ṡ (the demo's own timing: `period_s / T_demo`).
+    /// The runtime's phase tracker, first tick: the phase of the closest point of the whole
+    /// reference. Every user of the field (the motion planner at 1 kHz, the learner's
+    /// roll-outs) starts a tracker with this and advances it with [`Self::advance_phase`].
+    pub fn start_phase(&self, x: &Vector3<f64>) -> f64 {
+        self.project_global(x)
+    }
+
+    /// The runtime's phase tracker, later ticks: the nearest point ahead of the previous
+    /// phase (prior work's Algorithm 1), searched over `search_ahead_s` at the nominal rate,
+    /// so the phase never jumps backwards except the periodic wrap. No allocation.
+    pub fn advance_phase(&self, x: &Vector3<f64>, phase: f64, search_ahead_s: f64) -> f64 {
+        let ahead = (search_ahead_s / self.period_s).max(4.0 * self.table_step());
+        self.project(x, phase, 0.0, ahead)
+    }
+
+    /// One tick of the autonomous field f(x) as the runtime evaluates it: advances the phase
+    /// tracker `phase` to x and returns the field there. No allocation.
+    pub fn track(&self, x: &Vector3<f64>, phase: &mut f64, search_ahead_s: f64) -> FieldSample {
+        *phase = self.advance_phase(x, *phase, search_ahead_s);
+        self.field(x, *phase)
+    }
+
+    /// Rolls the autonomous field out from `x0` (explicit Euler at the runtime's
+    /// [`ROLLOUT_TICK_S`], the phase from the same tracker the motion planner runs: started
+    /// with [`Self::start_phase`], advanced by [`Self::track`]) and returns x and the tracked
+    /// phase at each of `times_s` (relative to the first). No clock, no rate and no phase is
+    /// handed in: the state alone drives the field.
     pub fn rollout(
         &self,
         x0: Vector3<f64>,
-        phase0: f64,
         times_s: &[f64],
-        rate_scale: f64,
-    ) -> Vec<Vector3<f64>> {
+        search_ahead_s: f64,
+    ) -> Vec<(Vector3<f64>, f64)> {
         let mut out = Vec::with_capacity(times_s.len());
         let mut x = x0;
-        let mut phase = self.wrap(phase0);
+        let mut phase = self.start_phase(&x);
         let t_first = times_s.first().copied().unwrap_or(0.0);
         let mut t = 0.0;
+        let mut k: u64 = 0;
         for &ts in times_s {
             let target = ts - t_first;
-            while t < target - 1e-12 {
-                let dt = (target - t).min(1e-3);
-                let p = self.curve.eval(phase);
-                let rate = self.phase_rate(phase, rate_scale);
-                let tangent2 = p.d1.norm_squared().max(1e-12);
-                let dphase = rate + PHASE_COUPLING_PER_S * p.d1.dot(&(x - p.pos_m)) / tangent2;
-                x += (p.d1 * rate + self.contraction(&(p.pos_m - x))) * dt;
-                phase = self.wrap(phase + dphase * dt);
-                t += dt;
+            while t < target - 1e-9 {
+                let f = self.track(&x, &mut phase, search_ahead_s);
+                x += f.velocity_mps * ROLLOUT_TICK_S;
+                k += 1;
+                t = k as f64 * ROLLOUT_TICK_S;
             }
-            out.push(x);
+            out.push((x, phase));
         }
         out
     }
-
-    /// Position RMS between a roll-out from the demo's first sample (with the demo's timing)
-    /// and the demo.
-    pub fn rollout_rms_m(&self, demo: &crate::Demo) -> f64 {
-        self.rollout_rms_from(demo, 0.0)
-    }
-
-    /// As [`Self::rollout_rms_m`] with the demo's start at phase `phase0`.
-    pub fn rollout_rms_from(&self, demo: &crate::Demo, phase0: f64) -> f64 {
-        let rate_scale = self.period_s / demo.duration_s();
-        let xs = self.rollout(demo.pos_m[0], phase0, &demo.t_s, rate_scale);
-        let sum: f64 = xs
-            .iter()
-            .zip(&demo.pos_m)
-            .map(|(a, b)| (a - b).norm_squared())
-            .sum();
-        (sum / xs.len() as f64).sqrt()
-    }
 }
+
+/// Integration step of [`LearnedMotion::rollout`]: the runtime's 1 kHz tick.
+pub const ROLLOUT_TICK_S: f64 = 1e-3;

@@ -1,5 +1,10 @@
-//! The learned DS of each of the authors' five demonstration files: roll-out position RMS
-//! from the demo start, with the demo's timing, under 5 mm against every demonstration.
+//! The learned DS of each of the authors' five demonstration files: position RMS of the
+//! autonomous field rolled out from the demo start (the runtime's tracker, no clock: see
+//! `LearnedMotion::rollout`) below the authors' own Neural ODEs on the same protocol
+//! (../shared/data/README.md: right 8.3, left 8.1, legs 6.6, hands 13.5, back 7.0 mm), and the
+//! timing-free shape within 2 mm. (Until issue 13 this test asserted < 5 mm on a roll-out that
+//! advanced the phase with a clock at the demo's own rate; the autonomous field's figures are
+//! right 3.2, left 5.8, legs 2.4, hands 6.2, back 0.3 mm: `rtlplan learn <file> --periodic`.)
 
 use std::path::PathBuf;
 
@@ -13,7 +18,7 @@ fn demos_dir() -> Option<PathBuf> {
 /// The authors' protocol (AUTHORS-IMPLEMENTATION §3.4): one model per file, learned from
 /// and rolled out against demonstration 0 (the only one their NODEs were trained on).
 /// None: the reference data is absent (the test skips).
-fn check(file: &str, kind: MotionKind) -> Option<Vec<f64>> {
+fn check(file: &str, kind: MotionKind, authors_mm: f64) -> Option<Vec<f64>> {
     let mut demos = read_demos_csv(&demos_dir()?.join(file)).unwrap();
     demos.truncate(1);
     let (_, report) = learn(file, &demos, &LearnOptions::new(kind), &mut |line| {
@@ -28,33 +33,40 @@ fn check(file: &str, kind: MotionKind) -> Option<Vec<f64>> {
     );
     for (d, rms) in report.rms_m.iter().enumerate() {
         assert!(
-            *rms < 5e-3,
-            "{file} demo {d}: roll-out RMS {:.2} mm ≥ 5 mm",
+            *rms < authors_mm * 1e-3,
+            "{file} demo {d}: roll-out RMS {:.2} mm ≥ the authors' {authors_mm} mm",
             rms * 1e3
+        );
+    }
+    for (d, f) in report.per_demo.iter().enumerate() {
+        assert!(
+            f.shape_rms_m < 2e-3,
+            "{file} demo {d}: shape RMS {:.2} mm",
+            f.shape_rms_m * 1e3
         );
     }
     Some(report.rms_m)
 }
 
 #[test]
-fn wiping_right_under_5mm() {
-    check("wiping_right.csv", MotionKind::Periodic);
+fn wiping_right_below_the_authors_nodes() {
+    check("wiping_right.csv", MotionKind::Periodic, 8.3);
 }
 #[test]
-fn wiping_left_under_5mm() {
-    check("wiping_left.csv", MotionKind::Periodic);
+fn wiping_left_below_the_authors_nodes() {
+    check("wiping_left.csv", MotionKind::Periodic, 8.1);
 }
 #[test]
-fn wiping_legs_under_5mm() {
-    check("wiping_legs.csv", MotionKind::Periodic);
+fn wiping_legs_below_the_authors_nodes() {
+    check("wiping_legs.csv", MotionKind::Periodic, 6.6);
 }
 #[test]
-fn wiping_hands_under_5mm() {
-    check("wiping_hands.csv", MotionKind::Periodic);
+fn wiping_hands_below_the_authors_nodes() {
+    check("wiping_hands.csv", MotionKind::Periodic, 13.5);
 }
 #[test]
-fn wiping_back_under_5mm() {
-    check("wiping_back.csv", MotionKind::Open);
+fn wiping_back_below_the_authors_nodes() {
+    check("wiping_back.csv", MotionKind::Open, 7.0);
 }
 
 /// Both right-board demonstrations in one model: they differ by 23.5 mm path RMS (58 mm at
@@ -84,6 +96,13 @@ fn wiping_right_two_demos_fit_between_them() {
         "aligned fit residual {:.1} mm",
         report.fit_rms_m * 1e3
     );
-    assert!(report.rms_m[0] < 0.015);
+    // timed RMS at the two demos' mean pace is mostly timing (45.7 / 86.8 mm); the 15 mm
+    // bound held for a roll-out with a clock at demo 0's rate (before issue 13): the
+    // timing-free DTW of the autonomous roll-out holds it now
+    assert!(
+        report.per_demo[0].dtw_m < 0.015,
+        "DTW {:.1} mm",
+        report.per_demo[0].dtw_m * 1e3
+    );
     assert!(report.train_seconds < 30.0);
 }

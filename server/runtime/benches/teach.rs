@@ -78,6 +78,7 @@ fn teach(c: &mut Criterion) {
             vel_mps: vec![[0.0; 3]; n],
             t_s,
             pos_m,
+            quat_wxyz: Vec::new(),
             truncated: false,
         }
     };

@@ -17,8 +17,8 @@ use crate::error::Error;
 use crate::scenario::{BehaviourKind, MotionRef};
 use crate::teach::RecordedDemo;
 
-/// Most demonstrations one teach-mode learning job takes.
-pub const MAX_TEACH_DEMOS: usize = 4;
+/// Most demonstrations one teach-mode learning job takes (the teach store's size).
+pub const MAX_TEACH_DEMOS: usize = 32;
 
 /// Tracking tolerance of a proposition that was not a track behaviour before binding (m).
 pub const DEFAULT_TOLERANCE_M: f64 = 0.03;
@@ -32,19 +32,9 @@ pub struct Learned {
 }
 
 /// Periodic when every demonstration ends within 5 % of its path length from where it
-/// started (a loop), else an open stroke.
+/// started (a loop), else an open stroke (the learner's `detect_kind`).
 pub fn guess_kind(demos: &[Demo]) -> MotionKind {
-    let closed = demos
-        .iter()
-        .all(|d| match (d.pos_m.first(), d.pos_m.last()) {
-            (Some(a), Some(b)) => (b - a).norm() < 0.05 * d.path_length_m(),
-            _ => false,
-        });
-    if closed {
-        MotionKind::Periodic
-    } else {
-        MotionKind::Open
-    }
+    rtlplan_motion::learn::detect_kind(demos)
 }
 
 /// Learn motion `name` from teach-mode recordings. `kind` None guesses it ([`guess_kind`]).
@@ -83,8 +73,9 @@ pub fn learn_from_recordings(
     let demos: Vec<Demo> = recordings.iter().map(RecordedDemo::to_demo).collect();
     let kind = kind.unwrap_or_else(|| guess_kind(&demos));
     // The learner's lines: a header, one per demo aligned to the first, the fit, one
-    // roll-out per demo, the shape summary.
-    let steps = (2 * demos.len() + 2) as f64;
+    // roll-out per demo, and with 2 or more demos one leave-one-out roll-out per demo.
+    let n = demos.len();
+    let steps = (1 + (n - 1) + 1 + n + if n >= 2 { n } else { 0 }) as f64;
     let mut seen = 0.0;
     progress(0.0, &format!("{name}: learning a {kind:?} motion"));
     let (motion, report) = learn(name, &demos, &LearnOptions::new(kind), &mut |line| {

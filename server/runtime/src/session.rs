@@ -463,7 +463,9 @@ impl Session {
         self.advance_robot(&cmd);
         if self.recorder.due(self.tick) {
             let v: [f64; 3] = self.robot.tcp_velocity().into();
-            self.recorder.tick(self.tick, t + TICK_S, self.tcp_m, v);
+            let o = self.robot.tcp_orientation();
+            self.recorder
+                .tick(self.tick, t + TICK_S, self.tcp_m, v, [o.w, o.i, o.j, o.k]);
         }
         self.end_tick(replanned);
     }

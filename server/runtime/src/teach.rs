@@ -28,6 +28,9 @@ pub struct RecordedDemo {
     pub t_s: Vec<f64>,
     pub pos_m: Vec<[f64; 3]>,
     pub vel_mps: Vec<[f64; 3]>,
+    /// TCP orientation quaternions (w, x, y, z), one per sample (empty in recordings made
+    /// without one: the learner then learns position only).
+    pub quat_wxyz: Vec<[f64; 4]>,
     /// The recording hit [`MAX_RECORD_SAMPLES`] and stopped filling before it was stopped.
     pub truncated: bool,
 }
@@ -48,12 +51,17 @@ impl RecordedDemo {
         }
     }
 
-    /// As the learner's demonstration (positions only: the learner differentiates its fit).
+    /// As the learner's demonstration (positions and, when recorded for every sample, the
+    /// orientation; the learner differentiates its own fit, not the velocities).
     pub fn to_demo(&self) -> Demo {
-        Demo {
-            t_s: self.t_s.clone(),
-            pos_m: self.pos_m.iter().map(|p| Vector3::from(*p)).collect(),
+        let mut demo = Demo::new(
+            self.t_s.clone(),
+            self.pos_m.iter().map(|p| Vector3::from(*p)).collect(),
+        );
+        if self.quat_wxyz.len() == self.t_s.len() {
+            demo.quat_wxyz = self.quat_wxyz.clone();
         }
+        demo
     }
 }
 
@@ -84,6 +92,7 @@ impl Recorder {
             t_s: Vec::with_capacity(MAX_RECORD_SAMPLES),
             pos_m: Vec::with_capacity(MAX_RECORD_SAMPLES),
             vel_mps: Vec::with_capacity(MAX_RECORD_SAMPLES),
+            quat_wxyz: Vec::with_capacity(MAX_RECORD_SAMPLES),
             truncated: false,
         };
         self.recording = true;
@@ -98,7 +107,14 @@ impl Recorder {
 
     /// Called every tick; samples on the recording grid. Never allocates.
     #[inline]
-    pub fn tick(&mut self, tick: u64, t_s: f64, pos_m: [f64; 3], vel_mps: [f64; 3]) {
+    pub fn tick(
+        &mut self,
+        tick: u64,
+        t_s: f64,
+        pos_m: [f64; 3],
+        vel_mps: [f64; 3],
+        quat_wxyz: [f64; 4],
+    ) {
         if !self.due(tick) {
             return;
         }
@@ -109,6 +125,7 @@ impl Recorder {
         self.demo.t_s.push(t_s);
         self.demo.pos_m.push(pos_m);
         self.demo.vel_mps.push(vel_mps);
+        self.demo.quat_wxyz.push(quat_wxyz);
     }
 
     /// Stop filling; the samples stay until [`Recorder::take`].
@@ -142,22 +159,28 @@ mod tests {
     #[test]
     fn samples_on_the_grid_and_stops_at_the_bound() {
         let mut r = Recorder::default();
-        r.tick(0, 0.0, [0.0; 3], [0.0; 3]);
+        r.tick(0, 0.0, [0.0; 3], [0.0; 3], [0.0, 1.0, 0.0, 0.0]);
         assert_eq!(r.samples(), 0, "not recording");
         r.start(5);
         for k in 5..(5 + 10 * RECORD_EVERY_TICKS) {
-            r.tick(k, k as f64 * 1e-3, [k as f64, 0.0, 0.0], [1.0, 0.0, 0.0]);
+            r.tick(
+                k,
+                k as f64 * 1e-3,
+                [k as f64, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0, 0.0],
+            );
         }
         assert_eq!(r.samples(), 10);
         let cap = r.demo.t_s.capacity();
         for k in 0..(MAX_RECORD_SAMPLES as u64 * RECORD_EVERY_TICKS + 50) {
-            r.tick(5 + k, 0.0, [0.0; 3], [0.0; 3]);
+            r.tick(5 + k, 0.0, [0.0; 3], [0.0; 3], [0.0, 1.0, 0.0, 0.0]);
         }
         assert_eq!(r.samples(), MAX_RECORD_SAMPLES);
         assert!(r.truncated());
         assert_eq!(r.demo.t_s.capacity(), cap, "the buffer grew");
         r.stop();
-        r.tick(7, 0.0, [0.0; 3], [0.0; 3]);
+        r.tick(7, 0.0, [0.0; 3], [0.0; 3], [0.0, 1.0, 0.0, 0.0]);
         assert_eq!(r.samples(), MAX_RECORD_SAMPLES);
         let d = r.take();
         assert_eq!(d.len(), MAX_RECORD_SAMPLES);

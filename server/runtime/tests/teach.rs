@@ -266,15 +266,16 @@ fn bad_teach_requests_are_refused_with_reasons() {
             .map(|i| [0.4 + f64::from(i) * 1e-3, 0.0, 0.1])
             .collect(),
         vel_mps: vec![[0.1, 0.0, 0.0]; 100],
+        quat_wxyz: Vec::new(),
         truncated: false,
     };
     let err = |r: Result<rtlplan_runtime::learned::Learned, rtlplan_runtime::Error>| {
         r.expect_err("accepted").to_string()
     };
     let mut quiet = |_: f64, _: &str| {};
-    assert!(err(learn_from_recordings("x", &[], None, &mut quiet)).contains("1-4"));
-    let five = vec![line.clone(); 5];
-    assert!(err(learn_from_recordings("x", &five, None, &mut quiet)).contains("1-4"));
+    assert!(err(learn_from_recordings("x", &[], None, &mut quiet)).contains("1-32"));
+    let too_many = vec![line.clone(); 33];
+    assert!(err(learn_from_recordings("x", &too_many, None, &mut quiet)).contains("1-32"));
     assert!(
         err(learn_from_recordings(
             "Bad Name",
@@ -288,6 +289,7 @@ fn bad_teach_requests_are_refused_with_reasons() {
         t_s: vec![0.0],
         pos_m: vec![[0.0; 3]],
         vel_mps: vec![[0.0; 3]],
+        quat_wxyz: Vec::new(),
         truncated: false,
     };
     assert!(

@@ -1,11 +1,13 @@
 // Teach panel: record demonstrations by guiding the TCP in teach mode (drag the robot in the
-// 3D view), learn a motion from 1-4 recorded demos with progress, and bind it to a controllable
+// 3D view), learn a motion from 1-32 recorded demos with progress, and bind it to a controllable
 // proposition of the spec. Owns the teach workflow UI and the demo paths it hands to the 3D
 // view ('teach-paths' on the bus); all calls go through `actions.teach`. When the server has
 // no teach endpoints, the panel says so and stays disabled.
 
 import { h, panel, notify, guarded } from '../ui.js';
 
+// the server's MAX_TEACH_DEMOS (server/runtime/src/learned.rs)
+const MAX_LEARN_DEMOS = 32;
 const DEMO_COLORS = [0xf5b14c, 0x4fb3ff, 0x3ecf8e, 0xff5d5d];
 const PATH_MIN_STEP_M = 0.002;
 const PATH_MAX_POINTS = 4000;
@@ -130,8 +132,8 @@ export function mountTeach(root, { bus, actions }) {
 
   function updateLearn() {
     const n = selectedIds().size;
-    learnBtn.disabled = !state.available || n < 1 || n > 4;
-    learnBtn.title = n > 4 ? 'at most 4 demos' : n < 1 ? 'select 1-4 demos' : '';
+    learnBtn.disabled = !state.available || n < 1 || n > MAX_LEARN_DEMOS;
+    learnBtn.title = n > MAX_LEARN_DEMOS ? `at most ${MAX_LEARN_DEMOS} demos` : n < 1 ? `select 1-${MAX_LEARN_DEMOS} demos` : '';
   }
 
   function showJob(job) {

@@ -151,7 +151,7 @@ impl MotionPlanner {
     pub(super) fn init_phase(&mut self, lib: &MotionLibrary, id: MotionId, x: &Vector3<f64>) {
         if self.phase_motion != Some(id) {
             let m = &lib.motions[id];
-            self.phase = m.project_global(x);
+            self.phase = m.start_phase(x);
             self.phase_motion = Some(id);
         }
     }
@@ -164,8 +164,7 @@ impl MotionPlanner {
         x: &Vector3<f64>,
         search_ahead_s: f64,
     ) -> f64 {
-        let ahead = (search_ahead_s / m.period_s).max(4.0 * m.table_step());
-        self.phase = m.project(x, self.phase, 0.0, ahead);
+        self.phase = m.advance_phase(x, self.phase, search_ahead_s);
         self.phase
     }
 
@@ -192,9 +191,8 @@ impl MotionPlanner {
                 let phase = self.advance_phase(m, &x, p.search_ahead_s);
                 let f = m.field(&x, phase);
                 let target_phase = m.wrap(phase + p.lookahead_s * m.phase_rate(phase, 1.0));
-                let t = m.reference(target_phase);
-                let xdot_star = t.d1 * m.phase_rate(target_phase, 1.0);
-                clf_objective(f.velocity_mps, t.pos_m, xdot_star, x, phase, p)
+                let (target, xdot_star) = m.target(target_phase);
+                clf_objective(f.velocity_mps, target, xdot_star, x, phase, p)
             }
             Active::Cover { s_m, .. } => {
                 let len = self.raster.length_m();
@@ -287,7 +285,7 @@ impl MotionPlanner {
             Active::Hold => true,
             Active::Track { id, completed } => {
                 let m = &lib.motions[*id];
-                let on = (m.reference(self.phase).pos_m - x).norm() <= p.tracking_tolerance_m;
+                let on = (m.target(self.phase).0 - x).norm() <= p.tracking_tolerance_m;
                 // a stroke is complete once in its end taper and within tolerance of its end point
                 let at_end = self.phase >= 1.0 - 0.5 * crate::motion::OPEN_END_TAPER
                     && (m.reference(1.0).pos_m - x).norm() <= p.tracking_tolerance_m;

@@ -67,7 +67,7 @@ impl Default for PlannerParams {
             clf_slack_weight: 1000.0,
             tracking_tolerance_m: 0.03,
             lookahead_s: 0.0,
-            search_ahead_s: 0.5,
+            search_ahead_s: crate::motion::DEFAULT_SEARCH_AHEAD_S,
             coverage_gain_per_s: 10.0,
             safety: SafetyParams::default(),
             reach: ReachParams::default(),

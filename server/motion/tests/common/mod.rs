@@ -27,7 +27,7 @@ pub fn ellipse_motion(
         .collect();
     let (m, _) = learn(
         name,
-        &[Demo { t_s, pos_m }],
+        &[Demo::new(t_s, pos_m)],
         &LearnOptions::new(MotionKind::Periodic),
         &mut |_| {},
     )
@@ -48,4 +48,9 @@ pub fn workspace() -> Workspace {
         min_m: Vector3::new(0.2, -0.6, -0.05),
         max_m: Vector3::new(0.8, 0.6, 0.6),
     }
+}
+
+/// The authors' demonstrations folder (`rtlplan_testdata`), or None (the test skips).
+pub fn shared_demos_dir() -> Option<std::path::PathBuf> {
+    rtlplan_testdata::path("demos")
 }

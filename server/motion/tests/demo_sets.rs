@@ -1,0 +1,116 @@
+//! The multi-demonstration sets in ../shared/data/demos (issue 13's goals): the model learned
+//! without demonstration i reproduces it (DTW per aligned pair of the roll-out from its start)
+//! no worse than the demonstrations reproduce each other (mean pairwise DTW, the same DTW
+//! code), on average over the demonstrations; on the full-pose sets the learned orientation
+//! is within 5° of the demonstrated one on average (own and leave-one-out models).
+//! The mean pairwise DTW is checked against the figures README lists (within 10 %).
+
+mod common;
+
+use rtlplan_motion::learn::{DemoFigures, detect_kind};
+use rtlplan_motion::metrics::mean_pairwise_dtw_m;
+use rtlplan_motion::{LearnOptions, learn, read_demos_csv};
+
+/// (file, mean pairwise DTW README lists, mm)
+const SETS: [(&str, f64); 7] = [
+    ("drawing_LR.csv", 16.6),
+    ("drawing_spirals.csv", 16.5),
+    ("drawing_loop_2.csv", 14.7),
+    ("letter_I.csv", 11.3),
+    ("letter_R.csv", 19.6),
+    ("fullpose_bottle2shelf.csv", 24.3),
+    ("fullpose_openbox.csv", 16.7),
+];
+
+fn mean(figs: &[DemoFigures], f: impl Fn(&DemoFigures) -> f64) -> f64 {
+    figs.iter().map(f).sum::<f64>() / figs.len() as f64
+}
+
+fn check(file: &str, readme_mm: f64) {
+    let Some(dir) = common::shared_demos_dir() else {
+        return;
+    };
+    let demos = read_demos_csv(&dir.join(file)).unwrap();
+    let positions: Vec<&[_]> = demos.iter().map(|d| &d.pos_m[..]).collect();
+    let pairwise = mean_pairwise_dtw_m(&positions).unwrap();
+    let kind = detect_kind(&demos);
+    let (_, report) = learn(file, &demos, &LearnOptions::new(kind), &mut |_| {}).unwrap();
+    let loo_dtw = mean(&report.leave_one_out, |f| f.dtw_m);
+    eprintln!(
+        "{file} ({kind:?}, {} demos): mean pairwise DTW {:.2} mm (README {readme_mm}), \
+         LOO DTW mean {:.2} mm [{}], own DTW mean {:.2} mm, train {:.2} s, evaluate {:.2} s",
+        demos.len(),
+        pairwise * 1e3,
+        loo_dtw * 1e3,
+        report
+            .leave_one_out
+            .iter()
+            .map(|f| format!("{:.1}", f.dtw_m * 1e3))
+            .collect::<Vec<_>>()
+            .join(" "),
+        mean(&report.per_demo, |f| f.dtw_m) * 1e3,
+        report.train_seconds,
+        report.evaluate_seconds,
+    );
+    assert!(
+        (pairwise * 1e3 - readme_mm).abs() <= 0.1 * readme_mm,
+        "{file}: mean pairwise DTW {:.2} mm, README says {readme_mm}",
+        pairwise * 1e3
+    );
+    assert_eq!(report.leave_one_out.len(), demos.len());
+    assert!(
+        loo_dtw <= pairwise,
+        "{file}: leave-one-out DTW {:.2} mm > mean pairwise {:.2} mm",
+        loo_dtw * 1e3,
+        pairwise * 1e3
+    );
+    if file.starts_with("fullpose") {
+        let ori = |f: &DemoFigures| f.orientation_error_deg.expect("orientation learned");
+        let (own, loo) = (
+            mean(&report.per_demo, ori),
+            mean(&report.leave_one_out, ori),
+        );
+        let worst = report
+            .per_demo
+            .iter()
+            .chain(&report.leave_one_out)
+            .map(ori)
+            .fold(0.0, f64::max);
+        eprintln!(
+            "{file}: orientation error mean {own:.2}° (own), {loo:.2}° (leave-one-out), worst {worst:.2}°"
+        );
+        assert!(
+            own < 5.0 && loo < 5.0,
+            "{file}: orientation error {own:.2}° / {loo:.2}°"
+        );
+    }
+}
+
+#[test]
+fn drawing_lr() {
+    check(SETS[0].0, SETS[0].1);
+}
+#[test]
+fn drawing_spirals() {
+    check(SETS[1].0, SETS[1].1);
+}
+#[test]
+fn drawing_loop_2() {
+    check(SETS[2].0, SETS[2].1);
+}
+#[test]
+fn letter_i() {
+    check(SETS[3].0, SETS[3].1);
+}
+#[test]
+fn letter_r() {
+    check(SETS[4].0, SETS[4].1);
+}
+#[test]
+fn fullpose_bottle2shelf() {
+    check(SETS[5].0, SETS[5].1);
+}
+#[test]
+fn fullpose_openbox() {
+    check(SETS[6].0, SETS[6].1);
+}
