@@ -153,3 +153,39 @@ fn realizability_verdict_region_and_counter_strategy() {
     );
     assert_eq!(r["counter_strategy"]["violating"], true, "{v}");
 }
+
+#[test]
+fn long_formulas_are_shortened_unless_full_is_asked() {
+    // A 30-term xor: 30 propositions over the two sets.
+    let u: Vec<String> = (0..15).map(|i| format!("u{i}")).collect();
+    let c: Vec<String> = (0..15).map(|i| format!("c{i}")).collect();
+    let spec = u
+        .iter()
+        .chain(&c)
+        .cloned()
+        .collect::<Vec<_>>()
+        .join(" xor ");
+    let (ul, cl) = (u.join(","), c.join(","));
+    let args = [spec.as_str(), "-u", &ul, "-c", &cl, "--allow-ltl"];
+    let out = stdout(&check(&args));
+    let spec_line = out.lines().find(|l| l.starts_with("spec:")).unwrap();
+    assert!(spec_line.chars().count() < 260, "{spec_line}");
+    assert!(spec_line.contains("chars) [--full for all]"), "{spec_line}");
+    let simplified = out.lines().find(|l| l.starts_with("simplified:")).unwrap();
+    assert!(simplified.chars().count() < 300, "{simplified}");
+    // Simplification never grows the formula (it was exponential in the chain's length).
+    let sizes: Vec<usize> = simplified
+        .rsplit("(size ")
+        .next()
+        .unwrap()
+        .trim_end_matches(')')
+        .split(" -> ")
+        .map(|n| n.parse().unwrap())
+        .collect();
+    assert!(sizes[1] <= sizes[0], "{simplified}");
+    let full = stdout(&check(&[args.as_slice(), &["--full"]].concat()));
+    assert!(
+        full.contains(&format!("spec:           {spec}\n")),
+        "{full}"
+    );
+}

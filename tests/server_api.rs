@@ -11,7 +11,7 @@ use serde_json::{Value, json};
 use tokio_tungstenite::tungstenite::Message;
 
 mod server_support;
-use server_support::{Resp, assert_error_shape, http, http_typed};
+use server_support::{Resp, assert_error_shape, http, http_typed, next_op};
 
 fn data_dir(tag: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("rtlplan-server-test-{tag}-{}", std::process::id()));
@@ -597,25 +597,6 @@ async fn token_guards_mutations_only() {
     let reply = next_op(&mut ws, "ack", Duration::from_secs(5)).await;
     assert_eq!(reply["id"], 6);
     server.stop().await;
-}
-
-type Ws =
-    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
-
-async fn next_op(ws: &mut Ws, op: &str, within: Duration) -> Value {
-    let t0 = Instant::now();
-    while t0.elapsed() < within {
-        let Ok(Some(Ok(msg))) = tokio::time::timeout(within, ws.next()).await else {
-            break;
-        };
-        if let Message::Text(t) = msg {
-            let v: Value = serde_json::from_str(&t).unwrap();
-            if v["op"] == op {
-                return v;
-            }
-        }
-    }
-    panic!("no `{op}` message within {within:?}");
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]

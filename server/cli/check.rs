@@ -37,7 +37,13 @@ pub struct Args {
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
+    /// Print long formulas in full (text mode cuts them to 200 characters).
+    #[arg(long)]
+    pub full: bool,
 }
+
+/// Longest formula text the text report prints without `--full`.
+const SHORT_CHARS: usize = 200;
 
 /// Everything the check found, before rendering.
 struct Outcome {
@@ -92,7 +98,8 @@ pub fn run(args: Args) -> ExitCode {
     if args.json {
         println!("{}", to_json(&args.spec, &sig, &outcome));
     } else {
-        print!("{}", to_text(&args.spec, &sig, &outcome));
+        let width = if args.full { usize::MAX } else { SHORT_CHARS };
+        print!("{}", to_text(&args.spec, &sig, &outcome, width));
     }
     if outcome.valid() {
         ExitCode::SUCCESS
@@ -139,13 +146,22 @@ fn evaluate(src: &str, sig: &Signature, opts: &CheckOptions) -> Outcome {
     }
 }
 
-fn to_text(src: &str, sig: &Signature, o: &Outcome) -> String {
+/// The text report; formulas longer than `width` characters are shortened (see `--full`).
+fn to_text(src: &str, sig: &Signature, o: &Outcome, width: usize) -> String {
     let mut out = String::new();
     let mut line = |s: String| {
         out.push_str(&s);
         out.push('\n');
     };
-    line(format!("spec:           {src}"));
+    let cut = |t: &str| -> String {
+        let s = rtlplan_logic::shorten(t, width);
+        if s.len() < t.len() {
+            format!("{s} [--full for all]")
+        } else {
+            s.into_owned()
+        }
+    };
+    line(format!("spec:           {}", cut(src)));
     line(format!("uncontrollable: {}", sig.uncontrollable.join(", ")));
     line(format!("controllable:   {}", sig.controllable.join(", ")));
     let (f, report) = match &o.parsed {
@@ -171,7 +187,8 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome) -> String {
     }
     if let Some(s) = &o.simplified {
         line(format!(
-            "simplified:     {s}   (size {} -> {})",
+            "simplified:     {}   (size {} -> {})",
+            cut(&shown(s)),
             f.size(),
             s.size()
         ));

@@ -12,7 +12,8 @@ use rtlplan_api::{Limits, ServerConfig};
 
 #[derive(clap::Args, Clone, Debug)]
 pub struct Args {
-    /// Address to listen on (loopback by default; 0.0.0.0:8080 in containers).
+    /// Address to listen on (loopback by default; 0.0.0.0:8080 in containers). Anything but
+    /// loopback without RTLPLAN_TOKEN set generates a token, printed in the dashboard URL.
     #[arg(long, default_value = "127.0.0.1:8080")]
     pub bind: SocketAddr,
     /// Shipped scenario the live session starts with.
@@ -48,6 +49,15 @@ pub struct Args {
     /// Batch runs allowed to wait (429 past it).
     #[arg(long, default_value_t = 32)]
     pub max_queued: usize,
+    /// Time budget of one CPU-heavy request (spec check, compile), in seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub job_timeout_s: f64,
+    /// CPU-heavy requests running at once (429 past it).
+    #[arg(long, default_value_t = 4)]
+    pub max_jobs: usize,
+    /// CPU-heavy requests one client may run at once (429 past it).
+    #[arg(long, default_value_t = 2)]
+    pub max_jobs_per_client: usize,
     /// Do not ask for SCHED_FIFO / a raised nice value for the real-time thread.
     #[arg(long)]
     pub no_rt_priority: bool,
@@ -68,6 +78,9 @@ impl Default for Args {
             request_timeout_s: 30.0,
             workers: 2,
             max_queued: 32,
+            job_timeout_s: 10.0,
+            max_jobs: 4,
+            max_jobs_per_client: 2,
             no_rt_priority: false,
         }
     }
@@ -89,6 +102,9 @@ pub fn run(args: Args) -> ExitCode {
             request_timeout: secs(args.request_timeout_s, "request-timeout-s")?,
             workers: args.workers.max(1),
             max_queued: args.max_queued,
+            job_timeout: secs(args.job_timeout_s, "job-timeout-s")?,
+            max_jobs: args.max_jobs.max(1),
+            max_jobs_per_client: args.max_jobs_per_client.max(1),
             ..Limits::default()
         })
     })() {
@@ -135,6 +151,13 @@ pub fn run(args: Args) -> ExitCode {
             running.addr,
             running.app.live.current().scenario.name
         );
+        if running.generated_token.is_some() {
+            eprintln!(
+                "rtlplan serve: {} is not loopback and RTLPLAN_TOKEN is unset: commands need the token generated for this run; open the dashboard at\n    {}",
+                running.addr.ip(),
+                running.dashboard_url()
+            );
+        }
         shutdown_signal().await;
         eprintln!("rtlplan serve: shutting down");
         running.stop().await;

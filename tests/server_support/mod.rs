@@ -1,6 +1,7 @@
 //! Shared helpers of the server tests (`tests/server_*.rs`): a minimal HTTP/1.1 client over a
 //! real loopback socket (one request per connection, plain or chunked bodies), so every test
-//! talks to the server exactly as a client would, and the error-shape assertion.
+//! talks to the server exactly as a client would, the error-shape assertion, and waiting for
+//! a WebSocket message by `op`.
 
 #![allow(dead_code)]
 
@@ -122,4 +123,26 @@ pub fn assert_error_shape(status: u16, body: &Value, want_status: u16, code: &st
         "{body}"
     );
     assert!(body["details"].is_array(), "{body}");
+}
+
+/// A client WebSocket to the server.
+pub type Ws =
+    tokio_tungstenite::WebSocketStream<tokio_tungstenite::MaybeTlsStream<tokio::net::TcpStream>>;
+
+/// The next message with this `op` (others are skipped); panics after `within`.
+pub async fn next_op(ws: &mut Ws, op: &str, within: Duration) -> Value {
+    use futures_util::StreamExt;
+    let t0 = std::time::Instant::now();
+    while t0.elapsed() < within {
+        let Ok(Some(Ok(msg))) = tokio::time::timeout(within, ws.next()).await else {
+            break;
+        };
+        if let tokio_tungstenite::tungstenite::Message::Text(t) = msg {
+            let v: Value = serde_json::from_str(&t).unwrap();
+            if v["op"] == op {
+                return v;
+            }
+        }
+    }
+    panic!("no `{op}` message within {within:?}");
 }

@@ -11,11 +11,35 @@ export class ApiError extends Error {
   }
 }
 
-/** Optional token (RTLPLAN_TOKEN on the server), taken from ?token= or localStorage. */
-function token() {
-  const q = new URLSearchParams(location.search).get('token');
-  if (q) localStorage.setItem('rtlplan.token', q);
-  return q ?? localStorage.getItem('rtlplan.token');
+let cachedToken;
+
+/**
+ * The server's token (RTLPLAN_TOKEN, or the one an exposed server generated and printed in the
+ * dashboard URL). Taken from `?token=` once: kept in localStorage and stripped from the address
+ * bar (so it is not bookmarked, shared or left in history); later calls use the kept one.
+ */
+export function token() {
+  if (cachedToken !== undefined) return cachedToken;
+  const params = new URLSearchParams(location.search);
+  const q = params.get('token');
+  if (q) {
+    try {
+      localStorage.setItem('rtlplan.token', q);
+    } catch {
+      // Storage refused (private mode): the token lives for this page only.
+    }
+    params.delete('token');
+    const rest = params.toString();
+    history.replaceState(history.state, '', `${location.pathname}${rest ? `?${rest}` : ''}${location.hash}`);
+    cachedToken = q;
+    return q;
+  }
+  try {
+    cachedToken = localStorage.getItem('rtlplan.token');
+  } catch {
+    cachedToken = null;
+  }
+  return cachedToken;
 }
 
 export async function request(method, path, body, { raw = false, timeoutMs = 15000 } = {}) {

@@ -3,6 +3,7 @@
 // Owns the socket's lifecycle and the 'conn' stream; must not interpret message contents.
 
 import { bus } from './bus.js';
+import { token } from './api.js';
 
 export class Connection {
   /**
@@ -24,7 +25,7 @@ export class Connection {
 
   url() {
     const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
-    const t = new URLSearchParams(location.search).get('token') ?? localStorage.getItem('rtlplan.token');
+    const t = token();
     return `${proto}//${location.host}${this.path}${t ? `?token=${encodeURIComponent(t)}` : ''}`;
   }
 

@@ -21,13 +21,50 @@ export function h(tag, attrs = {}, ...children) {
 
 export const $ = (sel, root = document) => root.querySelector(sel);
 
+/** Longest text (formulas, messages quoting them) shown in one piece before it is shortened. */
+export const SHORT_CHARS = 160;
+
+/** `text` cut to `max` characters with how much was left out, as the CLI does (`--full`). */
+export function shorten(text, max = SHORT_CHARS) {
+  const s = String(text ?? '');
+  if (s.length <= max) return s;
+  const keep = Math.max(8, max - 24);
+  let head = s.slice(0, keep);
+  const sp = head.lastIndexOf(' ');
+  if (sp > keep / 2) head = head.slice(0, sp);
+  return `${head} … (+${s.length - head.length} chars)`;
+}
+
+/**
+ * A span showing `text` shortened when long, with a "show all" / "show less" toggle; the full
+ * text is also its tooltip. Short text is a plain span.
+ */
+export function longText(text, { max = SHORT_CHARS, tag = 'span', attrs = {} } = {}) {
+  const full = String(text ?? '');
+  const el = h(tag, attrs);
+  if (full.length <= max) {
+    el.textContent = full;
+    return el;
+  }
+  const body = h('span', { class: 'long-text', title: full.length > 20_000 ? undefined : full }, shorten(full, max));
+  const more = h('button', { class: 'link long-toggle', type: 'button' }, 'show all');
+  more.onclick = (ev) => {
+    ev.stopPropagation();
+    const open = more.textContent === 'show all';
+    body.textContent = open ? full : shorten(full, max);
+    more.textContent = open ? 'show less' : 'show all';
+  };
+  el.append(body, ' ', more);
+  return el;
+}
+
 /** Show a notice in the page; errors stay until dismissed or replaced by the same key. */
 export function notify(message, { level = 'error', key, ttlMs } = {}) {
   const box = document.getElementById('notices');
   if (!box) return;
   if (key) box.querySelector(`[data-key="${CSS.escape(key)}"]`)?.remove();
   const el = h('div', { class: `notice ${level}`, role: level === 'error' ? 'alert' : 'status', dataset: key ? { key } : {} },
-    h('span', {}, message),
+    longText(message),
     h('button', { class: 'x', title: 'dismiss', onclick: () => el.remove() }, '×'));
   box.prepend(el);
   while (box.children.length > 6) box.lastChild.remove();

@@ -542,6 +542,39 @@ test('unexpected frames are ignored and nothing breaks', async ({ ctx, server })
   assert(errors.length === 0, `no page errors: ${errors.join(' | ')}`);
 });
 
+test('a token in the URL is kept, stripped from the address bar, and carries the page\'s commands', async ({ ctx }) => {
+  // A second server with a token in force (loopback + RTLPLAN_TOKEN: the same guard an exposed
+  // server's generated token sets up).
+  const tok = 'browser-test-token-0123456789abcdef';
+  const s = await Server.start({ logDir: out, env: { RTLPLAN_TOKEN: tok } });
+  const page = await ctx.newPage();
+  try {
+    const errors = watchErrors(page);
+    const anon = await fetch(`${s.base}/api/session/commands`, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ type: 'set', prop: 'left', value: true }) });
+    assert(anon.status === 401, `a command without the token is refused (got ${anon.status})`);
+    await page.goto(`${s.base}/?token=${tok}#plots`, { waitUntil: 'domcontentloaded' });
+    await page.waitForFunction(() => window.__dash?.bus.get('conn')?.state === 'open' && window.__dash.bus.get('frame'), null, { timeout: 30_000 });
+    assert(!page.url().includes('token'), `token stripped from the address bar: ${page.url()}`);
+    assert(page.url().endsWith('/#plots'), `the rest of the URL is kept: ${page.url()}`);
+    assert(await page.evaluate(() => localStorage.getItem('rtlplan.token')) === tok, 'token kept in localStorage');
+    // The page's own toggle sends the command with the kept token.
+    await page.locator('#env-toggles button[data-prop="left"]').waitFor();
+    const want = !(await frame(page)).sigma_u?.left;
+    await page.locator('#env-toggles button[data-prop="left"]').click();
+    await waitFrame(page, (w) => window.__dash.bus.get('frame')?.sigma_u?.left === w, want, 10_000, `σ_u.left = ${want} through the token-guarded API`);
+    // A reload (no token in the URL any more) still commands.
+    await page.reload({ waitUntil: 'domcontentloaded' });
+    await page.waitForFunction(() => window.__dash?.bus.get('conn')?.state === 'open' && window.__dash.bus.get('frame'), null, { timeout: 30_000 });
+    await page.locator('#env-toggles button[data-prop="left"]').click();
+    await waitFrame(page, (w) => window.__dash.bus.get('frame')?.sigma_u?.left === w, !want, 10_000, `σ_u.left = ${!want} after a reload`);
+    assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+  } finally {
+    await page.evaluate(() => localStorage.removeItem('rtlplan.token')).catch(() => {});
+    await page.close();
+    await s.stop();
+  }
+});
+
 test('reconnects by itself after a server restart', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   await server.stop();

@@ -28,8 +28,9 @@ export function freePort() {
 }
 
 export class Server {
-  constructor({ port, dataDir, logDir }) {
+  constructor({ port, dataDir, logDir, env }) {
     this.port = port;
+    this.env = env ?? {};
     this.dataDir = dataDir ?? mkdtempSync(join(tmpdir(), 'rtlplan-data-'));
     this.logDir = logDir;
     this.base = `http://127.0.0.1:${port}`;
@@ -50,7 +51,7 @@ export class Server {
     this.logPath = join(this.logDir ?? this.dataDir, `server-${this.starts}.log`);
     const log = openSync(this.logPath, 'a');
     this.proc = spawn(bin, ['serve', '--bind', `127.0.0.1:${this.port}`, '--data-dir', this.dataDir], {
-      cwd: repo, stdio: ['ignore', log, log], env: { ...process.env, RUST_BACKTRACE: '1' },
+      cwd: repo, stdio: ['ignore', log, log], env: { ...process.env, RUST_BACKTRACE: '1', ...this.env },
     });
     const proc = this.proc;
     let exited = null;

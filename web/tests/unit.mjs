@@ -7,6 +7,7 @@ import { byteToChar } from '../src/spans.js';
 import { parseTimeline, normSample, normDescription, decode, channels } from '../src/protocol.js';
 import { automatonDot } from '../src/automaton-dot.js';
 import { clampRange } from '../src/plot-range.js';
+import { shorten } from '../src/ui.js';
 
 function assert(c, m) {
   if (!c) throw new Error(`assertion failed: ${m}`);
@@ -24,6 +25,15 @@ function rng(seed) {
 }
 
 export const unitTests = [
+  ['ui: long formulas are shortened within the limit, saying how much was left out', () => {
+    assert(shorten('G(a -> F b)') === 'G(a -> F b)', 'short text kept');
+    const long = Array.from({ length: 200 }, (_, i) => `p${i}`).join(' xor ');
+    const s = shorten(long, 120);
+    assert(s.length <= 120, `within the limit: ${s.length}`);
+    const [head, rest] = s.split(' … (+');
+    assert(long.startsWith(head), 'a prefix of the text');
+    assert(head.length + Number.parseInt(rest, 10) === long.length, `counts what was left out: ${s}`);
+  }],
   ['history: bounded ring keeps the newest samples in order (200 random cases)', () => {
     for (let seed = 1; seed <= 200; seed++) {
       const r = rng(seed);

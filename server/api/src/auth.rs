@@ -1,6 +1,8 @@
-//! The optional `RTLPLAN_TOKEN`: required on every mutating request and WS command when set.
+//! The token: required on every mutating request and WS command when one is in force.
 //!
-//! Owns the middleware and the constant-time comparison; reads need no token.
+//! Owns the middleware, the constant-time comparison and [`generate_token`], the random token
+//! a server bound to anything but loopback makes for itself when `RTLPLAN_TOKEN` is unset
+//! (Jupyter's convention: printed once at start-up in the dashboard URL). Reads need no token.
 
 use axum::extract::{Request, State};
 use axum::http::{Method, header};
@@ -9,6 +11,14 @@ use axum::response::{IntoResponse, Response};
 
 use crate::error::ApiError;
 use crate::state::AppState;
+
+/// 32 random bytes from the OS (`/dev/urandom`) as 64 hex digits.
+pub fn generate_token() -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = [0u8; 32];
+    std::fs::File::open("/dev/urandom")?.read_exact(&mut bytes)?;
+    Ok(bytes.iter().map(|b| format!("{b:02x}")).collect())
+}
 
 /// True when no token is configured, or `given` equals it (constant time).
 pub fn token_matches(expected: Option<&str>, given: Option<&str>) -> bool {
@@ -40,7 +50,15 @@ pub async fn require_token(State(app): State<AppState>, req: Request, next: Next
 
 #[cfg(test)]
 mod tests {
-    use super::token_matches;
+    use super::{generate_token, token_matches};
+
+    #[test]
+    fn generated_tokens_are_long_hex_and_differ() {
+        let (a, b) = (generate_token().unwrap(), generate_token().unwrap());
+        assert_eq!(a.len(), 64);
+        assert!(a.bytes().all(|c| c.is_ascii_hexdigit()), "{a}");
+        assert_ne!(a, b);
+    }
 
     #[test]
     fn token_comparison() {

@@ -166,7 +166,9 @@ pub struct Output {
 /// Run one request to completion (or cancellation) on the calling thread: the runtime's
 /// `batch::run_with`, the very function `rtlplan run` calls (settle phase included), so a done
 /// run's summary is `rtlplan run`'s for the same scenario, timeline and seed.
-fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
+/// Run `p` to its end, or until deleted (`ctl.cancel`) or out of `budget` (wall-clock time,
+/// checked at every progress report).
+fn execute(p: Prepared, ctl: &RunCtl, budget: &rtlplan_budget::Budget) -> Result<Output, RunError> {
     let fail = |code: &str, m: String| RunError {
         code: code.into(),
         message: m,
@@ -183,7 +185,7 @@ fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
     let outcome = run_with(&model, &p.timeline, &opts, &mut |pr: &Progress| {
         ctl.progress_bits
             .store(pr.fraction.to_bits(), Ordering::Relaxed);
-        if ctl.cancel.load(Ordering::Relaxed) {
+        if ctl.cancel.load(Ordering::Relaxed) || budget.check().is_err() {
             BatchControl::Cancel
         } else {
             BatchControl::Continue
@@ -193,6 +195,14 @@ fn execute(p: Prepared, ctl: &RunCtl) -> Result<Output, RunError> {
     let out = match outcome {
         RunOutcome::Finished(out) => out,
         RunOutcome::Cancelled { sim_time_s } => {
+            if let Err(e) = budget.check()
+                && !ctl.cancel.load(Ordering::Relaxed)
+            {
+                return Err(fail(
+                    "time_budget_exceeded",
+                    format!("the run stopped at {sim_time_s:.3} s of simulated time: {e}"),
+                ));
+            }
             return Err(fail(
                 "cancelled",
                 format!("deleted while running (at {sim_time_s:.3} s)"),
@@ -317,7 +327,8 @@ impl Runs {
             self.save(&r);
         }
         let c = ctl.clone();
-        let out = tokio::task::spawn_blocking(move || execute(prepared, &c)).await;
+        let budget = rtlplan_budget::Budget::with_time(self.limits.run_timeout);
+        let out = tokio::task::spawn_blocking(move || execute(prepared, &c, &budget)).await;
         let out = out.unwrap_or_else(|_| {
             Err(RunError {
                 code: "internal".into(),

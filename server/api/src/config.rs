@@ -20,6 +20,8 @@ pub struct Limits {
     pub translate_timeout: Duration,
     /// Longest batch run, in simulated seconds.
     pub max_run_duration_s: f64,
+    /// Wall-clock budget of one batch run (it fails with `time_budget_exceeded` past it).
+    pub run_timeout: Duration,
     /// Most events in one batch-run timeline.
     pub max_events: usize,
     /// Timeout of ordinary REST requests (not the WebSocket).
@@ -32,6 +34,15 @@ pub struct Limits {
     pub max_ws_clients: usize,
     /// Most states of an automaton read by `POST /api/automata/hoa`.
     pub max_hoa_states: usize,
+    /// Time budget of one CPU-heavy request (spec check with its translation and analysis,
+    /// scenario compile): the work stops within 100 ms of it (see `jobs`).
+    pub job_timeout: Duration,
+    /// Memory a CPU-heavy request may charge to its budget (analysis configurations, ...).
+    pub job_memory_bytes: usize,
+    /// CPU-heavy requests running at once, over all clients (429 `server_busy` past it).
+    pub max_jobs: usize,
+    /// CPU-heavy requests one client (peer IP) may run at once (429 `too_many_jobs`).
+    pub max_jobs_per_client: usize,
 }
 
 impl Default for Limits {
@@ -42,12 +53,17 @@ impl Default for Limits {
             max_aps: 32,
             translate_timeout: Duration::from_secs(10),
             max_run_duration_s: 600.0,
+            run_timeout: Duration::from_secs(300),
             max_events: 10_000,
             request_timeout: Duration::from_secs(30),
             workers: 2,
             max_queued: 32,
             max_ws_clients: 256,
             max_hoa_states: 10_000,
+            job_timeout: Duration::from_secs(10),
+            job_memory_bytes: 512 << 20,
+            max_jobs: 4,
+            max_jobs_per_client: 2,
         }
     }
 }
@@ -59,7 +75,8 @@ pub struct ServerConfig {
     pub scenario: String,
     /// Where batch runs are stored.
     pub data_dir: PathBuf,
-    /// `RTLPLAN_TOKEN`: required on mutating requests and WS commands when set.
+    /// `RTLPLAN_TOKEN`: required on mutating requests and WS commands when set. Left `None`
+    /// with a non-loopback `bind`, [`crate::start`] generates one (see [`ServerConfig::exposed`]).
     pub token: Option<String>,
     /// Origins allowed by CORS; empty = no CORS headers at all.
     pub cors_origins: Vec<String>,
@@ -68,6 +85,13 @@ pub struct ServerConfig {
     pub start_paused: bool,
     /// Ask for SCHED_FIFO / a raised nice value for the real-time thread (falls back, logged).
     pub rt_priority: bool,
+}
+
+impl ServerConfig {
+    /// Bound to anything but loopback: reachable from other machines, so never token-free.
+    pub fn exposed(&self) -> bool {
+        !self.bind.ip().is_loopback()
+    }
 }
 
 impl Default for ServerConfig {

@@ -12,6 +12,7 @@ pub mod bridge;
 pub mod config;
 pub mod error;
 mod foxglove_ws;
+pub mod jobs;
 mod openapi;
 mod routes;
 pub mod rt;

@@ -28,11 +28,32 @@ use crate::store::Store;
 pub struct Running {
     pub addr: SocketAddr,
     pub app: AppState,
+    /// The token this server made for itself (exposed with no `RTLPLAN_TOKEN`); `None` when
+    /// one was configured or the server is loopback-only.
+    pub generated_token: Option<String>,
     shutdown: Option<oneshot::Sender<()>>,
     join: tokio::task::JoinHandle<std::io::Result<()>>,
 }
 
 impl Running {
+    /// The dashboard's URL, carrying the token when one was generated (the URL to print). An
+    /// unspecified bind address (`0.0.0.0`, `::`) is shown as loopback, where a container's
+    /// published port is reached.
+    pub fn dashboard_url(&self) -> String {
+        let ip = self.addr.ip();
+        let host = match ip {
+            _ if !ip.is_unspecified() => self.addr,
+            std::net::IpAddr::V4(_) => SocketAddr::from(([127, 0, 0, 1], self.addr.port())),
+            std::net::IpAddr::V6(_) => {
+                SocketAddr::from((std::net::Ipv6Addr::LOCALHOST, self.addr.port()))
+            }
+        };
+        match &self.generated_token {
+            Some(t) => format!("http://{host}/?token={t}"),
+            None => format!("http://{host}/"),
+        }
+    }
+
     /// Stop accepting, stop the real-time thread.
     pub async fn stop(mut self) {
         if let Some(tx) = self.shutdown.take() {
@@ -114,10 +135,19 @@ pub enum StartError {
     Bind(SocketAddr, std::io::Error),
     #[error("cannot start the real-time thread: {0}")]
     Runner(std::io::Error),
+    #[error("cannot generate a token for the exposed bind address {0}: {1}")]
+    Token(SocketAddr, std::io::Error),
 }
 
-/// Load the scenario, recover the store, start the runner and listen.
-pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
+/// Load the scenario, recover the store, start the runner and listen. Exposed (not loopback)
+/// with no token configured, the server generates one ([`Running::generated_token`]).
+pub async fn start(mut config: ServerConfig) -> Result<Running, StartError> {
+    let mut generated_token = None;
+    if config.token.is_none() && config.exposed() {
+        let t = crate::auth::generate_token().map_err(|e| StartError::Token(config.bind, e))?;
+        config.token = Some(t.clone());
+        generated_token = Some(t);
+    }
     let name = config.scenario.clone();
     let session = tokio::task::spawn_blocking(move || {
         let s = crate::scenarios::shipped(&name).map_err(|e| e.body.message)?;
@@ -142,6 +172,7 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
     )
     .map_err(StartError::Runner)?;
     let runs = Arc::new(Runs::open(store, recovered, config.limits.clone()));
+    let config_limits = config.limits.clone();
     let app = Arc::new(App {
         config,
         live,
@@ -151,6 +182,10 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
         ws_frames_sent: AtomicU64::new(0),
         descriptions: Default::default(),
         teach: Default::default(),
+        jobs: Arc::new(crate::jobs::Jobs::new(
+            config_limits.max_jobs,
+            config_limits.max_jobs_per_client,
+        )),
     });
     // Health answers 200 once the session runs: wait for its first frame (5 s at most).
     let t0 = std::time::Instant::now();
@@ -161,15 +196,20 @@ pub async fn start(config: ServerConfig) -> Result<Running, StartError> {
     let (tx, rx) = oneshot::channel::<()>();
     let service = router(app.clone());
     let join = tokio::spawn(async move {
-        axum::serve(listener, service)
-            .with_graceful_shutdown(async move {
-                let _ = rx.await;
-            })
-            .await
+        // Connect info: the peer address, for the per-client job limit.
+        axum::serve(
+            listener,
+            service.into_make_service_with_connect_info::<SocketAddr>(),
+        )
+        .with_graceful_shutdown(async move {
+            let _ = rx.await;
+        })
+        .await
     });
     Ok(Running {
         addr,
         app,
+        generated_token,
         shutdown: Some(tx),
         join,
     })

@@ -8,9 +8,12 @@
 use std::time::Instant;
 
 use rtlplan_automaton::{AutomatonJson, TranslateOptions, to_json, translate_with_stats};
+use rtlplan_budget::Budget;
 use rtlplan_logic::rtl::{self, CheckOptions, Severity, Signature};
 use rtlplan_logic::{parse_spanned, simplify};
-use rtlplan_planner::{Analysis, Guarantees, PlannerModel, SolveOptions, analyze, guarantee};
+use rtlplan_planner::{
+    Analysis, Guarantees, PlannerModel, SolveOptions, analyze_within, guarantee,
+};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -114,8 +117,13 @@ fn diag(
     }
 }
 
-/// Check a request; `Err` only for limits and malformed requests (4xx), never for a bad spec.
-pub fn check(req: &CheckRequest, limits: &Limits) -> Result<CheckReport, ApiError> {
+/// Check a request; `Err` only for limits, malformed requests and an exhausted `budget` (4xx),
+/// never for a bad spec.
+pub fn check(
+    req: &CheckRequest,
+    limits: &Limits,
+    budget: &Budget,
+) -> Result<CheckReport, ApiError> {
     let (formula, sig, path) = match (&req.formula, &req.scenario_toml) {
         (Some(f), None) => {
             let sig = Signature {
@@ -145,17 +153,21 @@ pub fn check(req: &CheckRequest, limits: &Limits) -> Result<CheckReport, ApiErro
         limits,
         path,
     )?;
-    Ok(check_formula(&formula, &sig, req.allow_ltl, limits, path))
+    check_formula(&formula, &sig, req.allow_ltl, limits, path, budget)
 }
 
-/// The full report for one formula over a partition.
+/// The full report for one formula over a partition, or the budget's error when `budget` ran
+/// out (checked between the passes and inside the analysis; the translation gets the time
+/// left as its own budget).
 pub fn check_formula(
     src: &str,
     sig: &Signature,
     allow_ltl: bool,
     limits: &Limits,
     path: &str,
-) -> CheckReport {
+    budget: &Budget,
+) -> Result<CheckReport, ApiError> {
+    let spent = |e: rtlplan_budget::Exhausted| crate::jobs::exhausted("the spec check", &e);
     let mut report = CheckReport {
         ok: false,
         rtl: false,
@@ -179,7 +191,7 @@ pub fn check_formula(
                 0,
                 Some(e.span.clone()),
             ));
-            return report;
+            return Ok(report);
         }
     };
     let rtl_report = rtl::check_spanned(
@@ -209,7 +221,7 @@ pub fn check_formula(
         ));
     }
     if !rtl_report.valid {
-        return report;
+        return Ok(report);
     }
     let mut aps: Vec<String> = sig
         .uncontrollable
@@ -218,14 +230,19 @@ pub fn check_formula(
         .cloned()
         .collect();
     aps.dedup();
+    budget.check().map_err(spent)?;
+    let simplified = simplify(&f);
+    budget.check().map_err(spent)?;
     let opts = TranslateOptions {
         aps: Some(aps),
         max_aps: limits.max_aps.min(rtlplan_automaton::MAX_APS),
-        time_budget: limits.translate_timeout,
+        time_budget: budget.remaining().map_or(limits.translate_timeout, |r| {
+            r.min(limits.translate_timeout)
+        }),
         ..TranslateOptions::default()
     };
     let t0 = Instant::now();
-    let aut = match translate_with_stats(&simplify(&f), &opts) {
+    let aut = match translate_with_stats(&simplified, &opts) {
         Ok((aut, _)) => aut,
         Err(e) => {
             report.diagnostics.push(diag(
@@ -237,7 +254,7 @@ pub fn check_formula(
                 0,
                 None,
             ));
-            return report;
+            return Ok(report);
         }
     };
     let translate_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -251,8 +268,14 @@ pub fn check_formula(
     let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
     match PlannerModel::new(aut, &u, &c) {
         Ok(mut model) => {
-            let a = analyze(&model);
-            let (g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
+            budget.check().map_err(spent)?;
+            let a = analyze_within(&model, budget).map_err(spent)?;
+            let solve = SolveOptions {
+                budget: budget.clone(),
+                ..SolveOptions::default()
+            };
+            let (g, _) = guarantee(&mut model, &|| None, &solve);
+            budget.check().map_err(spent)?;
             if g.verdict != rtlplan_planner::Verdict::Realizable {
                 let why = g
                     .counter_strategy
@@ -292,7 +315,7 @@ pub fn check_formula(
                 .push(diag("error", "planner", e.to_string(), path, src, 0, None))
         }
     }
-    report
+    Ok(report)
 }
 
 /// 1-based line and column (in characters) of byte offset `off` of `src`.

@@ -27,6 +27,8 @@ pub struct App {
     pub descriptions: Mutex<HashMap<String, Arc<Value>>>,
     /// Teach mode: demos, learned motions, learn jobs.
     pub teach: Arc<crate::teach::Teach>,
+    /// CPU-heavy requests running now, under their budgets.
+    pub jobs: Arc<crate::jobs::Jobs>,
 }
 
 pub type AppState = Arc<App>;

@@ -4,6 +4,7 @@
 //! into a runner [`Control`], and the rendering of runtime frames and notifications into JSON
 //! with names resolved. Pure functions; no I/O, no state.
 
+use rtlplan_runtime::scenario::Source;
 use rtlplan_runtime::{EventKind, Frame, Notification, Scenario, Session, frame::status};
 use serde::{Deserialize, Serialize};
 use serde_json::{Map, Value, json};
@@ -81,8 +82,24 @@ pub enum Planned {
 }
 
 /// Check `cmd` against the live scenario and build the runner control (`id` = ack id).
+///
+/// Every event is checked against the scenario's vocabulary ([`EventKind::applicable`], the
+/// description's `events`): one that acts on nothing here (a gesture on the whiteboard) is a 422
+/// `not_in_scenario`, and `set` takes only the propositions the user drives (a 422
+/// `sensed_proposition` naming the environment model that senses the others).
 pub fn plan_command(cmd: &Command, scenario: &Scenario, id: u64) -> Result<Planned, ApiError> {
     let event = |e: EventKind| -> Result<Planned, ApiError> {
+        let applicable = EventKind::applicable(scenario);
+        if !applicable.contains(&e.wire_name()) {
+            let m = format!(
+                "`{}` does not act on scenario `{}` (its events: {})",
+                e.wire_name(),
+                scenario.name,
+                applicable.join(", ")
+            );
+            return Err(ApiError::invalid("not_in_scenario", m.clone())
+                .with_details(vec![Detail::field("command.type", m)]));
+        }
         e.validate().map_err(|m| {
             ApiError::invalid("invalid_command", m.clone())
                 .with_details(vec![Detail::field("command", m)])
@@ -105,6 +122,31 @@ pub fn plan_command(cmd: &Command, scenario: &Scenario, id: u64) -> Result<Plann
                 return Err(ApiError::invalid("unknown_proposition", m.clone())
                     .with_details(vec![Detail::field("command.prop", m)]));
             };
+            let source = scenario.uncontrollable[usize::from(i)].source;
+            if source != Source::User {
+                let user: Vec<&str> = scenario
+                    .uncontrollable
+                    .iter()
+                    .filter(|u| u.source == Source::User)
+                    .map(|u| u.name.as_str())
+                    .collect();
+                let model = serde_json::to_value(source)
+                    .ok()
+                    .and_then(|v| v.as_str().map(str::to_string))
+                    .unwrap_or_default();
+                let m = format!(
+                    "`{prop}` is sensed by the `{model}` environment model of `{}`, not set by the user: change the world with its event instead ({}); the user sets {}",
+                    scenario.name,
+                    EventKind::applicable(scenario).join(", "),
+                    if user.is_empty() {
+                        "nothing here".to_string()
+                    } else {
+                        user.join(", ")
+                    }
+                );
+                return Err(ApiError::invalid("sensed_proposition", m.clone())
+                    .with_details(vec![Detail::field("command.prop", m)]));
+            }
             event(EventKind::Set {
                 prop: i,
                 value: *value,

@@ -8,7 +8,8 @@
 //! - [`Formula`] / [`Kind`]: hash-consed formulas (clone = refcount bump, `==` = pointer).
 //! - [`parse()`], [`parse_spanned`] (+ [`Spans`]), `str::parse::<Formula>`, and
 //!   `Display` (Spot syntax, minimal parentheses; parses back to the same formula).
-//! - [`nnf`], [`negate`], [`simplify`], [`implies`] (syntactic implication).
+//! - [`nnf`], [`negate`], [`simplify`] (never larger than its input), [`implies`] (syntactic
+//!   implication), [`shorten`] (long formula text cut for display).
 //! - [`rtl::check`], [`rtl::check_spanned`], [`rtl::check_source`]: the RTL grammar.
 //! - [`lasso::holds`]: LTL on `prefix · cycle^ω`, the oracle.
 //! - [`random`]: seeded formulas, lasso words and RTL specifications.
@@ -26,6 +27,6 @@ mod simplify;
 pub use formula::{Formula, Kind};
 pub use nnf::{is_nnf, negate, nnf};
 pub use parse::{ParseError, Spans, caret_lines, parse, parse_spanned};
-pub use print::is_bare_ap;
+pub use print::{is_bare_ap, shorten};
 pub use rtl::{CheckOptions, Code, Diagnostic, RtlReport, Severity, Signature};
 pub use simplify::{implies, simplify};

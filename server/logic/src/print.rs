@@ -126,3 +126,51 @@ impl fmt::Display for Formula {
         }
     }
 }
+
+/// `text` cut to at most `max_chars` characters for display, with how much was
+/// left out (`… (+1 234 chars)`), or `text` itself when it fits. Cuts on a
+/// character boundary, preferring the last space before the limit.
+pub fn shorten(text: &str, max_chars: usize) -> std::borrow::Cow<'_, str> {
+    let total = text.chars().count();
+    if total <= max_chars {
+        return std::borrow::Cow::Borrowed(text);
+    }
+    let keep = max_chars.saturating_sub(24).max(8).min(total);
+    let end = text.char_indices().nth(keep).map_or(text.len(), |(i, _)| i);
+    let head = &text[..end];
+    let head = match head.rfind(' ') {
+        Some(i) if i > end / 2 => &head[..i],
+        _ => head,
+    };
+    let left = total - head.chars().count();
+    std::borrow::Cow::Owned(format!("{head} … (+{left} chars)"))
+}
+
+#[cfg(test)]
+mod shorten_tests {
+    use super::shorten;
+
+    #[test]
+    fn short_text_is_kept_and_long_text_is_cut_within_the_limit() {
+        assert_eq!(shorten("G(a -> F b)", 80), "G(a -> F b)");
+        let long = (0..200)
+            .map(|i| format!("p{i}"))
+            .collect::<Vec<_>>()
+            .join(" xor ");
+        let s = shorten(&long, 120);
+        assert!(s.chars().count() <= 120, "{s}");
+        assert!(s.starts_with("p0 xor p1 xor"), "{s}");
+        let left: usize = s
+            .rsplit("(+")
+            .next()
+            .unwrap()
+            .trim_end_matches(" chars)")
+            .parse()
+            .unwrap();
+        let head = s.split(" … ").next().unwrap();
+        assert_eq!(head.chars().count() + left, long.chars().count(), "{s}");
+        // Multi-byte characters are not split.
+        let greek = "σ".repeat(100);
+        assert!(shorten(&greek, 50).starts_with("σσσ"));
+    }
+}

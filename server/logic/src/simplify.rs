@@ -43,23 +43,40 @@ const FUEL: usize = 100_000;
 /// Recursion bound of the implication check (it is incomplete anyway).
 const IMPLIES_DEPTH: usize = 24;
 
-/// Simplify `f`: an equivalent formula in negation normal form, usually smaller.
+/// Simplify `f`: an equivalent formula never larger than `f`
+/// (`simplify(f).size() <= f.size()`), usually smaller, and idempotent.
+///
+/// The rules work on negation normal form, and putting a formula in NNF can
+/// blow it up: `!` pushed through `xor`/`<->` doubles the tree at each level
+/// (a 10-term xor chain became a tree of 7 670 nodes). So every subformula
+/// whose full simplification is larger than itself keeps its own operator
+/// with simplified operands, top-down; the output is then NNF except around
+/// those operators. It is NNF whenever the full rewrite does not grow `f`.
 pub fn simplify(f: &Formula) -> Formula {
-    let mut s = Simplifier {
-        memo: HashMap::with_capacity_and_hasher(64, Default::default()),
-        imp: HashMap::with_capacity_and_hasher(256, Default::default()),
-        neg: HashMap::with_capacity_and_hasher(64, Default::default()),
-        fuel: FUEL,
-    };
-    let mut cur = nnf(f);
+    let mut s = Simplifier::new();
+    // To a fixpoint: a kept operator over rewritten operands may itself rewrite
+    // within its size the second time (sizes never grow, so this ends).
+    let mut cur = f.clone();
     for _ in 0..8 {
-        let next = s.simp(&cur);
+        let mut memo = HashMap::default();
+        let next = s.bounded(&cur, &mut memo);
         if next == cur {
             break;
         }
         cur = next;
     }
     cur
+}
+
+impl Simplifier {
+    fn new() -> Simplifier {
+        Simplifier {
+            memo: HashMap::with_capacity_and_hasher(64, Default::default()),
+            imp: HashMap::with_capacity_and_hasher(256, Default::default()),
+            neg: HashMap::with_capacity_and_hasher(64, Default::default()),
+            fuel: FUEL,
+        }
+    }
 }
 
 /// Syntactic implication `f ⊑ g` between NNF formulas: when true, every word
@@ -186,6 +203,59 @@ struct Simplifier {
 }
 
 impl Simplifier {
+    /// The full rewrite of `f` (NNF, then the rules to a fixpoint).
+    fn full(&mut self, f: &Formula) -> Formula {
+        self.fuel = FUEL;
+        let mut cur = nnf(f);
+        for _ in 0..8 {
+            let next = self.simp(&cur);
+            if next == cur {
+                break;
+            }
+            cur = next;
+        }
+        cur
+    }
+
+    /// The full rewrite when it is no larger than `f`; else `f`'s own operator
+    /// over bounded operands (duplicate operands of `&`/`|` dropped), which is
+    /// no larger than `f` by induction. Top-down, so a rule that costs a node
+    /// (`F(a | b) = F a | F b`) still applies wherever the whole stays within
+    /// its input's size. Memoised by node: shared subformulas are done once.
+    fn bounded(&mut self, f: &Formula, memo: &mut HashMap<Formula, Formula>) -> Formula {
+        if let Some(r) = memo.get(f) {
+            return r.clone();
+        }
+        let full = self.full(f);
+        let r = if full.size() <= f.size() {
+            full
+        } else {
+            let dedup = |v: &[Formula], me: &mut Self, memo: &mut HashMap<Formula, Formula>| {
+                let mut out: Vec<Formula> = Vec::with_capacity(v.len());
+                for c in v {
+                    let b = me.bounded(c, memo);
+                    if !out.contains(&b) {
+                        out.push(b);
+                    }
+                }
+                out
+            };
+            match f.kind() {
+                Kind::And(v) | Kind::Or(v) => {
+                    let mut ops = dedup(v, self, memo);
+                    match (ops.len(), f.kind()) {
+                        (1, _) => ops.remove(0),
+                        (_, Kind::And(_)) => Formula::and(ops),
+                        _ => Formula::or(ops),
+                    }
+                }
+                _ => rebuild(f, |c| self.bounded(c, memo)),
+            }
+        };
+        memo.insert(f.clone(), r.clone());
+        r
+    }
+
     /// NNF of `!f`, cached (the implication checks ask for it repeatedly).
     fn neg(&mut self, f: &Formula) -> Formula {
         if let Some(n) = self.neg.get(f) {
@@ -600,8 +670,15 @@ mod tests {
             ("!(a -> F b)", "a & G!b"),
             ("G(h -> s) & G(!h -> F p)", "G(!h | s) & G(h | Fp)"),
         ] {
-            let got = simplify(&p(src));
+            // The rules themselves; `simplify` applies them only where the
+            // whole stays within its input's size (a few cost a node).
+            let got = Simplifier::new().full(&p(src));
             assert_eq!(got, p(want), "{src}: got {got}");
+            let bounded = simplify(&p(src));
+            assert!(bounded.size() <= p(src).size(), "{src}: {bounded}");
+            if p(want).size() <= p(src).size() {
+                assert_eq!(bounded, p(want), "{src}: simplify gave {bounded}");
+            }
         }
     }
 
@@ -616,6 +693,8 @@ mod tests {
     #[test]
     fn exponential_expansions_stay_shared() {
         // nnf of a 28-term xor chain has a tree of ~2^28 nodes but a small DAG.
+        // (Until issue 15 simplify returned that NNF, asserting its tree size
+        // saturated above 2^20; now it must not grow, so the chain stays a chain.)
         let names: Vec<String> = (0..28).map(|i| format!("p{i}")).collect();
         let src = names.join(" xor ");
         let f = p(&src);
@@ -623,15 +702,38 @@ mod tests {
         let s = simplify(&f);
         assert!(t.elapsed().as_secs_f64() < 5.0, "took {:?}", t.elapsed());
         assert_eq!(s.aps().len(), 28);
-        assert!(crate::is_nnf(&s));
+        assert!(crate::is_nnf(&nnf(&s)));
         assert!(
-            s.size() > 1 << 20,
-            "tree size saturates instead of overflowing"
+            nnf(&s).size() > 1 << 20,
+            "the NNF tree saturates instead of overflowing"
         );
+        assert!(s.size() <= f.size(), "{} -> {}", f.size(), s.size());
         for letter in [0u64, 1, 3, 0xff_ffff, 0xabc_def1] {
             let odd = letter.count_ones() % 2 == 1;
             assert_eq!(holds(&s, &names, &[letter], &[0]), odd);
         }
+    }
+
+    #[test]
+    fn simplification_never_grows_a_formula() {
+        // The issue's case: a 10-term xor chain (7 670 nodes after NNF before the bound).
+        let names: Vec<String> = (0..10).map(|i| format!("p{i}")).collect();
+        let f = p(&names.join(" xor "));
+        let s = simplify(&f);
+        assert!(
+            nnf(&f).size() > 1000,
+            "NNF alone blows up: {}",
+            nnf(&f).size()
+        );
+        assert!(s.size() <= f.size(), "{} -> {}: {s}", f.size(), s.size());
+        // Operands are still simplified under a kept operator, and the rest is NNF.
+        let g = p("G(a -> F b) & G(a -> F b) & (x xor y xor z xor w) & !(c & X d)");
+        let sg = simplify(&g);
+        assert!(sg.size() < g.size(), "{g} -> {sg}");
+        assert_eq!(sg.to_string().matches("Fb").count(), 1, "{sg}");
+        // A formula whose full rewrite is no larger still comes out in NNF.
+        let h = p("!(a -> F b) | G(!h | s) | (c & c)");
+        assert!(crate::is_nnf(&simplify(&h)), "{}", simplify(&h));
     }
 
     #[test]
@@ -677,7 +779,9 @@ mod tests {
             let mut rng = ChaCha8Rng::seed_from_u64(seed);
             let f = random::formula(&mut rng, &aps, size);
             let s = simplify(&f);
-            prop_assert!(crate::is_nnf(&s));
+            // NNF unless NNF would be larger than the input (then operators are kept).
+            prop_assert!(crate::is_nnf(&s) || Simplifier::new().full(&f).size() > f.size(), "seed {} f {} s {}", seed, f, s);
+            prop_assert!(s.size() <= f.size(), "grew: seed {} f {} ({}) -> {} ({})", seed, f, f.size(), s, s.size());
             prop_assert_eq!(simplify(&s), s.clone(), "not idempotent: seed {} f {}", seed, f);
             for _ in 0..5 {
                 let (pre, cyc) = random::lasso_word(&mut rng, 3, 3, 4);

@@ -17,6 +17,7 @@
 use std::collections::{HashMap, VecDeque};
 
 use rtlplan_automaton::{Cube, Label, StateId};
+use rtlplan_budget::{Budget, Exhausted};
 use serde::Serialize;
 
 use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
@@ -84,6 +85,16 @@ pub struct WitnessStep {
 
 /// Run every analysis on a compiled model.
 pub fn analyze(model: &PlannerModel) -> Analysis {
+    match analyze_within(model, &Budget::unlimited()) {
+        Ok(a) => a,
+        Err(e) => unreachable!("an unlimited, uncancelled budget ran out: {e}"),
+    }
+}
+
+/// [`analyze`] under `budget`: checked once per automaton state and per
+/// closed-loop configuration, whose table is charged to it (so a request stops
+/// within one state's work of its deadline or cancellation).
+pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis, Exhausted> {
     let aut = model.automaton();
     let n = model.num_states();
     let envs = model.num_envs();
@@ -130,6 +141,7 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
     let mut chosen = vec![false; slots];
     let mut buf = PlanBuf::new(n);
     for q in 0..n as StateId {
+        budget.check()?;
         if !model.is_reachable(q) {
             continue;
         }
@@ -181,7 +193,8 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
         }
     }
 
-    let closed = closed_loop(model);
+    budget.check()?;
+    let closed = closed_loop(model, budget)?;
     let mut closed_loop_deadlocks = 0;
     for v in &mut violations {
         let e = model.env_index(
@@ -199,7 +212,7 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
         }
     }
 
-    Analysis {
+    Ok(Analysis {
         states: n,
         reachable_states: (0..n as StateId).filter(|&q| model.is_reachable(q)).count(),
         env_valuations: envs,
@@ -214,7 +227,7 @@ pub fn analyze(model: &PlannerModel) -> Analysis {
         closed_loop_configs: closed.configs,
         closed_loop_exhaustive: closed.exhaustive,
         closed_loop_deadlocks,
-    }
+    })
 }
 
 struct ClosedLoop {
@@ -227,7 +240,10 @@ struct ClosedLoop {
 /// Breadth-first search over the planner's own configurations: at each tick
 /// the environment picks any σ_u, the planner chooses and steps. A
 /// configuration where `choose` holds is a deadlock the environment can force.
-fn closed_loop(model: &PlannerModel) -> ClosedLoop {
+fn closed_loop(model: &PlannerModel, budget: &Budget) -> Result<ClosedLoop, Exhausted> {
+    // One configuration in `nodes` and `index` (two copies of the state, its
+    // heap part, the hash slot).
+    let node_bytes = 2 * std::mem::size_of::<PlannerState>() + 64;
     let envs = model.num_envs();
     let mut index: HashMap<PlannerState, usize> = HashMap::new();
     let mut nodes: Vec<(PlannerState, Option<(usize, usize)>)> = Vec::new();
@@ -238,6 +254,7 @@ fn closed_loop(model: &PlannerModel) -> ClosedLoop {
     let mut exhaustive = true;
     let mut i = 0;
     while i < nodes.len() {
+        budget.check()?;
         for e in 0..envs {
             let v = model.env_valuation(e);
             let st = &nodes[i].0;
@@ -265,16 +282,17 @@ fn closed_loop(model: &PlannerModel) -> ClosedLoop {
                 exhaustive = false;
                 continue;
             }
+            budget.charge(node_bytes)?;
             index.insert(next.clone(), nodes.len());
             nodes.push((next, Some((i, e))));
         }
         i += 1;
     }
-    ClosedLoop {
+    Ok(ClosedLoop {
         configs: nodes.len(),
         exhaustive,
         deadlocks,
-    }
+    })
 }
 
 /// Is there an accepting state reachable from the initial state that reaches

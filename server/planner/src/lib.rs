@@ -60,7 +60,7 @@ pub mod game;
 pub mod model;
 pub mod state;
 
-pub use analysis::{Analysis, Violation, WitnessStep, analyze, behaviour_names};
+pub use analysis::{Analysis, Violation, WitnessStep, analyze, analyze_within, behaviour_names};
 pub use error::PlannerError;
 pub use game::report::{Guarantees, guarantee};
 pub use game::strategy::StrategyTable;

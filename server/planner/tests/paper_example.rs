@@ -236,3 +236,30 @@ fn bad_partitions_are_errors() {
     let e = PlannerModel::new(fig3(), &["h", "s"], &["s", "p"]).unwrap_err();
     assert!(e.to_string().contains("twice"), "{e}");
 }
+
+#[test]
+fn analysis_under_a_budget_stops_with_the_reason() {
+    use rtlplan_budget::{Budget, Exhausted};
+    use std::time::Duration;
+    let m = fig3_model(fig3());
+    // Unlimited: the same analysis as `analyze`.
+    let a = rtlplan_planner::analyze_within(&m, &Budget::unlimited()).unwrap();
+    assert_eq!(a, analyze(&m));
+    // Cancelled, out of time, out of memory: stopped, saying which.
+    let b = Budget::unlimited();
+    b.cancel();
+    assert_eq!(
+        rtlplan_planner::analyze_within(&m, &b),
+        Err(Exhausted::Cancelled)
+    );
+    let b = Budget::with_time(Duration::ZERO);
+    assert_eq!(
+        rtlplan_planner::analyze_within(&m, &b),
+        Err(Exhausted::Time { limit_ms: 0 })
+    );
+    let b = Budget::new(Duration::from_secs(3600), 1);
+    assert!(matches!(
+        rtlplan_planner::analyze_within(&m, &b),
+        Err(Exhausted::Memory { limit_bytes: 1, .. })
+    ));
+}

@@ -9,7 +9,7 @@ import { defaultKeymap, history, historyKeymap } from '@codemirror/commands';
 import { linter, lintGutter, forceLinting, setDiagnostics } from '@codemirror/lint';
 import { autocompletion } from '@codemirror/autocomplete';
 import { ltlLanguage, ltlHighlight, propKinds, byteToChar } from '../ltl-language.js';
-import { h, panel, notify, clearNotice } from '../ui.js';
+import { h, panel, notify, clearNotice, longText } from '../ui.js';
 
 export function mountSpec(root, { bus, actions }) {
   const applyBtn = h('button', { class: 'primary', title: 'recompile and swap the live session (Ctrl-Enter)' }, 'apply');
@@ -82,7 +82,7 @@ export function mountSpec(root, { bus, actions }) {
       status.textContent = 'cannot reach the server to check the spec';
     } else if (errs.length) {
       status.className = 'diag error';
-      status.textContent = `${errs.length} error${errs.length > 1 ? 's' : ''}: ${errs[0].message}`;
+      status.replaceChildren(longText(`${errs.length} error${errs.length > 1 ? 's' : ''}: ${errs[0].message}`));
     } else {
       status.className = 'diag ok';
       const st = res.stats ?? {};
@@ -93,7 +93,7 @@ export function mountSpec(root, { bus, actions }) {
     }
     diagList.replaceChildren(...state.diagnostics.map((d) => {
       const { line, col } = lineCol(text, d.from);
-      return h('div', { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to } }, `${line}:${col}  ${d.message}`);
+      return longText(`${line}:${col}  ${d.message}`, { tag: 'div', attrs: { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to } } });
     }));
     // An edit that does not compile has no report of its own: keep the running spec's.
     renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length);

@@ -81,6 +81,7 @@ fn spec_error(diags: Vec<Diagnostic>) -> ApiError {
     (status = 200, body = Loaded), (status = 404, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
 pub async fn load(
     State(app): State<AppState>,
+    client: crate::jobs::Client,
     ApiJson(req): ApiJson<LoadRequest>,
 ) -> Result<axum::Json<Loaded>, ApiError> {
     let limits = app.config.limits.clone();
@@ -101,11 +102,13 @@ pub async fn load(
             )?;
             let src = f.clone();
             let lim = limits.clone();
-            let report = tokio::task::spawn_blocking(move || {
-                check_formula(&src, &sig, false, &lim, "formula")
-            })
-            .await
-            .map_err(|_| ApiError::invalid("check_failed", "the checker panicked on this input"))?;
+            let (time, bytes) = (lim.job_timeout, lim.job_memory_bytes);
+            let report = app
+                .jobs
+                .run(client, "spec check", time, bytes, move |budget| {
+                    check_formula(&src, &sig, false, &lim, "formula", budget)
+                })
+                .await?;
             if !report.ok {
                 return Err(spec_error(report.diagnostics));
             }

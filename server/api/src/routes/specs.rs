@@ -1,6 +1,7 @@
 //! `POST /api/specs/check`: compile and validate a spec without touching the live session.
 
 use crate::error::ApiError;
+use crate::jobs::Client;
 use crate::specs::{CheckReport, CheckRequest, check};
 use crate::state::{ApiJson, AppState};
 use axum::extract::State;
@@ -11,20 +12,15 @@ use axum::extract::State;
     (status = 422, body = crate::error::ErrorBody)))]
 pub async fn check_spec(
     State(app): State<AppState>,
+    client: Client,
     ApiJson(req): ApiJson<CheckRequest>,
 ) -> Result<axum::Json<CheckReport>, ApiError> {
     let limits = app.config.limits.clone();
-    let budget = limits.translate_timeout + std::time::Duration::from_secs(2);
-    let job = tokio::task::spawn_blocking(move || check(&req, &limits));
-    match tokio::time::timeout(budget, job).await {
-        Ok(Ok(r)) => r.map(axum::Json),
-        Ok(Err(_)) => Err(ApiError::invalid(
-            "check_failed",
-            "the checker panicked on this input",
-        )),
-        Err(_) => Err(ApiError::invalid(
-            "translate_timeout",
-            "checking took longer than the translation budget",
-        )),
-    }
+    let (time, bytes) = (limits.job_timeout, limits.job_memory_bytes);
+    app.jobs
+        .run(client, "spec check", time, bytes, move |budget| {
+            check(&req, &limits, budget)
+        })
+        .await
+        .map(axum::Json)
 }
