@@ -121,12 +121,13 @@ fn evaluate(src: &str, sig: &Signature, opts: &CheckOptions) -> Outcome {
             analysis: None,
         };
     };
-    // The automaton of the simplified formula, as the planner will build it.
+    // The simplified formula is for the reader; the automaton is the planner's.
     let simplified = simplify(f);
     let topts = TranslateOptions::default();
     let mut analysis = None;
     let translation = Some(
-        translate_with_stats(&simplified, &topts)
+        // The parsed formula, as the runtime translates it (the translator rewrites it first).
+        translate_with_stats(f, &topts)
             .map(|(aut, stats)| {
                 analysis = Some(crate::plan::analyze_automaton(
                     aut,

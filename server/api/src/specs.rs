@@ -9,8 +9,8 @@ use std::time::Instant;
 
 use rtlplan_automaton::{AutomatonJson, TranslateOptions, to_json, translate_with_stats};
 use rtlplan_budget::Budget;
+use rtlplan_logic::parse_spanned;
 use rtlplan_logic::rtl::{self, CheckOptions, Severity, Signature};
-use rtlplan_logic::{parse_spanned, simplify};
 use rtlplan_planner::{
     Analysis, Guarantees, PlannerModel, SolveOptions, analyze_within, guarantee,
 };
@@ -231,8 +231,6 @@ pub fn check_formula(
         .collect();
     aps.dedup();
     budget.check().map_err(spent)?;
-    let simplified = simplify(&f);
-    budget.check().map_err(spent)?;
     let opts = TranslateOptions {
         aps: Some(aps),
         max_aps: limits.max_aps.min(rtlplan_automaton::MAX_APS),
@@ -242,7 +240,8 @@ pub fn check_formula(
         ..TranslateOptions::default()
     };
     let t0 = Instant::now();
-    let aut = match translate_with_stats(&simplified, &opts) {
+    // The parsed formula, as the runtime translates it (the translator rewrites it first).
+    let aut = match translate_with_stats(&f, &opts) {
         Ok((aut, _)) => aut,
         Err(e) => {
             report.diagnostics.push(diag(

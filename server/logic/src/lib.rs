@@ -8,8 +8,9 @@
 //! - [`Formula`] / [`Kind`]: hash-consed formulas (clone = refcount bump, `==` = pointer).
 //! - [`parse()`], [`parse_spanned`] (+ [`Spans`]), `str::parse::<Formula>`, and
 //!   `Display` (Spot syntax, minimal parentheses; parses back to the same formula).
-//! - [`nnf`], [`negate`], [`simplify`] (never larger than its input), [`implies`] (syntactic
-//!   implication), [`shorten`] (long formula text cut for display).
+//! - [`nnf`], [`negate`], [`simplify`] (never larger than its input), [`rewrite`] (the same
+//!   rules unbounded, for translation), [`implies`] (syntactic implication), [`shorten`]
+//!   (long formula text cut for display).
 //! - [`rtl::check`], [`rtl::check_spanned`], [`rtl::check_source`]: the RTL grammar.
 //! - [`lasso::holds`]: LTL on `prefix · cycle^ω`, the oracle.
 //! - [`random`]: seeded formulas, lasso words and RTL specifications.
@@ -29,4 +30,4 @@ pub use nnf::{is_nnf, negate, nnf};
 pub use parse::{ParseError, Spans, caret_lines, parse, parse_spanned};
 pub use print::{is_bare_ap, shorten};
 pub use rtl::{CheckOptions, Code, Diagnostic, RtlReport, Severity, Signature};
-pub use simplify::{implies, simplify};
+pub use simplify::{implies, rewrite, simplify};

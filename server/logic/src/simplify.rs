@@ -79,6 +79,15 @@ impl Simplifier {
     }
 }
 
+/// The rewrite rules alone: NNF, then the rules to a fixpoint, with no size
+/// bound. What translation wants (it puts the formula in NNF anyway, and the
+/// rules make its automaton smaller); may be larger than `f` as a tree
+/// (`a -> F b` becomes `!a | F b`, xor chains expand). For what is shown to a
+/// user use [`simplify`].
+pub fn rewrite(f: &Formula) -> Formula {
+    Simplifier::new().full(f)
+}
+
 /// Syntactic implication `f ⊑ g` between NNF formulas: when true, every word
 /// satisfying `f` satisfies `g`; false means "not shown".
 pub fn implies(f: &Formula, g: &Formula) -> bool {

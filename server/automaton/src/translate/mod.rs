@@ -59,8 +59,8 @@ pub struct TranslateOptions {
     /// Try the deterministic constructions when the reduced automaton is
     /// nondeterministic (default true).
     pub determinize: bool,
-    /// Run `rtlplan_logic::simplify` (implication-based rewriting) first
-    /// (default true).
+    /// Run `rtlplan_logic::rewrite` (the simplifier's implication-based rules,
+    /// without its display size bound) first (default true).
     pub simplify: bool,
 }
 
@@ -157,7 +157,8 @@ pub fn translate_with_stats(
 
     let simplified;
     let f = if opts.simplify {
-        simplified = rtlplan_logic::simplify(f);
+        // The rules without simplify's size bound: the NNF below is no smaller.
+        simplified = rtlplan_logic::rewrite(f);
         &simplified
     } else {
         f
