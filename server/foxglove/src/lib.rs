@@ -17,7 +17,7 @@
 //! WebSocket server binds its own TCP listener (its own tokio-tungstenite server), so it
 //! cannot share our axum router, its body limits and our token check; its default features
 //! pull rustls/aws-lc-rs, zstd and lz4 C builds and protobuf schemas — heavy for 2-core CI,
-//! where `mcap` without default features adds a handful of small pure-Rust crates. The
+//! where `mcap` with only its `lz4` feature adds a handful of small crates (one C file). The
 //! protocol itself (`foxglove.websocket.v1`) is a few JSON ops and one binary frame layout,
 //! served by `rtlplan-api` on its own route so the same authentication applies.
 

@@ -3,9 +3,8 @@
 //! an attachment (`panda.urdf`) and on `/robot_description`, and a metadata record `rtlplan`
 //! (scenario, formula, rates).
 //!
-//! Owns [`write_run`] only: the messages come from [`Encoder`]. Chunks are uncompressed (the
-//! `mcap` crate without its zstd/lz4 C builds; `mcap compress` or Foxglove recompress if
-//! size matters). Messages are written in time order; per channel the sequence numbers count
+//! Owns [`write_run`] only: the messages come from [`Encoder`]. Chunks are LZ4-compressed
+//! (the `mcap` crate's `lz4` feature; Foxglove and the Python `mcap` reader decode it). Messages are written in time order; per channel the sequence numbers count
 //! from 0. Must not run the session.
 
 use std::collections::BTreeMap;
@@ -46,7 +45,7 @@ pub fn write_run(
     let trace_hz = description.rates.trace_hz.max(1);
     let scene_every = (trace_hz / SCENE_HZ.min(trace_hz)).max(1) as usize;
     let opts = WriteOptions::new()
-        .compression(None)
+        .compression(Some(mcap::Compression::Lz4))
         .profile("")
         .library(concat!("rtlplan ", env!("CARGO_PKG_VERSION")));
     let mut w = Writer::with_options(Cursor::new(Vec::new()), opts).map_err(err)?;
