@@ -88,5 +88,47 @@ fn bench(c: &mut Criterion) {
     }
 }
 
-criterion_group!(benches, bench);
+/// The contact model's cost, measured in the same run: the full RK4 step with contact off
+/// (the plant before contact existed), on in free motion (the broad phase only: every sphere
+/// against every solid) and on while pressed onto the board (narrow phase, friction, the
+/// Jacobian-transpose map). Run: `taskset -c 1 cargo bench -p rtlplan-robot --bench step --
+/// "full_step rk4 contact"`.
+fn bench_contact(c: &mut Criterion) {
+    let start = Vector3::new(0.55, 0.0, 0.15);
+    for (name, enabled) in [
+        ("full_step rk4 contact off", false),
+        ("full_step rk4 contact on, free", true),
+    ] {
+        let mut config = RobotConfig::default();
+        config.sim.contact.enabled = enabled;
+        let mut r = Robot::at_tcp_position(config, Scene::whiteboard(), &start).unwrap();
+        c.bench_function(name, |b| {
+            b.iter(|| {
+                let cmd = circle_cmd(&r.tcp_position());
+                r.step(black_box(&cmd)).unwrap();
+                black_box(r.q()[0])
+            })
+        });
+    }
+    let mut r = Robot::at_tcp_position(
+        RobotConfig::default(),
+        Scene::whiteboard(),
+        &Vector3::new(0.45, -0.2, 0.011),
+    )
+    .unwrap();
+    r.apply_wrench(Vector3::new(0.0, 0.0, -20.0), Vector3::zeros(), 1e6)
+        .unwrap();
+    for _ in 0..500 {
+        r.step(&Command::teach()).unwrap();
+    }
+    assert!(r.sim().contact().contacts > 0, "not pressed onto the board");
+    c.bench_function("full_step rk4 contact on, pressed onto the board", |b| {
+        b.iter(|| {
+            r.step(black_box(&Command::teach())).unwrap();
+            black_box(r.q()[0])
+        })
+    });
+}
+
+criterion_group!(benches, bench, bench_contact);
 criterion_main!(benches);

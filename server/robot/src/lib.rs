@@ -34,6 +34,7 @@
 //! # Ok::<(), rtlplan_robot::RobotError>(())
 //! ```
 
+pub mod contact;
 pub mod controller;
 pub mod data;
 pub mod dynamics;
@@ -48,6 +49,7 @@ pub mod sim;
 pub mod spatial;
 pub mod torque_filter;
 
+pub use contact::{ContactConfig, ContactReport};
 pub use controller::{Command, CommandError, Controller, ControllerConfig, Mode};
 pub use data::Data;
 pub use error::ModelError;

@@ -11,13 +11,16 @@
 //! (2 evaluations, ~7e-4 over the same 10 s) and semi-implicit Euler (1 evaluation, ~0.16
 //! over 2 s: not symplectic with a configuration-dependent M). Stops and velocity limits are
 //! applied after each step as projections (inelastic stop: the velocity into the stop is
-//! zeroed). No contact between the arm and the scene is modelled. Deterministic: no
+//! zeroed). Contact between the arm and the scene's solids ([`crate::contact`]: soft normal
+//! spring-dampers and regularised friction on collision spheres) is evaluated at the step's
+//! start and held over it like the motor torque. Deterministic: no
 //! randomness, no clock; identical inputs give bit-identical states.
 //! Owns the plant; must not compute control (that is [`crate::Controller`]).
 
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
+use crate::contact::{ContactConfig, ContactReport, contact_torques};
 use crate::data::Data;
 use crate::dynamics::{
     SingularMassMatrix, body_inertias_from_kinematics, crba_from_kinematics,
@@ -67,6 +70,8 @@ pub struct SimConfig {
     pub gripper_speed_m_per_s: f64,
     /// An object is grasped if its centre is this close to the TCP when the fingers meet it.
     pub grasp_tolerance_m: f64,
+    /// Contact between the arm (tool, hand, wrist, elbow) and the scene's solids.
+    pub contact: ContactConfig,
 }
 
 impl Default for SimConfig {
@@ -82,6 +87,7 @@ impl Default for SimConfig {
             joint_damping_nm_s_per_rad: [0.0; NJ],
             gripper_speed_m_per_s: 0.1,
             grasp_tolerance_m: 0.03,
+            contact: ContactConfig::default(),
         }
     }
 }
@@ -155,6 +161,8 @@ pub struct Sim {
     gripper: Gripper,
     objects: Vec<ObjectState>,
     scene: Scene,
+    /// What the contacts did in the last step.
+    contact: ContactReport,
     /// `data` also holds M, g and C q̇ of the dynamics model at the current (q, q̇)
     /// ([`Sim::prepare_step`]); cleared by every state change.
     prepared: bool,
@@ -202,6 +210,13 @@ impl Sim {
                 });
             }
         }
+        if let Some((field, value, expected)) = config.contact.invalid() {
+            return Err(SimError::Config {
+                field,
+                value,
+                expected,
+            });
+        }
         scene.validate()?;
         let fingers = model.fingers;
         let (max_width, speed) = match fingers {
@@ -225,6 +240,7 @@ impl Sim {
             wrench: None,
             objects: scene.objects.iter().map(ObjectState::from_spec).collect(),
             scene,
+            contact: ContactReport::default(),
             prepared: false,
         };
         sim.set_state(q0, &Vector7::zeros())?;
@@ -362,6 +378,11 @@ impl Sim {
         Ok(())
     }
 
+    /// What the contacts with the scene did in the last step (forces N, penetration m).
+    pub fn contact(&self) -> &ContactReport {
+        &self.contact
+    }
+
     /// The external wrench acting in the next step, if any.
     pub fn active_wrench(&self) -> Option<Vector6<f64>> {
         self.wrench.map(|w| w.wrench)
@@ -439,6 +460,21 @@ impl Sim {
                 self.wrench = None;
             }
         }
+        let tool = match self.gripper.state.held_object {
+            Some(i) => (
+                self.objects[i].position_m,
+                self.objects[i].spec.half_extents_m[2],
+            ),
+            None => (data.tip_pos_m, self.config.contact.fingertip_radius_m),
+        };
+        self.contact = contact_torques(
+            &self.config.contact,
+            &self.scene,
+            data,
+            &self.v,
+            tool,
+            &mut tau,
+        );
         let damping = Vector7::from_column_slice(&self.config.joint_damping_nm_s_per_rad);
         let h = self.config.dt_s / self.config.substeps as f64;
         let (mut q, mut v) = (self.q, self.v);

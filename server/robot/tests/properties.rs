@@ -10,7 +10,7 @@ use rtlplan_robot::dynamics::{
     coriolis_torque, crba, gravity_torque, kinetic_energy, potential_energy, rnea,
 };
 use rtlplan_robot::kinematics::{forward_kinematics, kinematics_and_jacobian};
-use rtlplan_robot::{Data, Integrator, Model, Scene, Sim, SimConfig, Vector7};
+use rtlplan_robot::{ContactConfig, Data, Integrator, Model, Scene, Sim, SimConfig, Vector7};
 
 fn model() -> Model {
     Model::panda().unwrap()
@@ -124,6 +124,12 @@ fn free_swing(integrator: Integrator, substeps: u32, seconds: f64) -> (f64, f64,
         joint_stops: false,
         velocity_limits: false,
         gravity_compensation: false,
+        // The falling arm swings through the table: these measure the integrator on the free
+        // arm, and contact (a damped spring by design) would dissipate energy.
+        contact: ContactConfig {
+            enabled: false,
+            ..ContactConfig::default()
+        },
         ..SimConfig::default()
     };
     let q0 = Model::home_configuration();

@@ -1,0 +1,317 @@
+//! Compliant contact between the arm and the scene's solids, in the style of MuJoCo's soft
+//! contacts: the robot carries collision spheres (the tool, the hand, the wrist and the
+//! elbow), each sphere that penetrates a solid gets a spring-damper normal force (never
+//! pulling) and a regularised Coulomb friction force at its deepest point, and the forces enter
+//! the plant as joint torques through the transposed point Jacobians of the contacting bodies.
+//!
+//! Why a penalty (soft) model and not a complementarity solve: the plant is an explicit 1 kHz
+//! integrator with the torque held over the step, and MuJoCo's default contacts are themselves
+//! soft (solref/solimp: a spring-damper in constraint space). With the stiffness below, a 60 N
+//! push moves the tool 2 mm into a surface; the normal dynamics (≈ 1-3 kg effective mass at the
+//! TCP) have ω·dt ≈ 0.1-0.2 and the friction's viscous slope μ f_n / v_slip stays below the
+//! step's stability bound up to ~150 N of normal force.
+//!
+//! Geometry: spheres on the robot vs the scene's primitive solids ([`crate::scene::Shape`]),
+//! with the normal from the solid's signed-distance gradient (central differences). The tool
+//! sphere is the held object's pad (centred on the object, radius its half height) while an
+//! object is held, and the fingertips (at the TCP) otherwise.
+//!
+//! Owns the contact geometry and force law; must not integrate (that is [`crate::sim`]) and
+//! must not know the task: it only sees poses, velocities and the scene. Allocates nothing.
+
+use nalgebra::Vector3;
+use serde::{Deserialize, Serialize};
+
+use crate::data::Data;
+use crate::scene::{Scene, Shape};
+use crate::{NJ, Vector7};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct ContactConfig {
+    /// Contact between the arm and the scene's solids at all (off = the arm passes through).
+    pub enabled: bool,
+    /// Normal stiffness of a contact (N/m): 60 N of push ⇒ 2 mm of penetration.
+    pub stiffness_n_per_m: f64,
+    /// Normal damping while penetrating (N·s/m); the normal force is clamped at ≥ 0.
+    pub damping_n_s_per_m: f64,
+    /// Coulomb friction coefficient between the tool (felt, towel) and the surfaces.
+    pub friction_mu: f64,
+    /// Regularisation of Coulomb friction: below this slip speed friction is viscous, above it
+    /// its magnitude is μ·f_n (m/s).
+    pub slip_speed_m_per_s: f64,
+    /// Radius of the fingertip sphere at the TCP when nothing is held (m).
+    pub fingertip_radius_m: f64,
+}
+
+impl Default for ContactConfig {
+    fn default() -> Self {
+        ContactConfig {
+            enabled: true,
+            stiffness_n_per_m: 3.0e4,
+            damping_n_s_per_m: 300.0,
+            friction_mu: 0.4,
+            slip_speed_m_per_s: 0.05,
+            fingertip_radius_m: 0.01,
+        }
+    }
+}
+
+impl ContactConfig {
+    /// The first invalid field, with the expectation.
+    pub fn invalid(&self) -> Option<(&'static str, f64, &'static str)> {
+        let pos = [
+            ("stiffness_n_per_m", self.stiffness_n_per_m),
+            ("slip_speed_m_per_s", self.slip_speed_m_per_s),
+            ("fingertip_radius_m", self.fingertip_radius_m),
+        ];
+        for (f, v) in pos {
+            if !(v.is_finite() && v > 0.0) {
+                return Some((f, v, "a positive value"));
+            }
+        }
+        for (f, v) in [
+            ("damping_n_s_per_m", self.damping_n_s_per_m),
+            ("friction_mu", self.friction_mu),
+        ] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Some((f, v, "a finite value >= 0"));
+            }
+        }
+        None
+    }
+}
+
+/// Where a collision sphere sits on the robot.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Anchor {
+    /// Origin of body i plus an offset in that body's frame (m).
+    Body(usize, [f64; 3]),
+    /// The tool: on the TCP, offset along the tool axis (m; > 0 towards the fingertips).
+    Tool(f64),
+}
+
+/// The arm's collision spheres besides the tool: (anchor, radius m). The elbow (joint 4), the
+/// wrist (joints 5/6), the flange body (joint 7) and the hand between flange and fingertips.
+/// Sized after the Panda's link housings, slightly inside them, so that the workspace the
+/// demonstrations use stays free.
+const LINK_SPHERES: [(Anchor, f64); 4] = [
+    (Anchor::Body(3, [0.0, 0.0, 0.0]), 0.07),
+    (Anchor::Body(5, [0.0, 0.0, 0.0]), 0.065),
+    (Anchor::Body(6, [0.0, 0.0, 0.0]), 0.06),
+    (Anchor::Tool(-0.065), 0.04),
+];
+
+/// What the contacts did in the last step (for frames, traces and plots).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ContactReport {
+    /// Total force the solids exert on the robot (base frame, N).
+    pub force_n: [f64; 3],
+    /// Sum of the normal force magnitudes (N).
+    pub normal_force_n: f64,
+    /// Sum of the friction force magnitudes (N).
+    pub friction_force_n: f64,
+    /// Deepest penetration of any robot sphere into any solid (m; 0 without contact).
+    pub penetration_m: f64,
+    /// Number of sphere-solid pairs in contact.
+    pub contacts: u32,
+    /// Normal force on the tool sphere alone (N): what a wipe presses with.
+    pub tool_normal_force_n: f64,
+}
+
+/// Unit outward normal of `shape` at `p` (gradient of the signed distance, central differences).
+fn normal_at(shape: &Shape, p: [f64; 3]) -> Vector3<f64> {
+    const H: f64 = 1e-6;
+    let mut g = Vector3::zeros();
+    for k in 0..3 {
+        let (mut a, mut b) = (p, p);
+        a[k] += H;
+        b[k] -= H;
+        g[k] = shape.signed_distance(a) - shape.signed_distance(b);
+    }
+    let n = g.norm();
+    if n > 0.0 && n.is_finite() {
+        g / n
+    } else {
+        Vector3::z()
+    }
+}
+
+/// Contact force on one sphere (centre `c`, radius `r`, centre velocity `vel`) against one
+/// solid: (force on the robot N, contact point m, normal force N, friction N, penetration m),
+/// or `None` when apart.
+fn sphere_vs(
+    cfg: &ContactConfig,
+    shape: &Shape,
+    c: &Vector3<f64>,
+    r: f64,
+    vel: &Vector3<f64>,
+) -> Option<(Vector3<f64>, Vector3<f64>, f64, f64, f64)> {
+    let p = [c.x, c.y, c.z];
+    let depth = r - shape.signed_distance(p);
+    if !(depth > 0.0) {
+        return None;
+    }
+    let n = normal_at(shape, p);
+    let point = c - n * r;
+    let vn = n.dot(vel);
+    let f_n = (cfg.stiffness_n_per_m * depth - cfg.damping_n_s_per_m * vn).max(0.0);
+    let vt = vel - n * vn;
+    let slip = vt.norm();
+    let ft = if slip > 0.0 {
+        -vt * (cfg.friction_mu * f_n / slip.max(cfg.slip_speed_m_per_s))
+    } else {
+        Vector3::zeros()
+    };
+    let f = n * f_n + ft;
+    Some((f, point, f_n, ft.norm(), depth))
+}
+
+/// Add the joint torques of force `f` applied at point `p` on body `body` (and the bodies
+/// before it) to `tau`: τ_j += z_j · ((p − o_j) × f) for j ≤ body.
+fn add_point_force(
+    data: &Data,
+    body: usize,
+    p: &Vector3<f64>,
+    f: &Vector3<f64>,
+    tau: &mut Vector7,
+) {
+    for j in 0..=body.min(NJ - 1) {
+        tau[j] += data.axis_world[j].dot(&(p - data.body_pos_m[j]).cross(f));
+    }
+}
+
+/// Velocity of point `p` on body `body` (m/s) from the poses in `data` and joint speeds `v`.
+fn point_velocity(data: &Data, body: usize, p: &Vector3<f64>, v: &Vector7) -> Vector3<f64> {
+    let mut vel = Vector3::zeros();
+    for j in 0..=body.min(NJ - 1) {
+        vel += data.axis_world[j].cross(&(p - data.body_pos_m[j])) * v[j];
+    }
+    vel
+}
+
+/// Contact torques at the state whose kinematics `data` holds (joint speeds `v`), added to
+/// `tau`; `tool` is the tool sphere (centre m, radius m). Returns what the contacts did.
+pub fn contact_torques(
+    cfg: &ContactConfig,
+    scene: &Scene,
+    data: &Data,
+    v: &Vector7,
+    tool: (Vector3<f64>, f64),
+    tau: &mut Vector7,
+) -> ContactReport {
+    let mut rep = ContactReport::default();
+    if !cfg.enabled {
+        return rep;
+    }
+    let axis = data.tip_rot.column(2).into_owned();
+    let sphere = |k: usize| -> (usize, Vector3<f64>, f64) {
+        if k == 0 {
+            return (NJ - 1, tool.0, tool.1);
+        }
+        let (anchor, r) = LINK_SPHERES[k - 1];
+        match anchor {
+            Anchor::Body(b, off) => (
+                b,
+                data.body_pos_m[b] + data.body_rot[b] * Vector3::from(off),
+                r,
+            ),
+            Anchor::Tool(s) => (NJ - 1, data.tip_pos_m + axis * s, r),
+        }
+    };
+    let mut total = Vector3::zeros();
+    for k in 0..=LINK_SPHERES.len() {
+        let (body, c, r) = sphere(k);
+        // Velocity of the centre once per sphere, only if some solid is within reach.
+        let mut vel: Option<Vector3<f64>> = None;
+        for solid in &scene.solids {
+            let p = [c.x, c.y, c.z];
+            if solid.shape.signed_distance(p) >= r {
+                continue;
+            }
+            let vc = *vel.get_or_insert_with(|| point_velocity(data, body, &c, v));
+            // Velocity of the contact point ≈ the centre's (spheres are small; the angular
+            // term r·ω is below the regularisation's resolution).
+            if let Some((f, point, f_n, f_t, depth)) = sphere_vs(cfg, &solid.shape, &c, r, &vc) {
+                add_point_force(data, body, &point, &f, tau);
+                total += f;
+                rep.normal_force_n += f_n;
+                rep.friction_force_n += f_t;
+                rep.penetration_m = rep.penetration_m.max(depth);
+                rep.contacts += 1;
+                if k == 0 {
+                    rep.tool_normal_force_n += f_n;
+                }
+            }
+        }
+    }
+    rep.force_n = total.into();
+    rep
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn floor() -> Shape {
+        Shape::Box {
+            center_m: [0.0, 0.0, -0.5],
+            half_extents_m: [1.0, 1.0, 0.5],
+        }
+    }
+
+    #[test]
+    fn normal_force_is_a_spring_damper_that_never_pulls() {
+        let cfg = ContactConfig::default();
+        let c = Vector3::new(0.0, 0.0, 0.018);
+        let (f, p, f_n, f_t, d) = sphere_vs(&cfg, &floor(), &c, 0.02, &Vector3::zeros()).unwrap();
+        assert!((d - 0.002).abs() < 1e-9);
+        assert!((f_n - 60.0).abs() < 1e-4, "{f_n}");
+        assert!((f - Vector3::new(0.0, 0.0, 60.0)).norm() < 1e-4);
+        assert!((p - Vector3::new(0.0, 0.0, -0.002)).norm() < 1e-9);
+        assert_eq!(f_t, 0.0);
+        // Leaving fast: the damper would pull; the force is clamped at zero.
+        let up = Vector3::new(0.0, 0.0, 1.0);
+        let (_, _, f_n, _, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &up).unwrap();
+        assert_eq!(f_n, 0.0);
+        assert!(sphere_vs(&cfg, &floor(), &Vector3::new(0.0, 0.0, 0.021), 0.02, &up).is_none());
+    }
+
+    #[test]
+    fn friction_opposes_slip_and_saturates_at_mu_times_normal() {
+        let cfg = ContactConfig::default();
+        let c = Vector3::new(0.0, 0.0, 0.019);
+        let fast = Vector3::new(0.3, -0.4, 0.0);
+        let (f, _, f_n, f_t, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &fast).unwrap();
+        assert!((f_t - cfg.friction_mu * f_n).abs() < 1e-9);
+        let tangential = Vector3::new(f.x, f.y, 0.0);
+        assert!(tangential.normalize().dot(&fast.normalize()) < -0.999999);
+        let slow = Vector3::new(0.01, 0.0, 0.0);
+        let (_, _, f_n, f_t, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &slow).unwrap();
+        assert!((f_t - cfg.friction_mu * f_n * 0.01 / cfg.slip_speed_m_per_s).abs() < 1e-9);
+    }
+
+    #[test]
+    fn normals_of_primitives_point_out_of_the_nearest_face() {
+        let b = floor();
+        assert!((normal_at(&b, [0.3, 0.2, -0.001]) - Vector3::z()).norm() < 1e-6);
+        assert!((normal_at(&b, [0.999, 0.0, -0.5]) - Vector3::x()).norm() < 1e-6);
+        let cap = Shape::Capsule {
+            a_m: [0.0, -1.0, 0.0],
+            b_m: [0.0, 1.0, 0.0],
+            radius_m: 0.05,
+        };
+        let n = normal_at(&cap, [0.03, 0.2, 0.04]);
+        assert!((n - Vector3::new(0.6, 0.0, 0.8)).norm() < 1e-6, "{n}");
+    }
+
+    #[test]
+    fn bad_config_is_named() {
+        let cfg = ContactConfig {
+            friction_mu: -1.0,
+            ..ContactConfig::default()
+        };
+        assert_eq!(cfg.invalid().map(|e| e.0), Some("friction_mu"));
+        assert_eq!(ContactConfig::default().invalid(), None);
+    }
+}
