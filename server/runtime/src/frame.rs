@@ -110,6 +110,13 @@ pub struct Frame {
     pub stain_box_m: [f64; 4],
     pub stain_covered: f64,
     pub external_force_n: [f64; 3],
+    /// Total force the scene's solids exert on the robot through contact (base frame, N).
+    pub contact_force_n: [f64; 3],
+    /// Normal force the tool (the held pad, or the fingertips) presses on a surface with (N):
+    /// what a wipe presses with.
+    pub contact_tool_normal_n: f64,
+    /// Deepest penetration of the robot's collision spheres into a solid (m; 0 = no contact).
+    pub contact_penetration_m: f64,
     /// Samples in the teach recorder (current or stopped, not yet taken).
     pub teach_samples: u32,
     /// Scenario-specific scalar of the environment (pan temperature in °C, towel wetness...).

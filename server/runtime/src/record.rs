@@ -10,10 +10,13 @@ use serde::Serialize;
 use crate::event::EventKind;
 use crate::frame::{Frame, MAX_SAFETY_SETS};
 
-/// Planner-rate letters as runs: `(letter, repetitions)`; bit i = i-th oracle AP.
+/// Planner-rate letters as runs: `(letter, repetitions)`; bit i = i-th oracle AP. A run also
+/// ends when the planner's automaton state changes, so [`LetterLog::states`] gives the state
+/// of each run (the verifier's lasso closes where the run repeats a (state, letter) pair).
 #[derive(Clone, Debug, Default)]
 pub struct LetterLog {
     runs: Vec<(u64, u64)>,
+    states: Vec<u32>,
     total: u64,
 }
 
@@ -21,16 +24,26 @@ impl LetterLog {
     pub fn new() -> LetterLog {
         LetterLog {
             runs: Vec::with_capacity(4096),
+            states: Vec::with_capacity(4096),
             total: 0,
         }
     }
 
-    pub fn push(&mut self, letter: u64) {
+    /// One planner tick: its oracle `letter` and the automaton `state` the planner is in.
+    pub fn push(&mut self, letter: u64, state: u32) {
         self.total += 1;
-        match self.runs.last_mut() {
-            Some((l, n)) if *l == letter => *n += 1,
-            _ => self.runs.push((letter, 1)),
+        match (self.runs.last_mut(), self.states.last()) {
+            (Some((l, n)), Some(&q)) if *l == letter && q == state => *n += 1,
+            _ => {
+                self.runs.push((letter, 1));
+                self.states.push(state);
+            }
         }
+    }
+
+    /// The automaton state of each run, parallel to [`LetterLog::runs`].
+    pub fn states(&self) -> &[u32] {
+        &self.states
     }
 
     pub fn runs(&self) -> &[(u64, u64)] {
@@ -85,6 +98,11 @@ pub struct RunStats {
     pub non_finite: bool,
     /// Smallest value per safety set over the run.
     pub min_cbf: Vec<f64>,
+    /// Smallest value per safety set outside perturbation windows.
+    pub min_cbf_unperturbed: Vec<f64>,
+    /// Push windows and the recovery after each.
+    #[serde(skip)]
+    pub perturbation: crate::verify::Perturbation,
     /// Executed behaviour sequence (index, None = hold/idle), consecutive repeats merged.
     pub behaviours: Vec<Option<u16>>,
     /// When each behaviour started (s), parallel to `behaviours`.
@@ -114,6 +132,8 @@ impl RunStats {
             qp_failures: 0,
             non_finite: false,
             min_cbf: vec![f64::INFINITY; n_safety],
+            min_cbf_unperturbed: vec![f64::INFINITY; n_safety],
+            perturbation: crate::verify::Perturbation::default(),
             behaviours: Vec::with_capacity(256),
             behaviour_start_s: Vec::with_capacity(256),
             applied: Vec::with_capacity(64),
@@ -184,6 +204,9 @@ pub struct TraceRow {
     pub object_state: u8,
     pub object_pos_m: [f64; 3],
     pub gripper_width_m: f64,
+    pub contact_force_n: [f64; 3],
+    pub contact_tool_normal_n: f64,
+    pub contact_penetration_m: f64,
 }
 
 impl TraceRow {
@@ -221,6 +244,9 @@ impl TraceRow {
             object_state: f.object_state,
             object_pos_m: f.object_pos_m,
             gripper_width_m: f.gripper_width_m,
+            contact_force_n: f.contact_force_n,
+            contact_tool_normal_n: f.contact_tool_normal_n,
+            contact_penetration_m: f.contact_penetration_m,
         }
     }
 }
@@ -241,7 +267,7 @@ impl Trace {
         self.rows.push(r);
     }
 
-    pub const CSV_HEADER: &'static str = "t_s,q1,q2,q3,q4,q5,q6,q7,x,y,z,vx,vy,vz,xdot_ref_x,xdot_ref_y,xdot_ref_z,target_x,target_y,target_z,sigma_u,sigma_c,behaviour,automaton_state,clf,cbf_min,stl_barrier,qp_time_us,status,fx,fy,fz,cbf_1,cbf_2,cbf_3,cbf_4,cbf_5,cbf_6,cbf_count,reach_active,reach_x,reach_y,reach_z,reach_radius_m,reach_deadline_s,reach_clock_s,stain_present,stain_detected,stain_min_x,stain_min_y,stain_max_x,stain_max_y,stain_covered,object_state,object_x,object_y,object_z,gripper_width_m";
+    pub const CSV_HEADER: &'static str = "t_s,q1,q2,q3,q4,q5,q6,q7,x,y,z,vx,vy,vz,xdot_ref_x,xdot_ref_y,xdot_ref_z,target_x,target_y,target_z,sigma_u,sigma_c,behaviour,automaton_state,clf,cbf_min,stl_barrier,qp_time_us,status,fx,fy,fz,cbf_1,cbf_2,cbf_3,cbf_4,cbf_5,cbf_6,cbf_count,reach_active,reach_x,reach_y,reach_z,reach_radius_m,reach_deadline_s,reach_clock_s,stain_present,stain_detected,stain_min_x,stain_min_y,stain_max_x,stain_max_y,stain_covered,object_state,object_x,object_y,object_z,gripper_width_m,contact_fx,contact_fy,contact_fz,contact_tool_normal_n,contact_penetration_m";
 
     /// The trace as CSV (header + one line per row).
     pub fn to_csv(&self) -> String {
@@ -308,6 +334,14 @@ impl Trace {
                 let _ = write!(s, ",{v:.6}");
             }
             let _ = write!(s, ",{:.6}", r.gripper_width_m);
+            for v in r.contact_force_n {
+                let _ = write!(s, ",{v:.4}");
+            }
+            let _ = write!(
+                s,
+                ",{:.4},{:.6}",
+                r.contact_tool_normal_n, r.contact_penetration_m
+            );
             s.push('\n');
         }
         s

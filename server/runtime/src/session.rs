@@ -285,8 +285,10 @@ impl Session {
         if !self.teaching && self.tick.is_multiple_of(self.planner_every) {
             let (u, c) = self.model.letter(self.sigma_u, self.sigma_c);
             let out = self.planner.step(&self.model.planner, u, c);
-            self.letters
-                .push(self.model.oracle_letter(self.sigma_u, self.sigma_c));
+            self.letters.push(
+                self.model.oracle_letter(self.sigma_u, self.sigma_c),
+                out.state,
+            );
             self.planned = out.behaviour;
             match out.status {
                 Status::Replanned => {
@@ -491,6 +493,20 @@ impl Session {
             hand,
             &mut self.stats.min_cbf,
         );
+        let pushing = self.robot.sim().active_wrench().is_some();
+        let t = (self.tick + 1) as f64 * TICK_S;
+        if !self
+            .stats
+            .perturbation
+            .step(t, pushing, self.stats.current_margin)
+        {
+            safety_margins(
+                &self.model.scenario.safety,
+                self.tcp_m,
+                hand,
+                &mut self.stats.min_cbf_unperturbed,
+            );
+        }
     }
 
     /// Advance the clock, publish the frame, record the trace row.
@@ -570,6 +586,10 @@ impl Session {
         f.sigma_u = self.sigma_u;
         f.sigma_c = self.sigma_c;
         f.external_force_n = self.env_out.force_n;
+        let c = self.robot.sim().contact();
+        f.contact_force_n = c.force_n;
+        f.contact_tool_normal_n = c.tool_normal_force_n;
+        f.contact_penetration_m = c.penetration_m;
         let mut st = 0;
         if self.teaching {
             st |= status::TEACH;

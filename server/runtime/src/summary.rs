@@ -8,8 +8,10 @@ use serde::Serialize;
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
-    /// The trace satisfies the specification (LTL oracle), every reach met its deadline, every
-    /// safety CBF stayed ≥ −tolerance, no NaN, no QP failure.
+    /// The trace satisfies the specification (LTL oracle on the run's own repetition), tracked
+    /// motions reacted within the mixing time, every reach met its deadline, every safety CBF
+    /// stayed ≥ −tolerance outside perturbation windows and came back within 1 s after each
+    /// push, no NaN, no QP failure.
     Satisfied,
     /// Some check failed; `reasons` says which.
     Violated,
@@ -29,6 +31,16 @@ pub struct Summary {
     /// Smallest safety CBF value over the run (metres for planes and boxes, metres of
     /// clearance for spheres); +inf when the scenario has no safety set.
     pub min_safety_margin: f64,
+    /// The same outside perturbation windows (a push and the recovery after it, at most
+    /// `verify::RECOVERY_S`): the one the verdict requires ≥ −tolerance.
+    pub min_safety_margin_unperturbed: f64,
+    /// Pushes applied, the longest time from a push's end until safety was back (s), and the
+    /// pushes after which it was not back within `verify::RECOVERY_S`.
+    pub pushes: u32,
+    pub recovery_max_s: f64,
+    pub unrecovered_pushes: u32,
+    /// Longest time a tracked motion's response lagged its trigger (`G(φ → F p)`, s).
+    pub reaction_latency_max_s: f64,
     /// Number of changes of the executed behaviour.
     pub switches: u32,
     pub reaches: u32,

@@ -1,21 +1,31 @@
 //! Verification of a run, independent of the automaton the planner used.
 //!
 //! Owns the checks that decide a run's [`Verdict`]:
-//! 1. the planner-rate (σ_u, σ_c) letters, with the final stable segment (the last run of equal
-//!    letters) taken as the lasso's cycle, satisfy the specification according to the direct
-//!    LTL evaluator `rtlplan_logic::lasso::holds` (for formulas without `X`, repeated letters are
-//!    merged first: such formulas are stutter-invariant, and merging keeps the evaluator fast);
-//! 2. every reach met its deadline t* (+ [`crate::session::DEADLINE_TOLERANCE_S`]), measured
+//! 1. the planner-rate (σ_u, σ_c) letters satisfy the specification according to the direct
+//!    LTL evaluator `rtlplan_logic::lasso::holds`, on the lasso the run itself repeats: the
+//!    cycle starts at the first time the run was in its final (automaton state, letter) pair
+//!    and runs to the end ([`repetition_lasso`]; the planner's state only places the cut, the
+//!    oracle alone judges), and also on the settled lasso (the final letter held forever,
+//!    [`lasso_of`]), so neither a pending response nor a loop that cannot repeat passes.
+//!    For formulas without `X`, repeated letters are merged first (such
+//!    formulas are stutter-invariant, and merging keeps the evaluator fast);
+//! 2. reaction latency: every response `G(φ → F p)` of the shipped formula whose `p` is a
+//!    tracked motion (the paper writes these `G(φ → p)`) has `p` true within the mixing time
+//!    (+ [`LATENCY_SLACK_S`]) of φ becoming true, and back within it whenever it drops while φ
+//!    holds ([`reaction_obligations`], [`reaction_latencies`]). Responses with a reach or a
+//!    coverage have their own bound, the reach deadline (check 3);
+//! 3. every reach met its deadline t* (+ [`crate::session::DEADLINE_TOLERANCE_S`]), measured
 //!    by the session from the TCP position, not from the motion planner's flag;
-//! 3. every safety set's margin, computed here from the TCP position and the scenario's
-//!    geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`];
-//! 4. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
+//! 4. every safety set's margin, computed here from the TCP position and the scenario's
+//!    geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows, and after each
+//!    push safety came back within [`RECOVERY_S`] of its end ([`Perturbation`]);
+//! 5. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
 //!
 //! Must not consult the automaton or the planner's notion of acceptance.
 
 use rtlplan_logic::{Formula, Kind, lasso};
 
-use crate::scenario::SafetySet;
+use crate::scenario::{BehaviourKind, SafetySet, Scenario};
 use crate::session::Session;
 use crate::summary::{Summary, Verdict};
 
@@ -27,6 +37,171 @@ pub const SAFETY_TOLERANCE_M: f64 = 0.005;
 /// The final letter run must last at least this long for the lasso to describe a settled
 /// behaviour; shorter is reported (the verdict still comes from the oracle).
 pub const SETTLED_S: f64 = 3.0;
+
+/// After a push ends, safety must be back (margin ≥ −[`SAFETY_TOLERANCE_M`]) within this time.
+pub const RECOVERY_S: f64 = 1.0;
+
+/// A tracked motion's proposition may come later than the mixing time by this much: one
+/// planner period of sampling plus the first control ticks after the switch.
+pub const LATENCY_SLACK_S: f64 = 0.05;
+
+/// Perturbation windows for the safety check: a window opens when a push starts and closes
+/// once the margins are back (≥ −[`SAFETY_TOLERANCE_M`]) after the push ended, or at the latest
+/// [`RECOVERY_S`] after it ended (then the push is counted as not recovered). Margins inside a
+/// window are exempt; outside they must hold. Allocation-free, one call per tick.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Perturbation {
+    /// End of the last push (s), while its recovery is open.
+    recovering_since_s: Option<f64>,
+    pushing: bool,
+    /// Longest time from a push's end until safety was back (s).
+    pub recovery_max_s: f64,
+    /// Pushes after which safety was not back within [`RECOVERY_S`].
+    pub unrecovered: u32,
+    /// Pushes seen.
+    pub pushes: u32,
+}
+
+impl Perturbation {
+    /// Tick at time `t_s` with a push acting or not and the tick's smallest margin `margin_m`;
+    /// returns whether the tick lies in a perturbation window (its margins exempt).
+    pub fn step(&mut self, t_s: f64, pushing: bool, margin_m: f64) -> bool {
+        let safe = margin_m >= -SAFETY_TOLERANCE_M;
+        if pushing {
+            if !self.pushing {
+                self.pushes += 1;
+            }
+            self.pushing = true;
+            self.recovering_since_s = None;
+            return true;
+        }
+        if self.pushing {
+            self.pushing = false;
+            self.recovering_since_s = Some(t_s);
+        }
+        let Some(t0) = self.recovering_since_s else {
+            return false;
+        };
+        let dt = t_s - t0;
+        if safe {
+            self.recovery_max_s = self.recovery_max_s.max(dt);
+            self.recovering_since_s = None;
+            false
+        } else if dt > RECOVERY_S {
+            self.recovery_max_s = self.recovery_max_s.max(dt);
+            self.unrecovered += 1;
+            self.recovering_since_s = None;
+            false
+        } else {
+            true
+        }
+    }
+}
+
+/// A response the paper states as `G(φ → p)` with `p` a tracked motion: `p` must follow φ
+/// within the mixing time.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Obligation {
+    /// The conjunct as written (`G(φ -> F p)`).
+    pub text: String,
+    pub trigger: Formula,
+    /// Oracle bit of `p`.
+    pub response_bit: usize,
+}
+
+/// Truth of a propositional formula on an oracle letter (`None` if `f` is temporal or names
+/// an AP outside `aps`).
+pub fn eval_letter(f: &Formula, aps: &[String], letter: u64) -> Option<bool> {
+    let all = |fs: &[Formula], and: bool| -> Option<bool> {
+        let mut acc = and;
+        for g in fs {
+            let v = eval_letter(g, aps, letter)?;
+            acc = if and { acc && v } else { acc || v };
+        }
+        Some(acc)
+    };
+    Some(match f.kind() {
+        Kind::True => true,
+        Kind::False => false,
+        Kind::Ap(name) => {
+            let i = aps.iter().position(|a| a.as_str() == &**name)?;
+            letter >> i & 1 == 1
+        }
+        Kind::Not(a) => !eval_letter(a, aps, letter)?,
+        Kind::And(ops) => all(ops, true)?,
+        Kind::Or(ops) => all(ops, false)?,
+        Kind::Xor(a, b) => eval_letter(a, aps, letter)? != eval_letter(b, aps, letter)?,
+        Kind::Implies(a, b) => !eval_letter(a, aps, letter)? || eval_letter(b, aps, letter)?,
+        Kind::Equiv(a, b) => eval_letter(a, aps, letter)? == eval_letter(b, aps, letter)?,
+        _ => return None,
+    })
+}
+
+/// The conjuncts `G(φ → F p)` (or `G(φ → p)`) of `scenario`'s formula with φ propositional and
+/// `p` a controllable proposition of a tracked motion ([`BehaviourKind::Track`]).
+pub fn reaction_obligations(scenario: &Scenario, aps: &[String]) -> Vec<Obligation> {
+    fn conjuncts<'a>(f: &'a Formula, out: &mut Vec<&'a Formula>) {
+        match f.kind() {
+            Kind::And(ops) => ops.iter().for_each(|g| conjuncts(g, out)),
+            _ => out.push(f),
+        }
+    }
+    let mut cs = Vec::new();
+    conjuncts(&scenario.formula, &mut cs);
+    let mut out = Vec::new();
+    for c in cs {
+        let Kind::Globally(body) = c.kind() else {
+            continue;
+        };
+        let Kind::Implies(phi, rhs) = body.kind() else {
+            continue;
+        };
+        let p = match rhs.kind() {
+            Kind::Finally(p) => p,
+            _ => rhs,
+        };
+        let Some(name) = p.as_ap() else { continue };
+        let tracked = scenario
+            .controllable
+            .iter()
+            .any(|b| b.name == name && matches!(b.kind, BehaviourKind::Track { .. }));
+        let Some(bit) = aps.iter().position(|a| a == name) else {
+            continue;
+        };
+        if tracked && eval_letter(phi, aps, 0).is_some() {
+            out.push(Obligation {
+                text: c.to_string(),
+                trigger: phi.clone(),
+                response_bit: bit,
+            });
+        }
+    }
+    out
+}
+
+/// Worst reaction latency of `ob` over the letter runs (`period_s` per letter): the longest
+/// stretch while the trigger holds and the response does not, counted from the trigger's rise
+/// (or from the response's drop). A stretch still open at the end of the run counts with its
+/// length so far.
+pub fn reaction_latency_s(
+    runs: &[(u64, u64)],
+    period_s: f64,
+    aps: &[String],
+    ob: &Obligation,
+) -> f64 {
+    let (mut worst, mut open) = (0.0f64, 0.0f64);
+    for &(letter, n) in runs {
+        let trig = eval_letter(&ob.trigger, aps, letter).unwrap_or(false);
+        let resp = letter >> ob.response_bit & 1 == 1;
+        if trig && !resp {
+            open += n as f64 * period_s;
+            worst = worst.max(open);
+        } else {
+            open = 0.0;
+        }
+    }
+    worst
+}
 
 /// Margin of each safety set at TCP position `x` (metres; < 0 = inside the unsafe region),
 /// folded into `mins`; returns the smallest.
@@ -95,6 +270,42 @@ pub fn lasso_of(runs: &[(u64, u64)], stutter_free: bool) -> (Vec<u64>, Vec<u64>)
     (prefix, vec![last])
 }
 
+/// The lasso the run itself repeats: the cycle starts at the first run with the final run's
+/// (automaton state, letter) and ends before the final run (which closes it); when that pair
+/// occurs only at the end, the cycle is the final run's letter (as [`lasso_of`]). `states` is
+/// parallel to `runs`.
+pub fn repetition_lasso(
+    runs: &[(u64, u64)],
+    states: &[u32],
+    stutter_free: bool,
+) -> (Vec<u64>, Vec<u64>) {
+    let Some(k) = runs.len().checked_sub(1) else {
+        return (Vec::new(), vec![0]);
+    };
+    let key = |i: usize| (runs[i].0, states.get(i).copied());
+    let start = (0..k).find(|&i| key(i) == key(k)).unwrap_or(k);
+    let word = |rs: &[(u64, u64)]| {
+        let mut w = Vec::new();
+        for &(l, n) in rs {
+            if stutter_free {
+                if w.last() != Some(&l) {
+                    w.push(l);
+                }
+            } else {
+                w.extend(std::iter::repeat_n(l, n as usize));
+            }
+        }
+        w
+    };
+    let prefix = word(&runs[..start]);
+    let cycle = if start == k {
+        vec![runs[k].0]
+    } else {
+        word(&runs[start..k])
+    };
+    (prefix, cycle)
+}
+
 /// Verify the run so far and summarise it; `wall_s` is the wall-clock time it took.
 pub fn summarize(session: &Session, wall_s: f64) -> Summary {
     let model = session.model();
@@ -104,14 +315,33 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
 
     let stutter_free = !has_next(&s.formula);
     let runs = session.letters().runs();
-    let (prefix, cycle) = lasso_of(runs, stutter_free);
-    let ltl_holds = lasso::holds(&s.formula, &model.ap_names, &prefix, &cycle);
+    // Both continuations must satisfy the formula: the loop the run repeated, repeated
+    // forever, and the final letter held forever (a response still pending at the end of the
+    // run is not answered by an earlier turn of the loop).
+    let (prefix, cycle) = repetition_lasso(runs, session.letters().states(), stutter_free);
+    let (settled_prefix, settled_cycle) = lasso_of(runs, stutter_free);
+    let ltl_holds = lasso::holds(&s.formula, &model.ap_names, &prefix, &cycle)
+        && lasso::holds(&s.formula, &model.ap_names, &settled_prefix, &settled_cycle);
     if !ltl_holds {
         reasons.push(
             "the sampled (σ_u, σ_c) word violates the specification (LTL oracle)".to_string(),
         );
     }
     let hz = f64::from(s.rates.planner_hz);
+    let latency_bound_s = s.motion.mixing_s + LATENCY_SLACK_S;
+    let mut reaction_latency_max_s = 0.0f64;
+    let mut slow_reactions = 0u32;
+    for ob in reaction_obligations(s, &model.ap_names) {
+        let worst = reaction_latency_s(runs, 1.0 / hz, &model.ap_names, &ob);
+        reaction_latency_max_s = reaction_latency_max_s.max(worst);
+        if worst > latency_bound_s {
+            slow_reactions += 1;
+            reasons.push(format!(
+                "`{}`: the response came {worst:.3} s after its trigger, later than the mixing time {:.2} s (+{LATENCY_SLACK_S} s)",
+                ob.text, s.motion.mixing_s
+            ));
+        }
+    }
     if let Some(&(_, n)) = runs.last()
         && (n as f64) / hz < SETTLED_S
     {
@@ -124,14 +354,26 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
         reasons.push(format!("{} reach deadline(s) missed", st.deadline_misses));
     }
     let min_margin = st.min_cbf.iter().copied().fold(f64::INFINITY, f64::min);
-    for (k, m) in st.min_cbf.iter().enumerate() {
+    let min_unperturbed = st
+        .min_cbf_unperturbed
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    for (k, m) in st.min_cbf_unperturbed.iter().enumerate() {
         if *m < -SAFETY_TOLERANCE_M {
             reasons.push(format!(
-                "safety set `{}` violated: margin {:.4} m",
+                "safety set `{}` violated outside perturbation windows: margin {:.4} m",
                 s.safety[k].name(),
                 m
             ));
         }
+    }
+    let pert = st.perturbation;
+    if pert.unrecovered > 0 {
+        reasons.push(format!(
+            "safety not restored within {RECOVERY_S} s after {} push(es)",
+            pert.unrecovered
+        ));
     }
     if st.non_finite {
         reasons.push("a non-finite value (NaN / inf) appeared in the loop".into());
@@ -147,7 +389,9 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
     }
     let failed = !ltl_holds
         || st.deadline_misses > 0
-        || min_margin < -SAFETY_TOLERANCE_M
+        || min_unperturbed < -SAFETY_TOLERANCE_M
+        || pert.unrecovered > 0
+        || slow_reactions > 0
         || st.non_finite
         || st.qp_failures > 0
         || st.planner_violations > 0;
@@ -186,6 +430,11 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
         },
         deadline_misses: st.deadline_misses,
         min_safety_margin: min_margin,
+        min_safety_margin_unperturbed: min_unperturbed,
+        pushes: pert.pushes,
+        recovery_max_s: pert.recovery_max_s,
+        unrecovered_pushes: pert.unrecovered,
+        reaction_latency_max_s,
         switches: st.switches,
         reaches,
         qp_failures: st.qp_failures,
@@ -244,6 +493,108 @@ mod tests {
         assert_eq!(lasso_of(&runs, true), (vec![1, 2], vec![5]));
         assert_eq!(lasso_of(&runs, false), (vec![1, 1, 1, 2], vec![5]));
         assert_eq!(lasso_of(&[], true), (vec![], vec![0]));
+    }
+
+    /// The cycle is what the run repeats: from the first visit of the final (state, letter)
+    /// to the end; a pair seen only at the end gives the old one-letter cycle.
+    #[test]
+    fn repetition_lasso_closes_where_state_and_letter_repeat() {
+        let runs = [(1, 3), (2, 1), (5, 10), (2, 4), (5, 7)];
+        let states = [0, 1, 2, 3, 2];
+        assert_eq!(
+            repetition_lasso(&runs, &states, true),
+            (vec![1, 2], vec![5, 2])
+        );
+        assert_eq!(
+            repetition_lasso(&runs, &states, false).1.len(),
+            14,
+            "expanded cycle: 10 + 4 letters"
+        );
+        // Same letter 5, other state: no repetition, the final letter alone.
+        let states = [0, 1, 2, 3, 4];
+        assert_eq!(
+            repetition_lasso(&runs, &states, true),
+            (vec![1, 2, 5, 2], vec![5])
+        );
+        assert_eq!(repetition_lasso(&[], &[], true), (vec![], vec![0]));
+    }
+
+    /// A loop the run repeats is judged as repeated: "`s` happens in one stretch only" holds
+    /// on the settled lasso (the final idle letter forever) but not on the loop idle → s → idle
+    /// that returned to the same automaton state (which a correct automaton would not do).
+    #[test]
+    fn repetition_lasso_catches_a_loop_that_cannot_repeat() {
+        let f = rtlplan_logic::parse("G(s -> (s W G !s))").unwrap();
+        let aps: Vec<String> = ["s"].iter().map(|s| s.to_string()).collect();
+        let runs = [(0b0, 50), (0b1, 20), (0b0, 300)];
+        let (p, c) = lasso_of(&runs, true);
+        assert!(lasso::holds(&f, &aps, &p, &c), "the settled lasso passes");
+        let (p, c) = repetition_lasso(&runs, &[0, 1, 0], true);
+        assert!(!lasso::holds(&f, &aps, &p, &c), "the repeated loop fails");
+        let (p, c) = repetition_lasso(&runs, &[0, 1, 2], true);
+        assert!(
+            lasso::holds(&f, &aps, &p, &c),
+            "no repetition: the settled lasso"
+        );
+    }
+
+    #[test]
+    fn reaction_latency_counts_stretches_with_trigger_and_no_response() {
+        let aps: Vec<String> = ["l", "w"].iter().map(|s| s.to_string()).collect();
+        let ob = Obligation {
+            text: "G(l -> F w)".into(),
+            trigger: rtlplan_logic::parse("l").unwrap(),
+            response_bit: 1,
+        };
+        let period = 0.002;
+        // l rises, w after 300 ticks (0.6 s), w drops for 100 ticks (0.2 s), l falls.
+        let runs = [
+            (0b00, 10),
+            (0b01, 300),
+            (0b11, 50),
+            (0b01, 100),
+            (0b11, 5),
+            (0b00, 9),
+        ];
+        assert!((reaction_latency_s(&runs, period, &aps, &ob) - 0.6).abs() < 1e-12);
+        // No response ever: the open stretch at the end counts.
+        let runs = [(0b00, 10), (0b01, 1000)];
+        assert!((reaction_latency_s(&runs, period, &aps, &ob) - 2.0).abs() < 1e-12);
+    }
+
+    #[test]
+    fn shipped_whiteboard_obligations_are_the_tracked_wipes() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let aps = s.ap_names();
+        let obs = reaction_obligations(&s, &aps);
+        let names: Vec<&str> = obs.iter().map(|o| aps[o.response_bit].as_str()).collect();
+        assert_eq!(names, ["w_left", "w_right"], "{obs:?}");
+        let l = aps.iter().position(|a| a == "left").unwrap();
+        let e = aps.iter().position(|a| a == "eraser").unwrap();
+        assert_eq!(
+            eval_letter(&obs[0].trigger, &aps, 1 << l | 1 << e),
+            Some(true)
+        );
+        assert_eq!(eval_letter(&obs[0].trigger, &aps, 1 << l), Some(false));
+    }
+
+    /// A push opens a window; it closes when the margin is back, or after RECOVERY_S with the
+    /// push counted as not recovered.
+    #[test]
+    fn perturbation_windows_close_on_recovery_or_after_a_second() {
+        let mut p = Perturbation::default();
+        assert!(!p.step(0.0, false, -0.1), "no push: not exempt");
+        assert!(p.step(1.0, true, -0.1));
+        assert!(p.step(1.2, false, -0.1), "recovering");
+        assert!(!p.step(1.5, false, 0.01), "back: window closed");
+        assert!(!p.step(1.6, false, -0.1), "after recovery: not exempt");
+        assert!((p.recovery_max_s - 0.3).abs() < 1e-12);
+        assert_eq!((p.pushes, p.unrecovered), (1, 0));
+        assert!(p.step(2.0, true, 0.0));
+        assert!(p.step(2.1, false, -0.1));
+        assert!(p.step(3.05, false, -0.1));
+        assert!(!p.step(3.2, false, -0.1), "1 s passed: not exempt any more");
+        assert_eq!((p.pushes, p.unrecovered), (2, 1));
     }
 
     #[test]
