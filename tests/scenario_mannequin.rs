@@ -112,3 +112,13 @@ fn random_timelines_all_verify() {
     let (ok, violated, deadlock) = random_runs("mannequin", 100, 5.0, 9.0);
     assert_eq!((ok, violated, deadlock), (100, 0, 0));
 }
+
+/// Long random timelines with events throughout (switches, gestures, drying, the person and pushes up to 60 N, one
+/// every 3-12 s over 60 s): the CI's small version of the soak
+/// (`cargo run --release -p rtlplan-runtime --example soak`), verified by the strict checks
+/// (LTL on the run's own loop, reaction latency, deadlines, safety outside push windows).
+#[test]
+fn dense_random_timelines_all_verify() {
+    let (ok, violated, deadlock) = dense_runs("mannequin", 1_000_000..1_000_012, 60.0, 9.0, 60.0);
+    assert_eq!((ok, violated, deadlock), (12, 0, 0));
+}

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use rtlplan_runtime::batch::{RunOptions, RunOutput, run};
 use rtlplan_runtime::event::EventKind;
 use rtlplan_runtime::summary::Verdict;
-use rtlplan_runtime::timeline::{TimedEvent, random};
+use rtlplan_runtime::timeline::{TimedEvent, random, random_dense};
 use rtlplan_runtime::{CompiledScenario, Scenario, Timeline};
 
 pub fn load(name: &str) -> (Scenario, Arc<CompiledScenario>) {
@@ -118,8 +118,35 @@ pub fn assert_satisfied(out: &RunOutput) {
 /// `n` seeded random timelines of scenario `name` on two threads: (satisfied, violated,
 /// deadlock) counts; panics with the reproducing timeline of the first failure.
 pub fn random_runs(name: &str, n: u64, horizon_s: f64, settle_s: f64) -> (u32, u32, u32) {
+    random_runs_with(name, 0..n, horizon_s + settle_s, &|s, seed| {
+        random(s, seed, horizon_s)
+    })
+}
+
+/// `seeds` dense random timelines (events every 3-12 s up to `horizon_s`, pushes up to
+/// `max_push_n`; the soak's kind, `cargo run --release -p rtlplan-runtime --example soak`),
+/// each run `horizon_s + settle_s`: counts as [`random_runs`].
+pub fn dense_runs(
+    name: &str,
+    seeds: std::ops::Range<u64>,
+    horizon_s: f64,
+    settle_s: f64,
+    max_push_n: f64,
+) -> (u32, u32, u32) {
+    random_runs_with(name, seeds, horizon_s + settle_s, &|s, seed| {
+        random_dense(s, seed, horizon_s, max_push_n)
+    })
+}
+
+fn random_runs_with(
+    name: &str,
+    seeds: std::ops::Range<u64>,
+    duration_s: f64,
+    timeline: &(dyn Fn(&Scenario, u64) -> Timeline + Sync),
+) -> (u32, u32, u32) {
     let (s, m) = load(name);
-    let seeds: Vec<u64> = (0..n).collect();
+    let seeds: Vec<u64> = seeds.collect();
+    let n = seeds.len() as u64;
     let results: Vec<(u64, Verdict, String)> = std::thread::scope(|scope| {
         let handles: Vec<_> = seeds
             .chunks(n.div_ceil(2) as usize)
@@ -129,12 +156,12 @@ pub fn random_runs(name: &str, n: u64, horizon_s: f64, settle_s: f64) -> (u32, u
                     chunk
                         .iter()
                         .map(|&seed| {
-                            let t = random(s, seed, horizon_s);
+                            let t = timeline(s, seed);
                             let out = run(
                                 m,
                                 &t,
                                 &RunOptions {
-                                    duration_s: horizon_s + settle_s,
+                                    duration_s,
                                     seed,
                                     record_trace: false,
                                     keep_notifications: false,

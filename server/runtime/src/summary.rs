@@ -9,7 +9,7 @@ use serde::Serialize;
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// The trace satisfies the specification (LTL oracle on the run's own repetition), tracked
-    /// motions reacted within the mixing time, every reach met its deadline, every safety CBF
+    /// every reach met its deadline, every safety CBF
     /// stayed ≥ −tolerance outside perturbation windows and came back within 1 s after each
     /// push, no NaN, no QP failure.
     Satisfied,
@@ -39,8 +39,13 @@ pub struct Summary {
     pub pushes: u32,
     pub recovery_max_s: f64,
     pub unrecovered_pushes: u32,
-    /// Longest time a tracked motion's response lagged its trigger (`G(φ → F p)`, s).
+    /// Longest time a tracked motion's proposition lagged its trigger (`G(φ → F p)`, s): the
+    /// switch, the mixing and the transit to the motion (reported, not bounded).
     pub reaction_latency_max_s: f64,
+    /// Longest time the trigger of such a response held while its behaviour was not the one
+    /// executed (s); above `verify::LATENCY_SLACK_S` a note is added to `reasons` (not yet
+    /// part of the verdict).
+    pub execution_latency_max_s: f64,
     /// Number of changes of the executed behaviour.
     pub switches: u32,
     pub reaches: u32,

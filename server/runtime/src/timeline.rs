@@ -244,36 +244,10 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
     for u in &scenario.uncontrollable {
         match u.source {
             Source::StainCamera => {
-                if let Some(b) = &scenario.scene.board
-                    && rng.random::<f64>() < 0.7
-                {
-                    let size = [
-                        0.03 + 0.05 * rng.random::<f64>(),
-                        0.03 + 0.05 * rng.random::<f64>(),
-                    ];
-                    let margin = [0.05 + size[0] / 2.0, 0.05 + size[1] / 2.0];
-                    let model = stain_model(scenario);
+                if rng.random::<f64>() < 0.7 {
                     let at_s = at(&mut rng);
-                    // Drawn on the board until it lands where the robot can wipe it.
-                    for _ in 0..64 {
-                        let c = [
-                            b.center_m[0]
-                                + (rng.random::<f64>() - 0.5)
-                                    * (b.size_m[0] - 2.0 * margin[0]).max(0.0),
-                            b.center_m[1]
-                                + (rng.random::<f64>() - 0.5)
-                                    * (b.size_m[1] - 2.0 * margin[1]).max(0.0),
-                        ];
-                        if model.as_ref().is_none_or(|m| m.check(c, size).is_ok()) {
-                            events.push(TimedEvent {
-                                at_s,
-                                event: EventKind::PlaceStain {
-                                    center_m: c,
-                                    size_m: size,
-                                },
-                            });
-                            break;
-                        }
+                    if let Some(event) = random_stain(scenario, &mut rng) {
+                        events.push(TimedEvent { at_s, event });
                     }
                 }
             }
@@ -334,6 +308,111 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
     Timeline::new(events)
 }
 
+/// A stain on the reachable part of the board (size 3-8 cm), or `None` without a board or
+/// when 64 draws found no reachable place.
+fn random_stain(scenario: &Scenario, rng: &mut rand_chacha::ChaCha8Rng) -> Option<EventKind> {
+    use rand::RngExt;
+    let b = scenario.scene.board.as_ref()?;
+    let size = [
+        0.03 + 0.05 * rng.random::<f64>(),
+        0.03 + 0.05 * rng.random::<f64>(),
+    ];
+    let margin = [0.05 + size[0] / 2.0, 0.05 + size[1] / 2.0];
+    let model = stain_model(scenario);
+    // Drawn on the board until it lands where the robot can wipe it.
+    for _ in 0..64 {
+        let c = [
+            b.center_m[0] + (rng.random::<f64>() - 0.5) * (b.size_m[0] - 2.0 * margin[0]).max(0.0),
+            b.center_m[1] + (rng.random::<f64>() - 0.5) * (b.size_m[1] - 2.0 * margin[1]).max(0.0),
+        ];
+        if model.as_ref().is_none_or(|m| m.check(c, size).is_ok()) {
+            return Some(EventKind::PlaceStain {
+                center_m: c,
+                size_m: size,
+            });
+        }
+    }
+    None
+}
+
+/// Seeded random timelines with events throughout `[0.5, horizon_s]` (the soak's and the
+/// acceptance tests' long runs): one event every 3-12 s, each drawn among those that apply
+/// to the scenario's environment models: a user proposition of a group switched, a stain on
+/// the reachable part of the board, a drop, a gesture, the towel drying, the person entering
+/// or leaving (alternating), or a push of 10 N to `max_push_n` for 0.1-0.3 s in a random
+/// direction from 15° above to 45° below horizontal (into the supports).
+pub fn random_dense(scenario: &Scenario, seed: u64, horizon_s: f64, max_push_n: f64) -> Timeline {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let users: Vec<u16> = scenario
+        .uncontrollable
+        .iter()
+        .enumerate()
+        .filter(|(_, u)| u.source == Source::User)
+        .map(|(i, _)| i as u16)
+        .collect();
+    let has = |src: Source| scenario.uncontrollable.iter().any(|u| u.source == src);
+    // Kinds that apply: 0 user, 1 stain, 2 drop, 3 gesture, 4 towel, 5 presence, 6 push.
+    let mut kinds = vec![6u8];
+    if !users.is_empty() {
+        kinds.extend([0, 0]);
+    }
+    if has(Source::StainCamera) && scenario.scene.board.is_some() {
+        kinds.extend([1, 1]);
+    }
+    for (k, src) in [
+        (2, Source::GripperObject),
+        (3, Source::Gesture),
+        (4, Source::Towel),
+        (5, Source::Presence),
+    ] {
+        if has(src) {
+            kinds.push(k);
+        }
+    }
+    let mut person_in = false;
+    let mut events = Vec::new();
+    let mut t = 0.5 + 3.0 * rng.random::<f64>();
+    while t <= horizon_s {
+        let event = match kinds[rng.random_range(0..kinds.len())] {
+            0 => Some(EventKind::Set {
+                prop: users[rng.random_range(0..users.len())],
+                value: rng.random::<f64>() < 0.8,
+            }),
+            1 => random_stain(scenario, &mut rng),
+            2 => Some(EventKind::DropObject),
+            3 => Some(EventKind::Gesture),
+            4 => Some(EventKind::TowelDries),
+            5 => {
+                person_in = !person_in;
+                Some(if person_in {
+                    EventKind::PersonEnters
+                } else {
+                    EventKind::PersonLeaves
+                })
+            }
+            _ => {
+                let f = 10.0 + (max_push_n - 10.0).max(0.0) * rng.random::<f64>();
+                let az = std::f64::consts::TAU * rng.random::<f64>();
+                let el = (-45.0 + 60.0 * rng.random::<f64>()).to_radians();
+                Some(EventKind::Push {
+                    force_n: [
+                        f * el.cos() * az.cos(),
+                        f * el.cos() * az.sin(),
+                        f * el.sin(),
+                    ],
+                    duration_s: 0.1 + 0.2 * rng.random::<f64>(),
+                })
+            }
+        };
+        if let Some(event) = event {
+            events.push(TimedEvent { at_s: t, event });
+        }
+        t += 3.0 + 9.0 * rng.random::<f64>();
+    }
+    Timeline::new(events)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -360,5 +439,33 @@ mod tests {
             }
         }
         assert!(stains > 150, "{stains} stains in 300 timelines");
+    }
+
+    /// Dense timelines have events throughout, 3-12 s apart, pushes within the bound, and
+    /// round-trip through the file format.
+    #[test]
+    fn dense_timelines_spread_events_over_the_horizon() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        for seed in 0..50 {
+            let t = random_dense(&s, seed, 120.0, 60.0);
+            assert!(
+                t.events.len() >= 9,
+                "seed {seed}: {} events",
+                t.events.len()
+            );
+            assert!(t.last_s() > 100.0 && t.last_s() <= 120.0, "seed {seed}");
+            for w in t.events.windows(2) {
+                let gap = w[1].at_s - w[0].at_s;
+                assert!((3.0..=12.0).contains(&gap), "seed {seed}: gap {gap}");
+            }
+            for te in &t.events {
+                if let EventKind::Push { force_n, .. } = te.event {
+                    let f = force_n.iter().map(|v| v * v).sum::<f64>().sqrt();
+                    assert!((10.0 - 1e-9..=60.0 + 1e-9).contains(&f), "{f}");
+                }
+            }
+            let back = Timeline::parse(&t.to_toml(&s), "t.toml", &s).unwrap();
+            assert_eq!(back.events.len(), t.events.len());
+        }
     }
 }
