@@ -11,7 +11,8 @@
 //! TCP) have ω·dt ≈ 0.1-0.2 and the friction's viscous slope μ f_n / v_slip stays below the
 //! step's stability bound up to ~150 N of normal force.
 //!
-//! Geometry: spheres on the robot vs the scene's primitive solids ([`crate::scene::Shape`]),
+//! Geometry: spheres on the robot vs the scene's primitive solids ([`crate::scene::Shape`]):
+//! the supports always, the obstacles with [`ContactConfig::obstacles`],
 //! with the normal from the solid's signed-distance gradient (central differences). The tool
 //! sphere is the held object's pad (centred on the object, radius its half height) while an
 //! object is held, and the fingertips (at the TCP) otherwise.
@@ -23,7 +24,7 @@ use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
 
 use crate::data::Data;
-use crate::scene::{Scene, Shape};
+use crate::scene::{Scene, Shape, SolidRole};
 use crate::{NJ, Vector7};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -42,6 +43,12 @@ pub struct ContactConfig {
     pub slip_speed_m_per_s: f64,
     /// Radius of the fingertip sphere at the TCP when nothing is held (m).
     pub fingertip_radius_m: f64,
+    /// Contact with obstacle solids too (mannequin parts, bowl), not only with supports
+    /// (board, table, holders). Off by default: the shipped mannequin shapes are coarse and
+    /// the demonstrated wiping motions pass up to 8 cm inside them (wipe_back in `back`,
+    /// wipe_hands in `left_arm` / `torso`), so solid obstacles would keep the tool off the
+    /// demonstrations; on once the shapes are fitted to the demonstrated surfaces.
+    pub obstacles: bool,
 }
 
 impl Default for ContactConfig {
@@ -53,6 +60,7 @@ impl Default for ContactConfig {
             friction_mu: 0.4,
             slip_speed_m_per_s: 0.05,
             fingertip_radius_m: 0.01,
+            obstacles: false,
         }
     }
 }
@@ -137,19 +145,30 @@ fn normal_at(shape: &Shape, p: [f64; 3]) -> Vector3<f64> {
     }
 }
 
+/// One sphere-solid contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct PairContact {
+    /// Force on the robot (N).
+    force: Vector3<f64>,
+    /// Where it acts (m).
+    point: Vector3<f64>,
+    normal_n: f64,
+    friction_n: f64,
+    depth_m: f64,
+}
+
 /// Contact force on one sphere (centre `c`, radius `r`, centre velocity `vel`) against one
-/// solid: (force on the robot N, contact point m, normal force N, friction N, penetration m),
-/// or `None` when apart.
+/// solid, or `None` when apart.
 fn sphere_vs(
     cfg: &ContactConfig,
     shape: &Shape,
     c: &Vector3<f64>,
     r: f64,
     vel: &Vector3<f64>,
-) -> Option<(Vector3<f64>, Vector3<f64>, f64, f64, f64)> {
+) -> Option<PairContact> {
     let p = [c.x, c.y, c.z];
     let depth = r - shape.signed_distance(p);
-    if !(depth > 0.0) {
+    if depth.is_nan() || depth <= 0.0 {
         return None;
     }
     let n = normal_at(shape, p);
@@ -163,8 +182,13 @@ fn sphere_vs(
     } else {
         Vector3::zeros()
     };
-    let f = n * f_n + ft;
-    Some((f, point, f_n, ft.norm(), depth))
+    Some(PairContact {
+        force: n * f_n + ft,
+        point,
+        normal_n: f_n,
+        friction_n: ft.norm(),
+        depth_m: depth,
+    })
 }
 
 /// Add the joint torques of force `f` applied at point `p` on body `body` (and the bodies
@@ -225,6 +249,9 @@ pub fn contact_torques(
         // Velocity of the centre once per sphere, only if some solid is within reach.
         let mut vel: Option<Vector3<f64>> = None;
         for solid in &scene.solids {
+            if solid.role != SolidRole::Support && !cfg.obstacles {
+                continue;
+            }
             let p = [c.x, c.y, c.z];
             if solid.shape.signed_distance(p) >= r {
                 continue;
@@ -232,15 +259,15 @@ pub fn contact_torques(
             let vc = *vel.get_or_insert_with(|| point_velocity(data, body, &c, v));
             // Velocity of the contact point ≈ the centre's (spheres are small; the angular
             // term r·ω is below the regularisation's resolution).
-            if let Some((f, point, f_n, f_t, depth)) = sphere_vs(cfg, &solid.shape, &c, r, &vc) {
-                add_point_force(data, body, &point, &f, tau);
-                total += f;
-                rep.normal_force_n += f_n;
-                rep.friction_force_n += f_t;
-                rep.penetration_m = rep.penetration_m.max(depth);
+            if let Some(pc) = sphere_vs(cfg, &solid.shape, &c, r, &vc) {
+                add_point_force(data, body, &pc.point, &pc.force, tau);
+                total += pc.force;
+                rep.normal_force_n += pc.normal_n;
+                rep.friction_force_n += pc.friction_n;
+                rep.penetration_m = rep.penetration_m.max(pc.depth_m);
                 rep.contacts += 1;
                 if k == 0 {
-                    rep.tool_normal_force_n += f_n;
+                    rep.tool_normal_force_n += pc.normal_n;
                 }
             }
         }
@@ -264,7 +291,8 @@ mod tests {
     fn normal_force_is_a_spring_damper_that_never_pulls() {
         let cfg = ContactConfig::default();
         let c = Vector3::new(0.0, 0.0, 0.018);
-        let (f, p, f_n, f_t, d) = sphere_vs(&cfg, &floor(), &c, 0.02, &Vector3::zeros()).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &Vector3::zeros()).unwrap();
+        let (f, p, f_n, f_t, d) = (pc.force, pc.point, pc.normal_n, pc.friction_n, pc.depth_m);
         assert!((d - 0.002).abs() < 1e-9);
         assert!((f_n - 60.0).abs() < 1e-4, "{f_n}");
         assert!((f - Vector3::new(0.0, 0.0, 60.0)).norm() < 1e-4);
@@ -272,7 +300,7 @@ mod tests {
         assert_eq!(f_t, 0.0);
         // Leaving fast: the damper would pull; the force is clamped at zero.
         let up = Vector3::new(0.0, 0.0, 1.0);
-        let (_, _, f_n, _, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &up).unwrap();
+        let f_n = sphere_vs(&cfg, &floor(), &c, 0.02, &up).unwrap().normal_n;
         assert_eq!(f_n, 0.0);
         assert!(sphere_vs(&cfg, &floor(), &Vector3::new(0.0, 0.0, 0.021), 0.02, &up).is_none());
     }
@@ -282,12 +310,14 @@ mod tests {
         let cfg = ContactConfig::default();
         let c = Vector3::new(0.0, 0.0, 0.019);
         let fast = Vector3::new(0.3, -0.4, 0.0);
-        let (f, _, f_n, f_t, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &fast).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &fast).unwrap();
+        let (f, f_n, f_t) = (pc.force, pc.normal_n, pc.friction_n);
         assert!((f_t - cfg.friction_mu * f_n).abs() < 1e-9);
         let tangential = Vector3::new(f.x, f.y, 0.0);
         assert!(tangential.normalize().dot(&fast.normalize()) < -0.999999);
         let slow = Vector3::new(0.01, 0.0, 0.0);
-        let (_, _, f_n, f_t, _) = sphere_vs(&cfg, &floor(), &c, 0.02, &slow).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &slow).unwrap();
+        let (f_n, f_t) = (pc.normal_n, pc.friction_n);
         assert!((f_t - cfg.friction_mu * f_n * 0.01 / cfg.slip_speed_m_per_s).abs() < 1e-9);
     }
 
