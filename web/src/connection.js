@@ -26,7 +26,9 @@ export class Connection {
   url() {
     const proto = location.protocol === 'https:' ? 'wss:' : 'ws:';
     const t = token();
-    return `${proto}//${location.host}${this.path}${t ? `?token=${encodeURIComponent(t)}` : ''}`;
+    // The path may carry its own query (`/ws?rate_hz=30`): append the token with the right separator.
+    const sep = this.path.includes('?') ? '&' : '?';
+    return `${proto}//${location.host}${this.path}${t ? `${sep}token=${encodeURIComponent(t)}` : ''}`;
   }
 
   start() {
