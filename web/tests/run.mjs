@@ -19,14 +19,20 @@ mkdirSync(out, { recursive: true });
 // Artifacts of this run only.
 for (const f of readdirSync(out)) if (/\.(png|log)$|^report\.json$/.test(f)) rmSync(join(out, f));
 const filter = process.argv[2] ?? '';
-const MANNEQUIN_HOA = join(repo, '../shared/data/automata/mannequin.hoa');
+// The authors' reference data (never committed): $RTLPLAN_SHARED_DATA, else ../shared/data beside the
+// repository, as rtlplan-testdata finds it for the Rust tests. A test that needs it names the file in
+// `needsData`: absent, it is skipped visibly, and it fails under CI=true.
+const SHARED_DATA = process.env.RTLPLAN_SHARED_DATA ?? join(repo, '../shared/data');
+const MANNEQUIN_HOA = join(SHARED_DATA, 'automata/mannequin.hoa');
+const IN_CI = ['true', '1'].includes(process.env.CI ?? '');
 
 const tests = [];
 // `knownFailure: 'why'` keeps a test in the list but skips it, visibly, until the bug is fixed
 // (RUN_KNOWN_FAILURES=1 runs them anyway, to watch a fix land).
 // `needsPath: '/api/x'` skips a test, visibly, while the server's OpenAPI lacks that path (a
 // feature landing this session); the test runs as soon as the server has it.
-const test = (name, fn, { timeoutMs = 120_000, knownFailure = null, needsPath = null } = {}) => tests.push({ name, fn, timeoutMs, knownFailure, needsPath });
+const test = (name, fn, { timeoutMs = 120_000, knownFailure = null, needsPath = null, needsData = null } = {}) =>
+  tests.push({ name, fn, timeoutMs, knownFailure, needsPath, needsData });
 const report = {}; // measured figures, written to test-results/report.json
 
 function assert(cond, msg) {
@@ -457,7 +463,6 @@ test('replays show the stain, the eraser and the reach ball; another scenario\'s
 
 test('the 64-state / 510-edge mannequin automaton lays out once and highlights in one frame', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
-  if (!existsSync(MANNEQUIN_HOA)) throw new Error(`${MANNEQUIN_HOA} is missing: the shared data dir must sit next to the repository (../shared/data)`);
   // The test's own small HOA reader is the oracle for what the server's reader returns.
   const oracle = hoaToJson(readFileSync(MANNEQUIN_HOA, 'utf8'));
   assert(oracle.states.length === 64 && oracle.edges.length === 510, `HOA read: ${oracle.states.length} states, ${oracle.edges.length} edges`);
@@ -528,7 +533,7 @@ test('the 64-state / 510-edge mannequin automaton lays out once and highlights i
   }
   const real = errors.filter((e) => !/status of 422/.test(e)); // the broken file's reply itself
   assert(real.length === 0, `no console errors: ${real.join(' | ')}`);
-});
+}, { needsData: MANNEQUIN_HOA });
 
 test('unexpected frames are ignored and nothing breaks', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
@@ -777,6 +782,11 @@ try {
       console.log(`  SKIPPED (known failure: ${t.knownFailure})`);
       continue;
     }
+    if (t.needsData && !existsSync(t.needsData) && !IN_CI) {
+      skipped++;
+      console.log(`  SKIPPED (${t.needsData} is absent: the authors' data sits in ../shared/data or $RTLPLAN_SHARED_DATA; CI=true fails instead)`);
+      continue;
+    }
     if (t.needsPath) {
       if (!server.proc) await server.start();
       if (!(await hasPath(server, t.needsPath))) {
@@ -787,6 +797,7 @@ try {
     }
     try {
       if (!server.proc) await server.start();
+      if (t.needsData && !existsSync(t.needsData)) throw new Error(`${t.needsData} is missing and CI=true needs it`);
       await withTimeout(t.fn({ ctx, server }), t.timeoutMs, t.name);
       passed++;
       console.log(`  ok (${((Date.now() - ts) / 1000).toFixed(1)} s)`);
