@@ -189,3 +189,100 @@ fn long_formulas_are_shortened_unless_full_is_asked() {
         "{full}"
     );
 }
+
+/// The command line takes what the server takes: a scenario file or a shipped scenario's
+/// name, checked with its own formula and partition through the one compile pipeline.
+#[test]
+fn scenario_files_and_shipped_names() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/whiteboard.toml");
+    for arg in [file, "whiteboard"] {
+        let o = check(&[arg]);
+        let out = stdout(&o);
+        assert_eq!(o.status.code(), Some(0), "{arg}: {out}");
+        assert!(out.starts_with("scenario:       "), "{out}");
+        assert!(
+            out.contains("verdict:        valid RTL specification"),
+            "{out}"
+        );
+        assert!(out.contains("assumption 1:   holds"), "{out}");
+    }
+    // The same report as the formula with the partition spelled out.
+    let s = rtlplan_runtime::Scenario::shipped("cooking").unwrap();
+    let u: Vec<String> = s.uncontrollable.iter().map(|u| u.name.clone()).collect();
+    let c: Vec<String> = s.controllable.iter().map(|b| b.name.clone()).collect();
+    let by_formula = check(&[
+        &s.formula_text,
+        "-u",
+        &u.join(","),
+        "-c",
+        &c.join(","),
+        "--json",
+    ]);
+    let by_name = check(&["cooking", "--json"]);
+    let (mut a, b): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_slice(&by_formula.stdout).unwrap(),
+        serde_json::from_slice(&by_name.stdout).unwrap(),
+    );
+    assert_eq!(b["scenario"], "specs/cooking.toml");
+    a["scenario"] = b["scenario"].clone();
+    for (da, db) in a["diagnostics"]
+        .as_array_mut()
+        .unwrap()
+        .iter_mut()
+        .zip(b["diagnostics"].as_array().unwrap())
+    {
+        for k in ["file", "line", "column", "span"] {
+            da[k] = db[k].clone();
+        }
+    }
+    // Timings differ run to run.
+    a["automaton"]["time"] = b["automaton"]["time"].clone();
+    a["realizability"]["solve_ms"] = b["realizability"]["solve_ms"].clone();
+    assert_eq!(a, b);
+    // Lists with a scenario are a usage error.
+    assert_eq!(check(&["cooking", "-u", "x"]).status.code(), Some(2));
+}
+
+/// An RTL error in a scenario file is reported at its file:line:column.
+#[test]
+fn scenario_errors_are_located_in_the_file() {
+    let dir = std::env::temp_dir().join(format!("rtlplan-check-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/specs/cooking.toml"))
+        .unwrap();
+    let s = rtlplan_runtime::Scenario::shipped("cooking").unwrap();
+    let (u, c) = (&s.uncontrollable[0].name, &s.controllable[0].name);
+    // Append `& G(c -> u)` (an uncontrollable in a consequent) to the formula.
+    let bad_formula = format!("{} & G({c} -> {u})", s.formula_text);
+    let (off, _, _) = s.formula_at;
+    let bad = format!(
+        "{}{}{}",
+        &src[..off],
+        bad_formula,
+        &src[off + s.formula_text.len()..]
+    );
+    let path = dir.join("bad.toml");
+    std::fs::write(&path, &bad).unwrap();
+    let o = check(&[path.to_str().unwrap()]);
+    let out = stdout(&o);
+    assert_eq!(o.status.code(), Some(1), "{out}");
+    // The location line comes right before the finding it locates.
+    let lines: Vec<&str> = out.lines().collect();
+    let i = lines
+        .iter()
+        .position(|l| l.starts_with("error[uncontrollable-in-consequent]"))
+        .unwrap_or_else(|| panic!("no error: {out}"));
+    let at = lines[i - 1];
+    assert!(at.starts_with(path.to_str().unwrap()), "{out}");
+    let pos: Vec<usize> = at
+        .trim_end_matches(':')
+        .rsplit(':')
+        .take(2)
+        .map(|n| n.parse().unwrap())
+        .collect();
+    let (line, col) = (pos[1], pos[0]);
+    let text = bad.lines().nth(line - 1).unwrap();
+    let rest: String = text.chars().skip(col - 1).collect();
+    assert!(rest.starts_with(u.as_str()), "{at}: {rest}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -78,3 +78,22 @@ fn translation_limits_exit_1_with_a_message() {
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(err.contains("40 atomic propositions"), "{err}");
 }
+
+/// A scenario file or a shipped scenario's name translates to the very automaton its runs
+/// use (differential: the runtime's compiled model, AP order uncontrollables then
+/// controllables).
+#[test]
+fn scenarios_translate_to_their_compiled_automaton() {
+    let file = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/mannequin.toml");
+    for arg in ["mannequin", file] {
+        let o = translate(&[arg]);
+        assert_eq!(o.status.code(), Some(0), "{arg}");
+        let a = rtlplan_automaton::parse_hoa(&stdout(&o)).expect("our HOA parses");
+        let s = rtlplan_runtime::Scenario::shipped("mannequin").unwrap();
+        let m = rtlplan_runtime::CompiledScenario::new(&s).unwrap();
+        assert_eq!(a, m.automaton, "{arg}");
+    }
+    let o = translate(&["nope.toml"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nope.toml"));
+}

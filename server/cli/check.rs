@@ -1,9 +1,9 @@
-//! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--allow-ltl] [--json]`.
+//! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--allow-ltl] [--json]`,
+//! or `rtlplan check <scenario.toml | shipped name>` (the scenario's formula and partition).
 //!
 //! Owns: the command line of the RTL check: argument handling, the text and
-//! JSON reports, the exit code. Must not re-implement any logic: parsing,
-//! checking and simplification are `rtlplan_logic`'s, translation is
-//! `rtlplan_automaton`'s.
+//! JSON reports, the exit code. Must not re-implement any logic: the stages are
+//! `rtlplan_runtime::compile::check_spec`, the pipeline the server and the runs use.
 //!
 //! The report includes realizability (`rtlplan_planner::game`): the verdict,
 //! the winning region's size, the environment's counter-strategy when there is
@@ -11,19 +11,24 @@
 //! the JSON). An unrealizable specification is still a valid one (exit 0).
 //!
 //! Exit codes: 0 the specification is valid (RTL, or general LTL with
-//! `--allow-ltl`) and translates; 1 it is not (syntax error, RTL errors, or
-//! the translation gave up); 2 usage errors (clap's own, or missing lists).
+//! `--allow-ltl`), translates and the planner accepts it; 1 it is not (syntax error, RTL
+//! errors, the translation gave up, an unreadable or invalid scenario); 2 usage errors
+//! (clap's own, missing lists, or lists given with a scenario).
 
 use std::process::ExitCode;
 
-use rtlplan_automaton::{TranslateOptions, TranslateStats, translate_with_stats};
-use rtlplan_logic::rtl::{self, CheckOptions, RtlReport, Signature};
-use rtlplan_logic::{Formula, ParseError, parse_spanned, simplify};
+use rtlplan_automaton::TranslateStats;
+use rtlplan_logic::rtl::{RtlReport, Signature};
+use rtlplan_logic::{Formula, ParseError, simplify};
+use rtlplan_runtime::compile::{
+    CompileOptions, Diagnostics, SpecCheck, SpecDiagnostic, Where, check_spec, formula_where,
+    signature,
+};
 use serde_json::{Value, json};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// The specification formula in Spot's LTL syntax (scenario files arrive later).
+    /// A scenario file (.toml), a shipped scenario's name, or a formula in Spot's LTL syntax.
     pub spec: String,
     /// Uncontrollable (environment) propositions A_u, comma-separated.
     #[arg(long, short = 'u', value_delimiter = ',')]
@@ -52,6 +57,8 @@ struct Outcome {
     translation: Option<Result<TranslateStats, String>>,
     /// The planner's specification analysis (Assumption 1, realizability, ...), when translated.
     analysis: Option<Result<crate::plan::SpecReport, String>>,
+    /// The same findings located in the input (file:line:column for a scenario).
+    located: Diagnostics,
 }
 
 impl Outcome {
@@ -80,26 +87,58 @@ fn names(list: &[String]) -> Vec<String> {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let sig = Signature {
+    let scenario = match crate::spec_arg::scenario(&args.spec) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("rtlplan check: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let flags = Signature {
         uncontrollable: names(&args.uncontrollable),
         controllable: names(&args.controllable),
     };
-    if sig.uncontrollable.is_empty() && sig.controllable.is_empty() {
-        eprintln!(
-            "rtlplan check: give the proposition sets with --uncontrollable a,b --controllable c,d \
-             (scenario files are not supported yet)"
-        );
-        return ExitCode::from(2);
-    }
-    let opts = CheckOptions {
-        allow_general_ltl: args.allow_ltl,
+    let given = !(flags.uncontrollable.is_empty() && flags.controllable.is_empty());
+    let (src, sig, at) = match &scenario {
+        Some(_) if given => {
+            eprintln!(
+                "rtlplan check: a scenario declares its propositions; drop --uncontrollable / --controllable"
+            );
+            return ExitCode::from(2);
+        }
+        Some(s) => (s.formula_text.as_str(), signature(s), formula_where(s)),
+        None if !given => {
+            eprintln!(
+                "rtlplan check: give a scenario file (.toml) or a shipped scenario's name, or a \
+                 formula with --uncontrollable a,b --controllable c,d"
+            );
+            return ExitCode::from(2);
+        }
+        None => (
+            args.spec.as_str(),
+            flags,
+            Where::text("formula", &args.spec),
+        ),
     };
-    let outcome = evaluate(&args.spec, &sig, &opts);
+    let opts = CompileOptions {
+        allow_ltl: args.allow_ltl,
+        ..CompileOptions::default()
+    };
+    // A scenario's assumptions are part of its game, as in its runs.
+    let assume = scenario.as_ref().map_or(&[][..], |s| &s.assume[..]);
+    let outcome = match check_spec(at, &sig, assume, &opts) {
+        Ok(c) => evaluate(c),
+        Err(e) => {
+            eprintln!("rtlplan check: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    let file = scenario.as_ref().map(|s| s.file.as_str());
     if args.json {
-        println!("{}", to_json(&args.spec, &sig, &outcome));
+        println!("{}", to_json(src, file, &sig, &outcome));
     } else {
         let width = if args.full { usize::MAX } else { SHORT_CHARS };
-        print!("{}", to_text(&args.spec, &sig, &outcome, width));
+        print!("{}", to_text(src, file, &sig, &outcome, width));
     }
     if outcome.valid() {
         ExitCode::SUCCESS
@@ -108,47 +147,31 @@ pub fn run(args: Args) -> ExitCode {
     }
 }
 
-fn evaluate(src: &str, sig: &Signature, opts: &CheckOptions) -> Outcome {
-    let parsed = parse_spanned(src).map(|(f, spans)| {
-        let report = rtl::check_spanned(&f, &spans, sig, opts);
-        (f, report)
-    });
-    let Ok((f, _)) = &parsed else {
-        return Outcome {
-            parsed,
-            simplified: None,
-            translation: None,
-            analysis: None,
-        };
-    };
+/// The report's view of the one pipeline's stages (`rtlplan_runtime::compile::check_spec`).
+fn evaluate(check: SpecCheck) -> Outcome {
+    let SpecCheck {
+        parsed,
+        rtl,
+        translation,
+        planner,
+        diagnostics,
+    } = check;
+    let parsed = parsed.map(|f| (f, rtl.expect("an RTL report for every parsed formula")));
     // The simplified formula is for the reader; the automaton is the planner's.
-    let simplified = simplify(f);
-    let topts = TranslateOptions::default();
-    let mut analysis = None;
-    let translation = Some(
-        // The parsed formula, as the runtime translates it (the translator rewrites it first).
-        translate_with_stats(f, &topts)
-            .map(|(aut, stats)| {
-                analysis = Some(crate::plan::analyze_automaton(
-                    aut,
-                    &sig.uncontrollable,
-                    &sig.controllable,
-                    Some(&simplified),
-                ));
-                stats
-            })
-            .map_err(|e| e.to_string()),
-    );
+    let simplified = parsed.as_ref().ok().map(|(f, _)| simplify(f));
+    // Realizability on the pipeline's planner model (no second translation or analysis).
+    let analysis = planner.map(|p| p.map(crate::plan::spec_report));
     Outcome {
         parsed,
-        simplified: Some(simplified),
-        translation,
+        simplified,
+        translation: translation.map(|t| t.map(|(_, stats)| stats).map_err(|e| e.to_string())),
         analysis,
+        located: diagnostics,
     }
 }
 
 /// The text report; formulas longer than `width` characters are shortened (see `--full`).
-fn to_text(src: &str, sig: &Signature, o: &Outcome, width: usize) -> String {
+fn to_text(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome, width: usize) -> String {
     let mut out = String::new();
     let mut line = |s: String| {
         out.push_str(&s);
@@ -162,12 +185,18 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome, width: usize) -> String {
             s.into_owned()
         }
     };
+    if let Some(file) = file {
+        line(format!("scenario:       {file}"));
+    }
     line(format!("spec:           {}", cut(src)));
     line(format!("uncontrollable: {}", sig.uncontrollable.join(", ")));
     line(format!("controllable:   {}", sig.controllable.join(", ")));
     let (f, report) = match &o.parsed {
         Err(e) => {
             line("verdict:        INVALID (syntax error)".into());
+            if let Some(d) = o.located.0.first().filter(|_| file.is_some()) {
+                line(location(d));
+            }
             line(e.to_string());
             return out;
         }
@@ -183,7 +212,10 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome, width: usize) -> String {
         "valid RTL specification (with documented extensions; see notes)"
     };
     line(format!("verdict:        {verdict}"));
-    for d in &report.diagnostics {
+    for (d, at) in report.diagnostics.iter().zip(&o.located.0) {
+        if file.is_some() {
+            line(location(at));
+        }
         line(d.render(Some(src)));
     }
     if let Some(s) = &o.simplified {
@@ -221,7 +253,15 @@ fn to_text(src: &str, sig: &Signature, o: &Outcome, width: usize) -> String {
     out
 }
 
-fn to_json(src: &str, sig: &Signature, o: &Outcome) -> Value {
+/// `file:line:column:` of a finding in a scenario file.
+fn location(d: &SpecDiagnostic) -> String {
+    match (d.line, d.column) {
+        (Some(l), Some(c)) => format!("{}:{l}:{c}:", d.file),
+        _ => format!("{}:", d.file),
+    }
+}
+
+fn to_json(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome) -> Value {
     let mut v = json!({
         "spec": src,
         "uncontrollable": sig.uncontrollable,
@@ -243,8 +283,12 @@ fn to_json(src: &str, sig: &Signature, o: &Outcome) -> Value {
             v["diagnostics"] = report
                 .diagnostics
                 .iter()
-                .map(|d| {
+                .zip(&o.located.0)
+                .map(|(d, at)| {
                     json!({
+                        "file": at.file,
+                        "line": at.line,
+                        "column": at.column,
                         "severity": d.severity.to_string(),
                         "code": d.code.as_str(),
                         "message": d.message,
@@ -254,6 +298,9 @@ fn to_json(src: &str, sig: &Signature, o: &Outcome) -> Value {
                 })
                 .collect();
         }
+    }
+    if let Some(file) = file {
+        v["scenario"] = json!(file);
     }
     if let Some(s) = &o.simplified {
         v["simplified"] = json!(shown(s));

@@ -10,6 +10,7 @@ mod learn;
 mod plan;
 mod run;
 mod serve;
+mod spec_arg;
 mod translate;
 
 #[derive(Parser)]

@@ -8,8 +8,8 @@
 //! see `rtlplan_planner::game`; the plan shown is Algorithm 1's)
 //! (states numbered as in the HOA input; "reachable" means with letters of at
 //! most one controllable true). Without it, the specification analysis as one
-//! JSON object. A scenario file brings its own formula and proposition lists
-//! (the flags, when given, must then be absent). Must not implement planning:
+//! JSON object. A scenario file (or a shipped scenario's name) brings its own formula and
+//! proposition lists (the flags, when given, must then be absent). Must not implement planning:
 //! that is `rtlplan_planner`'s; scenarios are read by `rtlplan_runtime`.
 //!
 //! Exit codes: 0 success; 1 the input could not be read, parsed, translated or
@@ -46,19 +46,25 @@ fn names(list: &[String]) -> Vec<String> {
         .collect()
 }
 
-/// A scenario's automaton (AP order: its uncontrollables, then its
-/// controllables, as the runtime compiles it) and its proposition lists.
-fn load_scenario(spec: &str) -> Result<(Automaton, Vec<String>, Vec<String>), String> {
-    let sc =
-        rtlplan_runtime::Scenario::load(std::path::Path::new(spec)).map_err(|e| e.to_string())?;
-    let opts = TranslateOptions {
-        aps: Some(sc.ap_names()),
-        ..TranslateOptions::default()
-    };
-    let aut = translate(&sc.formula, &opts).map_err(|e| format!("{spec}: translation: {e}"))?;
-    let unc = sc.uncontrollable.iter().map(|u| u.name.clone()).collect();
-    let ctrl = sc.controllable.iter().map(|b| b.name.clone()).collect();
-    Ok((aut, unc, ctrl))
+/// A scenario's automaton, compiled as its runs compile it (`rtlplan_runtime::compile`: its
+/// formula under its assumptions, AP order its uncontrollables, then its controllables), and
+/// its proposition lists.
+fn load_scenario(
+    sc: &rtlplan_runtime::Scenario,
+) -> Result<(Automaton, Vec<String>, Vec<String>), String> {
+    use rtlplan_runtime::compile::{CompileOptions, check_spec, formula_where, signature};
+    let sig = signature(sc);
+    let check = check_spec(
+        formula_where(sc),
+        &sig,
+        &sc.assume,
+        &CompileOptions::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    match check.translation {
+        Some(Ok((aut, _))) => Ok((aut, sig.uncontrollable, sig.controllable)),
+        _ => Err(check.diagnostics.to_string()),
+    }
 }
 
 fn load(spec: &str) -> Result<Automaton, String> {
@@ -75,15 +81,21 @@ fn load(spec: &str) -> Result<Automaton, String> {
 pub fn run(args: Args) -> ExitCode {
     let mut unc = names(&args.uncontrollable);
     let mut ctrl = names(&args.controllable);
-    let scenario = args.spec.ends_with(".toml");
-    if scenario && !(unc.is_empty() && ctrl.is_empty()) {
+    let scenario = match crate::spec_arg::scenario(&args.spec) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("rtlplan plan: {e}");
+            return ExitCode::from(1);
+        }
+    };
+    if scenario.is_some() && !(unc.is_empty() && ctrl.is_empty()) {
         eprintln!(
             "rtlplan plan: a scenario file declares its propositions; drop --uncontrollable / --controllable"
         );
         return ExitCode::from(2);
     }
-    let loaded = if scenario {
-        load_scenario(&args.spec).map(|(aut, u, c)| {
+    let loaded = if let Some(sc) = &scenario {
+        load_scenario(sc).map(|(aut, u, c)| {
             unc = u;
             ctrl = c;
             aut
@@ -176,40 +188,20 @@ pub struct SpecReport {
     pub deadlocks_guided: usize,
 }
 
-/// Compile the planner for a translated specification, analyse it and solve
-/// its game (for `rtlplan check`). `formula`: the specification the automaton
-/// came from, whose negation bounded synthesis may need.
-pub fn analyze_automaton(
-    aut: Automaton,
-    unc: &[String],
-    ctrl: &[String],
-    formula: Option<&rtlplan_logic::Formula>,
-) -> Result<SpecReport, String> {
-    let u: Vec<&str> = unc.iter().map(String::as_str).collect();
-    let c: Vec<&str> = ctrl.iter().map(String::as_str).collect();
-    let aps = aut.aps.clone();
-    let mut model = PlannerModel::new(aut, &u, &c).map_err(|e| e.to_string())?;
-    let analysis = analyze(&model);
-    let negation = || {
-        let f = rtlplan_logic::Formula::not(formula?.clone());
-        let opts = TranslateOptions {
-            aps: Some(aps.clone()),
-            determinize: false,
-            ..TranslateOptions::default()
-        };
-        translate(&f, &opts).ok()
-    };
-    let (guarantees, _) = guarantee(&mut model, &negation, &SolveOptions::default());
-    let deadlocks_guided = if model.strategy().is_some() {
-        analyze(&model).closed_loop_deadlocks
+/// The report of the one pipeline's planner stage (`rtlplan_runtime::compile::check_spec`:
+/// analysis and realizability, the strategy attached) for `rtlplan check`; only the
+/// strategy-guided deadlock count is computed here.
+pub fn spec_report(p: rtlplan_runtime::compile::Planned) -> SpecReport {
+    let deadlocks_guided = if p.model.strategy().is_some() {
+        analyze(&p.model).closed_loop_deadlocks
     } else {
-        analysis.closed_loop_deadlocks
+        p.analysis.closed_loop_deadlocks
     };
-    Ok(SpecReport {
-        analysis,
-        guarantees,
+    SpecReport {
+        analysis: p.analysis,
+        guarantees: p.guarantees,
         deadlocks_guided,
-    })
+    }
 }
 
 /// Realizability lines of a report (for `rtlplan check`'s text output).

@@ -1,4 +1,4 @@
-//! `rtlplan translate '<formula>' [--format hoa|dot|json|stats]`.
+//! `rtlplan translate <'<formula>' | scenario.toml | shipped name> [--format hoa|dot|json|stats]`.
 //!
 //! Owns: the command line of the translation: parse, translate, print in the
 //! chosen format. Must not re-implement parsing, translation or the output
@@ -9,7 +9,9 @@
 
 use std::process::ExitCode;
 
-use rtlplan_automaton::{TranslateOptions, to_dot, to_hoa, to_json, translate_with_stats};
+use rtlplan_automaton::{
+    Automaton, TranslateOptions, TranslateStats, to_dot, to_hoa, to_json, translate_with_stats,
+};
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 pub enum Format {
@@ -23,9 +25,24 @@ pub enum Format {
     Stats,
 }
 
+/// A scenario's automaton as its runs compile it (`rtlplan_runtime::compile`: RTL check,
+/// its formula under its assumptions, AP order uncontrollables then controllables).
+fn scenario_automaton(
+    s: &rtlplan_runtime::Scenario,
+) -> Result<(Automaton, TranslateStats), String> {
+    use rtlplan_runtime::compile::{CompileOptions, check_spec, formula_where, signature};
+    let opts = CompileOptions::default();
+    let check =
+        check_spec(formula_where(s), &signature(s), &s.assume, &opts).map_err(|e| e.to_string())?;
+    match check.translation {
+        Some(Ok(r)) => Ok(r),
+        _ => Err(check.diagnostics.to_string()),
+    }
+}
+
 #[derive(clap::Args)]
 pub struct Args {
-    /// The LTL formula, in Spot's syntax.
+    /// An LTL formula in Spot's syntax, a scenario file (.toml) or a shipped scenario's name.
     pub formula: String,
     /// Output format.
     #[arg(long, value_enum, default_value = "hoa")]
@@ -33,14 +50,21 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let f = match rtlplan_logic::parse(&args.formula) {
-        Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return ExitCode::from(1);
+    // HOA's name: the formula (a scenario's own).
+    let mut name = args.formula.clone();
+    let translated = match crate::spec_arg::scenario(&args.formula) {
+        Ok(Some(s)) => {
+            name.clone_from(&s.formula_text);
+            scenario_automaton(&s)
         }
+        Ok(None) => rtlplan_logic::parse(&args.formula)
+            .map_err(|e| e.to_string())
+            .and_then(|f| {
+                translate_with_stats(&f, &TranslateOptions::default()).map_err(|e| e.to_string())
+            }),
+        Err(e) => Err(e),
     };
-    let (aut, stats) = match translate_with_stats(&f, &TranslateOptions::default()) {
+    let (aut, stats) = match translated {
         Ok(r) => r,
         Err(e) => {
             eprintln!("error: {e}");
@@ -48,7 +72,7 @@ pub fn run(args: Args) -> ExitCode {
         }
     };
     match args.format {
-        Format::Hoa => print!("{}", to_hoa(&aut, Some(&args.formula))),
+        Format::Hoa => print!("{}", to_hoa(&aut, Some(&name))),
         Format::Dot => print!("{}", to_dot(&aut)),
         Format::Json => match serde_json::to_string_pretty(&to_json(&aut)) {
             Ok(s) => println!("{s}"),

@@ -12,7 +12,8 @@ use std::sync::{Arc, Mutex};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use rtlplan_runtime::batch::{Control as BatchControl, Progress, RunOptions, RunOutcome, run_with};
-use rtlplan_runtime::{CompiledScenario, Scenario, Timeline};
+use rtlplan_runtime::compile::compile;
+use rtlplan_runtime::{Scenario, Timeline};
 use serde::{Deserialize, Serialize};
 use serde_json::Value;
 use tokio::sync::Semaphore;
@@ -22,6 +23,7 @@ use crate::config::Limits;
 use crate::error::{ApiError, Detail};
 use crate::runtime_error::to_api_in;
 use crate::scenarios::resolve_scenario;
+use crate::specs::compile_options;
 use crate::store::{RunError, RunRecord, RunStatus, Store, TraceFormat};
 
 /// One timed event, the JSON form of a `rtlplan run --events` timeline entry.
@@ -168,13 +170,27 @@ pub struct Output {
 /// run's summary is `rtlplan run`'s for the same scenario, timeline and seed.
 /// Run `p` to its end, or until deleted (`ctl.cancel`) or out of `budget` (wall-clock time,
 /// checked at every progress report).
-fn execute(p: Prepared, ctl: &RunCtl, budget: &rtlplan_budget::Budget) -> Result<Output, RunError> {
+/// The scenario is compiled under the server's `limits` and the same `budget`.
+fn execute(
+    p: Prepared,
+    ctl: &RunCtl,
+    budget: &rtlplan_budget::Budget,
+    limits: &Limits,
+) -> Result<Output, RunError> {
     let fail = |code: &str, m: String| RunError {
         code: code.into(),
         message: m,
     };
-    let model =
-        CompiledScenario::new(&p.scenario).map_err(|e| fail("compile_failed", e.to_string()))?;
+    let model = compile(&p.scenario, &compile_options(false, limits, budget)).map_err(|e| {
+        let code = match &e {
+            rtlplan_runtime::Error::Exhausted(rtlplan_budget::Exhausted::Time { .. }) => {
+                "time_budget_exceeded"
+            }
+            rtlplan_runtime::Error::Exhausted(_) => "cancelled",
+            _ => "compile_failed",
+        };
+        fail(code, e.to_string())
+    })?;
     let opts = RunOptions {
         duration_s: p.duration_s,
         seed: p.seed,
@@ -328,7 +344,9 @@ impl Runs {
         }
         let c = ctl.clone();
         let budget = rtlplan_budget::Budget::with_time(self.limits.run_timeout);
-        let out = tokio::task::spawn_blocking(move || execute(prepared, &c, &budget)).await;
+        let limits = self.limits.clone();
+        let out =
+            tokio::task::spawn_blocking(move || execute(prepared, &c, &budget, &limits)).await;
         let out = out.unwrap_or_else(|_| {
             Err(RunError {
                 code: "internal".into(),

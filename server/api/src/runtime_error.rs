@@ -1,7 +1,8 @@
 //! Runtime errors (scenario files, timelines, compilation) as client-facing [`ApiError`]s.
 //!
 //! Owns the mapping only: a located file error becomes a 422 whose detail carries the
-//! field path and line/column; a specification or block refusal a 422 with the message.
+//! field path and line/column; a specification or block refusal a 422 with the message; a
+//! compile that ran out of its budget the budget's error (see `jobs`).
 
 use rtlplan_runtime::Error;
 
@@ -28,6 +29,21 @@ pub fn to_api_in(e: &Error, field_prefix: &str) -> ApiError {
             ApiError::invalid("unreadable_file", format!("{path}: {message}"))
         }
         Error::Spec(m) => ApiError::invalid("invalid_spec", m.clone()),
+        Error::Compile(d) => ApiError::invalid("invalid_spec", e.to_string()).with_details(
+            d.errors()
+                .map(|d| Detail {
+                    path: format!("{field_prefix}.formula"),
+                    span: d.span.as_ref().map(|s| crate::error::Span {
+                        start: s.start,
+                        end: s.end,
+                    }),
+                    line: d.line,
+                    column: d.column,
+                    message: format!("[{}] {}", d.code, d.message),
+                })
+                .collect(),
+        ),
+        Error::Exhausted(x) => crate::jobs::exhausted("the compile", x),
         Error::Block { block, message } => {
             ApiError::invalid("invalid_scenario", format!("{block}: {message}"))
         }

@@ -1,19 +1,15 @@
 //! Specification checking for `POST /api/specs/check` and edited-spec loads.
 //!
-//! Owns the composition: parse with spans (`rtlplan_logic`), RTL check against the declared
-//! partition, translation (`rtlplan_automaton`, with the server's AP and time limits), the
-//! planner's Assumption-1 analysis (`rtlplan_planner`), and the report shape. Re-implements
-//! none of them.
+//! Owns the request and report shapes and the server's compile options (its AP and time
+//! limits, a job's budget). The pipeline itself is `rtlplan_runtime::compile` (parse, RTL
+//! check, translation, Assumption-1 analysis, realizability), the same one the CLI, the
+//! live loads and the batch runs use.
 
-use std::time::Instant;
-
-use rtlplan_automaton::{AutomatonJson, TranslateOptions, to_json, translate_with_stats};
+use rtlplan_automaton::{AutomatonJson, to_json};
 use rtlplan_budget::Budget;
-use rtlplan_logic::parse_spanned;
-use rtlplan_logic::rtl::{self, CheckOptions, Severity, Signature};
-use rtlplan_planner::{
-    Analysis, Guarantees, PlannerModel, SolveOptions, analyze_within, guarantee,
-};
+use rtlplan_logic::rtl::Signature;
+use rtlplan_planner::{Analysis, Guarantees};
+use rtlplan_runtime::compile::{CompileOptions, SpecCheck, Where, check_spec, signature};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -79,66 +75,29 @@ pub struct CheckReport {
     pub stats: Option<TranslationStats>,
 }
 
-fn diag(
-    severity: &str,
-    code: &str,
-    message: String,
-    path: &str,
-    src: &str,
-    base: usize,
-    span: Option<std::ops::Range<usize>>,
-) -> Diagnostic {
-    let rendered = match &span {
-        Some(s) => format!(
-            "{severity}[{code}]: {message}\n{}",
-            rtlplan_logic::caret_lines(src, s)
-        ),
-        None => format!("{severity}[{code}]: {message}"),
-    };
-    let (line, column) = match &span {
-        Some(s) => {
-            let (l, c) = line_col(src, s.start);
-            (Some(l), Some(c))
-        }
-        None => (None, None),
-    };
-    Diagnostic {
-        severity: severity.into(),
-        code: code.into(),
-        message,
-        path: path.into(),
-        span: span.map(|s| Span {
-            start: s.start + base,
-            end: s.end + base,
-        }),
-        line,
-        column,
-        rendered,
-    }
-}
-
 /// Check a request; `Err` only for limits, malformed requests and an exhausted `budget` (4xx),
-/// never for a bad spec.
+/// never for a bad spec. A scenario's assumptions are part of its check, as of its runs.
 pub fn check(
     req: &CheckRequest,
     limits: &Limits,
     budget: &Budget,
 ) -> Result<CheckReport, ApiError> {
-    let (formula, sig, path) = match (&req.formula, &req.scenario_toml) {
+    let (formula, sig, assume, path) = match (&req.formula, &req.scenario_toml) {
         (Some(f), None) => {
             let sig = Signature {
                 uncontrollable: req.uncontrollable.clone(),
                 controllable: req.controllable.clone(),
             };
-            (f.clone(), sig, "formula")
+            (f.clone(), sig, Vec::new(), "formula")
         }
         (None, Some(t)) => {
             let s = inline(t, limits)?;
-            let sig = Signature {
-                uncontrollable: s.uncontrollable.iter().map(|u| u.name.clone()).collect(),
-                controllable: s.controllable.iter().map(|b| b.name.clone()).collect(),
-            };
-            (s.formula_text.clone(), sig, "scenario_toml.formula")
+            (
+                s.formula_text.clone(),
+                signature(&s),
+                s.assume,
+                "scenario_toml.formula",
+            )
         }
         _ => {
             return Err(ApiError::invalid(
@@ -153,178 +112,69 @@ pub fn check(
         limits,
         path,
     )?;
-    check_formula(&formula, &sig, req.allow_ltl, limits, path, budget)
+    let check = check_spec(
+        Where::text(path, &formula),
+        &sig,
+        &assume,
+        &compile_options(req.allow_ltl, limits, budget),
+    )
+    .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
+    Ok(report(&formula, path, &check))
 }
 
-/// The full report for one formula over a partition, or the budget's error when `budget` ran
-/// out (checked between the passes and inside the analysis; the translation gets the time
-/// left as its own budget).
-pub fn check_formula(
-    src: &str,
-    sig: &Signature,
-    allow_ltl: bool,
-    limits: &Limits,
-    path: &str,
-    budget: &Budget,
-) -> Result<CheckReport, ApiError> {
-    let spent = |e: rtlplan_budget::Exhausted| crate::jobs::exhausted("the spec check", &e);
-    let mut report = CheckReport {
-        ok: false,
-        rtl: false,
-        strict: false,
+/// The server's compile options: its AP and translation-time limits and a job's `budget`
+/// (every compile the server runs: spec checks, live loads, scenario details, batch runs).
+pub fn compile_options(allow_ltl: bool, limits: &Limits, budget: &Budget) -> CompileOptions {
+    CompileOptions {
+        allow_ltl,
+        max_aps: limits.max_aps,
+        translate_time: limits.translate_timeout,
+        budget: budget.clone(),
+    }
+}
+
+/// The report shape of a [`SpecCheck`] of `src` (spans and line/column relative to the
+/// formula text, `path` naming the request field it came from).
+pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
+    let rtl = check.rtl.as_ref();
+    let translated = match &check.translation {
+        Some(Ok((aut, stats))) => Some((aut, stats)),
+        _ => None,
+    };
+    let planned = match &check.planner {
+        Some(Ok(p)) => Some(p),
+        _ => None,
+    };
+    CheckReport {
+        ok: check.ok(),
+        rtl: rtl.is_some_and(|r| r.valid),
+        strict: rtl.is_some_and(|r| r.strict),
         formula: src.to_string(),
-        diagnostics: Vec::new(),
-        assumption1: None,
-        realizability: None,
-        automaton: None,
-        stats: None,
-    };
-    let (f, spans) = match parse_spanned(src) {
-        Ok(x) => x,
-        Err(e) => {
-            report.diagnostics.push(diag(
-                "error",
-                "syntax",
-                format!("expected {}, found {}", e.expected, e.found),
-                path,
-                src,
-                0,
-                Some(e.span.clone()),
-            ));
-            return Ok(report);
-        }
-    };
-    let rtl_report = rtl::check_spanned(
-        &f,
-        &spans,
-        sig,
-        &CheckOptions {
-            allow_general_ltl: allow_ltl,
-        },
-    );
-    report.rtl = rtl_report.valid;
-    report.strict = rtl_report.strict;
-    for d in &rtl_report.diagnostics {
-        let sev = match d.severity {
-            Severity::Error => "error",
-            Severity::Warning => "warning",
-            Severity::Note => "note",
-        };
-        report.diagnostics.push(diag(
-            sev,
-            d.code.as_str(),
-            d.message.clone(),
-            path,
-            src,
-            0,
-            d.span.clone(),
-        ));
-    }
-    if !rtl_report.valid {
-        return Ok(report);
-    }
-    let mut aps: Vec<String> = sig
-        .uncontrollable
-        .iter()
-        .chain(&sig.controllable)
-        .cloned()
-        .collect();
-    aps.dedup();
-    budget.check().map_err(spent)?;
-    let opts = TranslateOptions {
-        aps: Some(aps),
-        max_aps: limits.max_aps.min(rtlplan_automaton::MAX_APS),
-        time_budget: budget.remaining().map_or(limits.translate_timeout, |r| {
-            r.min(limits.translate_timeout)
+        diagnostics: check
+            .diagnostics
+            .0
+            .iter()
+            .map(|d| Diagnostic {
+                severity: d.severity.into(),
+                code: d.code.clone(),
+                message: d.message.clone(),
+                path: path.into(),
+                span: d.span.as_ref().map(|s| Span {
+                    start: s.start,
+                    end: s.end,
+                }),
+                line: d.line,
+                column: d.column,
+                rendered: d.rendered.clone(),
+            })
+            .collect(),
+        assumption1: planned.map(|p| p.analysis.clone()),
+        realizability: planned.map(|p| p.guarantees.clone()),
+        automaton: translated.map(|(aut, _)| to_json(aut)),
+        stats: translated.map(|(_, st)| TranslationStats {
+            states: st.states,
+            edges: st.edges,
+            translate_ms: st.time.as_secs_f64() * 1e3,
         }),
-        ..TranslateOptions::default()
-    };
-    let t0 = Instant::now();
-    // The parsed formula, as the runtime translates it (the translator rewrites it first).
-    let aut = match translate_with_stats(&f, &opts) {
-        Ok((aut, _)) => aut,
-        Err(e) => {
-            report.diagnostics.push(diag(
-                "error",
-                "translation",
-                e.to_string(),
-                path,
-                src,
-                0,
-                None,
-            ));
-            return Ok(report);
-        }
-    };
-    let translate_ms = t0.elapsed().as_secs_f64() * 1e3;
-    report.stats = Some(TranslationStats {
-        states: aut.num_states(),
-        edges: aut.num_edges(),
-        translate_ms,
-    });
-    report.automaton = Some(to_json(&aut));
-    let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
-    let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
-    match PlannerModel::new(aut, &u, &c) {
-        Ok(mut model) => {
-            budget.check().map_err(spent)?;
-            let a = analyze_within(&model, budget).map_err(spent)?;
-            let solve = SolveOptions {
-                budget: budget.clone(),
-                ..SolveOptions::default()
-            };
-            let (g, _) = guarantee(&mut model, &|| None, &solve);
-            budget.check().map_err(spent)?;
-            if g.verdict != rtlplan_planner::Verdict::Realizable {
-                let why = g
-                    .counter_strategy
-                    .as_ref()
-                    .map_or(String::new(), |p| format!(": {}", p.story));
-                report.diagnostics.push(diag(
-                    "warning",
-                    "realizability",
-                    format!("the specification is {}{why}", g.verdict.as_str()),
-                    path,
-                    src,
-                    0,
-                    None,
-                ));
-            }
-            report.realizability = Some(g);
-            if !a.assumption1 {
-                report.diagnostics.push(diag(
-                    "warning",
-                    "assumption1",
-                    format!(
-                        "Assumption 1 fails in {} (state, σ_u) pairs: the planner can deadlock",
-                        a.violations.len()
-                    ),
-                    path,
-                    src,
-                    0,
-                    None,
-                ));
-            }
-            report.assumption1 = Some(a);
-            report.ok = true;
-        }
-        Err(e) => {
-            report
-                .diagnostics
-                .push(diag("error", "planner", e.to_string(), path, src, 0, None))
-        }
     }
-    Ok(report)
-}
-
-/// 1-based line and column (in characters) of byte offset `off` of `src`.
-pub fn line_col(src: &str, off: usize) -> (usize, usize) {
-    let mut off = off.min(src.len());
-    while !src.is_char_boundary(off) {
-        off -= 1;
-    }
-    let before = &src[..off];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
 }

@@ -1,16 +1,16 @@
 //! The compiled specification of a scenario: the "Model" shared by every run of it.
 //!
-//! Owns turning a [`Scenario`]'s formula into what the runs need once: the RTL check, the
-//! Büchi automaton (`rtlplan-automaton`), the planner model with its plan tables and the
-//! Assumption-1 analysis (`rtlplan-planner`), and the AP bit layout that maps the runtime's
+//! Owns what the runs need once, as the one pipeline (`crate::compile`, which also holds
+//! `CompiledScenario::new`) produced it: the Büchi automaton (`rtlplan-automaton`), the
+//! planner model with its plan tables, the Assumption-1 analysis and the realizability
+//! guarantees (`rtlplan-planner`), the motion model, and the AP bit layout that maps the runtime's
 //! σ_u / σ_c (bit i = i-th declared proposition) to automaton letters. Immutable; share it with
 //! `Arc` across batch runs so that a hundred seeded runs translate the formula once.
 
 use std::sync::Arc;
 
-use rtlplan_automaton::{Automaton, AutomatonJson, TranslateOptions, translate};
-use rtlplan_logic::rtl::{self, CheckOptions, Signature};
-use rtlplan_planner::{Analysis, Guarantees, PlannerModel, SolveOptions, analyze, guarantee};
+use rtlplan_automaton::{Automaton, AutomatonJson};
+use rtlplan_planner::{Analysis, Guarantees, PlannerModel};
 
 use crate::behaviours::MotionModel;
 use crate::error::Error;
@@ -77,58 +77,26 @@ pub fn cbf_layout(sets: &[SafetySet]) -> Vec<(u8, u8)> {
         .collect()
 }
 
-/// The formula the planner compiles: the scenario's, under its assumptions.
-pub fn game_formula(scenario: &Scenario) -> rtlplan_logic::Formula {
-    if scenario.assume.is_empty() {
-        scenario.formula.clone()
-    } else {
-        rtlplan_logic::Formula::implies(
-            rtlplan_logic::Formula::and(scenario.assume.clone()),
-            scenario.formula.clone(),
-        )
-    }
-}
-
 impl CompiledScenario {
-    /// RTL-check, translate, compile the planner and run the Assumption-1 analysis.
-    /// Specifications with an Assumption-1 violation are accepted (the planner reports the
-    /// deadlock at run time) but the analysis is kept for `describe()` and `rtlplan check`.
-    pub fn new(scenario: &Scenario) -> Result<Arc<CompiledScenario>, Error> {
-        let sig = Signature {
-            uncontrollable: scenario
-                .uncontrollable
-                .iter()
-                .map(|u| u.name.clone())
-                .collect(),
-            controllable: scenario
-                .controllable
-                .iter()
-                .map(|b| b.name.clone())
-                .collect(),
-        };
-        let report = rtl::check(&scenario.formula, &sig, &CheckOptions::default());
-        if !report.valid {
-            let msgs: Vec<String> = report
-                .errors()
-                .map(|d| d.render(Some(&scenario.formula_text)))
-                .collect();
+    /// The compiled specification's parts (from `crate::compile`, the one pipeline:
+    /// `CompiledScenario::new` and `compile` live there), with the scenario's motion side
+    /// and AP bit layout added.
+    pub(crate) fn assemble(
+        scenario: &Scenario,
+        automaton: Automaton,
+        planner: PlannerModel,
+        analysis: Analysis,
+        guarantees: Guarantees,
+    ) -> Result<Arc<CompiledScenario>, Error> {
+        let motion = MotionModel::new(scenario)?;
+        if scenario.safety.len() > MAX_SAFETY_SETS {
             return Err(Error::Spec(format!(
-                "{}: not an RTL formula:\n{}",
+                "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
                 scenario.file,
-                msgs.join("\n")
+                scenario.safety.len()
             )));
         }
-        let ap_names = scenario.ap_names();
-        let opts = TranslateOptions {
-            aps: Some(ap_names.clone()),
-            ..TranslateOptions::default()
-        };
-        // With environment assumptions the compiled specification is
-        // `(∧ assume) -> formula` (the robot cannot falsify them: they range
-        // over uncontrollables only).
-        let spec = game_formula(scenario);
-        let automaton =
-            translate(&spec, &opts).map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
+        let cbf_layout = cbf_layout(&scenario.safety);
         let un: Vec<&str> = scenario
             .uncontrollable
             .iter()
@@ -139,41 +107,12 @@ impl CompiledScenario {
             .iter()
             .map(|b| b.name.as_str())
             .collect();
-        let mut planner = PlannerModel::new(automaton.clone(), &un, &cn)
-            .map_err(|e| Error::Spec(format!("{}: {e}", scenario.file)))?;
-        let analysis = analyze(&planner);
-        let negation = || {
-            let neg = rtlplan_logic::Formula::not(spec.clone());
-            let opts = TranslateOptions {
-                aps: Some(ap_names.clone()),
-                determinize: false,
-                ..TranslateOptions::default()
-            };
-            translate(&neg, &opts).ok()
-        };
-        let (mut guarantees, _) = guarantee(&mut planner, &negation, &SolveOptions::default());
-        if !scenario.assume.is_empty() {
-            // Does the verdict hold only thanks to the assumptions?
-            let alone = translate(&scenario.formula, &opts)
-                .ok()
-                .and_then(|aut| PlannerModel::new(aut, &un, &cn).ok())
-                .map(|m| rtlplan_planner::solve(&m, None, &SolveOptions::default()).verdict);
-            guarantees.depends_on_assumptions = alone.map(|v| v != guarantees.verdict);
-        }
-        let motion = MotionModel::new(scenario)?;
-        if scenario.safety.len() > MAX_SAFETY_SETS {
-            return Err(Error::Spec(format!(
-                "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
-                scenario.file,
-                scenario.safety.len()
-            )));
-        }
-        let cbf_layout = cbf_layout(&scenario.safety);
         let bit = |name: &str| automaton.ap_index(name).map_or(0, |i| 1u64 << i);
         let u_bits = un.iter().map(|n| bit(n)).collect();
         let c_bits = cn.iter().map(|n| bit(n)).collect();
         Ok(Arc::new(CompiledScenario {
             scenario: scenario.clone(),
+            ap_names: scenario.ap_names(),
             automaton,
             planner,
             analysis,
@@ -181,7 +120,6 @@ impl CompiledScenario {
             motion,
             u_bits,
             c_bits,
-            ap_names,
             cbf_layout,
         }))
     }

@@ -16,13 +16,16 @@
 
 pub mod batch;
 pub mod behaviours;
+pub mod compile;
 pub mod compiled;
 pub mod describe;
+pub mod diagnostics;
 pub mod env;
 mod error;
 pub mod event;
 pub mod frame;
 pub mod learned;
+pub mod location;
 pub mod notify;
 pub mod record;
 pub mod scenario;
@@ -33,8 +36,10 @@ pub mod teach;
 pub mod timeline;
 pub mod verify;
 
+pub use compile::{CompileOptions, compile};
 pub use compiled::CompiledScenario;
 pub use describe::Description;
+pub use diagnostics::{Diagnostics, SpecDiagnostic};
 pub use error::{Error, Located};
 pub use event::{EventKind, PropId};
 pub use frame::{Frame, status};

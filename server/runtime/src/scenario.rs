@@ -35,6 +35,10 @@ pub struct Scenario {
     pub assume_text: Vec<String>,
     #[serde(skip)]
     pub assume: Vec<Formula>,
+    /// Where `formula_text` starts in the file: byte offset, 1-based line and column (for
+    /// diagnostics that point into the formula).
+    #[serde(skip)]
+    pub formula_at: (usize, usize, usize),
     pub rates: Rates,
     pub uncontrollable: Vec<Uncontrollable>,
     pub controllable: Vec<Behaviour>,
@@ -876,6 +880,7 @@ impl Scenario {
         let fp = FieldPath::root("formula");
         let formula_text = raw.formula.get_ref().clone();
         let content_off = formula_content_offset(src, raw.formula.span().start);
+        let (formula_line, formula_col) = crate::error::line_col(src, content_off);
         let formula = rtlplan_logic::parse(&formula_text).map_err(|e| {
             let off = content_off + e.span.start.min(formula_text.len());
             loc.at_offset(
@@ -1122,6 +1127,7 @@ impl Scenario {
             formula,
             assume_text,
             assume,
+            formula_at: (content_off, formula_line, formula_col),
             rates: raw.rates,
             uncontrollable,
             controllable,

@@ -4,7 +4,8 @@ use std::sync::Arc;
 
 use axum::extract::rejection::PathRejection;
 use axum::extract::{Path, State};
-use rtlplan_runtime::{CompiledScenario, Scenario};
+use rtlplan_runtime::Scenario;
+use rtlplan_runtime::compile::compile;
 use serde::Serialize;
 use serde_json::Value;
 use utoipa::ToSchema;
@@ -102,7 +103,11 @@ fn describe_shipped(app: &AppState, s: &Scenario) -> Result<Arc<Value>, ApiError
     if let Some(d) = cached {
         return Ok(d);
     }
-    let model = CompiledScenario::new(s).map_err(|e| crate::runtime_error::to_api(&e))?;
+    // Compiled as every server compile is: the server's limits, a job's budget.
+    let limits = &app.config.limits;
+    let budget = rtlplan_budget::Budget::new(limits.job_timeout, limits.job_memory_bytes);
+    let model = compile(s, &crate::specs::compile_options(false, limits, &budget))
+        .map_err(|e| crate::runtime_error::to_api(&e))?;
     let d = Arc::new(
         serde_json::to_value(rtlplan_runtime::session::describe(&model))
             .map_err(|e| ApiError::internal(format!("description of `{}`: {e}", s.name)))?,

@@ -7,9 +7,10 @@ use utoipa::ToSchema;
 
 use crate::error::{ApiError, Detail};
 use crate::scenarios::{check_formula_limits, resolve_scenario};
-use crate::specs::{Diagnostic, check_formula};
+use crate::specs::{Diagnostic, compile_options, report};
 use crate::state::{ApiJson, AppState};
 use crate::wire::{Command, SessionState, session_state};
+use rtlplan_runtime::compile::{Where, check_spec, compile, from_check, signature};
 
 #[derive(Serialize, ToSchema)]
 pub struct SessionView {
@@ -87,13 +88,13 @@ pub async fn load(
     let limits = app.config.limits.clone();
     let cur = app.live.current();
     let seed = req.seed.unwrap_or(cur.seed);
-    let scenario = match (&req.scenario, &req.scenario_toml, &req.formula) {
+    let (time, bytes) = (limits.job_timeout, limits.job_memory_bytes);
+    // One compile (`rtlplan_runtime::compile`, under the server's limits and a job's
+    // budget): the check that is reported is the one whose automaton runs.
+    let model = match (&req.scenario, &req.scenario_toml, &req.formula) {
         (None, None, Some(f)) => {
             let mut s = (*cur.scenario).clone();
-            let sig = rtlplan_logic::rtl::Signature {
-                uncontrollable: s.uncontrollable.iter().map(|u| u.name.clone()).collect(),
-                controllable: s.controllable.iter().map(|b| b.name.clone()).collect(),
-            };
+            let sig = signature(&s);
             check_formula_limits(
                 f,
                 sig.uncontrollable.len() + sig.controllable.len(),
@@ -101,34 +102,33 @@ pub async fn load(
                 "formula",
             )?;
             let src = f.clone();
-            let lim = limits.clone();
-            let (time, bytes) = (lim.job_timeout, lim.job_memory_bytes);
-            let report = app
-                .jobs
+            app.jobs
                 .run(client, "spec check", time, bytes, move |budget| {
-                    check_formula(&src, &sig, false, &lim, "formula", budget)
+                    let opts = compile_options(false, &limits, budget);
+                    // The live scenario's assumptions stay: they are part of its game.
+                    let check = check_spec(Where::text("formula", &src), &sig, &s.assume, &opts)
+                        .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
+                    if !check.ok() {
+                        return Err(spec_error(report(&src, "formula", &check).diagnostics));
+                    }
+                    if let Ok(parsed) = &check.parsed {
+                        s.formula = parsed.clone();
+                    }
+                    s.formula_text = src;
+                    s.formula_at = (0, 1, 1);
+                    from_check(&s, check).map_err(|e| crate::runtime_error::to_api(&e))
                 })
-                .await?;
-            if !report.ok {
-                return Err(spec_error(report.diagnostics));
-            }
-            s.formula = rtlplan_logic::parse(f)
-                .map_err(|e| ApiError::invalid("invalid_spec", e.to_string()))?;
-            s.formula_text = f.clone();
-            s
+                .await?
         }
         (n, t, None) => {
             let (n, t) = (n.clone(), t.clone());
-            tokio::task::spawn_blocking(move || {
-                resolve_scenario(n.as_deref(), t.as_deref(), &limits)
-            })
-            .await
-            .map_err(|_| {
-                ApiError::invalid(
-                    "invalid_scenario",
-                    "the scenario parser panicked on this input",
-                )
-            })??
+            app.jobs
+                .run(client, "scenario compile", time, bytes, move |budget| {
+                    let s = resolve_scenario(n.as_deref(), t.as_deref(), &limits)?;
+                    compile(&s, &compile_options(false, &limits, budget))
+                        .map_err(|e| crate::runtime_error::to_api(&e))
+                })
+                .await?
         }
         _ => {
             return Err(ApiError::invalid(
@@ -137,7 +137,7 @@ pub async fn load(
             ));
         }
     };
-    let cur = app.live.replace(scenario, seed).await?;
+    let cur = app.live.replace_model(model, seed).await?;
     Ok(axum::Json(Loaded {
         generation: cur.generation,
         description: cur.description.clone(),

@@ -1,0 +1,499 @@
+//! The one specification pipeline: parse, RTL check, translate, build the planner, analyse,
+//! solve the realizability game.
+//!
+//! Owns: [`check_spec`] (a formula over a partition, under environment assumptions, every
+//! stage's outcome kept for reports), [`compile`] (a scenario into the [`CompiledScenario`]
+//! its runs share, also as [`CompiledScenario::new`]), the formula the game is played on
+//! ([`game_formula`]) and the one set of limits and budget of a compile
+//! ([`CompileOptions`]). Every caller (`rtlplan check` / `plan` / `translate` / `run`,
+//! `POST /api/specs/check`, the live formula and scenario loads, `/api/scenarios/{name}`,
+//! batch runs) goes through here, so a specification is checked the same way everywhere and
+//! translated once per compile. Findings are [`crate::diagnostics`]' structured
+//! [`Diagnostics`].
+//!
+//! Must not: re-implement a stage (parsing and the RTL check are `rtlplan_logic`'s,
+//! translation `rtlplan_automaton`'s, plan tables, the analysis and the game
+//! `rtlplan_planner`'s), read files (callers hand it a [`Scenario`] or formula text), or
+//! know about HTTP.
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use rtlplan_automaton::{
+    Automaton, MAX_APS, TranslateError, TranslateOptions, TranslateStats, translate,
+    translate_with_stats,
+};
+use rtlplan_budget::{Budget, Exhausted};
+use rtlplan_logic::rtl::{self, CheckOptions, RtlReport, Severity, Signature};
+use rtlplan_logic::{Formula, ParseError, parse_spanned};
+use rtlplan_planner::{
+    Analysis, Guarantees, PlannerModel, SolveOptions, Verdict, analyze_within, guarantee, solve,
+};
+
+use crate::compiled::CompiledScenario;
+pub use crate::diagnostics::{Diagnostics, SpecDiagnostic, Where};
+use crate::error::Error;
+use crate::scenario::Scenario;
+
+/// The limits and the budget of one compile; the same for every caller.
+#[derive(Clone)]
+pub struct CompileOptions {
+    /// Accept general LTL outside the RTL grammar, with warnings (spec checks only: a
+    /// scenario's runs need RTL, so [`compile`] ignores it).
+    pub allow_ltl: bool,
+    /// Most atomic propositions of the translated formula (at most [`MAX_APS`]).
+    pub max_aps: usize,
+    /// Wall-clock budget of each translation (the translator's own time limit; never more
+    /// than what is left of `budget`).
+    pub translate_time: Duration,
+    /// Deadline, memory allowance and cancellation of the whole compile: checked between
+    /// the stages, inside the analysis (`analyze_within`) and the game solve
+    /// (`SolveOptions::budget`); the translations get the time left. Default: unlimited.
+    pub budget: Budget,
+}
+
+impl Default for CompileOptions {
+    fn default() -> Self {
+        let t = TranslateOptions::default();
+        CompileOptions {
+            allow_ltl: false,
+            max_aps: t.max_aps,
+            translate_time: t.time_budget,
+            budget: Budget::unlimited(),
+        }
+    }
+}
+
+impl CompileOptions {
+    /// Translation options over `aps` under these limits (and the budget's time left).
+    fn translate(&self, aps: &[String], determinize: bool) -> TranslateOptions {
+        TranslateOptions {
+            aps: Some(aps.to_vec()),
+            max_aps: self.max_aps.min(MAX_APS),
+            time_budget: self
+                .budget
+                .remaining()
+                .map_or(self.translate_time, |r| r.min(self.translate_time)),
+            determinize,
+            ..TranslateOptions::default()
+        }
+    }
+}
+
+/// The planner stage of a check: the planner model (with the winning strategy attached
+/// when the robot wins anywhere), Algorithm 1's Assumption-1 analysis (before the strategy
+/// is attached) and the realizability report.
+pub struct Planned {
+    pub model: PlannerModel,
+    pub analysis: Analysis,
+    pub guarantees: Guarantees,
+}
+
+/// Every stage's outcome for one formula over a partition; later stages are `None` when an
+/// earlier one failed.
+pub struct SpecCheck {
+    pub parsed: Result<Formula, ParseError>,
+    pub rtl: Option<RtlReport>,
+    /// The automaton of the [`game_formula`] (the formula itself without assumptions).
+    pub translation: Option<Result<(Automaton, TranslateStats), TranslateError>>,
+    /// The planner, its analysis and realizability, or why the planner refused.
+    pub planner: Option<Result<Planned, String>>,
+    /// The findings, located.
+    pub diagnostics: Diagnostics,
+}
+
+impl SpecCheck {
+    /// Parses, is RTL (or allowed LTL), translates and the planner accepts it.
+    pub fn ok(&self) -> bool {
+        matches!(self.planner, Some(Ok(_)))
+    }
+}
+
+/// The formula the planner compiles and the game is played on: `formula` under the
+/// environment `assume`ptions, `(∧ assume) -> formula` (the robot cannot falsify them: they
+/// range over uncontrollables only).
+pub fn game_formula(formula: &Formula, assume: &[Formula]) -> Formula {
+    if assume.is_empty() {
+        formula.clone()
+    } else {
+        Formula::implies(Formula::and(assume.to_vec()), formula.clone())
+    }
+}
+
+/// Parse and RTL-check `at.formula` over `sig`, translate it under `assume`
+/// ([`game_formula`]), build the planner, analyse it (Assumption 1) and solve its game
+/// (realizability; bounded synthesis on the negation when the automaton is nondeterministic
+/// on legal letters), all under `opts`. A bad specification is `Ok` with error
+/// diagnostics; `Err` only when `opts.budget` ran out.
+pub fn check_spec(
+    at: Where<'_>,
+    sig: &Signature,
+    assume: &[Formula],
+    opts: &CompileOptions,
+) -> Result<SpecCheck, Exhausted> {
+    let budget = &opts.budget;
+    let mut diags = Diagnostics::default();
+    let (f, spans) = match parse_spanned(at.formula) {
+        Ok(x) => x,
+        Err(e) => {
+            diags.push(
+                at,
+                "error",
+                "syntax",
+                format!("expected {}, found {}", e.expected, e.found),
+                Some(e.span.clone()),
+            );
+            return Ok(SpecCheck {
+                parsed: Err(e),
+                rtl: None,
+                translation: None,
+                planner: None,
+                diagnostics: diags,
+            });
+        }
+    };
+    let report = rtl::check_spanned(
+        &f,
+        &spans,
+        sig,
+        &CheckOptions {
+            allow_general_ltl: opts.allow_ltl,
+        },
+    );
+    for d in &report.diagnostics {
+        let sev = match d.severity {
+            Severity::Error => "error",
+            Severity::Warning => "warning",
+            Severity::Note => "note",
+        };
+        diags.push(at, sev, d.code.as_str(), d.message.clone(), d.span.clone());
+    }
+    let valid = report.valid;
+    let mut out = SpecCheck {
+        parsed: Ok(f),
+        rtl: Some(report),
+        translation: None,
+        planner: None,
+        diagnostics: diags,
+    };
+    if !valid {
+        return Ok(out);
+    }
+    let Ok(f) = &out.parsed else {
+        unreachable!("parsed above")
+    };
+    let spec = game_formula(f, assume);
+    let mut aps: Vec<String> = sig
+        .uncontrollable
+        .iter()
+        .chain(&sig.controllable)
+        .cloned()
+        .collect();
+    aps.dedup();
+    budget.check()?;
+    // The parsed formula, as the runtime runs it (the translator rewrites it first).
+    let translated = translate_with_stats(&spec, &opts.translate(&aps, true));
+    let aut = match &translated {
+        Ok((aut, _)) => aut.clone(),
+        Err(e) => {
+            out.diagnostics
+                .push(at, "error", "translation", e.to_string(), None);
+            out.translation = Some(translated);
+            return Ok(out);
+        }
+    };
+    out.translation = Some(translated);
+    let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
+    let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
+    let mut model = match PlannerModel::new(aut, &u, &c) {
+        Ok(m) => m,
+        Err(e) => {
+            out.diagnostics
+                .push(at, "error", "planner", e.to_string(), None);
+            out.planner = Some(Err(e.to_string()));
+            return Ok(out);
+        }
+    };
+    budget.check()?;
+    let analysis = analyze_within(&model, budget)?;
+    let solve_opts = SolveOptions {
+        budget: budget.clone(),
+        ..SolveOptions::default()
+    };
+    let negation = || translate(&Formula::not(spec.clone()), &opts.translate(&aps, false)).ok();
+    let (mut guarantees, _) = guarantee(&mut model, &negation, &solve_opts);
+    budget.check()?;
+    if !assume.is_empty() {
+        // Does the verdict hold only thanks to the assumptions?
+        let alone = translate(f, &opts.translate(&aps, true))
+            .ok()
+            .and_then(|aut| PlannerModel::new(aut, &u, &c).ok())
+            .map(|m| solve(&m, None, &solve_opts).verdict);
+        budget.check()?;
+        guarantees.depends_on_assumptions = alone.map(|v| v != guarantees.verdict);
+    }
+    if guarantees.verdict != Verdict::Realizable {
+        let why = guarantees
+            .counter_strategy
+            .as_ref()
+            .map_or(String::new(), |p| format!(": {}", p.story));
+        out.diagnostics.push(
+            at,
+            "warning",
+            "realizability",
+            format!("the specification is {}{why}", guarantees.verdict.as_str()),
+            None,
+        );
+    }
+    if !analysis.assumption1 {
+        out.diagnostics.push(
+            at,
+            "warning",
+            "assumption1",
+            format!(
+                "Assumption 1 fails in {} (state, σ_u) pairs: the planner can deadlock",
+                analysis.violations.len()
+            ),
+            None,
+        );
+    }
+    out.planner = Some(Ok(Planned {
+        model,
+        analysis,
+        guarantees,
+    }));
+    Ok(out)
+}
+
+/// The scenario's partition as an RTL signature (declaration order).
+pub fn signature(s: &Scenario) -> Signature {
+    Signature {
+        uncontrollable: s.uncontrollable.iter().map(|u| u.name.clone()).collect(),
+        controllable: s.controllable.iter().map(|b| b.name.clone()).collect(),
+    }
+}
+
+/// The scenario's formula located in its file (spans of [`check_spec`] then point into
+/// the TOML text).
+pub fn formula_where(s: &Scenario) -> Where<'_> {
+    let (offset, line, column) = s.formula_at;
+    Where {
+        file: &s.file,
+        formula: &s.formula_text,
+        offset,
+        line,
+        column,
+    }
+}
+
+/// Compile `scenario` for its runs: [`check_spec`] on its formula and assumptions (RTL
+/// required), then its motion model and safety-set layout. Specifications with an
+/// Assumption-1 violation, or unrealizable ones, are accepted (the planner reports the
+/// deadlock at run time); the analysis and the guarantees are kept.
+///
+/// Errors: [`Error::Compile`] with the located diagnostics when the specification does not
+/// compile, [`Error::Exhausted`] when `opts.budget` ran out; the motion side's refusals keep
+/// their own kind ([`Error::Spec`], [`Error::Block`]).
+pub fn compile(scenario: &Scenario, opts: &CompileOptions) -> Result<Arc<CompiledScenario>, Error> {
+    let opts = CompileOptions {
+        allow_ltl: false,
+        ..opts.clone()
+    };
+    let check = check_spec(
+        formula_where(scenario),
+        &signature(scenario),
+        &scenario.assume,
+        &opts,
+    )
+    .map_err(Error::Exhausted)?;
+    from_check(scenario, check)
+}
+
+/// The compiled scenario of a [`check_spec`] of `scenario`'s formula, assumptions and
+/// partition (for callers that also report the check, like the live formula load): nothing
+/// is parsed, translated or solved again. [`Error::Compile`] when the check did not pass.
+pub fn from_check(scenario: &Scenario, check: SpecCheck) -> Result<Arc<CompiledScenario>, Error> {
+    match check {
+        SpecCheck {
+            translation: Some(Ok((automaton, _))),
+            planner: Some(Ok(p)),
+            ..
+        } => CompiledScenario::assemble(scenario, automaton, p.model, p.analysis, p.guarantees),
+        SpecCheck { diagnostics, .. } => Err(Error::Compile(diagnostics)),
+    }
+}
+
+impl CompiledScenario {
+    /// [`compile`] with the default options (no limits beyond the translator's own,
+    /// unlimited budget): `rtlplan run`, tests, benches.
+    pub fn new(scenario: &Scenario) -> Result<Arc<CompiledScenario>, Error> {
+        compile(scenario, &CompileOptions::default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Differential: every shipped scenario compiles to exactly the automaton a direct
+    /// translation of its game formula over its declared APs gives (what runs used before
+    /// the one pipeline), with the same analysis and the same realizability report.
+    #[test]
+    fn shipped_scenarios_compile_to_the_direct_translation() {
+        for name in crate::shipped::scenario_names() {
+            let s = Scenario::shipped(name).unwrap();
+            let m = compile(&s, &CompileOptions::default()).unwrap();
+            let spec = game_formula(&s.formula, &s.assume);
+            let direct = rtlplan_automaton::translate(
+                &spec,
+                &TranslateOptions {
+                    aps: Some(s.ap_names()),
+                    ..TranslateOptions::default()
+                },
+            )
+            .unwrap();
+            assert_eq!(m.automaton, direct, "{name}");
+            let sig = signature(&s);
+            let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
+            let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
+            let mut model = PlannerModel::new(direct, &u, &c).unwrap();
+            let a = rtlplan_planner::analyze(&model);
+            assert_eq!(
+                serde_json::to_value(&m.analysis).unwrap(),
+                serde_json::to_value(&a).unwrap(),
+                "{name}"
+            );
+            let (g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
+            let without_time = |g: &Guarantees| {
+                let mut v = serde_json::to_value(g).unwrap();
+                v["solve_ms"] = 0.into();
+                v
+            };
+            assert_eq!(without_time(&m.guarantees), without_time(&g), "{name}");
+            assert_eq!(
+                m.planner.strategy().is_some(),
+                model.strategy().is_some(),
+                "{name}"
+            );
+        }
+    }
+
+    /// An RTL error in a scenario's (multi-line) formula is located in the file: its
+    /// line/column and byte span point at the offending subformula's text in the TOML.
+    #[test]
+    fn diagnostics_point_into_the_scenario_file() {
+        // The shipped cooking scenario with a two-line formula whose second line is wrong.
+        let shipped = crate::shipped::scenario_source("cooking").unwrap();
+        let formula = Scenario::shipped("cooking").unwrap().formula_text;
+        let toml = shipped.replacen(
+            &format!("\"\"\"\n{formula}\"\"\""),
+            "\"\"\"\nG(hot -> F stir) &\n  G(stir -> hot)\"\"\"",
+            1,
+        );
+        assert_ne!(toml, shipped, "the formula was replaced");
+        let s = match Scenario::parse_inline(&toml, "located.toml") {
+            Ok(s) => s,
+            Err(e) => panic!("{e}"),
+        };
+        let Err(Error::Compile(d)) = compile(&s, &CompileOptions::default()) else {
+            panic!("G(stir -> hot) puts an uncontrollable in a consequent");
+        };
+        let e = d.errors().next().expect("one error");
+        assert_eq!(e.code, "uncontrollable-in-consequent", "{d}");
+        let span = e.span.clone().unwrap();
+        assert_eq!(&toml[span.clone()], "hot", "{d}");
+        let (line, col) = (e.line.unwrap(), e.column.unwrap());
+        let text_line = toml.lines().nth(line - 1).unwrap();
+        assert_eq!(text_line, "  G(stir -> hot)\"\"\"");
+        assert_eq!(&text_line[col - 1..col + 2], "hot");
+        assert_eq!(crate::error::line_col(&toml, span.start), (line, col));
+        let shown = d.to_string();
+        assert!(
+            shown.starts_with(&format!(
+                "located.toml:{line}:{col}: error[uncontrollable-in-consequent]: "
+            )),
+            "{shown}"
+        );
+        // A check of the same formula on its own is located in the formula text.
+        let f = &s.formula_text;
+        let c = check_spec(
+            Where::text("formula", f),
+            &signature(&s),
+            &[],
+            &CompileOptions::default(),
+        )
+        .unwrap();
+        let e = c.diagnostics.errors().next().unwrap();
+        assert_eq!(&f[e.span.clone().unwrap()], "hot");
+        assert_eq!((e.line, e.column), (Some(2), Some(13)));
+        assert!(!c.ok() && c.translation.is_none());
+    }
+
+    /// The limits reach the translator, and a failing stage stops the pipeline with a
+    /// located error and no later stage.
+    #[test]
+    fn limits_and_stage_failures() {
+        let sig = Signature {
+            uncontrollable: vec!["h".into()],
+            controllable: vec!["a".into(), "b".into()],
+        };
+        let opts = CompileOptions {
+            max_aps: 2,
+            ..CompileOptions::default()
+        };
+        let c = check_spec(
+            Where::text("formula", "G(h -> a) & G F b"),
+            &sig,
+            &[],
+            &opts,
+        )
+        .unwrap();
+        assert!(
+            matches!(c.translation, Some(Err(_))),
+            "3 APs over a limit of 2"
+        );
+        assert!(c.planner.is_none() && !c.ok());
+        assert_eq!(c.diagnostics.errors().next().unwrap().code, "translation");
+        let c = check_spec(
+            Where::text("formula", "G(h -> a) & G F b"),
+            &sig,
+            &[],
+            &CompileOptions::default(),
+        )
+        .unwrap();
+        assert!(c.ok(), "{}", c.diagnostics);
+        let c = check_spec(
+            Where::text("f", "G(h -> "),
+            &sig,
+            &[],
+            &CompileOptions::default(),
+        )
+        .unwrap();
+        assert!(c.parsed.is_err() && c.rtl.is_none());
+        let d = &c.diagnostics.0[0];
+        assert_eq!(
+            (d.code.as_str(), d.line, d.column),
+            ("syntax", Some(1), Some(8))
+        );
+        // A budget that ran out stops the compile (not a finding about the formula); a
+        // cancelled one too, and `compile` says so in its own error kind.
+        let spent = CompileOptions {
+            budget: Budget::new(Duration::ZERO, usize::MAX),
+            ..CompileOptions::default()
+        };
+        let r = check_spec(
+            Where::text("formula", "G(h -> a) & G F b"),
+            &sig,
+            &[],
+            &spent,
+        );
+        assert!(matches!(r, Err(Exhausted::Time { .. })), "{:?}", r.err());
+        let cancelled = CompileOptions::default();
+        cancelled.budget.cancel();
+        let s = Scenario::shipped("cooking").unwrap();
+        assert!(matches!(
+            compile(&s, &cancelled),
+            Err(Error::Exhausted(Exhausted::Cancelled))
+        ));
+    }
+}

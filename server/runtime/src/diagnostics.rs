@@ -1,0 +1,136 @@
+//! Structured findings about a specification: [`SpecDiagnostic`] (severity, stable code,
+//! message, file, byte span, 1-based line and column, the rendered carets), [`Diagnostics`]
+//! (all of one compile, in stage order) and [`Where`] (where a formula sits in the text the
+//! user wrote, so spans map to file positions).
+//!
+//! Owns the shape and the location arithmetic of findings only; the CLI prints them, the
+//! server returns them, the GUI shows them. Must not run any stage of the pipeline (that is
+//! [`crate::compile`]) or know about HTTP.
+
+use std::fmt;
+use std::ops::Range;
+
+use rtlplan_logic::caret_lines;
+
+use crate::location::line_col;
+
+/// One finding, located in the text the user wrote.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct SpecDiagnostic {
+    /// `error`, `warning` or `note`.
+    pub severity: &'static str,
+    /// Stable machine code: `syntax`, an RTL code (`uncontrollable-in-consequent`, ...),
+    /// `translation`, `planner`, `realizability`, `assumption1`.
+    pub code: String,
+    pub message: String,
+    /// Where the text came from: a file name, or a request field (`formula`,
+    /// `scenario_toml`).
+    pub file: String,
+    /// Byte span in that text, when known.
+    pub span: Option<Range<usize>>,
+    /// 1-based line and column (characters) of the span's start, when known.
+    pub line: Option<usize>,
+    pub column: Option<usize>,
+    /// `severity[code]: message`, plus the source line with carets when the span is known.
+    pub rendered: String,
+}
+
+/// Everything a compile said, in stage order. `Err(Diagnostics)` holds at least one error.
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Diagnostics(pub Vec<SpecDiagnostic>);
+
+impl Diagnostics {
+    pub fn errors(&self) -> impl Iterator<Item = &SpecDiagnostic> {
+        self.0.iter().filter(|d| d.severity == "error")
+    }
+
+    pub(crate) fn push(
+        &mut self,
+        at: Where<'_>,
+        severity: &'static str,
+        code: &str,
+        message: String,
+        span: Option<Range<usize>>,
+    ) {
+        let rendered = match &span {
+            Some(s) => format!(
+                "{severity}[{code}]: {message}\n{}",
+                caret_lines(at.formula, s)
+            ),
+            None => format!("{severity}[{code}]: {message}"),
+        };
+        let (line, column, span) = match span {
+            Some(s) => {
+                let (l, c) = at.line_col(s.start);
+                let shifted = s.start + at.offset..s.end + at.offset;
+                (Some(l), Some(c), Some(shifted))
+            }
+            None => (None, None, None),
+        };
+        self.0.push(SpecDiagnostic {
+            severity,
+            code: code.into(),
+            message,
+            file: at.file.into(),
+            span,
+            line,
+            column,
+            rendered,
+        });
+    }
+}
+
+impl fmt::Display for Diagnostics {
+    /// One line per finding: `file:line:column: severity[code]: message`.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.0.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{}", d.file)?;
+            if let (Some(l), Some(c)) = (d.line, d.column) {
+                write!(f, ":{l}:{c}")?;
+            }
+            write!(f, ": {}[{}]: {}", d.severity, d.code, d.message)?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for Diagnostics {}
+
+/// Where a formula sits: its name, its text, and (inside a scenario file) the offset and
+/// line/column of its first character, so spans in the formula map to file positions.
+#[derive(Clone, Copy)]
+pub struct Where<'a> {
+    pub file: &'a str,
+    pub formula: &'a str,
+    /// Byte offset of the formula's first character in the file (0: the formula is the text).
+    pub offset: usize,
+    /// 1-based line and column of that character.
+    pub line: usize,
+    pub column: usize,
+}
+
+impl<'a> Where<'a> {
+    /// The formula is the whole text (a command-line argument, a request field).
+    pub fn text(file: &'a str, formula: &'a str) -> Where<'a> {
+        Where {
+            file,
+            formula,
+            offset: 0,
+            line: 1,
+            column: 1,
+        }
+    }
+
+    /// File line/column of byte `off` of the formula.
+    fn line_col(&self, off: usize) -> (usize, usize) {
+        let (l, c) = line_col(self.formula, off);
+        if l == 1 {
+            (self.line, self.column + c - 1)
+        } else {
+            (self.line + l - 1, c)
+        }
+    }
+}
