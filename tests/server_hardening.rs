@@ -671,22 +671,15 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
     let deep_paren = format!("{}a{}", "(".repeat(2000), ")".repeat(2000));
     let deep_x = format!("G({}c0)", "X".repeat(4000));
     let check = |formula: &str, u: &[String], c: &[String]| json!({"formula": formula, "uncontrollable": u, "controllable": c, "allow_ltl": true});
-    // The last field `true`: the work is known to outlive the budget (the request still
-    // answers on time): the translator's simulation reductions (tgba_sim, reduce_all) do not
-    // check the clock, so 16 response obligations over 32 propositions keep a core busy for
-    // seconds after the answer. Its stop delay is printed, not asserted, until they do.
-    let cases: Vec<(&str, &str, Value, bool)> = vec![
-        (
-            "30-term xor",
-            "/api/specs/check",
-            check(&xor30, &us, &cs),
-            false,
-        ),
+    // Every job stops with its answer. (16 response obligations over 32 propositions used to
+    // keep a core busy for 21 s after a 2 s answer: the tableau's term products did not read
+    // the clock; they do since the translator's budget fix.)
+    let cases: Vec<(&str, &str, Value)> = vec![
+        ("30-term xor", "/api/specs/check", check(&xor30, &us, &cs)),
         (
             "32 propositions, 16 response obligations",
             "/api/specs/check",
             check(&many, &us16, &cs16),
-            true,
         ),
         (
             "33 propositions",
@@ -696,35 +689,30 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
                 &[us16.clone(), vec!["u99".into()]].concat(),
                 &cs16,
             ),
-            false,
         ),
         (
             "4000 nested !",
             "/api/specs/check",
             check(&deep_not, &["a".to_string()], &cs),
-            false,
         ),
         (
             "2000 nested ( )",
             "/api/specs/check",
             check(&deep_paren, &["a".to_string()], &cs),
-            false,
         ),
         (
             "4000 nested X",
             "/api/specs/check",
             check(&deep_x, &us, &cs),
-            false,
         ),
         (
             "30-term xor as the live spec",
             "/api/session/load",
             json!({"formula": xor30}),
-            false,
         ),
     ];
     let mut lines = Vec::new();
-    for (name, path, body, known_overrun) in &cases {
+    for (name, path, body) in &cases {
         let t = Instant::now();
         let r = http(a, "POST", path, Some(body.to_string().as_bytes()), "").await;
         let took = t.elapsed().as_secs_f64();
@@ -744,7 +732,7 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
         let t_stop = Instant::now();
         while app.jobs.running() > 0 {
             assert!(
-                *known_overrun || t_stop.elapsed() < Duration::from_secs(10),
+                t_stop.elapsed() < Duration::from_secs(10),
                 "{name}: a job outlived its request"
             );
             if t_stop.elapsed() > Duration::from_secs(60) {
@@ -763,10 +751,9 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
             v["code"].as_str().unwrap_or("?").to_string()
         };
         lines.push(format!(
-            "  {name}: {} {code} in {took:.3} s (budget {job_s} s), job stopped {:.0} ms after the answer{}",
+            "  {name}: {} {code} in {took:.3} s (budget {job_s} s), job stopped {:.0} ms after the answer",
             r.status,
             t_stop.elapsed().as_secs_f64() * 1e3,
-            if *known_overrun { " (known overrun)" } else { "" }
         ));
     }
     // Bodies past the limits: a 10 MB scenario file, a million-event timeline, 20 000 events.

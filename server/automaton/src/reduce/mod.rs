@@ -9,5 +9,7 @@ pub(crate) mod letters;
 mod simulation;
 mod useless;
 
-pub use simulation::{Simulation, direct_simulation, prune_little_brothers, quotient};
+pub use simulation::{
+    Simulation, direct_simulation, direct_simulation_until, prune_little_brothers, quotient,
+};
 pub use useless::remove_useless;

@@ -13,6 +13,8 @@
 //! with weaker (state-based delayed / fair) relations produced wrong automata,
 //! and the little-brother argument only holds for direct simulation.
 
+use std::time::Instant;
+
 use super::letters::{Letters, subset};
 use crate::buchi::Automaton;
 use crate::label::Label;
@@ -36,10 +38,20 @@ impl Simulation {
 /// preorder. Labels are compared as explicit letter sets when the support is
 /// small (see [`super::letters`]), as cube covers otherwise.
 pub fn direct_simulation(a: &Automaton) -> Simulation {
-    simulation_with(a, Letters::of(a))
+    simulation_with(a, Letters::of(a), None).expect("no deadline")
 }
 
-fn simulation_with(a: &Automaton, letters: Option<Letters>) -> Simulation {
+/// [`direct_simulation`], or `None` when `deadline` passes first (the
+/// refinement is quadratic in states per round; the clock is read per row).
+pub fn direct_simulation_until(a: &Automaton, deadline: Option<Instant>) -> Option<Simulation> {
+    simulation_with(a, Letters::of(a), deadline)
+}
+
+fn simulation_with(
+    a: &Automaton,
+    letters: Option<Letters>,
+    deadline: Option<Instant>,
+) -> Option<Simulation> {
     let n = a.num_states();
     let mut rel: Vec<Vec<bool>> = (0..n)
         .map(|q| {
@@ -79,6 +91,9 @@ fn simulation_with(a: &Automaton, letters: Option<Letters>) -> Simulation {
     while changed {
         changed = false;
         for q in 0..n {
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return None;
+            }
             for p in 0..n {
                 if p == q || !rel[q][p] {
                     continue;
@@ -113,7 +128,7 @@ fn simulation_with(a: &Automaton, letters: Option<Letters>) -> Simulation {
             }
         }
     }
-    Simulation { rel }
+    Some(Simulation { rel })
 }
 
 /// Merge mutually simulating states; each class keeps its representative's
@@ -188,8 +203,8 @@ mod tests {
             let size = rng.random_range(3..=15);
             let f = rtlplan_logic::random::formula(&mut rng, &names, size);
             let a = crate::translate::degeneralized_for_tests(&f, &opts);
-            let x = simulation_with(&a, Letters::of(&a));
-            let y = simulation_with(&a, None);
+            let x = simulation_with(&a, Letters::of(&a), None).unwrap();
+            let y = simulation_with(&a, None, None).unwrap();
             assert_eq!(x.rel, y.rel, "{f}");
         }
     }

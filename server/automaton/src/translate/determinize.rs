@@ -129,8 +129,14 @@ pub fn determinize(
 
 /// Is `L(nba) ⊆ L(dba)`? `dba` must be deterministic with one acceptance set.
 /// Searches the product for a reachable cycle through an accepting NBA state
-/// that avoids the DBA's accepting transitions.
-pub fn includes(dba: &Tgba, nba: &Automaton, max_nodes: usize) -> Option<bool> {
+/// that avoids the DBA's accepting transitions. `None` when the product
+/// outgrows `max_nodes` or `deadline` passes first.
+pub fn includes(
+    dba: &Tgba,
+    nba: &Automaton,
+    max_nodes: usize,
+    deadline: Option<Instant>,
+) -> Option<bool> {
     // Explore the reachable product only (every node found is reachable); keep
     // the edges that avoid the DBA's accepting transitions.
     let mut id: HashMap<(u32, u32), usize> = HashMap::new();
@@ -141,6 +147,9 @@ pub fn includes(dba: &Tgba, nba: &Automaton, max_nodes: usize) -> Option<bool> {
     nodes.push(root);
     let mut i = 0;
     while i < nodes.len() {
+        if i.is_multiple_of(1024) && deadline.is_some_and(|d| Instant::now() > d) {
+            return None;
+        }
         let (q, d) = nodes[i];
         let mark = u64::from(nba.states[q as usize].accepting);
         let mut k_out = Vec::new();
@@ -213,7 +222,7 @@ mod tests {
                 assert!(!x || y, "{f}: DBA accepts {u:?} {v:?}, NBA does not");
                 missed |= y && !x;
             }
-            match includes(&d, &nba, 1 << 20) {
+            match includes(&d, &nba, 1 << 20, None) {
                 Some(true) => {
                     complete += 1;
                     assert!(!missed, "{f}: inclusion claimed but a word is missed");

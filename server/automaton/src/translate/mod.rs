@@ -179,10 +179,11 @@ pub fn translate_with_stats(
     };
     check()?;
     let dl = deadline.map(|d| (d, budget));
-    let tgba = tgba_sim::reduce_tgba(&tgba);
+    let expired = |_| TranslateError::TimeBudget(budget);
+    let tgba = tgba_sim::reduce_tgba(&tgba, deadline).map_err(expired)?;
     let ba = degeneralize::degeneralize(&tgba, opts.max_states, dl)?;
     check()?;
-    let (mut ba, sim) = reduce_all(&ba);
+    let (mut ba, sim) = reduce_all(&ba, dl)?;
     check()?;
     let mut determinized = false;
     let nondet = !ba.is_deterministic();
@@ -227,29 +228,38 @@ fn verified_dba(
     opts: &TranslateOptions,
     dl: Option<(Instant, Duration)>,
 ) -> Result<Option<Automaton>, TranslateError> {
-    if determinize::includes(d, nba, opts.max_states * 16) != Some(true) {
+    if determinize::includes(d, nba, opts.max_states * 16, dl.map(|(d, _)| d)) != Some(true) {
         return Ok(None);
     }
-    let d = tgba_sim::reduce_tgba(d);
+    let d = tgba_sim::reduce_tgba(d, dl.map(|(d, _)| d))
+        .map_err(|_| TranslateError::TimeBudget(opts.time_budget))?;
     let dba = degeneralize::degeneralize(&d, opts.max_states, dl)?;
-    let (dba, _) = reduce_all(&dba);
+    let (dba, _) = reduce_all(&dba, dl)?;
     Ok(dba.is_deterministic().then_some(dba))
 }
 
 /// Useless states, direct-simulation quotient, little brothers, useless states
-/// again. Returns the simulation of the result's states too.
-fn reduce_all(a: &Automaton) -> (Automaton, Option<reduce::Simulation>) {
+/// again. Returns the simulation of the result's states too. Stops with
+/// `TimeBudget` when the deadline passes (each simulation reads the clock).
+fn reduce_all(
+    a: &Automaton,
+    dl: Option<(Instant, Duration)>,
+) -> Result<(Automaton, Option<reduce::Simulation>), TranslateError> {
     let a = reduce::remove_useless(a);
     if a.num_states() > MAX_SIMULATION_STATES {
-        return (a, None);
+        return Ok((a, None));
     }
-    let sim = reduce::direct_simulation(&a);
+    let simulation = |a: &Automaton| {
+        reduce::direct_simulation_until(a, dl.map(|(d, _)| d))
+            .ok_or_else(|| TranslateError::TimeBudget(dl.map_or(Duration::ZERO, |(_, b)| b)))
+    };
+    let sim = simulation(&a)?;
     let a = reduce::quotient(&a, &sim);
-    let sim = reduce::direct_simulation(&a);
+    let sim = simulation(&a)?;
     let a = reduce::prune_little_brothers(&a, &sim);
     let a = reduce::remove_useless(&a);
-    let sim = reduce::direct_simulation(&a);
-    (a, Some(sim))
+    let sim = simulation(&a)?;
+    Ok((a, Some(sim)))
 }
 
 fn stats_of(
@@ -322,6 +332,41 @@ mod tests {
     use rand::{RngExt, SeedableRng};
     use rtlplan_logic::{lasso, random};
 
+    /// A translation that cannot finish stops at its deadline, not seconds
+    /// later: 16 response obligations over 32 propositions make the tableau's
+    /// term products run for seconds (before the products read the clock,
+    /// budgets of 0.5-2 s ended 1.4-3.6 s late in release). The bound here is
+    /// loose on purpose; the overrun itself is measured by
+    /// `cargo run --release -p rtlplan-automaton --example budget_overrun`.
+    #[test]
+    fn a_translation_stops_at_its_deadline() {
+        let f = (0..16)
+            .map(|i| format!("G(u{i} -> F c{i})"))
+            .collect::<Vec<_>>()
+            .join(" & ");
+        let f = rtlplan_logic::parse(&f).unwrap();
+        // Several deadlines, so one of them falls inside a long product.
+        for ms in [250u64, 500, 1000] {
+            let opts = TranslateOptions {
+                time_budget: Duration::from_millis(ms),
+                ..Default::default()
+            };
+            let t = Instant::now();
+            let r = translate(&f, &opts);
+            assert!(
+                matches!(r, Err(TranslateError::TimeBudget(_))),
+                "expected the time budget to run out, got {:?}",
+                r.map(|a| a.num_states())
+            );
+            let late = t.elapsed().saturating_sub(opts.time_budget);
+            eprintln!("budget {ms} ms: stopped {late:?} late");
+            assert!(
+                late < Duration::from_millis(700),
+                "stopped {late:?} after a {ms} ms deadline"
+            );
+        }
+    }
+
     /// Each pass on its own against the lasso evaluator: the tableau's TGBA,
     /// useless-state removal, TGBA simulation reduction, degeneralization.
     #[test]
@@ -337,7 +382,9 @@ mod tests {
                 .build(&nnf, &aps)
                 .unwrap();
             let useful = tgba::remove_useless(&tab.tgba).map(|(t, _)| t);
-            let reduced = useful.as_ref().map(tgba_sim::reduce_tgba);
+            let reduced = useful
+                .as_ref()
+                .map(|t| tgba_sim::reduce_tgba(t, None).expect("no deadline"));
             let ba = reduced
                 .as_ref()
                 .map(|t| degeneralize::degeneralize(t, 50_000, None).unwrap());

@@ -106,25 +106,6 @@ fn insert_pruned(list: &mut Vec<Term>, t: Term) {
     list.push(t);
 }
 
-fn product(a: &[Term], b: &[Term]) -> Vec<Term> {
-    let mut out = Vec::new();
-    for x in a {
-        for y in b {
-            if let Some(cube) = x.cube.and(y.cube) {
-                insert_pruned(
-                    &mut out,
-                    Term {
-                        cube,
-                        next: union(&x.next, &y.next),
-                        prom: x.prom | y.prom,
-                    },
-                );
-            }
-        }
-    }
-    out
-}
-
 /// The members of `f` as an obligation set: a conjunction is split, `true` is
 /// dropped (`false` is kept: it has no terms, so the branch dies).
 fn obligations(f: &Formula) -> Vec<Formula> {
@@ -224,7 +205,7 @@ impl<'a> Tableau<'a> {
                 for o in ops {
                     let e = self.expand(o)?;
                     self.check_expansion(acc.len().saturating_mul(e.len()))?;
-                    acc = product(&acc, &e);
+                    acc = self.product(&acc, &e)?;
                     if acc.is_empty() {
                         break;
                     }
@@ -255,13 +236,15 @@ impl<'a> Tableau<'a> {
             }
             Kind::Globally(b) => {
                 let e = self.expand(b)?;
-                product(&e, &self.postpone(f, false)?)
+                let later = self.postpone(f, false)?;
+                self.product(&e, &later)?
             }
             Kind::Until(a, b) | Kind::WeakUntil(a, b) => {
                 let strong = matches!(f.kind(), Kind::Until(..));
                 let mut acc = (*self.expand(b)?).clone();
                 let ea = self.expand(a)?;
-                for t in product(&ea, &self.postpone(f, strong)?) {
+                let later = self.postpone(f, strong)?;
+                for t in self.product(&ea, &later)? {
                     insert_pruned(&mut acc, t);
                 }
                 acc
@@ -274,7 +257,7 @@ impl<'a> Tableau<'a> {
                 for t in self.postpone(f, strong)? {
                     insert_pruned(&mut alt, t);
                 }
-                product(&eb, &alt)
+                self.product(&eb, &alt)?
             }
             Kind::Implies(..) | Kind::Equiv(..) | Kind::Xor(..) => {
                 return Err(internal("tableau input is not in negation normal form"));
@@ -306,6 +289,33 @@ impl<'a> Tableau<'a> {
         self.check_time()
     }
 
+    /// The conjunction of two term lists, pruned. Quadratic in the lists and
+    /// linear in the result per term (a long conjunction of responses makes
+    /// seconds of it), so the clock is read every 64 terms.
+    fn product(&self, a: &[Term], b: &[Term]) -> Result<Vec<Term>, TranslateError> {
+        let mut out = Vec::new();
+        let mut k = 0usize;
+        for x in a {
+            for y in b {
+                if let Some(cube) = x.cube.and(y.cube) {
+                    k += 1;
+                    if k.is_multiple_of(64) {
+                        self.check_time()?;
+                    }
+                    insert_pruned(
+                        &mut out,
+                        Term {
+                            cube,
+                            next: union(&x.next, &y.next),
+                            prom: x.prom | y.prom,
+                        },
+                    );
+                }
+            }
+        }
+        Ok(out)
+    }
+
     fn check_time(&self) -> Result<(), TranslateError> {
         match self.deadline {
             Some(d) if Instant::now() > d => Err(TranslateError::TimeBudget(self.budget)),
@@ -327,7 +337,7 @@ impl<'a> Tableau<'a> {
             let mut terms = vec![Term::unit()];
             for m in &members {
                 let e = self.expand(m)?;
-                terms = product(&terms, &e);
+                terms = self.product(&terms, &e)?;
                 if terms.is_empty() {
                     break;
                 }

@@ -9,18 +9,27 @@
 //! mutual simulation keeps each representative's edges; an edge loses the
 //! letters of a sibling that leads to a simulating state with more marks.
 
+use std::time::Instant;
+
 use super::tgba::Tgba;
 use crate::label::Label;
 use crate::reduce::letters::{Letters, subset};
 
-/// `rel[q][p]`: p simulates q. `None` when the label support is too large to
-/// enumerate (the pass is then skipped).
-fn simulation(t: &Tgba) -> Option<Vec<Vec<bool>>> {
+/// The deadline passed before the pass finished.
+#[derive(Debug)]
+pub struct Expired;
+
+/// `rel[q][p]`: p simulates q. `Ok(None)` when the label support is too large
+/// to enumerate (the pass is then skipped). The refinement is quadratic in
+/// states per round, so the clock is read once per row.
+fn simulation(t: &Tgba, deadline: Option<Instant>) -> Result<Option<Vec<Vec<bool>>>, Expired> {
     let n = t.states.len();
     if n > 3000 {
-        return None;
+        return Ok(None);
     }
-    let letters = Letters::over(t.states.iter().flatten().map(|e| &e.label))?;
+    let Some(letters) = Letters::over(t.states.iter().flatten().map(|e| &e.label)) else {
+        return Ok(None);
+    };
     let sets: Vec<Vec<Vec<u64>>> = t
         .states
         .iter()
@@ -48,6 +57,9 @@ fn simulation(t: &Tgba) -> Option<Vec<Vec<bool>>> {
     while changed {
         changed = false;
         for q in 0..n {
+            if deadline.is_some_and(|d| Instant::now() > d) {
+                return Err(Expired);
+            }
             for p in 0..n {
                 if p == q || !rel[q][p] {
                     continue;
@@ -70,14 +82,14 @@ fn simulation(t: &Tgba) -> Option<Vec<Vec<bool>>> {
             }
         }
     }
-    Some(rel)
+    Ok(Some(rel))
 }
 
 /// Quotient by mutual direct simulation, then prune little brothers.
-/// Preserves the language and determinism.
-pub fn reduce_tgba(t: &Tgba) -> Tgba {
-    let Some(rel) = simulation(t) else {
-        return t.clone();
+/// Preserves the language and determinism. `Err` when `deadline` passes first.
+pub fn reduce_tgba(t: &Tgba, deadline: Option<Instant>) -> Result<Tgba, Expired> {
+    let Some(rel) = simulation(t, deadline)? else {
+        return Ok(t.clone());
     };
     let n = t.states.len();
     let mut class = vec![usize::MAX; n];
@@ -128,5 +140,5 @@ pub fn reduce_tgba(t: &Tgba) -> Tgba {
         }
         pruned.states[s].retain(|e| !e.label.is_false());
     }
-    pruned
+    Ok(pruned)
 }
