@@ -173,7 +173,7 @@ pub fn run_with(
         extra += 1;
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let summary = summarize(&session, wall_s);
+    let summary = summarize(&session.record(), wall_s);
     Ok(RunOutcome::Finished(Box::new(RunOutput {
         summary,
         trace: session.trace().cloned(),

@@ -3,19 +3,18 @@
 //! Owns the static part of the mapping from a scenario's controllable propositions to
 //! `rtlplan-motion` behaviours: loading the learned motion files, one motion library per
 //! behaviour (the motion crate keeps reach / coverage / tracking parameters library-wide, so a
-//! behaviour with its own ε, v_u or stripe gets its own library over the same motions), and
-//! the safety sets converted to the motion crate's barrier types. The per-tick part (resolving
-//! a reach target from the detected stain or the dropped object) is [`resolve`].
-//! Must not plan or solve anything.
+//! behaviour with its own ε, v_u or stripe gets its own library over the same motions). The
+//! per-tick part (resolving a reach target from the detected stain or the dropped object) is
+//! [`resolve`]. The safety sets are [`crate::safety`]'s. Must not plan or solve anything.
 
 use nalgebra::Vector3;
 use rtlplan_motion::{
-    Behaviour as MotionBehaviour, CoverRegion, MotionId, MotionLibrary, Plane, PlannerParams,
-    Sphere, Workspace,
+    Behaviour as MotionBehaviour, CoverRegion, MotionId, MotionLibrary, PlannerParams,
 };
 
 use crate::error::Error;
-use crate::scenario::{BehaviourKind, ReachTarget, SafetySet, Scenario};
+use crate::safety::SafetyModel;
+use crate::scenario::{BehaviourKind, ReachTarget, Scenario};
 
 /// The motion-side model of a scenario (shared by its runs).
 #[derive(Debug)]
@@ -24,20 +23,11 @@ pub struct MotionModel {
     pub libraries: Vec<MotionLibrary>,
     /// Learned motion of a `track` behaviour.
     pub motion_ids: Vec<Option<MotionId>>,
-    pub plane: Option<Plane>,
-    pub workspace: Option<Workspace>,
-    /// Static spheres, and the index of the one that follows the person (if any).
-    pub spheres: Vec<Sphere>,
-    pub person_sphere: Option<(usize, f64)>,
     /// Height of the tool while covering the stain.
     pub cover_z_m: f64,
     /// The detected box is enlarged by this on each side before covering (two camera noise
     /// deviations: the real stain may reach that far beyond what the camera reported).
     pub cover_margin_m: f64,
-}
-
-fn v3(a: [f64; 3]) -> Vector3<f64> {
-    Vector3::new(a[0], a[1], a[2])
 }
 
 impl MotionModel {
@@ -102,98 +92,14 @@ impl MotionModel {
         }
         libraries.push(MotionLibrary::new(motions, base).map_err(block)?);
 
-        let (mut plane, mut workspace, mut spheres, mut person_sphere) =
-            (None, None, Vec::new(), None);
-        for set in &s.safety {
-            let dup = |what: &str| {
-                Error::Spec(format!(
-                    "{}: at most one {what} safety set (the motion planner's limit)",
-                    s.file
-                ))
-            };
-            match set {
-                SafetySet::Plane {
-                    point_m,
-                    normal,
-                    depth_m,
-                    ..
-                } => {
-                    if plane.is_some() {
-                        return Err(dup("plane"));
-                    }
-                    plane = Some(Plane {
-                        point_m: v3(*point_m),
-                        normal: v3(*normal),
-                        depth_m: *depth_m,
-                    });
-                }
-                SafetySet::Box { min_m, max_m, .. } => {
-                    if workspace.is_some() {
-                        return Err(dup("box"));
-                    }
-                    workspace = Some(Workspace {
-                        min_m: v3(*min_m),
-                        max_m: v3(*max_m),
-                    });
-                }
-                SafetySet::Sphere {
-                    center_m,
-                    radius_m,
-                    follows_person,
-                    ..
-                } => {
-                    if spheres.len() == rtlplan_motion::barrier::MAX_SPHERES {
-                        return Err(Error::Spec(format!(
-                            "{}: at most {} sphere safety sets",
-                            s.file,
-                            rtlplan_motion::barrier::MAX_SPHERES
-                        )));
-                    }
-                    if *follows_person {
-                        person_sphere = Some((spheres.len(), *radius_m));
-                    }
-                    spheres.push(Sphere {
-                        centre_m: v3(*center_m),
-                        radius_m: *radius_m,
-                        velocity_mps: Vector3::zeros(),
-                    });
-                }
-            }
-        }
         let cover_z_m = s.scene.board.as_ref().map_or(0.0, |b| b.surface_z_m)
             + s.environment.stain.tool_height_m;
         Ok(MotionModel {
             libraries,
             motion_ids,
-            plane,
-            workspace,
-            spheres,
-            person_sphere,
             cover_z_m,
             cover_margin_m: 2.0 * s.environment.camera.noise_m,
         })
-    }
-
-    /// `p` moved into the safe sets (plane and workspace box) with [`TARGET_MARGIN_M`] to
-    /// spare, so a reach target never asks the robot to leave them.
-    pub fn into_safe_set(&self, p: [f64; 3]) -> [f64; 3] {
-        let mut q = v3(p);
-        if let Some(ws) = &self.workspace {
-            for i in 0..3 {
-                let (lo, hi) = (ws.min_m[i] + TARGET_MARGIN_M, ws.max_m[i] - TARGET_MARGIN_M);
-                if lo <= hi {
-                    q[i] = q[i].clamp(lo, hi);
-                }
-            }
-        }
-        if let Some(pl) = &self.plane {
-            let n = pl.normal.normalize();
-            let h = n.dot(&(q - pl.point_m)) + pl.depth_m;
-            if h < TARGET_MARGIN_M {
-                q += n * (TARGET_MARGIN_M - h);
-            }
-        }
-        [q.x, q.y, q.z]
     }
 
     /// The library for an executed behaviour (None = hold / idle).
@@ -205,9 +111,6 @@ impl MotionModel {
     }
 }
 
-/// Reach targets keep this far inside the safe sets (m).
-pub const TARGET_MARGIN_M: f64 = 0.005;
-
 /// What a behaviour's targets are resolved from on this tick.
 pub struct World<'a> {
     /// Detected stain box (min x, min y, max x, max y).
@@ -218,8 +121,14 @@ pub struct World<'a> {
 }
 
 /// The motion behaviour for the executed controllable `b` (None → hold). A behaviour whose
-/// target does not exist now (no stain detected) holds.
-pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBehaviour {
+/// target does not exist now (no stain detected) holds; a dropped object is reached at the
+/// nearest point of the safe sets.
+pub fn resolve(
+    model: &MotionModel,
+    safety: &SafetyModel,
+    b: Option<u16>,
+    w: &World<'_>,
+) -> MotionBehaviour {
     let Some(i) = b else {
         return MotionBehaviour::Hold;
     };
@@ -253,7 +162,7 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
                 }),
                 // The object lies where it fell; the reach goes to the nearest point of the
                 // safe set (it is grasped within the gripper's tolerance from there).
-                ReachTarget::Object => w.object_m.map(|p| model.into_safe_set(p)),
+                ReachTarget::Object => w.object_m.map(|p| safety.into_safe_set(p)),
                 ReachTarget::Point(name) => w.scenario.point(name),
             };
             match base {
@@ -292,6 +201,7 @@ pub fn resolve(model: &MotionModel, b: Option<u16>, w: &World<'_>) -> MotionBeha
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::safety::TARGET_MARGIN_M;
 
     /// With no stain known, the stain behaviours have nothing to do: `Done` (true, holding),
     /// not a hold that leaves an owed `s_p` / `w_stain` false forever. With a stain, the
@@ -301,15 +211,22 @@ mod tests {
     fn stain_behaviours_without_a_stain_are_done_and_targets_are_safe() {
         let s = Scenario::shipped("whiteboard").unwrap();
         let m = MotionModel::new(&s).unwrap();
+        let safety = SafetyModel::new(&s).unwrap();
         let id = |n: &str| s.controllable_id(n).unwrap();
         let w = World {
             stain_box_m: None,
             object_m: Some([0.4, 0.1, -0.5]),
             scenario: &s,
         };
-        assert_eq!(resolve(&m, Some(id("w_stain")), &w), MotionBehaviour::Done);
-        assert_eq!(resolve(&m, Some(id("s_p")), &w), MotionBehaviour::Done);
-        match resolve(&m, Some(id("e_p")), &w) {
+        assert_eq!(
+            resolve(&m, &safety, Some(id("w_stain")), &w),
+            MotionBehaviour::Done
+        );
+        assert_eq!(
+            resolve(&m, &safety, Some(id("s_p")), &w),
+            MotionBehaviour::Done
+        );
+        match resolve(&m, &safety, Some(id("e_p")), &w) {
             MotionBehaviour::Reach { target_m, .. } => {
                 // board plane z ≥ −0.01 (+ 5 mm), workspace z ≥ −0.05
                 assert!(
@@ -323,7 +240,7 @@ mod tests {
             stain_box_m: Some([0.4, 0.1, 0.5, 0.2]),
             ..w
         };
-        match resolve(&m, Some(id("w_stain")), &w) {
+        match resolve(&m, &safety, Some(id("w_stain")), &w) {
             MotionBehaviour::Cover(r) => {
                 let e = 2.0 * s.environment.camera.noise_m;
                 assert!(

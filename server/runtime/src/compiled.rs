@@ -14,8 +14,8 @@ use rtlplan_planner::{Analysis, Guarantees, PlannerModel};
 
 use crate::behaviours::MotionModel;
 use crate::error::Error;
-use crate::frame::MAX_SAFETY_SETS;
-use crate::scenario::{SafetySet, Scenario};
+use crate::safety::SafetyModel;
+use crate::scenario::Scenario;
 
 #[derive(Debug)]
 pub struct CompiledScenario {
@@ -26,55 +26,15 @@ pub struct CompiledScenario {
     /// Realizability (issue 12); the planner model carries the winning strategy
     /// when the robot wins anywhere (runs then follow it: `StepOutput::guaranteed`).
     pub guarantees: Guarantees,
-    /// Learned motions, per-behaviour motion libraries and safety sets.
+    /// Learned motions and per-behaviour motion libraries.
     pub motion: MotionModel,
+    /// The safety sets: barrier inputs, row layout, margins.
+    pub safety: SafetyModel,
     /// Bit of each uncontrollable / controllable proposition in automaton letters.
     u_bits: Vec<u64>,
     c_bits: Vec<u64>,
     /// Declared APs (uncontrollable, then controllable) for the LTL oracle, bit i = i-th.
     pub ap_names: Vec<String>,
-    /// For safety set i (scenario order): its rows in the motion planner's barrier list
-    /// (first row, number of rows), see [`cbf_layout`].
-    pub cbf_layout: Vec<(u8, u8)>,
-}
-
-/// Each set's CBF value (the smallest of its rows) from the motion planner's rows, into
-/// `out` (rest zeroed); returns the number of sets written (0 when the rows do not match the
-/// layout, e.g. on a tick without a motion step). No allocation.
-pub fn per_set_cbf(layout: &[(u8, u8)], rows: &[f64], out: &mut [f64; MAX_SAFETY_SETS]) -> u8 {
-    *out = [0.0; MAX_SAFETY_SETS];
-    let fits = layout.len() <= MAX_SAFETY_SETS
-        && layout
-            .iter()
-            .all(|&(first, n)| usize::from(first) + usize::from(n) <= rows.len());
-    if !fits {
-        return 0;
-    }
-    for (slot, &(first, n)) in out.iter_mut().zip(layout) {
-        let (a, b) = (usize::from(first), usize::from(first) + usize::from(n));
-        *slot = rows[a..b].iter().copied().fold(f64::INFINITY, f64::min);
-    }
-    layout.len() as u8
-}
-
-/// Where each safety set's values sit in `rtlplan_motion::StepOutput::safety()`: the motion
-/// planner lists the plane, then the box's six faces, then the spheres in order, whatever
-/// the scenario's order.
-pub fn cbf_layout(sets: &[SafetySet]) -> Vec<(u8, u8)> {
-    let has_plane = sets.iter().any(|s| matches!(s, SafetySet::Plane { .. }));
-    let has_box = sets.iter().any(|s| matches!(s, SafetySet::Box { .. }));
-    let sphere0 = u8::from(has_plane) + if has_box { 6 } else { 0 };
-    let mut k = 0u8;
-    sets.iter()
-        .map(|s| match s {
-            SafetySet::Plane { .. } => (0, 1),
-            SafetySet::Box { .. } => (u8::from(has_plane), 6),
-            SafetySet::Sphere { .. } => {
-                k += 1;
-                (sphere0 + k - 1, 1)
-            }
-        })
-        .collect()
 }
 
 impl CompiledScenario {
@@ -89,14 +49,7 @@ impl CompiledScenario {
         guarantees: Guarantees,
     ) -> Result<Arc<CompiledScenario>, Error> {
         let motion = MotionModel::new(scenario)?;
-        if scenario.safety.len() > MAX_SAFETY_SETS {
-            return Err(Error::Spec(format!(
-                "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
-                scenario.file,
-                scenario.safety.len()
-            )));
-        }
-        let cbf_layout = cbf_layout(&scenario.safety);
+        let safety = SafetyModel::new(scenario)?;
         let un: Vec<&str> = scenario
             .uncontrollable
             .iter()
@@ -118,9 +71,9 @@ impl CompiledScenario {
             analysis,
             guarantees,
             motion,
+            safety,
             u_bits,
             c_bits,
-            cbf_layout,
         }))
     }
 
@@ -137,6 +90,7 @@ impl CompiledScenario {
             )));
         }
         let motion = MotionModel::new(&scenario)?;
+        let safety = SafetyModel::new(&scenario)?;
         Ok(Arc::new(CompiledScenario {
             automaton: self.automaton.clone(),
             planner: self.planner.clone(),
@@ -146,7 +100,7 @@ impl CompiledScenario {
             u_bits: self.u_bits.clone(),
             c_bits: self.c_bits.clone(),
             ap_names: self.ap_names.clone(),
-            cbf_layout: cbf_layout(&scenario.safety),
+            safety,
             scenario,
         }))
     }
@@ -184,28 +138,7 @@ impl CompiledScenario {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::behaviours::MotionModel;
-    use proptest::prelude::*;
-    use rtlplan_motion::barrier::{SafetyParams, SafetyRows};
     use std::path::Path;
-
-    const HEAD: &str = r#"
-name = "sets"
-formula = "G F stir"
-
-[[controllable]]
-name = "stir"
-behaviour = "hold"
-
-[scene]
-name = "sets"
-solids = []
-objects = []
-floor_z_m = -0.9
-
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#;
 
     const ASSUMING: &str = r#"
 name = "assume"
@@ -268,77 +201,5 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
         let err = Scenario::parse(&src, "assume.toml", Path::new(".")).unwrap_err();
         assert!(err.to_string().contains("assume[0]"), "{err}");
         assert!(err.to_string().contains("not an uncontrollable"), "{err}");
-    }
-
-    fn by_hand(set: &SafetySet, x: [f64; 3]) -> f64 {
-        match set {
-            SafetySet::Plane {
-                point_m,
-                normal,
-                depth_m,
-                ..
-            } => (0..3).map(|k| normal[k] * (x[k] - point_m[k])).sum::<f64>() + depth_m,
-            SafetySet::Box { min_m, max_m, .. } => (0..3)
-                .flat_map(|k| [x[k] - min_m[k], max_m[k] - x[k]])
-                .fold(f64::INFINITY, f64::min),
-            SafetySet::Sphere {
-                center_m, radius_m, ..
-            } => (0..3).map(|k| (x[k] - center_m[k]).powi(2)).sum::<f64>() - radius_m * radius_m,
-        }
-    }
-
-    proptest! {
-        #![proptest_config(ProptestConfig::with_cases(200))]
-        /// Differential: the per-set values picked out of the motion planner's own rows equal
-        /// each set's formula, whatever the order the scenario lists them in.
-        #[test]
-        fn per_set_values_match_each_sets_formula(
-            plane in any::<bool>(),
-            boxed in any::<bool>(),
-            spheres in 0usize..=4,
-            order in any::<u64>(),
-            x in prop::array::uniform3(-1.0f64..1.0),
-            c in prop::array::uniform3(-0.5f64..0.5),
-        ) {
-            let mut sets = Vec::new();
-            if plane {
-                sets.push(format!("[[safety]]\nname = \"p\"\nkind = \"plane\"\npoint_m = [0.0, 0.0, {}]\nnormal = [{}, 0.3, 1.0]\ndepth_m = 0.01\n", c[2], c[0]));
-            }
-            if boxed {
-                sets.push(format!("[[safety]]\nname = \"b\"\nkind = \"box\"\nmin_m = [{}, -0.7, -0.6]\nmax_m = [0.9, {}, 0.7]\n", c[0] - 0.6, c[1] + 0.6));
-            }
-            for k in 0..spheres {
-                sets.push(format!("[[safety]]\nname = \"s{k}\"\nkind = \"sphere\"\ncenter_m = [{}, {}, {}]\nradius_m = 0.{}\n", c[0] + k as f64 * 0.1, c[1], c[2], k + 1));
-            }
-            // A seeded shuffle of the declaration order.
-            let mut seed = order;
-            for i in (1..sets.len()).rev() {
-                seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                sets.swap(i, (seed >> 33) as usize % (i + 1));
-            }
-            let src = format!("{HEAD}\n{}", sets.join("\n"));
-            let s = Scenario::parse(&src, "sets.toml", Path::new(".")).unwrap();
-            let m = MotionModel::new(&s).unwrap();
-            let scene = rtlplan_motion::Scene {
-                plane: m.plane,
-                workspace: m.workspace,
-                spheres: &m.spheres,
-            };
-            let mut rows = SafetyRows::default();
-            rows.build(&scene, &nalgebra::Vector3::from(x), &SafetyParams::default());
-            let values: Vec<f64> = rows.rows().iter().map(|r| r.value).collect();
-            let mut out = [0.0; MAX_SAFETY_SETS];
-            let n = per_set_cbf(&cbf_layout(&s.safety), &values, &mut out);
-            prop_assert_eq!(usize::from(n), s.safety.len());
-            for (i, set) in s.safety.iter().enumerate() {
-                let h = by_hand(set, x);
-                prop_assert!((out[i] - h).abs() < 1e-12, "set {} ({}): {} vs {}", i, set.name(), out[i], h);
-            }
-            prop_assert!(out[s.safety.len()..].iter().all(|v| *v == 0.0));
-            // Too few rows (no motion step): nothing is reported.
-            if !values.is_empty() {
-                prop_assert_eq!(per_set_cbf(&cbf_layout(&s.safety), &values[..values.len() - 1], &mut out), 0);
-            }
-        }
     }
 }

@@ -2,14 +2,19 @@
 //!
 //! Owns the [`Description`] shape: propositions (name, kind, source or behaviour, bit), the
 //! behaviours' parameters, the automaton as GUI JSON, the scene geometry and safety sets, and
-//! the loop rates. Built from the compiled scenario; never changes during a run.
+//! the loop rates. Built from the compiled scenario ([`describe`]); never changes during a
+//! run.
 
 use serde::Serialize;
 
 use rtlplan_automaton::AutomatonJson;
 use rtlplan_planner::Analysis;
 
-use crate::scenario::{Behaviour, MotionParams, RobotSpec, SafetySet, SceneSpec, Source};
+use crate::compiled::CompiledScenario;
+use crate::event::EventKind;
+use crate::scenario::{
+    Behaviour, BehaviourKind, MotionParams, RobotSpec, SafetySet, SceneSpec, Source,
+};
 
 #[derive(Clone, Debug, Serialize)]
 pub struct Description {
@@ -53,4 +58,62 @@ pub struct RatesInfo {
     pub controller_hz: u32,
     pub sim_hz: u32,
     pub trace_hz: u32,
+}
+
+/// The static description of a compiled scenario.
+pub fn describe(model: &CompiledScenario) -> Description {
+    let s = &model.scenario;
+    let mut propositions: Vec<PropositionInfo> = s
+        .uncontrollable
+        .iter()
+        .enumerate()
+        .map(|(i, u)| PropositionInfo {
+            name: u.name.clone(),
+            kind: "uncontrollable",
+            bit: i as u32,
+            source: Some(u.source),
+            behaviour: None,
+            group: u.group.clone(),
+        })
+        .collect();
+    propositions.extend(
+        s.controllable
+            .iter()
+            .enumerate()
+            .map(|(i, b)| PropositionInfo {
+                name: b.name.clone(),
+                kind: "controllable",
+                bit: i as u32,
+                source: None,
+                behaviour: Some(match b.kind {
+                    BehaviourKind::Track { .. } => "track",
+                    BehaviourKind::Reach { .. } => "reach",
+                    BehaviourKind::Cover { .. } => "cover",
+                    BehaviourKind::Hold => "hold",
+                }),
+                group: None,
+            }),
+    );
+    Description {
+        scenario: s.name.clone(),
+        description: s.description.clone(),
+        formula: s.formula_text.clone(),
+        propositions,
+        behaviours: s.controllable.clone(),
+        automaton: model.automaton_json(),
+        analysis: model.analysis.clone(),
+        scene: s.scene.clone(),
+        safety: s.safety.clone(),
+        cbf_names: s.safety.iter().map(|x| x.name().to_string()).collect(),
+        events: EventKind::applicable(s),
+        motion: s.motion.clone(),
+        rates: RatesInfo {
+            planner_hz: s.rates.planner_hz,
+            motion_hz: 1000,
+            controller_hz: 1000,
+            sim_hz: 1000,
+            trace_hz: s.rates.trace_hz,
+        },
+        robot: s.robot.clone(),
+    }
 }

@@ -1,18 +1,16 @@
 //! The fixed-size telemetry snapshot of one tick.
 //!
 //! Owns the [`Frame`] layout and the status bit flags. A frame is `Copy`, has no heap data and
-//! is written into a caller-owned buffer by [`crate::Session::frame`], so the real-time thread
+//! is written into a caller-owned buffer by the session's `frame`, so the real-time thread
 //! can publish one per tick (or per display frame) without allocating.
 //!
-//! Decimating readers: `qp_time_max_us` is the largest QP time since the last
-//! [`crate::Session::take_frame`], so a reader at 30 Hz still sees a one-tick spike; a plain
-//! [`crate::Session::frame`] peeks without resetting it.
+//! Decimating readers: `qp_time_max_us` is the largest QP time since the session's last
+//! `take_frame`, so a reader at 30 Hz still sees a one-tick spike; a plain `frame` peeks
+//! without resetting it.
 
 use serde::Serialize;
 
-/// Safety sets a frame reports one by one (1 plane + 1 box + 4 spheres, the motion planner's
-/// limit).
-pub const MAX_SAFETY_SETS: usize = 6;
+pub use crate::safety::MAX_SAFETY_SETS;
 
 /// Bits of [`Frame::status`].
 pub mod status {

@@ -1,10 +1,13 @@
 //! Scenarios and the closed loop of the paper's Fig. 2, clocked in batch or real time.
 //!
 //! Owns: the scenario file format ([`Scenario`]), the environment models that produce the
-//! uncontrollable propositions (σ_u) in simulated seconds, the behaviour monitors that produce
-//! the controllable ones (σ_c), the one place where the blocks are wired ([`Session`]), the
-//! telemetry snapshot ([`Frame`]) and notifications, the trace recorder, event timelines, and
-//! the independent verification of a run ([`verify`]) that yields the [`Summary`]; the
+//! uncontrollable propositions (σ_u) in simulated seconds ([`env`]), the blocks of the
+//! diagram around the crates' algorithms ([`blocks`]: task planner, motion planner, the
+//! monitor that produces the controllable propositions σ_c, gripper policy, controller and
+//! plant, telemetry), the safety sets' one interpretation ([`safety`]), the one place where
+//! the blocks are wired ([`Session`]), the telemetry snapshot ([`Frame`]) and notifications,
+//! the run record and trace ([`record`]), event timelines, and the independent verification
+//! of a run record ([`verify`]) that yields the [`Summary`]; the
 //! shipped scenarios embedded in the binary ([`shipped`]); and the runtime side of teach
 //! mode: the compliant session and its recorder ([`teach`]), learning and binding a taught
 //! motion ([`learned`]).
@@ -16,6 +19,7 @@
 
 pub mod batch;
 pub mod behaviours;
+pub mod blocks;
 pub mod compile;
 pub mod compiled;
 pub mod describe;
@@ -28,6 +32,7 @@ pub mod learned;
 pub mod location;
 pub mod notify;
 pub mod record;
+pub mod safety;
 pub mod scenario;
 pub mod session;
 pub mod shipped;

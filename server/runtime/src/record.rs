@@ -3,12 +3,28 @@
 //! Owns the letter log (planner-rate (σ_u, σ_c) letters, stored as runs of equal letters so a
 //! long stable stretch costs one entry), the run statistics, and the trace (rows at the
 //! scenario's trace rate). Buffers are reserved up front; pushes happen only when a letter
-//! changes or at the trace rate.
+//! changes or at the trace rate. [`RunRecord`] is what a run hands its verifier.
 
 use serde::Serialize;
 
+use crate::compiled::CompiledScenario;
 use crate::event::EventKind;
-use crate::frame::{Frame, MAX_SAFETY_SETS};
+use crate::frame::Frame;
+use crate::safety::{MAX_SAFETY_SETS, SafetyModel, SafetyWatch};
+
+/// What a run leaves for its verifier (`verify::summarize`): the compiled scenario it
+/// ran, its seed and length, the letter log, the statistics and the reach episode still open.
+/// Borrowed from the session (or from anything else that ran the loop).
+#[derive(Clone, Copy)]
+pub struct RunRecord<'a> {
+    pub model: &'a CompiledScenario,
+    pub seed: u64,
+    pub sim_time_s: f64,
+    pub letters: &'a LetterLog,
+    pub stats: &'a RunStats,
+    /// The reach episode running at the end, if any (closed ones are in `stats.reach_log`).
+    pub open_reach: Option<ReachEpisode>,
+}
 
 /// Planner-rate letters as runs: `(letter, repetitions)`; bit i = i-th oracle AP. A run also
 /// ends when the planner's automaton state changes, so [`LetterLog::states`] gives the state
@@ -87,22 +103,14 @@ pub struct RunStats {
     pub deadline_misses: u32,
     /// Deadline misses the motion planner itself reported.
     pub motion_deadline_misses: u32,
-    /// Every reach episode (closed ones), and the one running.
+    /// Every closed reach episode (the running one is the monitor's).
     pub reach_log: Vec<ReachEpisode>,
-    #[serde(skip)]
-    pub open_reach: Option<ReachEpisode>,
-    /// Smallest safety margin on the last tick.
-    #[serde(skip)]
-    pub current_margin: f64,
     pub qp_failures: u64,
     pub non_finite: bool,
-    /// Smallest value per safety set over the run.
-    pub min_cbf: Vec<f64>,
-    /// Smallest value per safety set outside perturbation windows.
-    pub min_cbf_unperturbed: Vec<f64>,
-    /// Push windows and the recovery after each.
-    #[serde(skip)]
-    pub perturbation: crate::verify::Perturbation,
+    /// The safety margins: per set over the run and outside perturbation windows, the push
+    /// windows and recoveries.
+    #[serde(flatten)]
+    pub safety: SafetyWatch,
     /// Executed behaviour sequence (index, None = hold/idle), consecutive repeats merged.
     pub behaviours: Vec<Option<u16>>,
     /// When each behaviour started (s), parallel to `behaviours`.
@@ -114,7 +122,7 @@ pub struct RunStats {
 }
 
 impl RunStats {
-    pub fn new(n_safety: usize) -> RunStats {
+    pub fn new(safety: &SafetyModel) -> RunStats {
         RunStats {
             switches: 0,
             replans: 0,
@@ -127,13 +135,9 @@ impl RunStats {
             deadline_misses: 0,
             motion_deadline_misses: 0,
             reach_log: Vec::with_capacity(64),
-            open_reach: None,
-            current_margin: f64::INFINITY,
             qp_failures: 0,
             non_finite: false,
-            min_cbf: vec![f64::INFINITY; n_safety],
-            min_cbf_unperturbed: vec![f64::INFINITY; n_safety],
-            perturbation: crate::verify::Perturbation::default(),
+            safety: SafetyWatch::new(safety),
             behaviours: Vec::with_capacity(256),
             behaviour_start_s: Vec::with_capacity(256),
             applied: Vec::with_capacity(64),

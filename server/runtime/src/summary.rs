@@ -1,6 +1,6 @@
 //! The one-line JSON result of a run (`rtlplan run`, REST batch runs).
 //!
-//! Owns [`Summary`] and [`Verdict`]. The verdict comes from [`crate::verify`], never from the
+//! Owns [`Summary`] and [`Verdict`]. The verdict comes from the `verify` module, never from the
 //! automaton the planner used.
 
 use serde::Serialize;

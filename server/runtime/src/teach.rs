@@ -4,10 +4,11 @@
 //! when a recording starts, so a recording tick never allocates; at most
 //! [`MAX_RECORD_SAMPLES`], then it stops filling and says so), [`RecordedDemo`] (a finished
 //! recording, convertible to `rtlplan-motion`'s [`Demo`]) and [`TeachState`] (what the host
-//! shows). The compliant control law is the robot crate's teach mode; [`crate::Session`]
-//! switches to it and feeds the recorder. Learning from recordings and binding the learned
-//! motion to a behaviour are [`crate::learned`]'s. Must not touch the planner or the motion
-//! planner.
+//! shows), and [`TeachMode`] (the session's teach-mode data: on or off, the recorder, the
+//! guiding push shown in frames). The compliant control law is the robot crate's teach mode;
+//! the session switches to it and feeds the recorder. Learning from recordings and binding
+//! the learned motion to a behaviour are the `learned` module's (which reads this one, not the
+//! other way round). Must not touch the planner or the motion planner.
 
 use nalgebra::Vector3;
 use rtlplan_motion::Demo;
@@ -73,6 +74,38 @@ pub struct TeachState {
     /// Samples in the current (or stopped, not yet taken) recording.
     pub samples: usize,
     pub truncated: bool,
+}
+
+/// Teach mode's data in a session: compliant robot, planner paused, pushes guide the TCP.
+#[derive(Debug, Default)]
+pub struct TeachMode {
+    pub on: bool,
+    pub recorder: Recorder,
+    /// The guiding push and until when it acts (s), for the frame.
+    pub push_n: [f64; 3],
+    pub push_until_s: f64,
+}
+
+impl TeachMode {
+    /// Sample the TCP (`tcp_m`, the robot's velocity and orientation) into a running
+    /// recording, on its grid, at time `t_s`.
+    pub fn sample(&mut self, tick: u64, t_s: f64, tcp_m: [f64; 3], robot: &rtlplan_robot::Robot) {
+        if self.recorder.due(tick) {
+            let v: [f64; 3] = robot.tcp_velocity().into();
+            let o = robot.tcp_orientation();
+            self.recorder
+                .tick(tick, t_s, tcp_m, v, [o.w, o.i, o.j, o.k]);
+        }
+    }
+
+    pub fn state(&self) -> TeachState {
+        TeachState {
+            teach_mode: self.on,
+            recording: self.recorder.recording(),
+            samples: self.recorder.samples(),
+            truncated: self.recorder.truncated(),
+        }
+    }
 }
 
 /// The recorder: idle, recording, or holding a stopped recording until it is taken.

@@ -17,89 +17,31 @@
 //!    until `p` itself is measured true (tracked within tolerance) includes the transit to the
 //!    motion and is reported ([`reaction_latency_s`]), not bounded. Responses with a reach or
 //!    a coverage have their own bound, the reach deadline (check 3);
-//! 3. every reach met its deadline t* (+ [`crate::session::DEADLINE_TOLERANCE_S`]), measured
-//!    by the session from the TCP position, not from the motion planner's flag;
-//! 4. every safety set's margin, computed here from the TCP position and the scenario's
-//!    geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows, and after each
-//!    push safety came back within [`RECOVERY_S`] of its end ([`Perturbation`]);
+//! 3. every reach met its deadline t* (+ [`crate::blocks::monitor::DEADLINE_TOLERANCE_S`]),
+//!    measured by the monitor block from the TCP position, not from the motion planner's flag;
+//! 4. every safety set's margin, computed by [`crate::safety`] from the TCP position and the
+//!    scenario's geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows, and
+//!    after each push safety came back within [`RECOVERY_S`] of its end
+//!    ([`crate::safety::Perturbation`]);
 //! 5. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
 //!
-//! Must not consult the automaton or the planner's notion of acceptance.
+//! Reads a [`RunRecord`] (what a run left), never a running session. Must not consult the
+//! automaton or the planner's notion of acceptance.
 
 use rtlplan_logic::{Formula, Kind, lasso};
 
-use crate::scenario::{BehaviourKind, SafetySet, Scenario};
-use crate::session::Session;
+use crate::record::RunRecord;
+use crate::safety::{RECOVERY_S, SAFETY_TOLERANCE_M};
+use crate::scenario::{BehaviourKind, Scenario};
 use crate::summary::{Summary, Verdict};
-
-/// The safety CBFs constrain the *reference* velocity; the physical TCP follows it through the
-/// impedance controller with a lag, and a push moves it by force. A margin down to −5 mm
-/// counts as safe; deeper is a violation.
-pub const SAFETY_TOLERANCE_M: f64 = 0.005;
 
 /// The final letter run must last at least this long for the lasso to describe a settled
 /// behaviour; shorter is reported (the verdict still comes from the oracle).
 pub const SETTLED_S: f64 = 3.0;
 
-/// After a push ends, safety must be back (margin ≥ −[`SAFETY_TOLERANCE_M`]) within this time.
-pub const RECOVERY_S: f64 = 1.0;
-
 /// A tracked motion's behaviour must be executing this soon after its trigger (a few planner
 /// periods: the planner reacts on its next tick).
 pub const LATENCY_SLACK_S: f64 = 0.05;
-
-/// Perturbation windows for the safety check: a window opens when a push starts and closes
-/// once the margins are back (≥ −[`SAFETY_TOLERANCE_M`]) after the push ended, or at the latest
-/// [`RECOVERY_S`] after it ended (then the push is counted as not recovered). Margins inside a
-/// window are exempt; outside they must hold. Allocation-free, one call per tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Perturbation {
-    /// End of the last push (s), while its recovery is open.
-    recovering_since_s: Option<f64>,
-    pushing: bool,
-    /// Longest time from a push's end until safety was back (s).
-    pub recovery_max_s: f64,
-    /// Pushes after which safety was not back within [`RECOVERY_S`].
-    pub unrecovered: u32,
-    /// Pushes seen.
-    pub pushes: u32,
-}
-
-impl Perturbation {
-    /// Tick at time `t_s` with a push acting or not and the tick's smallest margin `margin_m`;
-    /// returns whether the tick lies in a perturbation window (its margins exempt).
-    pub fn step(&mut self, t_s: f64, pushing: bool, margin_m: f64) -> bool {
-        let safe = margin_m >= -SAFETY_TOLERANCE_M;
-        if pushing {
-            if !self.pushing {
-                self.pushes += 1;
-            }
-            self.pushing = true;
-            self.recovering_since_s = None;
-            return true;
-        }
-        if self.pushing {
-            self.pushing = false;
-            self.recovering_since_s = Some(t_s);
-        }
-        let Some(t0) = self.recovering_since_s else {
-            return false;
-        };
-        let dt = t_s - t0;
-        if safe {
-            self.recovery_max_s = self.recovery_max_s.max(dt);
-            self.recovering_since_s = None;
-            false
-        } else if dt > RECOVERY_S {
-            self.recovery_max_s = self.recovery_max_s.max(dt);
-            self.unrecovered += 1;
-            self.recovering_since_s = None;
-            false
-        } else {
-            true
-        }
-    }
-}
 
 /// A response the paper states as `G(φ → p)` with `p` a tracked motion: `p` must follow φ
 /// within the mixing time.
@@ -246,52 +188,6 @@ pub fn execution_latency_s(
     worst
 }
 
-/// Margin of each safety set at TCP position `x` (metres; < 0 = inside the unsafe region),
-/// folded into `mins`; returns the smallest.
-pub fn safety_margins(
-    sets: &[SafetySet],
-    x: [f64; 3],
-    hand: Option<[f64; 3]>,
-    mins: &mut [f64],
-) -> f64 {
-    let mut least = f64::INFINITY;
-    for (k, set) in sets.iter().enumerate() {
-        let m = match set {
-            SafetySet::Plane {
-                point_m,
-                normal,
-                depth_m,
-                ..
-            } => (0..3).map(|i| normal[i] * (x[i] - point_m[i])).sum::<f64>() + depth_m,
-            SafetySet::Box { min_m, max_m, .. } => (0..3)
-                .map(|i| (x[i] - min_m[i]).min(max_m[i] - x[i]))
-                .fold(f64::INFINITY, f64::min),
-            SafetySet::Sphere {
-                center_m,
-                radius_m,
-                follows_person,
-                ..
-            } => {
-                let c = if *follows_person {
-                    match hand {
-                        Some(h) => h,
-                        None => continue,
-                    }
-                } else {
-                    *center_m
-                };
-                (0..3).map(|i| (x[i] - c[i]).powi(2)).sum::<f64>().sqrt() - radius_m
-            }
-        };
-        let m = if m.is_nan() { f64::NEG_INFINITY } else { m };
-        if let Some(slot) = mins.get_mut(k) {
-            *slot = slot.min(m);
-        }
-        least = least.min(m);
-    }
-    least
-}
-
 /// Does `f` contain a next-step operator (then it is not stutter-invariant)?
 pub fn has_next(f: &Formula) -> bool {
     matches!(f.kind(), Kind::Next(_)) || f.children().into_iter().any(has_next)
@@ -350,18 +246,18 @@ pub fn repetition_lasso(
 }
 
 /// Verify the run so far and summarise it; `wall_s` is the wall-clock time it took.
-pub fn summarize(session: &Session, wall_s: f64) -> Summary {
-    let model = session.model();
+pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
+    let model = record.model;
     let s = &model.scenario;
-    let st = session.stats();
+    let st = record.stats;
     let mut reasons = Vec::new();
 
     let stutter_free = !has_next(&s.formula);
-    let runs = session.letters().runs();
+    let runs = record.letters.runs();
     // Both continuations must satisfy the formula: the loop the run repeated, repeated
     // forever, and the final letter held forever (a response still pending at the end of the
     // run is not answered by an earlier turn of the loop).
-    let (prefix, cycle) = repetition_lasso(runs, session.letters().states(), stutter_free);
+    let (prefix, cycle) = repetition_lasso(runs, record.letters.states(), stutter_free);
     let (settled_prefix, settled_cycle) = lasso_of(runs, stutter_free);
     let ltl_holds = lasso::holds(&s.formula, &model.ap_names, &prefix, &cycle)
         && lasso::holds(&s.formula, &model.ap_names, &settled_prefix, &settled_cycle);
@@ -407,13 +303,19 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
     if st.deadline_misses > 0 {
         reasons.push(format!("{} reach deadline(s) missed", st.deadline_misses));
     }
-    let min_margin = st.min_cbf.iter().copied().fold(f64::INFINITY, f64::min);
-    let min_unperturbed = st
-        .min_cbf_unperturbed
+    let min_margin = st
+        .safety
+        .min_m
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
-    for (k, m) in st.min_cbf_unperturbed.iter().enumerate() {
+    let min_unperturbed = st
+        .safety
+        .min_unperturbed_m
+        .iter()
+        .copied()
+        .fold(f64::INFINITY, f64::min);
+    for (k, m) in st.safety.min_unperturbed_m.iter().enumerate() {
         if *m < -SAFETY_TOLERANCE_M {
             reasons.push(format!(
                 "safety set `{}` violated outside perturbation windows: margin {:.4} m",
@@ -422,7 +324,7 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
             ));
         }
     }
-    let pert = st.perturbation;
+    let pert = st.safety.perturbation;
     if pert.unrecovered > 0 {
         reasons.push(format!(
             "safety not restored within {RECOVERY_S} s after {} push(es)",
@@ -459,7 +361,7 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
     } else {
         Verdict::Satisfied
     };
-    let sim_seconds = session.sim_time_s();
+    let sim_seconds = record.sim_time_s;
     let name = |b: &Option<u16>| match b {
         Some(i) => s.controllable[usize::from(*i)].name.clone(),
         None => "hold".to_string(),
@@ -469,10 +371,10 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
         .iter()
         .filter(|e| e.reached_s.is_some())
         .count() as u32
-        + st.open_reach.is_some_and(|e| e.reached_s.is_some()) as u32;
+        + record.open_reach.is_some_and(|e| e.reached_s.is_some()) as u32;
     Summary {
         scenario: s.name.clone(),
-        seed: session.seed(),
+        seed: record.seed,
         verdict,
         sim_seconds,
         wall_seconds: wall_s,
@@ -495,7 +397,7 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
         non_finite: st.non_finite,
         deadlocks: st.deadlocks,
         ltl_holds,
-        letters: session.letters().len(),
+        letters: record.letters.len(),
         lasso_prefix: prefix.len(),
         lasso_cycle: cycle.len(),
         behaviours: st.behaviours.iter().map(name).collect(),
@@ -506,40 +408,6 @@ pub fn summarize(session: &Session, wall_s: f64) -> Summary {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn margins_of_plane_box_and_sphere() {
-        let sets = vec![
-            SafetySet::Plane {
-                name: "board".into(),
-                point_m: [0.0, 0.0, 0.0],
-                normal: [0.0, 0.0, 1.0],
-                depth_m: 0.01,
-            },
-            SafetySet::Box {
-                name: "ws".into(),
-                min_m: [0.0, -1.0, -1.0],
-                max_m: [1.0, 1.0, 1.0],
-            },
-            SafetySet::Sphere {
-                name: "hand".into(),
-                center_m: [0.0; 3],
-                radius_m: 0.1,
-                follows_person: true,
-            },
-        ];
-        let mut mins = vec![f64::INFINITY; 3];
-        let m = safety_margins(&sets, [0.5, 0.0, -0.005], None, &mut mins);
-        assert!((mins[0] - 0.005).abs() < 1e-12);
-        assert!((mins[1] - 0.5).abs() < 1e-12);
-        assert!(mins[2].is_infinite(), "absent person: no sphere");
-        assert!((m - 0.005).abs() < 1e-12);
-        let m = safety_margins(&sets, [0.5, 0.0, 0.2], Some([0.5, 0.0, 0.25]), &mut mins);
-        assert!((m + 0.05).abs() < 1e-12, "{m}");
-        assert!((mins[2] + 0.05).abs() < 1e-12);
-        let m = safety_margins(&sets, [f64::NAN, 0.0, 0.0], None, &mut mins);
-        assert_eq!(m, f64::NEG_INFINITY, "NaN positions count as unsafe");
-    }
 
     #[test]
     fn lasso_takes_the_last_run_as_cycle() {
@@ -652,25 +520,6 @@ mod tests {
             Some(true)
         );
         assert_eq!(eval_letter(&obs[0].trigger, &aps, 1 << l), Some(false));
-    }
-
-    /// A push opens a window; it closes when the margin is back, or after RECOVERY_S with the
-    /// push counted as not recovered.
-    #[test]
-    fn perturbation_windows_close_on_recovery_or_after_a_second() {
-        let mut p = Perturbation::default();
-        assert!(!p.step(0.0, false, -0.1), "no push: not exempt");
-        assert!(p.step(1.0, true, -0.1));
-        assert!(p.step(1.2, false, -0.1), "recovering");
-        assert!(!p.step(1.5, false, 0.01), "back: window closed");
-        assert!(!p.step(1.6, false, -0.1), "after recovery: not exempt");
-        assert!((p.recovery_max_s - 0.3).abs() < 1e-12);
-        assert_eq!((p.pushes, p.unrecovered), (1, 0));
-        assert!(p.step(2.0, true, 0.0));
-        assert!(p.step(2.1, false, -0.1));
-        assert!(p.step(3.05, false, -0.1));
-        assert!(!p.step(3.2, false, -0.1), "1 s passed: not exempt any more");
-        assert_eq!((p.pushes, p.unrecovered), (2, 1));
     }
 
     #[test]

@@ -203,6 +203,15 @@ impl MotionPlanner {
         }
     }
 
+    /// Forget the active behaviour (the host's specification changed, so behaviour and
+    /// motion ids may mean something else now): the next step starts its behaviour as a
+    /// switch, mixing in from the last command, and re-projects a tracked motion's phase.
+    pub fn restart(&mut self) {
+        self.behaviour = None;
+        self.active = Active::None;
+        self.phase_motion = None;
+    }
+
     /// The last output.
     pub fn output(&self) -> &StepOutput {
         &self.out

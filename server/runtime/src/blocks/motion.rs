@@ -1,0 +1,136 @@
+//! The motion planner block: the executed behaviour and the measured x → ẋ_ref.
+//!
+//! Owns the motion crate's planner state ([`rtlplan_motion::MotionPlanner`], the Data of the
+//! compiled [`crate::behaviours::MotionModel`]), the per-tick barrier scene
+//! ([`crate::safety::BarrierScene`]) and the last stain box the camera reported (kept while a
+//! stain behaviour finishes). Each tick it resolves the behaviour's targets from the world
+//! ([`crate::behaviours::resolve`]) and runs one CLF-CBF QP step. Must not decide truth values
+//! (that is [`super::monitor`]'s) or touch the robot.
+
+use nalgebra::Vector3;
+use rtlplan_motion::{Behaviour as MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
+
+use crate::behaviours::{World, resolve};
+use crate::compiled::CompiledScenario;
+use crate::safety::BarrierScene;
+use crate::scenario::{BehaviourKind, ReachTarget};
+
+/// What the motion planner reads from the world this tick.
+#[derive(Clone, Copy, Debug)]
+pub struct MotionInput {
+    pub t_s: f64,
+    /// The executed behaviour (None = hold / idle).
+    pub executed: Option<u16>,
+    /// Measured TCP position.
+    pub x_m: [f64; 3],
+    /// The stain box the camera reports now, if any.
+    pub stain_detected_m: Option<[f64; 4]>,
+    /// Where the scenario's object is now.
+    pub object_m: Option<[f64; 3]>,
+    /// The person's hand while present.
+    pub hand_m: Option<[f64; 3]>,
+}
+
+/// What one motion tick produced.
+#[derive(Clone, Copy, Debug)]
+pub struct MotionTick {
+    pub out: MotionOutput,
+    /// The motion behaviour the executed controllable resolved to.
+    pub behaviour: MotionBehaviour,
+    /// The planner refused the inputs (the output is the default: zero velocity).
+    pub failed: bool,
+}
+
+/// Data of the motion planner block.
+#[derive(Debug)]
+pub struct MotionBlock {
+    planner: MotionPlanner,
+    barriers: BarrierScene,
+    /// Last stain box the camera reported (kept while a stain behaviour finishes).
+    stain_box_m: Option<[f64; 4]>,
+    last: MotionTick,
+}
+
+impl MotionBlock {
+    pub fn new(model: &CompiledScenario) -> MotionBlock {
+        MotionBlock {
+            planner: MotionPlanner::new(),
+            barriers: BarrierScene::new(&model.safety),
+            stain_box_m: None,
+            last: MotionTick {
+                out: MotionOutput::default(),
+                behaviour: MotionBehaviour::Hold,
+                failed: false,
+            },
+        }
+    }
+
+    /// One tick. No allocation.
+    pub fn step(&mut self, model: &CompiledScenario, input: &MotionInput) -> MotionTick {
+        if let Some(bx) = input.stain_detected_m {
+            self.stain_box_m = Some(bx);
+        } else if self.stain_box_m.is_some()
+            && input.executed.is_some()
+            && !runs_stain_behaviour(model, input.executed)
+        {
+            // The stain is gone and another behaviour took over (not just an idle / hold tick
+            // between the reach and the wipe, which still need the box): forget its box.
+            self.stain_box_m = None;
+        }
+        let mb = resolve(
+            &model.motion,
+            &model.safety,
+            input.executed,
+            &World {
+                stain_box_m: self.stain_box_m,
+                object_m: input.object_m,
+                scenario: &model.scenario,
+            },
+        );
+        let scene = self.barriers.scene(&model.safety, input.hand_m);
+        let lib = model.motion.library(input.executed);
+        let x = Vector3::from(input.x_m);
+        let (out, failed) = match self.planner.step(lib, mb, x, input.t_s, &scene) {
+            Ok(out) => (*out, false),
+            Err(_) => (MotionOutput::default(), true),
+        };
+        self.last = MotionTick {
+            out,
+            behaviour: mb,
+            failed,
+        };
+        self.last
+    }
+
+    /// The same world under another specification: the new model's barrier scene (swapped
+    /// with `barriers`); the planner forgets its behaviour, so the next one mixes in from the
+    /// last command.
+    pub fn rebind(&mut self, barriers: &mut BarrierScene) {
+        std::mem::swap(&mut self.barriers, barriers);
+        self.planner.restart();
+    }
+
+    /// The last tick's output (default before the first).
+    pub fn last(&self) -> &MotionTick {
+        &self.last
+    }
+
+    /// The stain box the stain behaviours use (the last the camera reported).
+    pub fn stain_box_m(&self) -> Option<[f64; 4]> {
+        self.stain_box_m
+    }
+}
+
+/// The behaviour `b` needs the stain's box (a cover, or a reach to the stain).
+pub fn runs_stain_behaviour(model: &CompiledScenario, b: Option<u16>) -> bool {
+    b.is_some_and(|b| {
+        matches!(
+            model.scenario.controllable[usize::from(b)].kind,
+            BehaviourKind::Cover { .. }
+                | BehaviourKind::Reach {
+                    target: ReachTarget::Stain,
+                    ..
+                }
+        )
+    })
+}
