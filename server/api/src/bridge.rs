@@ -1,7 +1,8 @@
 //! The async side of the real-time runner: commands in, telemetry fanned out.
 //!
 //! Owns [`Live`]: the control ring's producer (behind a mutex only tokio tasks take; the
-//! runner thread never sees it), the pending acks, the atomic session swap, and one bridge
+//! runner thread never sees it), the pending acks, the atomic session swap and the in-place
+//! model switch of a live spec edit ([`Live::load_model`]), and one bridge
 //! task that drains the runner's rings every 5 ms, publishes the latest frame (serialised
 //! once, at most 60 Hz) through a `watch`, and notifications/descriptions through a
 //! `broadcast`. Slow receivers skip; nothing here ever blocks the runner.
@@ -13,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use axum::extract::ws::Utf8Bytes;
 use rtlplan_runtime::env::stain::Stain;
+use rtlplan_runtime::session::{Switch, describe};
 use rtlplan_runtime::{CompiledScenario, EventKind, Frame, Notification, Scenario, Session};
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, oneshot, watch};
@@ -72,8 +74,8 @@ pub struct Live {
     compile_timeout: Duration,
 }
 
-fn current_of(session: &Session, generation: u64) -> Current {
-    let scenario = Arc::new(session.scenario().clone());
+fn current_of(model: &Arc<CompiledScenario>, seed: u64, generation: u64) -> Current {
+    let scenario = Arc::new(model.scenario.clone());
     let stain_check = scenario.scene.board.clone().map(|b| {
         Stain::new(
             b,
@@ -81,7 +83,7 @@ fn current_of(session: &Session, generation: u64) -> Current {
             scenario.environment.stain.clone(),
         )
     });
-    let described = session.describe();
+    let described = describe(model);
     let cbf_names = described.cbf_names.clone();
     let description = serde_json::to_value(described).unwrap_or(Value::Null);
     let msg = json!({ "op": "description", "description": description }).to_string();
@@ -89,9 +91,9 @@ fn current_of(session: &Session, generation: u64) -> Current {
         generation,
         names: Names::of(&scenario).with_cbf(cbf_names),
         scenario,
-        model: session.model().clone(),
+        model: model.clone(),
         stain_check,
-        seed: session.seed(),
+        seed,
         description,
         description_msg: msg.into(),
     }
@@ -105,7 +107,7 @@ impl Live {
         rt_priority: bool,
         compile_timeout: Duration,
     ) -> std::io::Result<Arc<Live>> {
-        let cur = Arc::new(current_of(&session, 0));
+        let cur = Arc::new(current_of(session.model(), session.seed(), 0));
         let cfg = RunnerConfig {
             start_paused,
             realtime_priority: rt_priority,
@@ -257,6 +259,13 @@ impl Live {
                             sim,
                             generation,
                         },
+                        Control::Switch {
+                            switch, generation, ..
+                        } => Control::Switch {
+                            id,
+                            switch,
+                            generation,
+                        },
                         Control::Request { request, .. } => Control::Request { id, request },
                     })
                     .await?;
@@ -316,11 +325,50 @@ impl Live {
         }
     }
 
-    /// Compile `scenario` off the runtime, then swap it in; the old session runs until then.
-    /// A scenario that fails to compile changes nothing.
-    pub async fn replace(&self, scenario: Scenario, seed: u64) -> Result<Arc<Current>, ApiError> {
-        self.replace_with(move || Session::new(&scenario, seed))
-            .await
+    /// Run `model` on the live session. In the session's world (the same scene, robot,
+    /// environment and uncontrollable propositions: a live spec edit, or a scenario that keeps
+    /// the scene) and with the same seed, the session switches in place: the robot, its
+    /// object, the stains and the clock carry on, the new automaton starts from its initial
+    /// state on the current σ_u and the motion mixes in from the current velocity
+    /// (`Session::switch_model`). Otherwise, or when the session is faulted, a fresh session
+    /// replaces it ([`Live::replace_model`]).
+    pub async fn load_model(
+        &self,
+        model: Arc<CompiledScenario>,
+        seed: u64,
+    ) -> Result<Arc<Current>, ApiError> {
+        let _serial = self.load_lock.lock().await;
+        let cur = self.current();
+        let faulted = self.latest().published.is_some_and(|p| p.faulted);
+        if seed == cur.seed
+            && !faulted
+            && let Ok(switch) = Switch::new(&cur.model, model.clone())
+        {
+            let generation = self.next_generation.fetch_add(1, Ordering::Relaxed);
+            let next = Arc::new(current_of(&model, seed, generation));
+            self.set_current(next.clone());
+            let switch = Box::new(switch);
+            match self
+                .control(move |id| Control::Switch {
+                    id,
+                    switch,
+                    generation,
+                })
+                .await
+            {
+                Ok(ack) if ack.ok => {
+                    let _ = self.events_tx.send(next.description_msg.clone());
+                    return Ok(next);
+                }
+                // Faulted meanwhile: a fresh session below.
+                Ok(_) => self.set_current(cur.clone()),
+                Err(e) => {
+                    self.set_current(cur.clone());
+                    return Err(e);
+                }
+            }
+        }
+        self.swap_in(move || Session::with_model(model, seed)).await
     }
 
     /// Swap in a fresh session on an already compiled model (a reset, a teach bind).
@@ -329,42 +377,49 @@ impl Live {
         model: Arc<CompiledScenario>,
         seed: u64,
     ) -> Result<Arc<Current>, ApiError> {
-        self.replace_with(move || Session::with_model(model, seed))
-            .await
+        let _serial = self.load_lock.lock().await;
+        self.swap_in(move || Session::with_model(model, seed)).await
     }
 
-    async fn replace_with(
+    fn set_current(&self, next: Arc<Current>) {
+        let mut g = self.current.write().unwrap_or_else(|p| p.into_inner());
+        let old = g.0.clone();
+        *g = (next, old);
+    }
+
+    /// Run a compile step on the blocking pool with the compile timeout; a panic or a
+    /// timeout is a 422 and changes nothing.
+    async fn off_runtime<T: Send + 'static>(
+        &self,
+        make: impl FnOnce() -> Result<T, rtlplan_runtime::Error> + Send + 'static,
+    ) -> Result<T, ApiError> {
+        let compile = tokio::task::spawn_blocking(make);
+        match tokio::time::timeout(self.compile_timeout, compile).await {
+            Err(_) => Err(ApiError::invalid(
+                "compile_timeout",
+                format!(
+                    "compiling the scenario took longer than {:?}",
+                    self.compile_timeout
+                ),
+            )),
+            Ok(Err(_)) => Err(ApiError::invalid(
+                "compile_failed",
+                "the scenario compiler panicked on this input",
+            )),
+            Ok(Ok(Err(e))) => Err(crate::runtime_error::to_api(&e)),
+            Ok(Ok(Ok(v))) => Ok(v),
+        }
+    }
+
+    /// Build a session off the runtime and swap it in (the caller holds `load_lock`).
+    async fn swap_in(
         &self,
         make: impl FnOnce() -> Result<Session, rtlplan_runtime::Error> + Send + 'static,
     ) -> Result<Arc<Current>, ApiError> {
-        let _serial = self.load_lock.lock().await;
-        let compile = tokio::task::spawn_blocking(make);
-        let session = match tokio::time::timeout(self.compile_timeout, compile).await {
-            Err(_) => {
-                return Err(ApiError::invalid(
-                    "compile_timeout",
-                    format!(
-                        "compiling the scenario took longer than {:?}",
-                        self.compile_timeout
-                    ),
-                ));
-            }
-            Ok(Err(_)) => {
-                return Err(ApiError::invalid(
-                    "compile_failed",
-                    "the scenario compiler panicked on this input",
-                ));
-            }
-            Ok(Ok(Err(e))) => return Err(crate::runtime_error::to_api(&e)),
-            Ok(Ok(Ok(s))) => s,
-        };
+        let session = self.off_runtime(make).await?;
         let generation = self.next_generation.fetch_add(1, Ordering::Relaxed);
-        let cur = Arc::new(current_of(&session, generation));
-        {
-            let mut g = self.current.write().unwrap_or_else(|p| p.into_inner());
-            let old = g.0.clone();
-            *g = (cur.clone(), old);
-        }
+        let cur = Arc::new(current_of(session.model(), session.seed(), generation));
+        self.set_current(cur.clone());
         let sim = Box::new(session);
         self.control(move |id| Control::Replace {
             id,
@@ -456,6 +511,7 @@ async fn bridge_task(
                     let _ = live.events_tx.send(msg.to_string().into());
                 }
                 Report::Retired(old) => drop(old),
+                Report::Switched(old) => drop(old),
             }
         }
         while let Ok(p) = frames.pop() {

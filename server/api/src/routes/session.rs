@@ -137,7 +137,9 @@ pub async fn load(
             ));
         }
     };
-    let cur = app.live.replace_model(model, seed).await?;
+    // In the live session's world (a spec edit, a scenario with the same scene) the session
+    // switches in place and keeps the robot, its object and the stains; else a fresh one.
+    let cur = app.live.load_model(model, seed).await?;
     Ok(axum::Json(Loaded {
         generation: cur.generation,
         description: cur.description.clone(),

@@ -2,7 +2,7 @@
 //!
 //! Owns [`LiveSim`] only. The server's implementation is `rtlplan_runtime::Session`
 //! (see `session_sim.rs`); unit tests use a toy. Implementations must not allocate in
-//! `step`, `apply` or `frame`: they run on the real-time thread.
+//! `step`, `apply`, `frame` or `switch`: they run on the real-time thread.
 
 /// A simulation the runner advances one fixed tick at a time.
 pub trait LiveSim: Send + 'static {
@@ -16,6 +16,11 @@ pub trait LiveSim: Send + 'static {
     type Request: Send + 'static;
     /// Its answer, moved out to the host (may own heap data, e.g. a recorded demonstration).
     type Reply: Send + 'static;
+    /// A new model for the running simulation, prepared off the real-time thread; the
+    /// simulation's state (the world) carries over.
+    type Switch: Send + 'static;
+    /// What a switch replaced, moved out to be dropped off the real-time thread.
+    type Retired: Send + 'static;
 
     /// Advance one tick of `tick_s()` simulated seconds.
     fn step(&mut self);
@@ -27,6 +32,8 @@ pub trait LiveSim: Send + 'static {
     fn frame(&mut self, out: &mut Self::Frame);
     /// Answer a request between two ticks.
     fn request(&mut self, request: Self::Request) -> Self::Reply;
+    /// Run `switch`'s model from the next tick on, keeping the state; between two ticks.
+    fn switch(&mut self, switch: Self::Switch) -> Self::Retired;
     /// Take the oldest pending notification.
     fn pop_note(&mut self) -> Option<Self::Note>;
     fn sim_time_s(&self) -> f64;

@@ -61,6 +61,13 @@ pub enum Control<S: LiveSim> {
         id: u64,
         request: S::Request,
     },
+    /// Switch the running session to a new model, keeping its state (a live spec edit); the
+    /// replaced parts come back as [`Report::Switched`]. Refused (a failed ack) while faulted.
+    Switch {
+        id: u64,
+        switch: S::Switch,
+        generation: u64,
+    },
     /// Swap in a new, already compiled session; the old one comes back as [`Report::Retired`].
     Replace {
         id: u64,
@@ -93,6 +100,8 @@ pub enum Report<S: LiveSim> {
     },
     /// A replaced session, to be dropped off the real-time thread.
     Retired(Box<S>),
+    /// What a [`Control::Switch`] replaced, to be dropped off the real-time thread.
+    Switched(S::Retired),
 }
 
 /// One telemetry sample, published at `frame_hz` of wall time and after every control.
@@ -427,6 +436,24 @@ impl<S: LiveSim> Runner<S> {
                 self.update_priority();
                 self.ack(id, true);
             }
+            Control::Switch {
+                id,
+                switch,
+                generation,
+            } => {
+                if self.faulted {
+                    // The session is broken; the host loads a fresh one instead.
+                    drop(switch);
+                    self.ack(id, false);
+                } else {
+                    self.drain_notes();
+                    let old = self.sim.switch(switch);
+                    self.generation = generation;
+                    self.drain_notes();
+                    self.report(Report::Switched(old));
+                    self.ack(id, true);
+                }
+            }
             Control::Replace {
                 id,
                 sim,
@@ -489,9 +516,15 @@ mod tests {
         type Note = u64;
         type Request = f64;
         type Reply = f64;
+        /// A switch sets the speed and returns the old one.
+        type Switch = f64;
+        type Retired = f64;
         fn request(&mut self, scale: f64) -> f64 {
             self.x *= scale;
             self.x
+        }
+        fn switch(&mut self, v: f64) -> f64 {
+            std::mem::replace(&mut self.v, v)
         }
         fn step(&mut self) {
             self.ticks += 1;
@@ -722,6 +755,69 @@ mod tests {
         std::thread::sleep(Duration::from_millis(10));
         let p = latest(&mut ports).unwrap();
         assert_eq!((p.generation, p.faulted, p.frame.x), (9, false, 7.0));
+        h.stop();
+    }
+
+    /// A switch keeps the state (position, ticks), takes the new generation and returns
+    /// what it replaced; a faulted session refuses it.
+    #[test]
+    fn switch_keeps_the_state_and_faulted_sessions_refuse() {
+        let toy = Toy {
+            x: 2.0,
+            v: 1.0,
+            panic_at: Some(20),
+            ..Toy::default()
+        };
+        let cfg = RunnerConfig {
+            start_paused: true,
+            ..RunnerConfig::default()
+        };
+        let (mut h, mut ports) = spawn_runner(Box::new(toy), cfg).unwrap();
+        let _ = ports.control.push(Control::Step { id: 1, ticks: 10 });
+        wait_ack(&mut ports, 1);
+        let _ = ports.control.push(Control::Switch {
+            id: 2,
+            switch: 5.0,
+            generation: 4,
+        });
+        let deadline = Instant::now() + Duration::from_secs(5);
+        let (mut switched, mut ack) = (None, None);
+        while (switched.is_none() || ack.is_none()) && Instant::now() < deadline {
+            while let Ok(r) = ports.reports.pop() {
+                match r {
+                    Report::Switched(old) => switched = Some(old),
+                    Report::Ack { id: 2, ok, .. } => ack = Some(ok),
+                    _ => {}
+                }
+            }
+        }
+        assert_eq!((switched, ack), (Some(1.0), Some(true)));
+        std::thread::sleep(Duration::from_millis(10));
+        let p = latest(&mut ports).unwrap();
+        assert_eq!(p.generation, 4);
+        assert_eq!(p.frame.ticks, 10, "the clock carries on");
+        assert!(
+            (p.frame.x - 2.01).abs() < 1e-12,
+            "the state carries on: {}",
+            p.frame.x
+        );
+        let _ = ports.control.push(Control::Step { id: 3, ticks: 10 });
+        wait_ack(&mut ports, 3);
+        let p = latest(&mut ports).unwrap();
+        assert_eq!(p.frame.ticks, 20);
+        assert!(
+            (p.frame.x - 2.055).abs() < 1e-12,
+            "the new speed: {}",
+            p.frame.x
+        );
+        assert!(p.faulted);
+        let _ = ports.control.push(Control::Switch {
+            id: 4,
+            switch: 9.0,
+            generation: 5,
+        });
+        assert!(!wait_ack(&mut ports, 4).0, "faulted: refused");
+        assert_eq!(latest(&mut ports).unwrap().generation, 4);
         h.stop();
     }
 }

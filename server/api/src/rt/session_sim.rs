@@ -4,6 +4,7 @@
 //! ticks. Events reaching the runner were validated on the async side (`EventKind::validate`
 //! and the proposition range), so `apply` cannot fail here.
 
+use rtlplan_runtime::session::Switch;
 use rtlplan_runtime::teach::RecordedDemo;
 use rtlplan_runtime::{Error, EventKind, Frame, Notification, Session, TICK_S};
 
@@ -33,6 +34,14 @@ impl LiveSim for Session {
     type Note = Notification;
     type Request = TeachRequest;
     type Reply = TeachReply;
+    type Switch = Box<Switch>;
+    /// The same box, holding what the switch replaced (nothing allocated or freed here).
+    type Retired = Box<Switch>;
+
+    fn switch(&mut self, mut s: Box<Switch>) -> Box<Switch> {
+        self.switch_model(&mut s);
+        s
+    }
 
     fn request(&mut self, r: TeachRequest) -> TeachReply {
         match r {
