@@ -19,7 +19,7 @@ fi
 cargo build --locked --bin rtlplan
 port=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
 data=$(mktemp -d)
-"$target/debug/rtlplan" serve --bind "127.0.0.1:$port" --data-dir "$data" --max-run-duration-s 5 >"$data/server.log" 2>&1 &
+"$target/debug/rtlplan" serve --bind "127.0.0.1:$port" --data-dir "$data" --max-run-duration-s 5 --max-sweep-runs 4 >"$data/server.log" 2>&1 &
 server=$!
 trap 'kill "$server" 2>/dev/null || true; wait "$server" 2>/dev/null || true; rm -rf "$data"' EXIT
 for _ in $(seq 1 300); do

@@ -11,7 +11,9 @@ mod plan;
 mod run;
 mod serve;
 mod spec_arg;
+mod sweep;
 mod translate;
+mod worker;
 
 #[derive(Parser)]
 #[command(
@@ -36,6 +38,10 @@ enum Command {
     Plan(plan::Args),
     /// Run a scenario headless (closed loop, batch clock), verify it, write the trace.
     Run(run::Args),
+    /// Run a scenario over a range of seeds on every core and print the statistics.
+    Sweep(sweep::Args),
+    /// Take sweep runs from a queue (`--queue redis://host:port`) and execute them.
+    Worker(worker::Args),
     /// Serve the dashboard: the live session in real time, WebSocket, REST batch runs (the default).
     Serve(serve::Args),
 }
@@ -49,6 +55,8 @@ fn main() -> ExitCode {
         Some(Command::Plan(args)) => plan::run(args),
         Some(Command::Run(args)) => run::run(args),
         Some(Command::Serve(args)) => serve::run(args),
+        Some(Command::Sweep(args)) => sweep::run(args),
+        Some(Command::Worker(args)) => worker::run(args),
         None => serve::run(serve::Args::default()),
     }
 }

@@ -31,7 +31,7 @@ pub struct Args {
     pub out: Option<PathBuf>,
 }
 
-fn load_scenario(arg: &str) -> Result<Scenario, rtlplan_runtime::Error> {
+pub(crate) fn load_scenario(arg: &str) -> Result<Scenario, rtlplan_runtime::Error> {
     let p = Path::new(arg);
     if p.is_file() {
         Scenario::load(p)
@@ -41,7 +41,10 @@ fn load_scenario(arg: &str) -> Result<Scenario, rtlplan_runtime::Error> {
 }
 
 /// A timeline file, else a shipped timeline by name (embedded in the binary).
-fn load_timeline(p: &Path, scenario: &Scenario) -> Result<Timeline, rtlplan_runtime::Error> {
+pub(crate) fn load_timeline(
+    p: &Path,
+    scenario: &Scenario,
+) -> Result<Timeline, rtlplan_runtime::Error> {
     if p.is_file() {
         return Timeline::load(p, scenario);
     }

@@ -43,9 +43,12 @@ pub struct Args {
     /// REST request timeout in seconds.
     #[arg(long, default_value_t = 30.0)]
     pub request_timeout_s: f64,
-    /// Batch runs executing at once.
-    #[arg(long, default_value_t = 2)]
+    /// Batch runs executing at once, and threads per sweep (default: every core).
+    #[arg(long, default_value_t = rtlplan_api::config::every_core())]
     pub workers: usize,
+    /// Most runs in one sweep.
+    #[arg(long, default_value_t = rtlplan_runtime::sweep::MAX_SWEEP_RUNS)]
+    pub max_sweep_runs: u64,
     /// Batch runs allowed to wait (429 past it).
     #[arg(long, default_value_t = 32)]
     pub max_queued: usize,
@@ -61,6 +64,9 @@ pub struct Args {
     /// Do not ask for SCHED_FIFO / a raised nice value for the real-time thread.
     #[arg(long)]
     pub no_rt_priority: bool,
+    /// Run sweeps on the workers of this queue (`redis://host:port`, see `rtlplan worker`).
+    #[arg(long)]
+    pub queue: Option<String>,
 }
 
 impl Default for Args {
@@ -76,12 +82,14 @@ impl Default for Args {
             translate_timeout_s: 10.0,
             max_run_duration_s: 600.0,
             request_timeout_s: 30.0,
-            workers: 2,
+            workers: rtlplan_api::config::every_core(),
             max_queued: 32,
             job_timeout_s: 10.0,
             max_jobs: 4,
             max_jobs_per_client: 2,
+            max_sweep_runs: rtlplan_runtime::sweep::MAX_SWEEP_RUNS,
             no_rt_priority: false,
+            queue: None,
         }
     }
 }
@@ -105,6 +113,7 @@ pub fn run(args: Args) -> ExitCode {
             job_timeout: secs(args.job_timeout_s, "job-timeout-s")?,
             max_jobs: args.max_jobs.max(1),
             max_jobs_per_client: args.max_jobs_per_client.max(1),
+            max_sweep_runs: args.max_sweep_runs,
             ..Limits::default()
         })
     })() {
@@ -126,6 +135,7 @@ pub fn run(args: Args) -> ExitCode {
         limits,
         start_paused: false,
         rt_priority: !args.no_rt_priority,
+        queue: args.queue,
     };
     let rt = match tokio::runtime::Builder::new_multi_thread()
         .worker_threads(2)

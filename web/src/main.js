@@ -16,6 +16,7 @@ import { mountSpec } from './panels/spec.js';
 import { mountEnvironment } from './panels/environment.js';
 import { mountRunControl } from './panels/runcontrol.js';
 import { mountBatch } from './panels/batch.js';
+import { mountSweeps } from './panels/sweeps.js';
 import { mountTeach } from './panels/teach.js';
 
 /** 60 s at up to 1 kHz of samples; older samples are dropped. */
@@ -87,6 +88,7 @@ const scene = mountScene(document.getElementById('scene'), { bus, actions, robot
 const plots = mountPlots(document.getElementById('plots'), { bus, history, timebase });
 const automaton = mountAutomaton(document.getElementById('automaton'), { bus, timebase, actions });
 const batch = mountBatch(document.getElementById('batch'), { bus, actions });
+const sweeps = mountSweeps(document.getElementById('sweeps'), { bus, actions });
 const teach = mountTeach(document.getElementById('teach'), { bus, actions });
 
 // Scenario picker in the top bar: loading another scenario swaps the live session.
@@ -145,7 +147,7 @@ timebase.emit();
 
 /** Every command reports its failure in the page; callers get undefined instead of a throw. */
 function wrapErrors(a) {
-  const quiet = new Set(['automatonFromHoa', 'getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun']);
+  const quiet = new Set(['automatonFromHoa', 'getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun', 'getSweep', 'listSweeps', 'startSweep']);
   const out = {};
   for (const [k, fn] of Object.entries(a)) {
     if (typeof fn !== 'function' || quiet.has(k)) out[k] = fn;
@@ -156,7 +158,7 @@ function wrapErrors(a) {
 
 // Test and debugging hooks (read-only views of panel state, plus the test-only automaton path).
 window.__dash = {
-  bus, history, timebase, conn, stats, scene, plots, automaton, spec, batch, teach, replay,
+  bus, history, timebase, conn, stats, scene, plots, automaton, spec, batch, sweeps, teach, replay,
   get source() { return source; },
   showAutomaton: (json) => bus.emit('automaton', json),
   inject: (msg) => proto.decode(msg, bus, stats),

@@ -465,6 +465,11 @@ export function makeActions() {
     traceUrl: (id, format) => `/api/runs/${encodeURIComponent(id)}/trace?format=${format}`,
     fetchTrace: (id) => get(`/api/runs/${encodeURIComponent(id)}/trace?format=json`, { timeoutMs: 60000 }),
     getRun: (id) => get(`/api/runs/${encodeURIComponent(id)}`),
+    // Sweeps: the body of `rtlplan sweep` (runs, seed, duration_s, events | random_events).
+    startSweep: (body) => post('/api/sweeps', body),
+    getSweep: (id) => get(`/api/sweeps/${encodeURIComponent(id)}`),
+    listSweeps: () => get('/api/sweeps').then((r) => (Array.isArray(r) ? r : [])),
+    deleteSweep: (id) => del(`/api/sweeps/${encodeURIComponent(id)}`),
     getScenario: (name) => get(`/api/scenarios/${encodeURIComponent(name)}`),
     // HOA v1 text → the GUI's AutomatonJson (422 with line/column details on a bad file).
     automatonFromHoa: (text) => post('/api/automata/hoa', String(text), { timeoutMs: 30000 }),

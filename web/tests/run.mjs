@@ -353,6 +353,33 @@ test('a spec with a syntax error shows the diagnostic in place and the session k
   assert(real.length === 0, `no other console errors: ${real.join(' | ')}`);
 });
 
+test('a sweep started from the page shows its statistics and opens a worst run as a replay', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await page.click('.tab[data-tab="sweeps"]');
+  await page.fill('#sweep-runs', '3');
+  await page.fill('#sweep-duration', '3');
+  await page.fill('#sweep-keep', '1');
+  await page.click('#sweep-start');
+  await page.waitForSelector('#sweep-detail [data-status="done"]', { timeout: 120_000 });
+  const r = await page.evaluate(() => ({
+    progress: document.getElementById('sweep-progress').textContent,
+    verdicts: document.getElementById('sweep-verdicts').textContent,
+    hists: document.querySelectorAll('#sweep-detail .sweep-hist').length,
+    bars: document.querySelectorAll('#sweep-detail .sweep-hist rect').length,
+    worst: document.querySelectorAll('#sweep-worst tr').length,
+  }));
+  assert(r.progress.startsWith('3/3'), `progress: ${r.progress}`);
+  assert(/satisfied \d+/.test(r.verdicts), `verdicts: ${r.verdicts}`);
+  assert(r.hists === 2 && r.bars > 0, `two histograms with bars: ${JSON.stringify(r)}`);
+  assert(r.worst >= 1, `worst runs listed: ${JSON.stringify(r)}`);
+  await shot(page, 'sweep-stats');
+  await page.locator('#sweep-worst button.open-replay').first().click();
+  await page.waitForFunction(() => window.__dash.source === 'replay' && window.__dash.history.len > 20, null, { timeout: 30_000 });
+  await page.click('text=back to live');
+  await page.waitForFunction(() => window.__dash.source === 'live', null, { timeout: 15_000 });
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('a batch run submitted from the page finishes and opens as a replay', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   await page.click('.tab[data-tab="batch"]');

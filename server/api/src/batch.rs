@@ -45,7 +45,26 @@ pub struct EventSpec {
     pub duration_s: Option<f64>,
 }
 
-/// `POST /api/runs`.
+/// The events of a run, as `rtlplan run --events` takes them: a shipped timeline by name
+/// (`"whiteboard_fig6"`, `"mannequin_fig7"`), or the timeline's events inline.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(untagged)]
+pub enum Events {
+    /// A shipped timeline by name.
+    Named(String),
+    /// The events themselves.
+    List(Vec<EventSpec>),
+}
+
+impl Default for Events {
+    fn default() -> Self {
+        Events::List(Vec::new())
+    }
+}
+
+/// `POST /api/runs`: the body of `rtlplan run <scenario> --events <name> --duration <s>
+/// --seed <n>`, with the duration named `duration_s` (simulated seconds) here and in
+/// `POST /api/sweeps`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RunRequest {
@@ -53,9 +72,10 @@ pub struct RunRequest {
     pub scenario: Option<String>,
     /// ...a whole scenario file inline.
     pub scenario_toml: Option<String>,
+    /// A shipped timeline by name (`"whiteboard_fig6"`), or a list of events.
     #[serde(default)]
-    pub events: Vec<EventSpec>,
-    /// Simulated seconds (default 30, capped by the server's limit).
+    pub events: Events,
+    /// Simulated seconds (default 30, capped by the server's limit); `--duration` in the CLI.
     pub duration_s: Option<f64>,
     pub seed: Option<u64>,
 }
@@ -85,14 +105,20 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
         req.scenario_toml.as_deref(),
         limits,
     )?;
-    if req.events.len() > limits.max_events {
-        return Err(ApiError::invalid(
-            "too_many_events",
-            format!("{} events; at most {}", req.events.len(), limits.max_events),
-        )
-        .with_details(vec![Detail::field("events", "too many events")]));
-    }
     let duration_s = req.duration_s.unwrap_or(30.0);
+    check_duration(duration_s, limits)?;
+    let timeline = timeline_of(&req.events, &scenario, limits)?;
+    Ok(Prepared {
+        scenario,
+        inline: req.scenario_toml.is_some(),
+        timeline,
+        duration_s,
+        seed: req.seed.unwrap_or(0),
+    })
+}
+
+/// The duration check of run and sweep bodies (field `duration_s`).
+pub(crate) fn check_duration(duration_s: f64, limits: &Limits) -> Result<(), ApiError> {
     if !duration_s.is_finite() || duration_s <= 0.0 || duration_s > limits.max_run_duration_s {
         let m = format!(
             "duration_s {duration_s} must be within (0, {}] s",
@@ -101,7 +127,46 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
         return Err(ApiError::invalid("invalid_duration", m.clone())
             .with_details(vec![Detail::field("duration_s", m)]));
     }
-    for (i, e) in req.events.iter().enumerate() {
+    Ok(())
+}
+
+/// The timeline of a run or sweep body's `events` (a shipped name or a list), validated
+/// against `scenario`; errors name `events` / `events[i].field`.
+pub(crate) fn timeline_of(
+    events: &Events,
+    scenario: &Scenario,
+    limits: &Limits,
+) -> Result<Timeline, ApiError> {
+    let list = match events {
+        Events::Named(name) => {
+            let src = rtlplan_runtime::shipped::timeline_source(name).ok_or_else(|| {
+                let names: Vec<&str> = rtlplan_runtime::shipped::TIMELINES
+                    .iter()
+                    .map(|(n, _)| *n)
+                    .collect();
+                let m = format!(
+                    "no shipped timeline `{name}` (shipped: {})",
+                    names.join(", ")
+                );
+                ApiError::invalid("invalid_event", m.clone())
+                    .with_details(vec![Detail::field("events", m)])
+            })?;
+            return Timeline::parse(src, name, scenario).map_err(|e| {
+                let mut err = to_api_in(&e, "events");
+                err.body.code = "invalid_event".into();
+                err
+            });
+        }
+        Events::List(list) => list,
+    };
+    if list.len() > limits.max_events {
+        return Err(ApiError::invalid(
+            "too_many_events",
+            format!("{} events; at most {}", list.len(), limits.max_events),
+        )
+        .with_details(vec![Detail::field("events", "too many events")]));
+    }
+    for (i, e) in list.iter().enumerate() {
         if !e.at_s.is_finite() || e.at_s < 0.0 {
             let m = format!(
                 "event time {} must be a finite, non-negative number of seconds",
@@ -111,9 +176,9 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
                 .with_details(vec![Detail::field(format!("events[{i}].at_s"), m)]));
         }
     }
-    let src = toml::to_string(&TimelineDoc { event: &req.events })
+    let src = toml::to_string(&TimelineDoc { event: list })
         .map_err(|e| ApiError::invalid("invalid_event", format!("events: {e}")))?;
-    let timeline = Timeline::parse(&src, "events", &scenario).map_err(|e| {
+    Timeline::parse(&src, "events", scenario).map_err(|e| {
         let mut err = to_api_in(&e, "events");
         err.body.code = "invalid_event".into();
         // The runtime names fields `event[i].x`; the request calls the list `events`.
@@ -123,13 +188,6 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
             d.column = None;
         }
         err
-    })?;
-    Ok(Prepared {
-        scenario,
-        inline: req.scenario_toml.is_some(),
-        timeline,
-        duration_s,
-        seed: req.seed.unwrap_or(0),
     })
 }
 
@@ -150,7 +208,7 @@ pub struct Runs {
     pub finished: AtomicU64,
 }
 
-fn now_unix_s() -> f64 {
+pub(crate) fn now_unix_s() -> f64 {
     SystemTime::now()
         .duration_since(UNIX_EPOCH)
         .map(|d| d.as_secs_f64())
@@ -450,6 +508,45 @@ impl Runs {
 
     pub fn store(&self) -> &Store {
         &self.store
+    }
+
+    /// Store a run that finished elsewhere (a sweep's worst run, re-run with its trace) as a
+    /// `done` run with its traces; returns its id.
+    pub fn insert_finished(
+        &self,
+        request: Value,
+        out: &rtlplan_runtime::batch::RunOutput,
+        compiled: Option<Value>,
+        mcap: &[u8],
+    ) -> std::io::Result<String> {
+        let summary = serde_json::to_value(&out.summary).map_err(std::io::Error::other)?;
+        let empty = rtlplan_runtime::record::Trace::default();
+        let trace = out.trace.as_ref().unwrap_or(&empty);
+        let json = serde_json::to_string(&trace.rows).map_err(std::io::Error::other)?;
+        let id = format!("r{:06}", self.next.fetch_add(1, Ordering::Relaxed));
+        // Traces before the record that says `done` (the store's invariant).
+        self.store
+            .write_traces(&id, trace.to_csv().as_bytes(), json.as_bytes())?;
+        self.store.write_trace(&id, TraceFormat::Mcap, mcap)?;
+        let now = now_unix_s();
+        let rec = RunRecord {
+            id: id.clone(),
+            status: RunStatus::Done,
+            progress: 1.0,
+            submitted_unix_s: now,
+            started_unix_s: Some(now),
+            finished_unix_s: Some(now),
+            request,
+            summary: Some(summary),
+            error: None,
+            compiled,
+        };
+        self.store.write_record(&rec)?;
+        self.records
+            .lock()
+            .unwrap_or_else(|p| p.into_inner())
+            .insert(id.clone(), rec);
+        Ok(id)
     }
 
     /// Cancel (if queued or running) and delete a run; false if unknown.

@@ -26,10 +26,13 @@ pub struct Limits {
     pub max_events: usize,
     /// Timeout of ordinary REST requests (not the WebSocket).
     pub request_timeout: Duration,
-    /// Batch runs executing at once.
+    /// Batch runs executing at once, and the threads of a sweep (default: every core; the live
+    /// session's real-time thread is separate and keeps its priority).
     pub workers: usize,
     /// Batch runs waiting beyond the running ones (429 past it).
     pub max_queued: usize,
+    /// Most runs in one sweep (at most `rtlplan_runtime::sweep::MAX_SWEEP_RUNS`).
+    pub max_sweep_runs: u64,
     /// Most WebSocket clients at once (further upgrades get 503).
     pub max_ws_clients: usize,
     /// Most states of an automaton read by `POST /api/automata/hoa`.
@@ -45,6 +48,11 @@ pub struct Limits {
     pub max_jobs_per_client: usize,
 }
 
+/// The machine's cores (1 when unknown): the default number of batch workers.
+pub fn every_core() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 impl Default for Limits {
     fn default() -> Self {
         Limits {
@@ -56,8 +64,9 @@ impl Default for Limits {
             run_timeout: Duration::from_secs(300),
             max_events: 10_000,
             request_timeout: Duration::from_secs(30),
-            workers: 2,
+            workers: every_core(),
             max_queued: 32,
+            max_sweep_runs: rtlplan_runtime::sweep::MAX_SWEEP_RUNS,
             max_ws_clients: 256,
             max_hoa_states: 10_000,
             job_timeout: Duration::from_secs(10),
@@ -85,6 +94,8 @@ pub struct ServerConfig {
     pub start_paused: bool,
     /// Ask for SCHED_FIFO / a raised nice value for the real-time thread (falls back, logged).
     pub rt_priority: bool,
+    /// Sweeps run on this queue's workers (`redis://host:port`); None: on local threads.
+    pub queue: Option<String>,
 }
 
 impl ServerConfig {
@@ -105,6 +116,7 @@ impl Default for ServerConfig {
             limits: Limits::default(),
             start_paused: false,
             rt_priority: true,
+            queue: None,
         }
     }
 }

@@ -2,7 +2,7 @@
 //!
 //! Owns everything between the network and `rtlplan_runtime`: the real-time runner thread
 //! ([`rt`]), the async bridge that fans its telemetry out, the REST routes, the WebSocket
-//! `/ws`, the Foxglove WebSocket endpoint `/foxglove` ([`foxglove_ws`]), the on-disk run store and the batch worker pool. Must not touch the closed loop itself:
+//! `/ws`, the Foxglove WebSocket endpoint `/foxglove` ([`foxglove_ws`]), the on-disk run store, the batch worker pool and sweeps. Must not touch the closed loop itself:
 //! sessions, batch runs and spec compilation are the runtime's and the logic crates'.
 //! Protocol: docs/protocol.md; OpenAPI at `/api/openapi.json`.
 
@@ -22,6 +22,7 @@ pub mod server;
 pub mod specs;
 pub mod state;
 pub mod store;
+pub mod sweeps;
 pub mod teach;
 pub mod wire;
 mod ws;

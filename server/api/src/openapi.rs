@@ -24,6 +24,11 @@ use utoipa::OpenApi;
         crate::routes::runs::get,
         crate::routes::runs::trace,
         crate::routes::runs::delete,
+        crate::routes::sweeps::submit,
+        crate::routes::sweeps::list,
+        crate::routes::sweeps::get,
+        crate::routes::sweeps::runs,
+        crate::routes::sweeps::delete,
         crate::routes::teach::get,
         crate::routes::teach::mode,
         crate::routes::teach::start,
@@ -34,6 +39,13 @@ use utoipa::OpenApi;
         crate::routes::teach::job,
         crate::routes::teach::bind,
     ),
-    components(schemas(crate::error::ErrorBody, crate::wire::Command, crate::batch::EventSpec))
+    components(schemas(
+        crate::error::ErrorBody,
+        crate::wire::Command,
+        crate::batch::EventSpec,
+        crate::batch::Events,
+        crate::sweeps::SweepProgress,
+        crate::sweeps::SweepStatus
+    ))
 )]
 pub struct ApiDoc;

@@ -20,7 +20,9 @@ use utoipa::OpenApi;
 use crate::batch::Runs;
 use crate::bridge::Live;
 use crate::config::ServerConfig;
-use crate::routes::{assets, automata, health, robot, runs, scenarios, session, specs, teach};
+use crate::routes::{
+    assets, automata, health, robot, runs, scenarios, session, specs, sweeps, teach,
+};
 use crate::state::{App, AppState};
 use crate::store::Store;
 
@@ -80,6 +82,9 @@ pub fn router(state: AppState) -> Router {
         .route("/api/runs", post(runs::submit).get(runs::list))
         .route("/api/runs/{id}", get(runs::get).delete(runs::delete))
         .route("/api/runs/{id}/trace", get(runs::trace))
+        .route("/api/sweeps", post(sweeps::submit).get(sweeps::list))
+        .route("/api/sweeps/{id}", get(sweeps::get).delete(sweeps::delete))
+        .route("/api/sweeps/{id}/runs", get(sweeps::runs))
         .route("/api/teach", get(teach::get))
         .route("/api/teach/mode", post(teach::mode))
         .route("/api/teach/demos/start", post(teach::start))
@@ -137,6 +142,8 @@ pub enum StartError {
     Runner(std::io::Error),
     #[error("cannot generate a token for the exposed bind address {0}: {1}")]
     Token(SocketAddr, std::io::Error),
+    #[error("{0}")]
+    Queue(String),
 }
 
 /// Load the scenario, recover the store, start the runner and listen. Exposed (not loopback)
@@ -147,6 +154,13 @@ pub async fn start(mut config: ServerConfig) -> Result<Running, StartError> {
         let t = crate::auth::generate_token().map_err(|e| StartError::Token(config.bind, e))?;
         config.token = Some(t.clone());
         generated_token = Some(t);
+    }
+    // A queue that does not answer is an error now, not at the first sweep.
+    if let Some(url) = config.queue.clone() {
+        tokio::task::spawn_blocking(move || rtlplan_queue::Queue::connect(&url).map(|_| ()))
+            .await
+            .unwrap_or(Ok(()))
+            .map_err(|e| StartError::Queue(e.to_string()))?;
     }
     let name = config.scenario.clone();
     let session = tokio::task::spawn_blocking(move || {
@@ -173,10 +187,18 @@ pub async fn start(mut config: ServerConfig) -> Result<Running, StartError> {
     .map_err(StartError::Runner)?;
     let runs = Arc::new(Runs::open(store, recovered, config.limits.clone()));
     let config_limits = config.limits.clone();
+    let sweeps = crate::sweeps::Sweeps::open(
+        &config.data_dir,
+        runs.clone(),
+        config.limits.clone(),
+        config.queue.clone(),
+    )
+    .map_err(|e| StartError::Store(config.data_dir.display().to_string(), e))?;
     let app = Arc::new(App {
         config,
         live,
         runs,
+        sweeps: Arc::new(sweeps),
         ws_clients: AtomicU64::new(0),
         ws_frames_dropped: AtomicU64::new(0),
         ws_frames_sent: AtomicU64::new(0),

@@ -20,6 +20,7 @@ pub struct App {
     pub config: ServerConfig,
     pub live: Arc<Live>,
     pub runs: Arc<Runs>,
+    pub sweeps: Arc<crate::sweeps::Sweeps>,
     pub ws_clients: AtomicU64,
     pub ws_frames_dropped: AtomicU64,
     pub ws_frames_sent: AtomicU64,

@@ -148,19 +148,24 @@ impl Store {
 
     /// Remove a run's files (record last, so a crash in between leaves a visible run).
     pub fn delete(&self, id: &str) -> io::Result<()> {
-        for p in [
+        remove_files(&[
             self.trace_path(id, TraceFormat::Csv),
             self.trace_path(id, TraceFormat::Json),
             self.trace_path(id, TraceFormat::Mcap),
             self.record_path(id),
-        ] {
-            match fs::remove_file(&p) {
-                Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
-                _ => {}
-            }
-        }
-        Ok(())
+        ])
     }
+}
+
+/// Remove `paths` in order; a file already gone is not an error.
+pub fn remove_files(paths: &[PathBuf]) -> io::Result<()> {
+    for p in paths {
+        match fs::remove_file(p) {
+            Err(e) if e.kind() != io::ErrorKind::NotFound => return Err(e),
+            _ => {}
+        }
+    }
+    Ok(())
 }
 
 /// Write `bytes` to `path` atomically: temp file in the same directory, fsync, rename, fsync dir.

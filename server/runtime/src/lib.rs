@@ -37,6 +37,7 @@ pub mod scenario;
 pub mod session;
 pub mod shipped;
 pub mod summary;
+pub mod sweep;
 pub mod teach;
 pub mod timeline;
 pub mod verify;

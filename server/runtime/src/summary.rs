@@ -3,9 +3,9 @@
 //! Owns [`Summary`] and [`Verdict`]. The verdict comes from the `verify` module, never from the
 //! automaton the planner used.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// The trace satisfies the specification (LTL oracle on the run's own repetition), tracked

@@ -214,16 +214,121 @@ fn stain_model(s: &Scenario) -> Option<crate::env::stain::Stain> {
     })
 }
 
+/// Parameters of the random-timeline generator ([`random_with`]); the default is [`random`]'s
+/// mix. Event kinds are named as in timeline files (`set`, `clear`, `stain`, `drop`, `push`,
+/// `gesture`, `person_enters`, `person_leaves`, `towel_dries`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RandomEvents {
+    /// Mean events per simulated second (a Poisson process, kinds drawn uniformly among the
+    /// allowed ones that apply to the scenario); absent: [`random`]'s per-model mix.
+    #[serde(default)]
+    pub rate_per_s: Option<f64>,
+    /// Kinds allowed; empty: every kind that applies to the scenario.
+    #[serde(default)]
+    pub kinds: Vec<String>,
+    /// Range of push force magnitudes (N), parallel to the support.
+    #[serde(default = "default_push_force_n")]
+    pub push_force_n: [f64; 2],
+}
+
+fn default_push_force_n() -> [f64; 2] {
+    [10.0, 50.0]
+}
+
+impl Default for RandomEvents {
+    fn default() -> Self {
+        RandomEvents {
+            rate_per_s: None,
+            kinds: Vec::new(),
+            push_force_n: default_push_force_n(),
+        }
+    }
+}
+
+/// Event kinds the random generator can produce, as in timeline files.
+pub const RANDOM_KINDS: &[&str] = &[
+    "set",
+    "clear",
+    "stain",
+    "drop",
+    "push",
+    "gesture",
+    "person_enters",
+    "person_leaves",
+    "towel_dries",
+];
+
+/// Most events per second a [`RandomEvents`] may ask for (one per 10 planner ticks at 100 Hz).
+pub const MAX_RANDOM_RATE_PER_S: f64 = 10.0;
+
+impl RandomEvents {
+    /// Check the parameters; the message names the field.
+    pub fn validate(&self) -> Result<(), String> {
+        if let Some(r) = self.rate_per_s
+            && !(r.is_finite() && r > 0.0 && r <= MAX_RANDOM_RATE_PER_S)
+        {
+            return Err(format!(
+                "rate_per_s {r} must be within (0, {MAX_RANDOM_RATE_PER_S}] events per second"
+            ));
+        }
+        for (i, k) in self.kinds.iter().enumerate() {
+            if !RANDOM_KINDS.contains(&k.as_str()) {
+                return Err(format!(
+                    "kinds[{i}]: unknown event kind `{k}`; expected one of {}",
+                    RANDOM_KINDS.join(", ")
+                ));
+            }
+        }
+        let [lo, hi] = self.push_force_n;
+        if !(lo.is_finite() && hi.is_finite() && 0.0 <= lo && lo <= hi && hi <= 200.0) {
+            return Err(format!(
+                "push_force_n [{lo}, {hi}] must satisfy 0 ≤ low ≤ high ≤ 200 N"
+            ));
+        }
+        Ok(())
+    }
+
+    fn allows(&self, kind: &str) -> bool {
+        self.kinds.is_empty() || self.kinds.iter().any(|k| k == kind)
+    }
+}
+
 /// Seeded random timelines for property tests and demos: events that apply to the scenario's
 /// environment models (user propositions of a group switched, stains on the reachable part of
 /// the board, pushes of 10-50 N parallel to the support, drops, gestures, the towel drying, a
 /// person entering and leaving), at times in `[0.5, horizon_s]`.
 pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
+    random_with(scenario, seed, horizon_s, &RandomEvents::default())
+}
+
+type Rng = rand_chacha::ChaCha8Rng;
+
+/// A push within the force range, parallel to the support, at the time `at` draws (after the
+/// force and direction, so [`random`] keeps its draw order).
+fn random_push(
+    p: &RandomEvents,
+    rng: &mut Rng,
+    at: impl FnOnce(&mut Rng) -> f64,
+) -> (f64, EventKind) {
+    use rand::RngExt;
+    let [lo, hi] = p.push_force_n;
+    let f = lo + (hi - lo) * rng.random::<f64>();
+    let a = std::f64::consts::TAU * rng.random::<f64>();
+    let at_s = at(rng);
+    let event = EventKind::Push {
+        force_n: [f * a.cos(), f * a.sin(), 0.0],
+        duration_s: 0.1 + 0.2 * rng.random::<f64>(),
+    };
+    (at_s, event)
+}
+
+/// [`random`] with parameters. Deterministic for (scenario, seed, horizon, parameters); with
+/// the default parameters it is exactly [`random`].
+pub fn random_with(scenario: &Scenario, seed: u64, horizon_s: f64, p: &RandomEvents) -> Timeline {
     use rand::{RngExt, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let mut events = Vec::new();
-    let at =
-        |rng: &mut rand_chacha::ChaCha8Rng| 0.5 + rng.random::<f64>() * (horizon_s - 0.5).max(0.0);
+    let mut rng = Rng::seed_from_u64(seed);
+    let at = |rng: &mut Rng| 0.5 + rng.random::<f64>() * (horizon_s - 0.5).max(0.0);
     let users: Vec<u16> = scenario
         .uncontrollable
         .iter()
@@ -231,14 +336,20 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
         .filter(|(_, u)| u.source == Source::User)
         .map(|(i, _)| i as u16)
         .collect();
+    if let Some(rate) = p.rate_per_s {
+        return random_poisson(scenario, &users, &mut rng, horizon_s, rate, p);
+    }
+    let mut events = Vec::new();
+    let mut push = |at_s: f64, event: EventKind| {
+        if p.allows(event.name()) {
+            events.push(TimedEvent { at_s, event });
+        }
+    };
     if !users.is_empty() {
         for _ in 0..rng.random_range(0..=3u32) {
             let prop = users[rng.random_range(0..users.len())];
             let value = rng.random::<f64>() < 0.8;
-            events.push(TimedEvent {
-                at_s: at(&mut rng),
-                event: EventKind::Set { prop, value },
-            });
+            push(at(&mut rng), EventKind::Set { prop, value });
         }
     }
     for u in &scenario.uncontrollable {
@@ -247,47 +358,32 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
                 if rng.random::<f64>() < 0.7 {
                     let at_s = at(&mut rng);
                     if let Some(event) = random_stain(scenario, &mut rng) {
-                        events.push(TimedEvent { at_s, event });
+                        push(at_s, event);
                     }
                 }
             }
             Source::GripperObject => {
                 if rng.random::<f64>() < 0.3 {
-                    events.push(TimedEvent {
-                        at_s: at(&mut rng),
-                        event: EventKind::DropObject,
-                    });
+                    push(at(&mut rng), EventKind::DropObject);
                 }
             }
             Source::Gesture => {
                 if rng.random::<f64>() < 0.5 {
-                    events.push(TimedEvent {
-                        at_s: at(&mut rng),
-                        event: EventKind::Gesture,
-                    });
+                    push(at(&mut rng), EventKind::Gesture);
                 }
             }
             Source::Towel => {
                 if rng.random::<f64>() < 0.5 {
-                    events.push(TimedEvent {
-                        at_s: at(&mut rng),
-                        event: EventKind::TowelDries,
-                    });
+                    push(at(&mut rng), EventKind::TowelDries);
                 }
             }
             Source::Presence => {
                 if rng.random::<f64>() < 0.6 {
                     let t0 = at(&mut rng);
-                    events.push(TimedEvent {
-                        at_s: t0,
-                        event: EventKind::PersonEnters,
-                    });
+                    push(t0, EventKind::PersonEnters);
                     if rng.random::<f64>() < 0.5 {
                         let t1 = (t0 + 0.5 + 3.0 * rng.random::<f64>()).min(horizon_s);
-                        events.push(TimedEvent {
-                            at_s: t1,
-                            event: EventKind::PersonLeaves,
-                        });
+                        push(t1, EventKind::PersonLeaves);
                     }
                 }
             }
@@ -295,22 +391,73 @@ pub fn random(scenario: &Scenario, seed: u64, horizon_s: f64) -> Timeline {
         }
     }
     for _ in 0..rng.random_range(0..=2u32) {
-        let f = 10.0 + 40.0 * rng.random::<f64>();
-        let a = std::f64::consts::TAU * rng.random::<f64>();
-        events.push(TimedEvent {
-            at_s: at(&mut rng),
-            event: EventKind::Push {
-                force_n: [f * a.cos(), f * a.sin(), 0.0],
-                duration_s: 0.1 + 0.2 * rng.random::<f64>(),
+        let (at_s, e) = random_push(p, &mut rng, at);
+        push(at_s, e);
+    }
+    Timeline::new(events)
+}
+
+/// The rate mode of [`random_with`]: exponential gaps of mean `1 / rate` from 0.5 s to the
+/// horizon, each event of a kind drawn uniformly among the allowed kinds the scenario has.
+fn random_poisson(
+    scenario: &Scenario,
+    users: &[u16],
+    rng: &mut Rng,
+    horizon_s: f64,
+    rate: f64,
+    p: &RandomEvents,
+) -> Timeline {
+    use rand::RngExt;
+    let has = |s: Source| scenario.uncontrollable.iter().any(|u| u.source == s);
+    let kinds: Vec<&str> = RANDOM_KINDS
+        .iter()
+        .copied()
+        .filter(|k| p.allows(k))
+        .filter(|k| match *k {
+            "set" | "clear" => !users.is_empty(),
+            "stain" => has(Source::StainCamera) && scenario.scene.board.is_some(),
+            "drop" => has(Source::GripperObject),
+            "gesture" => has(Source::Gesture),
+            "towel_dries" => has(Source::Towel),
+            "person_enters" | "person_leaves" => has(Source::Presence),
+            _ => true,
+        })
+        .collect();
+    let mut events = Vec::new();
+    if kinds.is_empty() {
+        return Timeline::new(events);
+    }
+    let mut t = 0.5;
+    loop {
+        // 1 - U is in (0, 1]: the logarithm is finite.
+        t += -(1.0 - rng.random::<f64>()).ln() / rate;
+        if t > horizon_s {
+            break;
+        }
+        let event = match kinds[rng.random_range(0..kinds.len())] {
+            k @ ("set" | "clear") => EventKind::Set {
+                prop: users[rng.random_range(0..users.len())],
+                value: k == "set",
             },
-        });
+            "stain" => match random_stain(scenario, rng) {
+                Some(e) => e,
+                None => continue,
+            },
+            "drop" => EventKind::DropObject,
+            "gesture" => EventKind::Gesture,
+            "towel_dries" => EventKind::TowelDries,
+            "person_enters" => EventKind::PersonEnters,
+            "person_leaves" => EventKind::PersonLeaves,
+            _ => random_push(p, rng, |_| t).1,
+        };
+        events.push(TimedEvent { at_s: t, event });
     }
     Timeline::new(events)
 }
 
 /// A stain on the reachable part of the board (size 3-8 cm), or `None` without a board or
 /// when 64 draws found no reachable place.
-fn random_stain(scenario: &Scenario, rng: &mut rand_chacha::ChaCha8Rng) -> Option<EventKind> {
+fn random_stain(scenario: &Scenario, rng: &mut Rng) -> Option<EventKind> {
     use rand::RngExt;
     let b = scenario.scene.board.as_ref()?;
     let size = [
@@ -467,5 +614,71 @@ mod tests {
             let back = Timeline::parse(&t.to_toml(&s), "t.toml", &s).unwrap();
             assert_eq!(back.events.len(), t.events.len());
         }
+    }
+
+    /// The generator's parameters act: only allowed kinds, pushes within the force range, about
+    /// `rate · horizon` events in rate mode; the default parameters are `random`.
+    #[test]
+    fn random_parameters_bound_kinds_forces_and_rate() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let p = RandomEvents {
+            rate_per_s: Some(2.0),
+            kinds: vec!["push".into(), "stain".into()],
+            push_force_n: [20.0, 25.0],
+        };
+        p.validate().unwrap();
+        let mut n = 0;
+        for seed in 0..50 {
+            let t = random_with(&s, seed, 20.5, &p);
+            assert_eq!(t, random_with(&s, seed, 20.5, &p), "deterministic");
+            n += t.events.len();
+            for te in &t.events {
+                assert!(te.at_s >= 0.5 && te.at_s <= 20.5, "{te:?}");
+                match te.event {
+                    EventKind::Push { force_n, .. } => {
+                        let f = force_n.iter().map(|x| x * x).sum::<f64>().sqrt();
+                        assert!((20.0 - 1e-9..=25.0 + 1e-9).contains(&f), "{f}");
+                    }
+                    EventKind::PlaceStain { .. } => {}
+                    other => panic!("kind not allowed: {other:?}"),
+                }
+            }
+        }
+        // 50 timelines × 2 events/s × 20 s = 2000 expected (minus the rare unplaceable stain).
+        assert!((1700..=2300).contains(&n), "{n} events");
+        assert_eq!(
+            random_with(&s, 3, 10.0, &RandomEvents::default()),
+            random(&s, 3, 10.0)
+        );
+        let only_push = RandomEvents {
+            kinds: vec!["push".into()],
+            ..RandomEvents::default()
+        };
+        for seed in 0..20 {
+            let all = random(&s, seed, 10.0);
+            let pushes: Vec<_> = all
+                .events
+                .iter()
+                .filter(|e| matches!(e.event, EventKind::Push { .. }))
+                .copied()
+                .collect();
+            assert_eq!(random_with(&s, seed, 10.0, &only_push).events, pushes);
+        }
+        assert!(
+            RandomEvents {
+                rate_per_s: Some(0.0),
+                ..RandomEvents::default()
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            RandomEvents {
+                push_force_n: [5.0, 1.0],
+                ..RandomEvents::default()
+            }
+            .validate()
+            .is_err()
+        );
     }
 }

@@ -9,6 +9,7 @@ use utoipa::{IntoParams, ToSchema};
 
 use crate::batch::{RunAccepted, RunRequest};
 use crate::error::ApiError;
+use crate::routes::submit_blocking;
 use crate::state::{ApiJson, AppState};
 use crate::store::{RunRecord, RunStatus, TraceFormat};
 
@@ -23,19 +24,7 @@ pub async fn submit(
     let req: RunRequest = serde_json::from_value(raw.clone())
         .map_err(|e| ApiError::invalid("invalid_body", e.to_string()))?;
     let runs = app.runs.clone();
-    let id = tokio::task::spawn_blocking(move || {
-        // Validation parses the scenario file: keep it off the async workers.
-        let rt = tokio::runtime::Handle::current();
-        let _g = rt.enter();
-        runs.submit(req, raw)
-    })
-    .await
-    .map_err(|_| {
-        ApiError::invalid(
-            "invalid_body",
-            "the request validator panicked on this input",
-        )
-    })??;
+    let id = submit_blocking(move || runs.submit(req, raw)).await?;
     Ok((StatusCode::ACCEPTED, axum::Json(RunAccepted { id })).into_response())
 }
 
