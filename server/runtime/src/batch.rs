@@ -14,7 +14,7 @@ use std::time::Instant;
 use crate::compiled::CompiledScenario;
 use crate::error::Error;
 use crate::notify::Notification;
-use crate::record::{RunStats, Trace};
+use crate::record::{ReachEpisode, RunStats, Trace};
 use crate::session::Session;
 use crate::summary::Summary;
 use crate::timeline::Timeline;
@@ -35,6 +35,9 @@ pub struct RunOutput {
     pub notifications: Vec<Notification>,
     /// Counters, behaviour sequence with start times, reach episodes, applied events.
     pub stats: RunStats,
+    /// The reach episode still running at the end, if any (closed ones are in
+    /// `stats.reach_log`).
+    pub open_reach: Option<ReachEpisode>,
 }
 
 /// Options of a batch run.
@@ -173,11 +176,13 @@ pub fn run_with(
         extra += 1;
     }
     let wall_s = start.elapsed().as_secs_f64();
-    let summary = summarize(&session.record(), wall_s);
+    let record = session.record();
+    let summary = summarize(&record, wall_s);
     Ok(RunOutcome::Finished(Box::new(RunOutput {
         summary,
         trace: session.trace().cloned(),
         notifications,
         stats: session.stats().clone(),
+        open_reach: record.open_reach,
     })))
 }

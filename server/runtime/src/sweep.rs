@@ -128,7 +128,7 @@ impl SweepRun {
         let reach_times_s = st
             .reach_log
             .iter()
-            .chain(st.open_reach.iter())
+            .chain(out.open_reach.iter())
             .filter_map(|e| e.reached_s.map(|r| r - e.start_s))
             .collect();
         let m = out.summary.min_safety_margin;
