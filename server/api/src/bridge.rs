@@ -325,13 +325,12 @@ impl Live {
         }
     }
 
-    /// Run `model` on the live session. In the session's world (the same scene, robot,
-    /// environment and uncontrollable propositions: a live spec edit, or a scenario that keeps
-    /// the scene) and with the same seed, the session switches in place: the robot, its
-    /// object, the stains and the clock carry on, the new automaton starts from its initial
-    /// state on the current σ_u and the motion mixes in from the current velocity
-    /// (`Session::switch_model`). Otherwise, or when the session is faulted, a fresh session
-    /// replaces it ([`Live::replace_model`]).
+    /// Run `model` on the live session. In the session's world (the same scene, robot and
+    /// environment models: a live spec edit, or a scenario that keeps the scene) and with the
+    /// same seed, the session switches in place: the robot, its object, the stains and the
+    /// clock carry on, the new automaton starts from its initial state on the current σ_u and
+    /// the motion mixes in from the current velocity (`Session::switch_model`). Otherwise, or
+    /// when the session is faulted, a fresh session replaces it ([`Live::replace_model`]).
     pub async fn load_model(
         &self,
         model: Arc<CompiledScenario>,

@@ -89,21 +89,27 @@ pub struct Session {
 /// nothing; after the switch, the parts it replaced.
 pub struct Switch {
     model: Arc<CompiledScenario>,
+    /// A new environment for other uncontrollable propositions (the world's state moves
+    /// into it at the switch); `None` keeps the running one.
+    env: Option<Environment>,
     task: TaskPlanner,
     barriers: BarrierScene,
     telemetry: Telemetry,
 }
 
-/// Whether `b` runs in `a`'s world: the same scene, robot, environment models and
-/// uncontrollable propositions (name, source, group), so the environment, the robot and the
-/// objects carry over. The formula, behaviours, safety sets, motion parameters and rates may
-/// differ.
+/// Whether `b` runs in `a`'s world: the same scene, robot and environment models, so the
+/// robot, the objects and the environment's state (stains, towel, pan, the person, pushes)
+/// carry over. The formula, the propositions, behaviours, safety sets, motion parameters
+/// and rates may differ.
 pub fn same_world(a: &CompiledScenario, b: &CompiledScenario) -> bool {
     let (a, b) = (&a.scenario, &b.scenario);
-    a.scene == b.scene
-        && a.robot == b.robot
-        && a.environment == b.environment
-        && a.uncontrollable.len() == b.uncontrollable.len()
+    a.scene == b.scene && a.robot == b.robot && a.environment == b.environment
+}
+
+/// Whether `b` reads the world through the same uncontrollable propositions as `a` (names,
+/// sources, groups, in order): then σ_u keeps its bits across a switch.
+fn same_sensors(a: &Scenario, b: &Scenario) -> bool {
+    a.uncontrollable.len() == b.uncontrollable.len()
         && a.uncontrollable
             .iter()
             .zip(&b.uncontrollable)
@@ -118,12 +124,15 @@ impl Switch {
             return Err(Error::Block {
                 block: "session",
                 message: format!(
-                    "{}: another scene, robot, environment or uncontrollable propositions than the running session's; start a new session",
+                    "{}: another scene, robot or environment than the running session's; start a new session",
                     model.scenario.file
                 ),
             });
         }
+        let env = (!same_sensors(&current.scenario, &model.scenario))
+            .then(|| Environment::new(&model.scenario, 0));
         Ok(Switch {
+            env,
             task: TaskPlanner::new(&model),
             barriers: BarrierScene::new(&model.safety),
             telemetry: Telemetry::new(&model.safety, model.scenario.rates.trace_every_ticks()),
@@ -365,7 +374,9 @@ impl Session {
     }
 
     /// Run `switch`'s specification from the next tick on, in the same world: the robot,
-    /// its object, the environment (stains, σ_u), teach mode and the clock carry on; the task
+    /// its object, the environment's state (stains, the person, pushes, `user` propositions
+    /// by name; σ_u itself when the propositions are the same), teach mode and the clock
+    /// carry on; the task
     /// planner starts from the automaton's initial state on the current σ_u (on the next
     /// tick), the executed behaviour stops and the next one mixes in from the motion planner's
     /// last command, as on any switch; the record (letters, statistics, trace) starts afresh,
@@ -380,6 +391,14 @@ impl Session {
         std::mem::swap(&mut self.telemetry, &mut switch.telemetry);
         std::mem::swap(&mut self.task, &mut switch.task);
         std::mem::swap(&mut self.model, &mut switch.model);
+        if let Some(env) = &mut switch.env {
+            // Other propositions over the same world: its state moves into the new
+            // environment; σ_u is read in the new layout from the next tick on.
+            env.take_world_from(&mut self.env, &switch.model.scenario, &self.model.scenario);
+            std::mem::swap(&mut self.env, env);
+            self.sigma_u = 0;
+            self.env_out.sigma_u = 0;
+        }
         self.task.restart_at(self.tick, self.teach.on);
         self.motion.rebind(&mut switch.barriers);
         self.monitor = Monitor::default();

@@ -159,3 +159,72 @@ fn another_world_is_refused_and_teach_mode_carries_over() {
     session.frame(&mut f);
     assert!(f.behaviour >= 0, "resumed: {f:?}");
 }
+
+/// Other uncontrollable propositions over the same world (a scenario with the same scene
+/// declaring one more): the stain, the robot and the user's choices (by name) carry over,
+/// and σ_u is read in the new bit layout.
+#[test]
+fn other_propositions_over_the_same_world_keep_its_state() {
+    use rtlplan_runtime::scenario::{Source, Uncontrollable};
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let id = |s: &Scenario, n: &str| s.uncontrollable.iter().position(|u| u.name == n).unwrap();
+    let mut session = Session::new(&s, 2).unwrap();
+    run(&mut session, 2000);
+    session
+        .apply(EventKind::Set {
+            prop: id(&s, "left") as u16,
+            value: true,
+        })
+        .unwrap();
+    session
+        .apply(EventKind::PlaceStain {
+            center_m: [0.45, -0.25],
+            size_m: [0.06, 0.06],
+        })
+        .unwrap();
+    run(&mut session, 1500);
+    let mut before = Frame::default();
+    session.frame(&mut before);
+    assert!(before.stain_detected);
+
+    let mut t = s.clone();
+    t.uncontrollable.insert(
+        0,
+        Uncontrollable {
+            name: "pause".into(),
+            source: Source::User,
+            initial: true,
+            group: None,
+        },
+    );
+    let model = CompiledScenario::new(&t).unwrap();
+    let mut switch = session.prepare_switch(model).unwrap();
+    let info = allocation_counter::measure(|| session.switch_model(&mut switch));
+    assert_eq!(info.count_total, 0, "the switch allocated");
+    let mut after = Frame::default();
+    session.frame(&mut after);
+    assert_eq!(
+        (
+            after.tick,
+            after.q_rad,
+            after.stain_box_m,
+            after.stain_present
+        ),
+        (
+            before.tick,
+            before.q_rad,
+            before.stain_box_m,
+            before.stain_present
+        )
+    );
+    run(&mut session, 2);
+    session.frame(&mut after);
+    let bit = |n: &str| after.sigma_u >> id(&t, n) & 1 == 1;
+    assert!(bit("left") && !bit("right"), "the user's side, by name");
+    assert!(bit("stain"), "the camera still sees the stain");
+    assert!(bit("eraser"), "the eraser is still held");
+    assert!(
+        bit("pause"),
+        "a new proposition starts at its initial value"
+    );
+}

@@ -247,6 +247,47 @@ impl Environment {
         }
     }
 
+    /// Take the world's state from `old` (the environment of `old_s`, a scenario with the
+    /// same scene and environment models as this one's `new_s`, but other uncontrollable
+    /// propositions): the stain, towel, gesture and pan models where both have them, the
+    /// person, the push, a pending release, the random stream, and every `user`
+    /// proposition's value by name (one `new_s` adds starts at its initial value). Moves
+    /// only: no allocation. `old` keeps what this environment had.
+    pub fn take_world_from(&mut self, old: &mut Environment, old_s: &Scenario, new_s: &Scenario) {
+        std::mem::swap(&mut self.stain, &mut old.stain);
+        if self.towel.is_some() && old.towel.is_some() {
+            std::mem::swap(&mut self.towel, &mut old.towel);
+        }
+        if self.gesture.is_some() && old.gesture.is_some() {
+            std::mem::swap(&mut self.gesture, &mut old.gesture);
+        }
+        if self.pan.is_some() && old.pan.is_some() {
+            std::mem::swap(&mut self.pan, &mut old.pan);
+        }
+        self.person = old.person;
+        self.push_force_n = old.push_force_n;
+        self.push_until_s = old.push_until_s;
+        self.release_pending = old.release_pending;
+        std::mem::swap(&mut self.rng, &mut old.rng);
+        for (i, u) in new_s.uncontrollable.iter().enumerate() {
+            if u.source != Source::User {
+                continue;
+            }
+            let was = old_s
+                .uncontrollable
+                .iter()
+                .position(|o| o.source == Source::User && o.name == u.name);
+            if let Some(j) = was {
+                let b = 1u64 << i;
+                if old.user_bits >> j & 1 == 1 {
+                    self.user_bits |= b;
+                } else {
+                    self.user_bits &= !b;
+                }
+            }
+        }
+    }
+
     pub fn person_present(&self) -> bool {
         self.person
     }
