@@ -401,10 +401,16 @@ impl Sweeps {
         Some(r)
     }
 
-    /// Validate (nothing is stored for a body that fails), record as queued, start when the
-    /// previous sweep is done. Call from a blocking thread inside the runtime.
+    /// Validate (nothing is stored for a body that fails, nor when the queue, if any, does not
+    /// answer), record as queued, start when the previous sweep is done. Call from a blocking thread inside the runtime.
     pub fn submit(self: &Arc<Self>, req: SweepRequest, raw: Value) -> Result<String, ApiError> {
         let p = prepare(&req, &self.limits)?;
+        // On a queue, it must answer now (within `rtlplan_queue::CONNECT_TIMEOUT`): a sweep its
+        // workers could never get is refused, not stored.
+        if let Some(url) = &self.queue {
+            rtlplan_queue::Queue::connect(url)
+                .map_err(|e| ApiError::unavailable("queue_unreachable", e.to_string()))?;
+        }
         let id = format!("s{:06}", self.next.fetch_add(1, Ordering::Relaxed));
         let rec = SweepRecord {
             id: id.clone(),

@@ -25,7 +25,8 @@ fn sweep_id(p: Result<Path<String>, PathRejection>) -> Result<String, ApiError> 
 /// command line (`duration_s` is `--duration`, `events` a shipped timeline name or a list).
 #[utoipa::path(post, path = "/api/sweeps", request_body = SweepRequest, responses((status = 400, description = "malformed JSON", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
     (status = 202, body = RunAccepted), (status = 404, body = crate::error::ErrorBody),
-    (status = 422, body = crate::error::ErrorBody)))]
+    (status = 422, body = crate::error::ErrorBody),
+    (status = 503, description = "`queue_unreachable`: the server's queue (`serve --queue`) does not answer; nothing stored", body = crate::error::ErrorBody)))]
 pub async fn submit(
     State(app): State<AppState>,
     ApiJson(raw): ApiJson<serde_json::Value>,
