@@ -107,6 +107,17 @@ impl Curve {
     /// Evaluates the curve at τ (wrapped into [0,1) for Fourier, clamped for Chebyshev).
     /// No allocation: the basis is summed on the fly.
     pub fn eval(&self, tau: f64) -> CurvePoint {
+        self.eval_with::<true>(tau)
+    }
+
+    /// [`Self::eval`] without the second derivative (left zero), for callers that only need
+    /// the point and its tangent: the same sums in the same order, so `pos_m` and `d1` are bit
+    /// for bit those of `eval`, at about two thirds of the cost.
+    pub fn eval_point_tangent(&self, tau: f64) -> CurvePoint {
+        self.eval_with::<false>(tau)
+    }
+
+    fn eval_with<const D2: bool>(&self, tau: f64) -> CurvePoint {
         let mut pos = Vector3::zeros();
         let mut d1 = Vector3::zeros();
         let mut d2 = Vector3::zeros();
@@ -133,11 +144,15 @@ impl Curve {
                     let wk = w * k;
                     add(&mut pos, &self.coefficients[j], c);
                     add(&mut d1, &self.coefficients[j], -wk * s);
-                    add(&mut d2, &self.coefficients[j], -wk * wk * c);
+                    if D2 {
+                        add(&mut d2, &self.coefficients[j], -wk * wk * c);
+                    }
                     if j + 1 < n {
                         add(&mut pos, &self.coefficients[j + 1], s);
                         add(&mut d1, &self.coefficients[j + 1], wk * c);
-                        add(&mut d2, &self.coefficients[j + 1], -wk * wk * s);
+                        if D2 {
+                            add(&mut d2, &self.coefficients[j + 1], -wk * wk * s);
+                        }
                     }
                     j += 2;
                     k += 1.0;
@@ -167,7 +182,9 @@ impl Curve {
                     };
                     add(&mut pos, c, t);
                     add(&mut d1, c, 2.0 * p);
-                    add(&mut d2, c, 4.0 * q);
+                    if D2 {
+                        add(&mut d2, c, 4.0 * q);
+                    }
                 }
             }
         }
@@ -184,6 +201,8 @@ mod tests {
         for i in 1..50 {
             let tau = i as f64 / 51.0;
             let p = curve.eval(tau);
+            let pt = curve.eval_point_tangent(tau);
+            assert_eq!((pt.pos_m, pt.d1, pt.d2), (p.pos_m, p.d1, Vector3::zeros()));
             let (a, b) = (curve.eval(tau - h), curve.eval(tau + h));
             let fd1 = (b.pos_m - a.pos_m) / (2.0 * h);
             let fd2 = (b.d1 - a.d1) / (2.0 * h);

@@ -36,6 +36,9 @@ pub enum MotionKind {
 /// Samples of the reference used for the phase search.
 pub const TABLE_LEN: usize = 2048;
 
+/// Table segments per bounding sphere of the phase search (divides [`TABLE_LEN`]).
+const BLOCK_LEN: usize = 16;
+
 /// Fraction of the phase over which an open stroke's phase rate tapers to zero (so the field
 /// stays continuous at the end point, which becomes an attractor).
 pub const OPEN_END_TAPER: f64 = 0.01;
@@ -60,6 +63,9 @@ pub struct LearnedMotion {
     /// The tool orientation along the phase, when learned from full-pose demonstrations.
     pub orientation: Option<OrientationPath>,
     table: Vec<Vector3<f64>>,
+    /// A sphere (centre, radius) around the segments of each [`BLOCK_LEN`] table samples, so
+    /// [`Self::project`] skips blocks that cannot hold a closer point.
+    blocks: Vec<(Vector3<f64>, f64)>,
 }
 
 /// The field and its reference at one phase.
@@ -89,11 +95,36 @@ impl LearnedMotion {
             gain_per_s,
             orientation: None,
             table: Vec::new(),
+            blocks: Vec::new(),
         };
         motion.table = (0..TABLE_LEN)
             .map(|i| motion.curve.eval(motion.table_tau(i)).pos_m)
             .collect();
+        motion.blocks = (0..TABLE_LEN / BLOCK_LEN)
+            .map(|k| motion.block_sphere(k))
+            .collect();
         motion
+    }
+
+    /// The bounding sphere of block `k`: every point of its segments (table samples
+    /// `k·B ..= (k+1)·B`, wrapped for loops, clamped for strokes) lies inside it. The radius
+    /// carries 1 nm of slack, far above the rounding of the distances it is compared with.
+    fn block_sphere(&self, k: usize) -> (Vector3<f64>, f64) {
+        let point = |i: usize| match self.kind {
+            MotionKind::Periodic => self.table[i % TABLE_LEN],
+            MotionKind::Open => self.table[i.min(TABLE_LEN - 1)],
+        };
+        let points = (k * BLOCK_LEN..=(k + 1) * BLOCK_LEN).map(point);
+        let (lo, hi) = points.clone().fold(
+            (
+                Vector3::repeat(f64::INFINITY),
+                Vector3::repeat(f64::NEG_INFINITY),
+            ),
+            |(lo, hi), p| (lo.inf(&p), hi.sup(&p)),
+        );
+        let centre = (lo + hi) * 0.5;
+        let radius = points.map(|p| (p - centre).norm()).fold(0.0, f64::max);
+        (centre, radius + 1e-9)
     }
 
     /// The same motion commanding the orientation path `orientation`.
@@ -165,10 +196,10 @@ impl LearnedMotion {
     /// curve does over its last samples (the phase search only moves forward: once in the
     /// taper, the field is K(x*(1) − x) plus a feed-forward that vanishes at φ = 1).
     pub fn target(&self, phase: f64) -> (Vector3<f64>, Vector3<f64>) {
-        let p = self.curve.eval(phase);
+        let p = self.curve.eval_point_tangent(phase);
         let xdot_ref = p.d1 * self.phase_rate(phase, 1.0);
         let pos = if self.kind == MotionKind::Open && phase >= 1.0 - OPEN_END_TAPER {
-            self.curve.eval(1.0).pos_m
+            self.curve.eval_point_tangent(1.0).pos_m
         } else {
             p.pos_m
         };
@@ -194,15 +225,31 @@ impl LearnedMotion {
         let lo = i0 - (back / step).ceil() as i64;
         let hi = i0 + (ahead / step).ceil() as i64;
         let n = TABLE_LEN as i64;
+        let block = BLOCK_LEN as i64;
         let mut best = (f64::INFINITY, from);
-        for i in lo..=hi {
+        let mut i = lo;
+        while i <= hi {
+            // At a block's first segment, skip the block when its bounding sphere is farther
+            // than the best so far. Blocks are visited in window order and a skipped block
+            // holds no point as close, so this picks what scanning every segment would (the
+            // first segment of least distance), at a fraction of the cost.
+            if i.rem_euclid(block) == 0 {
+                let (c, r) = self.blocks[(i.rem_euclid(n) / block) as usize];
+                let gap = (x - c).norm() - r;
+                if gap > 0.0 && gap * gap > best.0 {
+                    i += block;
+                    continue;
+                }
+            }
+            let j = i;
+            i += 1;
             let (a, b) = match self.kind {
-                MotionKind::Periodic => (i.rem_euclid(n), (i + 1).rem_euclid(n)),
+                MotionKind::Periodic => (j.rem_euclid(n), (j + 1).rem_euclid(n)),
                 MotionKind::Open => {
-                    if i < 0 || i + 1 >= n {
+                    if j < 0 || j + 1 >= n {
                         continue;
                     }
-                    (i, i + 1)
+                    (j, j + 1)
                 }
             };
             let (pa, pb) = (self.table[a as usize], self.table[b as usize]);
@@ -216,7 +263,7 @@ impl LearnedMotion {
             s = s.clamp(0.0, 1.0);
             let d2 = (pa + seg * s - x).norm_squared();
             if d2 < best.0 {
-                best = (d2, (i as f64 + s) * step);
+                best = (d2, (j as f64 + s) * step);
             }
         }
         // Refine on the smooth curve (Newton on (x*(u) − x)·x*'(u) = 0, steps of at most one
@@ -304,3 +351,162 @@ impl LearnedMotion {
 
 /// Integration step of [`LearnedMotion::rollout`]: the runtime's 1 kHz tick.
 pub const ROLLOUT_TICK_S: f64 = 1e-3;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::curve::Basis;
+    use rand::{RngExt, SeedableRng};
+
+    /// The segment scan of [`LearnedMotion::project`] without the bounding spheres: every
+    /// segment of the window, in order.
+    fn scan_every_segment(
+        m: &LearnedMotion,
+        x: &Vector3<f64>,
+        from: f64,
+        back: f64,
+        ahead: f64,
+    ) -> (f64, f64) {
+        let step = m.table_step();
+        let i0 = (from / step).round() as i64;
+        let (lo, hi) = (
+            i0 - (back / step).ceil() as i64,
+            i0 + (ahead / step).ceil() as i64,
+        );
+        let n = TABLE_LEN as i64;
+        let mut best = (f64::INFINITY, from);
+        for i in lo..=hi {
+            let (a, b) = match m.kind {
+                MotionKind::Periodic => (i.rem_euclid(n), (i + 1).rem_euclid(n)),
+                MotionKind::Open if i < 0 || i + 1 >= n => continue,
+                MotionKind::Open => (i, i + 1),
+            };
+            let (pa, pb) = (m.table[a as usize], m.table[b as usize]);
+            let seg = pb - pa;
+            let len2 = seg.norm_squared();
+            let s = if len2 > 0.0 {
+                (x - pa).dot(&seg) / len2
+            } else {
+                0.0
+            }
+            .clamp(0.0, 1.0);
+            let d2 = (pa + seg * s - x).norm_squared();
+            if d2 < best.0 {
+                best = (d2, (i as f64 + s) * step);
+            }
+        }
+        best
+    }
+
+    /// The chord phase the bounded scan picks, with the Newton refinement undone: the same
+    /// refinement runs on both, so comparing [`LearnedMotion::project`] to a reference
+    /// built on [`scan_every_segment`] compares the scans.
+    fn project_with(
+        m: &LearnedMotion,
+        chord_u: f64,
+        x: &Vector3<f64>,
+        from: f64,
+        back: f64,
+        ahead: f64,
+    ) -> f64 {
+        let step = m.table_step();
+        let mut u = chord_u;
+        for _ in 0..2 {
+            let p = m.curve.eval(u);
+            let e = p.pos_m - x;
+            let g = e.dot(&p.d1);
+            let dg = p.d1.norm_squared() + e.dot(&p.d2);
+            if dg > 0.0 {
+                u -= (g / dg).clamp(-step, step);
+            }
+        }
+        let (lo_u, hi_u) = (from - back, from + ahead);
+        m.wrap(match m.kind {
+            MotionKind::Periodic => u.clamp(lo_u, hi_u),
+            MotionKind::Open => u.clamp(lo_u.max(0.0), hi_u.min(1.0)),
+        })
+    }
+
+    /// A self-crossing loop (a figure eight with a third harmonic) and a curved stroke.
+    fn motions() -> [LearnedMotion; 2] {
+        let eight = Curve {
+            basis: Basis::Fourier,
+            coefficients: vec![
+                [0.5, 0.0, 0.3],
+                [0.0, 0.1, 0.0],
+                [0.15, 0.0, 0.02],
+                [0.0, 0.0, 0.0],
+                [0.0, 0.08, 0.0],
+                [0.01, 0.0, 0.0],
+                [0.0, 0.02, 0.01],
+            ],
+        };
+        let stroke = Curve {
+            basis: Basis::Chebyshev,
+            coefficients: vec![
+                [0.4, 0.1, 0.3],
+                [0.2, 0.05, 0.0],
+                [0.0, 0.1, 0.02],
+                [0.03, 0.0, 0.0],
+            ],
+        };
+        [
+            LearnedMotion::new("eight".into(), MotionKind::Periodic, eight, 4.0, 10.0),
+            LearnedMotion::new("stroke".into(), MotionKind::Open, stroke, 3.0, 10.0),
+        ]
+    }
+
+    /// The bounding spheres change nothing: for points near and far from the reference, on
+    /// and across the loop's crossing, and every kind of window (the tracker's forward one,
+    /// the global one, windows past a stroke's ends), `project` returns bit for bit what
+    /// scanning every segment returns.
+    #[test]
+    fn bounded_scan_equals_scanning_every_segment() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(16);
+        for m in motions() {
+            for _ in 0..4000 {
+                let tau = rng.random::<f64>();
+                let off = [0.0, 1e-4, 0.01, 0.1, 1.0][rng.random_range(0..5)];
+                let dir = Vector3::new(
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                    rng.random::<f64>() - 0.5,
+                );
+                let x = m.reference(tau).pos_m + dir * (2.0 * off);
+                let (from, back, ahead) = match rng.random_range(0..4) {
+                    0 => (tau, 0.0, 0.125),
+                    1 => (0.5, 0.5, 0.5),
+                    // Loops: any phase (wrapped); strokes: phases within [0, 1].
+                    2 => (
+                        match m.kind {
+                            MotionKind::Periodic => rng.random::<f64>() * 1.4 - 0.2,
+                            MotionKind::Open => rng.random::<f64>(),
+                        },
+                        0.1 * rng.random::<f64>(),
+                        0.6 * rng.random::<f64>(),
+                    ),
+                    _ => (tau, 0.0, 4.0 * m.table_step()),
+                };
+                let (_, chord_u) = scan_every_segment(&m, &x, from, back, ahead);
+                let want = project_with(&m, chord_u, &x, from, back, ahead);
+                let got = m.project(&x, from, back, ahead);
+                assert_eq!(
+                    got.to_bits(),
+                    want.to_bits(),
+                    "{} x {x:?} window ({from}, {back}, {ahead})",
+                    m.name
+                );
+            }
+            // Every sample lies in its blocks' spheres.
+            for (k, (c, r)) in m.blocks.iter().enumerate() {
+                for i in k * BLOCK_LEN..(k + 1) * BLOCK_LEN {
+                    assert!(
+                        (m.table[i] - c).norm() <= *r,
+                        "{} block {k} sample {i}",
+                        m.name
+                    );
+                }
+            }
+        }
+    }
+}

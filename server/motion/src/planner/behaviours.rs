@@ -183,6 +183,7 @@ impl MotionPlanner {
                 hard_row: false,
                 slack_weight: p.clf_slack_weight,
                 target: x,
+                reference_m: x,
                 phase: 0.0,
                 clf_v: 0.0,
             },
@@ -192,7 +193,10 @@ impl MotionPlanner {
                 let f = m.field(&x, phase);
                 let target_phase = m.wrap(phase + p.lookahead_s * m.phase_rate(phase, 1.0));
                 let (target, xdot_star) = m.target(target_phase);
-                clf_objective(f.velocity_mps, target, xdot_star, x, phase, p)
+                Objective {
+                    reference_m: f.reference_m,
+                    ..clf_objective(f.velocity_mps, target, xdot_star, x, phase, p)
+                }
             }
             Active::Cover { s_m, .. } => {
                 let len = self.raster.length_m();
@@ -264,6 +268,7 @@ impl MotionPlanner {
                     hard_row: true,
                     slack_weight: p.reach.slack_weight,
                     target: task.target_m,
+                    reference_m: task.target_m,
                     phase: (task.clock_s(t_s) / task.deadline_s).clamp(0.0, 1.0),
                     clf_v: (x - task.target_m).norm_squared(),
                 }
@@ -285,7 +290,8 @@ impl MotionPlanner {
             Active::Hold => true,
             Active::Track { id, completed } => {
                 let m = &lib.motions[*id];
-                let on = (m.target(self.phase).0 - x).norm() <= p.tracking_tolerance_m;
+                // `obj.reference_m` is `m.target(self.phase).0`, from this tick's objective.
+                let on = (obj.reference_m - x).norm() <= p.tracking_tolerance_m;
                 // a stroke is complete once in its end taper and within tolerance of its end point
                 let at_end = self.phase >= 1.0 - 0.5 * crate::motion::OPEN_END_TAPER
                     && (m.reference(1.0).pos_m - x).norm() <= p.tracking_tolerance_m;

@@ -21,6 +21,9 @@ pub(super) struct Objective {
     pub(super) hard_row: bool,
     pub(super) slack_weight: f64,
     pub(super) target: Vector3<f64>,
+    /// The reference point at the tracked phase (a learned motion's x*(φ), what its truth
+    /// value is measured against); `target` for the other behaviours.
+    pub(super) reference_m: Vector3<f64>,
     pub(super) phase: f64,
     pub(super) clf_v: f64,
 }
@@ -94,6 +97,7 @@ pub(super) fn clf_objective(
         hard_row: false,
         slack_weight: p.clf_slack_weight,
         target,
+        reference_m: target,
         phase,
         clf_v: v,
     }
