@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# The throughput ratio of issue 16: CPU of the whole 60 s whiteboard closed loop (release
-# `rtlplan run`, no trace) over MuJoCo's physics step alone on the same URDF (60 000 Euler
-# steps of 1 ms, stepped in C), both on one core, in one run. See bench-vs-mujoco.py.
+# The throughput ratios of issue 16: CPU of the 60 s whiteboard run (release binary; the
+# whole `rtlplan run` process, the closed loop alone as one more run of a sweep, and the run
+# with its trace written) over MuJoCo's physics step alone on the same URDF (60 000 Euler
+# steps of 1 ms, stepped in C), all on one core, in one run. See bench-vs-mujoco.py.
 #   scripts/bench-vs-mujoco.sh [runs (default 5)] [core (default 1)]
 # Needs: cargo, python3 with venv; installs the `mujoco` PyPI package into
 # target/mujoco-venv (benchmark only, never a dependency of rtlplan).
