@@ -27,6 +27,26 @@ async fn http(addr: std::net::SocketAddr, method: &str, path: &str, body: &str) 
     (r.status, r.body)
 }
 
+/// Submit a run and poll it until it is done or failed (60 s at most); the run record.
+async fn run_to_end(a: std::net::SocketAddr, body: &Value) -> Value {
+    let (st, b) = http(a, "POST", "/api/runs", &body.to_string()).await;
+    assert_eq!(st, 202, "{body}: {}", String::from_utf8_lossy(&b));
+    let id = serde_json::from_slice::<Value>(&b).unwrap()["id"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    let t0 = Instant::now();
+    loop {
+        let (_, b) = http(a, "GET", &format!("/api/runs/{id}"), "").await;
+        let r: Value = serde_json::from_slice(&b).unwrap();
+        if r["status"] == "done" || r["status"] == "failed" {
+            return r;
+        }
+        assert!(t0.elapsed() < Duration::from_secs(60), "run not done: {r}");
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+}
+
 /// The timeline as `rtlplan run --events` reads it (TOML `[[event]]` tables).
 fn to_toml(events: &[Value]) -> String {
     let mut s = String::new();
@@ -104,22 +124,8 @@ async fn rest_run_equals_cli_run() {
     let a = server.addr;
     let body =
         json!({"scenario": "whiteboard", "events": events, "duration_s": duration_s, "seed": seed});
-    let (st, b) = http(a, "POST", "/api/runs", &body.to_string()).await;
-    assert_eq!(st, 202, "{}", String::from_utf8_lossy(&b));
-    let id = serde_json::from_slice::<Value>(&b).unwrap()["id"]
-        .as_str()
-        .unwrap()
-        .to_string();
-    let t0 = Instant::now();
-    let run = loop {
-        let (_, b) = http(a, "GET", &format!("/api/runs/{id}"), "").await;
-        let r: Value = serde_json::from_slice(&b).unwrap();
-        if r["status"] == "done" || r["status"] == "failed" {
-            break r;
-        }
-        assert!(t0.elapsed() < Duration::from_secs(60), "run not done: {r}");
-        tokio::time::sleep(Duration::from_millis(50)).await;
-    };
+    let run = run_to_end(a, &body).await;
+    let id = run["id"].as_str().unwrap().to_string();
     assert_eq!(run["status"], "done", "{run}");
     let api_summary = &run["summary"];
 
@@ -159,4 +165,83 @@ async fn rest_run_equals_cli_run() {
         assert_eq!(x, y, "trace row {i}");
     }
     server.stop().await;
+}
+
+/// `POST /api/runs` takes the timeline as text (what the GUI's composer sends: the server
+/// parses it, the page parses nothing): composer lines, a TOML timeline file and the JSON
+/// events give the same run; a bad line is a located 422 and nothing runs.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn timeline_text_is_parsed_by_the_server() {
+    let server = rtlplan_api::start(ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: temp_dir("text"),
+        start_paused: true,
+        limits: Limits::default(),
+        ..ServerConfig::default()
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    let events = vec![
+        json!({"at_s": 0.5, "kind": "set", "prop": "left"}),
+        json!({"at_s": 1.0, "kind": "stain", "center_m": [0.45, -0.25], "size_m": [0.06, 0.06]}),
+        json!({"at_s": 1.5, "kind": "push", "force_n": [0.0, 30.0, 0.0], "duration_s": 0.3}),
+    ];
+    let lines = "0.5 set left  # the user's switch\n1 stain 0.45 -0.25\n1.5 push 0 30 0";
+    let run = |body: Value| async move {
+        let r = run_to_end(a, &body).await;
+        assert_eq!(r["status"], "done", "{r}");
+        let mut s = r["summary"].clone();
+        for k in WALL_FIELDS {
+            s.as_object_mut().unwrap().remove(k);
+        }
+        s
+    };
+    let base = json!({"scenario": "whiteboard", "duration_s": 3.0, "seed": 2});
+    let with = |k: &str, v: Value| {
+        let mut b = base.clone();
+        b[k] = v;
+        b
+    };
+    let by_events = run(with("events", json!(events))).await;
+    assert_eq!(run(with("timeline", json!(lines))).await, by_events);
+    assert_eq!(
+        run(with("timeline", json!(to_toml(&events)))).await,
+        by_events
+    );
+    assert_eq!(
+        run(with("timeline", json!(json!(events).to_string()))).await,
+        by_events
+    );
+    // A bad line: located at its line and column, nothing queued.
+    let (st, b) = http(
+        a,
+        "POST",
+        "/api/runs",
+        &with("timeline", json!("1 set left\n2 stain 1")).to_string(),
+    )
+    .await;
+    let v: Value = serde_json::from_slice(&b).unwrap();
+    server_support::assert_error_shape(st, &v, 422, "invalid_event");
+    let d = &v["details"][0];
+    assert_eq!(
+        (d["line"].as_u64(), d["column"].as_u64()),
+        (Some(2), Some(9)),
+        "{v}"
+    );
+    assert!(d["path"].as_str().unwrap().starts_with("timeline"), "{v}");
+    assert!(
+        v["message"].as_str().unwrap().contains("stain needs x y"),
+        "{v}"
+    );
+    // Both forms at once: refused.
+    let mut both = with("timeline", json!(lines));
+    both["events"] = json!(events);
+    let (st, b) = http(a, "POST", "/api/runs", &both.to_string()).await;
+    server_support::assert_error_shape(
+        st,
+        &serde_json::from_slice(&b).unwrap(),
+        422,
+        "invalid_body",
+    );
 }

@@ -33,8 +33,8 @@ const conn = new Connection(`${proto.WS_PATH}?rate_hz=${proto.RATE_HZ}`, (msg) =
   proto.decode(msg, bus, stats);
 }, (c) => c.send({ op: 'subscribe', rate_hz: proto.RATE_HZ }));
 
-const actions = wrapErrors(proto.makeActions());
 let liveScenario = null; // the live description, to decode and draw replays of the same scenario
+const actions = wrapErrors(proto.makeActions({ scenario: () => liveScenario }));
 bus.on('scenario', (sc) => {
   if (source === 'live') liveScenario = sc;
 });
@@ -42,22 +42,15 @@ actions.openReplay = (id) => guarded('open replay', async () => {
   const run = await actions.getRun(id);
   const name = run?.request?.scenario;
   // Trace rows carry σ as bitmasks and the behaviour as an index: decode them with the run's
-  // scenario (the live description when it is the same scenario, else the scenario's list).
+  // scenario (the live description when it is the same scenario, else the scenario detail's
+  // compiled description).
   let scenario = name && liveScenario?.name === name ? liveScenario : null;
-  if (!scenario && name) {
-    // Another scenario than the live one: its compiled Description (automaton, scene, names)
-    // from the scenario detail; older servers send only the propositions.
-    const detail = await actions.getScenario(name);
-    if (detail?.compiled && typeof detail.compiled === 'object') scenario = proto.normDescription(detail.compiled);
-    else {
-      scenario = proto.normDescription({ scenario: detail.name, formula: detail.formula, description: detail.description, propositions: detail.propositions });
-      notify(`replay of ${name}: the server sends no automaton or scene for it, only its propositions`, { level: 'info', key: 'replay' });
-    }
-  } else if (scenario) proto.normDescription(scenario.raw);
-  else if (run?.request?.scenario_toml) notify(`replay of run ${id}: its scenario was sent inline and the server keeps no description of it; names follow the live scenario`, { level: 'info', key: 'replay' });
+  if (!scenario && name) scenario = proto.normDescription((await actions.getScenario(name))?.compiled);
+  else if (!scenario && run?.request?.scenario_toml) notify(`replay of run ${id}: its scenario was sent inline and the server keeps no description of it; names follow the live scenario`, { level: 'info', key: 'replay' });
   const trace = await actions.fetchTrace(id);
   const rows = Array.isArray(trace) ? trace : trace.frames ?? trace.rows ?? [];
-  const frames = rows.map(proto.normSample).filter(Boolean);
+  const decoding = (scenario ?? liveScenario)?.decoding;
+  const frames = rows.map((r) => proto.normSample(r, decoding)).filter(Boolean);
   if (!frames.length) throw new Error(`run ${id} has an empty trace`);
   source = 'replay';
   replay.open(id, frames, { automaton: scenario?.automaton, scenario: scenario ?? undefined });
@@ -147,7 +140,7 @@ timebase.emit();
 
 /** Every command reports its failure in the page; callers get undefined instead of a throw. */
 function wrapErrors(a) {
-  const quiet = new Set(['automatonFromHoa', 'getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'parseTimeline', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun', 'getSweep', 'listSweeps', 'startSweep']);
+  const quiet = new Set(['automatonFromHoa', 'getScenario', 'loadScenario', 'checkSpec', 'applySpec', 'listRuns', 'fetchTrace', 'timelineKinds', 'traceUrl', 'submitRun', 'listScenarios', 'getRun', 'deleteRun', 'getSweep', 'listSweeps', 'startSweep']);
   const out = {};
   for (const [k, fn] of Object.entries(a)) {
     if (typeof fn !== 'function' || quiet.has(k)) out[k] = fn;

@@ -2,8 +2,11 @@
 // messages (`op`), REST endpoints, and their normalisation into the streams the panels read
 // ('scenario', 'automaton', 'session', 'sample', 'frame', 'notification', 'reset').
 // Also reads trace rows of batch runs (the runtime's Frame fields: bitmask σ, behaviour index)
-// into the same normalised sample. Unknown or malformed messages are counted and ignored.
-// Must not touch the DOM.
+// into the same normalised sample, with the decoding context of their scenario's description
+// (no module-level state: `normDescription(d).decoding` is passed along). Unknown or malformed
+// messages are counted and ignored. The event vocabulary (wire tags, timeline words, labels,
+// composer examples) is the server's (`vocabulary` in the description); timelines are parsed
+// by the server (`POST /api/runs` takes the composer's text). Must not touch the DOM.
 
 import { get, post, del } from './api.js';
 
@@ -14,24 +17,18 @@ export const RATE_HZ = 30;
 const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : undefined);
 const vec3 = (v) => (Array.isArray(v) && v.length >= 3 && v.slice(0, 3).every((x) => typeof x === 'number' && Number.isFinite(x)) ? v.slice(0, 3) : undefined);
 
-/** What the latest description told us, needed to decode bitmasks and behaviour indices. */
-const ctx = { uncontrollable: [], controllable: [], reach: new Set(), propNames: [], cbfNames: [] };
-
-/** Button text of the event kinds a Description lists (`events`, the runtime's wire tags). */
-const EVENT_TEXT = {
-  clear_stain: 'clear stain by hand',
-  drop_object: 'drop eraser',
-  gesture: 'back gesture',
-  person_enters: 'person enters',
-  person_leaves: 'person leaves',
-  towel_dries: 'towel dries now',
-};
-/** Kinds that have their own controls (toggles, board click, drag), not an event button. */
+/** Decoding context without a description: names stay as sent, indices become `#i`. */
+const NO_DECODING = Object.freeze({ uncontrollable: [], controllable: [], cbfNames: [], boardZ: 0 });
+/** Wire tags that have their own controls (toggles, board click, drag), not an event button. */
 const OWN_CONTROLS = new Set(['set', 'place_stain', 'push']);
 
 // --- description → scenario ----------------------------------------------------------------
 
-/** Normalised scenario: {name, title, spec, propositions, events, scene, stains}. */
+/**
+ * Normalised scenario: {name, title, spec, propositions, events, vocabulary, scene, stains,
+ * decoding}. `decoding` is what samples of this scenario need (σ bit orders, safety-set names,
+ * board height): pass it to `normSample`.
+ */
 export function normDescription(d) {
   if (!d || typeof d !== 'object') return null;
   const props = (d.propositions ?? []).map((p) => ({
@@ -42,51 +39,38 @@ export function normDescription(d) {
     user_settable: (p.source ?? '') === 'user',
     group: p.group,
   }));
-  // The server sends the runtime's Description itself (docs/protocol.md first nested it under
-  // `runtime`; both are read).
-  const rt = { ...d, ...(d.runtime ?? {}) };
   // Bit order of σ_u / σ_c bitmasks (trace rows): the runtime's `bit`, else list order.
   const byBit = (kind) => {
-    const list = (rt.propositions ?? d.propositions ?? []).filter((p) => (p.kind ?? '').startsWith(kind));
+    const list = (d.propositions ?? []).filter((p) => (p.kind ?? '').startsWith(kind));
     const names = [];
     list.forEach((p, i) => (names[typeof p.bit === 'number' ? p.bit : i] = p.name));
     return names;
   };
-  ctx.uncontrollable = byBit('u');
-  ctx.controllable = byBit('c');
-  ctx.reach = new Set(props.filter((p) => p.behaviour === 'reach').map((p) => p.name));
-  for (const b of rt.behaviours ?? []) if (b?.kind?.type === 'reach') ctx.reach.add(b.name);
-  ctx.propNames = props.map((p) => p.name);
-  if (rt.scene?.board) boardZ = rt.scene.board.surface_z_m ?? 0;
-  ctx.cbfNames = Array.isArray(rt.cbf_names) ? rt.cbf_names.map(String) : (Array.isArray(rt.safety) ? rt.safety.map((x, i) => x?.name ?? `${x?.kind ?? 'set'}_${i + 1}`) : []);
-  const sources = new Set(props.map((p) => p.source));
-  // The event kinds that act on the scenario: the Description's list when it has one, else
-  // guessed from the propositions' sources (older servers).
-  const kinds = Array.isArray(rt.events) ? rt.events.filter((k) => typeof k === 'string') : [
-    ...(sources.has('stain_camera') ? ['place_stain', 'clear_stain'] : []),
-    ...(sources.has('gripper_object') ? ['drop_object'] : []),
-    ...(sources.has('gesture') ? ['gesture'] : []),
-    ...(sources.has('presence') ? ['person_enters', 'person_leaves'] : []),
-    ...(sources.has('towel') ? ['towel_dries'] : []),
-  ];
-  const objectKind = rt.scene?.object?.kind ?? (rt.scene?.world?.objects ?? [])[0]?.kind;
-  const events = kinds.filter((k) => !OWN_CONTROLS.has(k)).map((kind) => ({
-    kind,
-    label: kind === 'drop_object' && /towel/i.test(objectKind ?? '') ? 'drop towel' : EVENT_TEXT[kind] ?? kind.replace(/_/g, ' '),
-  }));
+  const decoding = {
+    uncontrollable: byBit('u'),
+    controllable: byBit('c'),
+    cbfNames: Array.isArray(d.cbf_names) ? d.cbf_names.map(String) : [],
+    boardZ: d.scene?.board?.surface_z_m ?? 0,
+  };
+  // The server's vocabulary: every event word with what acts here, its label and an example.
+  const vocabulary = (Array.isArray(d.vocabulary) ? d.vocabulary : []).filter((w) => w && typeof w.wire === 'string' && typeof w.timeline === 'string');
+  const acting = vocabulary.filter((w) => w.applicable);
+  const seen = new Set();
+  const events = acting.filter((w) => !OWN_CONTROLS.has(w.wire) && !seen.has(w.wire) && seen.add(w.wire)).map((w) => ({ kind: w.wire, label: w.label ?? w.wire }));
   return {
     name: d.scenario ?? d.name ?? '',
     title: d.title ?? (typeof d.description === 'string' ? d.description : ''),
     spec: d.formula ?? '',
     propositions: props,
     events,
-    stains: kinds.includes('place_stain'),
-    eventsListed: Array.isArray(rt.events),
-    scene: normScene(rt.scene ?? d.scene),
-    automaton: d.automaton ?? rt.automaton,
-    board: rt.scene?.board,
-    analysis: normAnalysis(rt.analysis),
-    safety: Array.isArray(rt.safety) ? rt.safety : [],
+    vocabulary,
+    stains: acting.some((w) => w.wire === 'place_stain'),
+    scene: normScene(d.scene),
+    automaton: d.automaton,
+    board: d.scene?.board,
+    analysis: normAnalysis(d.analysis),
+    safety: Array.isArray(d.safety) ? d.safety : [],
+    decoding,
     raw: d,
   };
 }
@@ -94,7 +78,7 @@ export function normDescription(d) {
 /**
  * The runtime's SceneSpec → objects for the 3D panel: the board (clickable, the stain's
  * plane), the robot crate's solids ({name, role, shape: {type: box|sphere|capsule|cylinder|
- * plane, ...}}), graspable objects and named points. Older flat solids are read too.
+ * plane, ...}}), graspable objects and named points.
  */
 export function normScene(s) {
   if (!s || typeof s !== 'object') return [];
@@ -108,7 +92,7 @@ export function normScene(s) {
   if (typeof world.floor_z_m === 'number') out.push({ kind: 'floor', z: world.floor_z_m });
   for (const so of world.solids ?? world.solid ?? []) {
     if (board && so.name === 'board') continue; // drawn as the clickable board above
-    const shape = typeof so.shape === 'object' && so.shape ? so.shape : oldShape(so);
+    const shape = typeof so.shape === 'object' && so.shape ? so.shape : null;
     if (!shape) continue;
     out.push({ kind: 'solid', name: so.name ?? '', role: so.role ?? 'support', shape });
   }
@@ -117,14 +101,6 @@ export function normScene(s) {
   }
   for (const [name, p] of Object.entries(s.points ?? {})) if (vec3(p)) out.push({ kind: 'point', name, position: p });
   return out;
-}
-
-function oldShape(so) {
-  const c = so.center_m;
-  if (!vec3(c)) return null;
-  if (so.shape === 'sphere') return { type: 'sphere', center_m: c, radius_m: so.radius_m };
-  if (so.shape === 'cylinder') return { type: 'cylinder', center_m: c, radius_m: so.radius_m, half_height_m: (so.size_m?.[2] ?? 0.1) / 2 };
-  return { type: 'box', center_m: c, half_extents_m: (so.size_m ?? [0.1, 0.1, 0.1]).map((x) => x / 2) };
 }
 
 // --- frames ------------------------------------------------------------------------------------
@@ -146,18 +122,21 @@ const setOf = (v, names) => {
   return undefined;
 };
 
-/** Normalised sample (one time point) from a WS frame or a trace row. */
-export function normSample(raw) {
+/**
+ * Normalised sample (one time point) from a WS frame or a trace row; `dec` is the decoding
+ * context of its scenario (`normDescription(d).decoding`).
+ */
+export function normSample(raw, dec = NO_DECODING) {
   if (!raw || typeof raw !== 'object') return null;
   const t = num(raw.sim_time_s ?? raw.t_s ?? raw.t);
   if (t === undefined) return null;
-  const rt = raw.runtime && typeof raw.runtime === 'object' ? { ...raw, ...raw.runtime } : raw;
+  const rt = raw;
   const tcp = vec3(rt.tcp_pos_m);
   const v = vec3(rt.tcp_vel_mps);
   const xr = vec3(rt.xdot_ref_mps);
   // Names from the server when it resolved them, else from the description's bit order.
   let behaviour = 'behaviour_name' in rt ? rt.behaviour_name ?? 'idle' : rt.behaviour;
-  if (typeof behaviour === 'number') behaviour = behaviour < 0 ? 'idle' : ctx.controllable[behaviour] ?? `#${behaviour}`;
+  if (typeof behaviour === 'number') behaviour = behaviour < 0 ? 'idle' : dec.controllable[behaviour] ?? `#${behaviour}`;
   const target = vec3(rt.target_m);
   const stl = num(rt.stl_barrier ?? rt.stl_b);
   const s = {
@@ -173,22 +152,22 @@ export function normSample(raw) {
     behaviour: behaviour ?? undefined,
     state: num(rt.automaton_state),
     plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
-    sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, ctx.uncontrollable),
-    sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, ctx.controllable),
+    sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, dec.uncontrollable),
+    sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, dec.controllable),
     flags: normFlags(rt),
-    cbf: normCbf(rt),
+    cbf: normCbf(rt, dec),
     clf_v: num(rt.clf_v ?? rt.clf),
     stl_b: stl,
     // The largest QP time since the previous frame, so a one-tick spike is not decimated away.
     qp_us: num(rt.qp_time_max_us ?? rt.qp_time_us),
     loop: normLoop(raw.loop),
     session: raw.paused !== undefined ? { paused: !!raw.paused, speed: raw.speed } : undefined,
-    stains: normStains(rt),
+    stains: normStains(rt, dec),
     eraser: normObject(rt),
     force_n: vec3(rt.external_force_n ?? rt.force_n),
     status: num(rt.status),
   };
-  s.reach = normReach(rt, s);
+  s.reach = normReach(rt);
   return s;
 }
 
@@ -212,10 +191,11 @@ function normLoop(l) {
 }
 
 /**
- * Safety CBF values by set name: the runtime's `cbf` array (first `cbf_count` entries, named by
- * the Description's `cbf_names`), a `{name: h}` map, or just the minimum (older servers).
+ * Safety CBF values by set name: the server's `cbf_sets` (WS frames), the runtime's `cbf` array
+ * (trace rows: first `cbf_count` entries, named by the description's `cbf_names`), or just the
+ * minimum (`cbf_min`) when no set is counted.
  */
-function normCbf(rt) {
+function normCbf(rt, dec) {
   // The server's by-name copy (WS frames) first, else the runtime's array (trace rows).
   if (rt.cbf_sets && typeof rt.cbf_sets === 'object' && !Array.isArray(rt.cbf_sets)) {
     const o = {};
@@ -223,70 +203,52 @@ function normCbf(rt) {
     if (Object.keys(o).length || Array.isArray(rt.cbf)) return o; // {} while no set is evaluated (teach mode)
   }
   if (Array.isArray(rt.cbf)) {
-    const n = Math.min(rt.cbf.length, num(rt.cbf_count) ?? (ctx.cbfNames.length || rt.cbf.length));
+    const n = Math.min(rt.cbf.length, num(rt.cbf_count) ?? (dec.cbfNames.length || rt.cbf.length));
     if (n > 0) {
       const o = {};
-      for (let i = 0; i < n; i++) if (num(rt.cbf[i]) !== undefined) o[ctx.cbfNames[i] ?? `set_${i + 1}`] = rt.cbf[i];
+      for (let i = 0; i < n; i++) if (num(rt.cbf[i]) !== undefined) o[dec.cbfNames[i] ?? `set_${i + 1}`] = rt.cbf[i];
       return o;
     }
-  } else if (rt.cbf && typeof rt.cbf === 'object') {
-    const o = {};
-    for (const k in rt.cbf) if (num(rt.cbf[k]) !== undefined) o[k] = rt.cbf[k];
-    return o;
   }
   return num(rt.cbf_min) !== undefined ? { min: rt.cbf_min } : undefined;
 }
 
 /**
  * The reach ball: the runtime's `reach_*` fields while `reach_active` (centre x*, radius
- * √(ε² + γ(t)), deadline and STL clock counted from the switch), a `reach` object, or — for
- * older servers — inverted from the STL barrier of a reach behaviour.
+ * √(ε² + γ(t)), deadline and STL clock counted from the switch).
  */
-function normReach(rt, s) {
-  if (typeof rt.reach_active === 'boolean') {
-    if (!rt.reach_active || !vec3(rt.reach_center_m) || num(rt.reach_radius_m) === undefined) return undefined;
-    const deadline = num(rt.reach_deadline_s);
-    const clock = num(rt.reach_clock_s);
-    return {
-      center: vec3(rt.reach_center_m),
-      radius_m: rt.reach_radius_m,
-      deadline_s: deadline,
-      clock_s: clock,
-      // Sim time of the deadline: the clock started at the switch.
-      t_deadline_s: deadline !== undefined && clock !== undefined ? s.t_s - clock + deadline : undefined,
-    };
-  }
-  const r = rt.reach;
-  if (r && vec3(r.center_m) && num(r.radius_m) !== undefined) return { center: vec3(r.center_m), radius_m: r.radius_m, deadline_s: num(r.deadline_s) };
-  if (s.target && s.tcp && s.stl_b !== undefined && s.stl_b !== 0 && ctx.reach.has(s.behaviour)) {
-    // The motion planner's barrier B = ε² − ‖x − x*‖² + γ(t) (server/motion/src/stl.rs): the
-    // ball it keeps the TCP in has radius √(ε² + γ(t)) = √(B + ‖x − x*‖²).
-    const d2 = (s.tcp[0] - s.target[0]) ** 2 + (s.tcp[1] - s.target[1]) ** 2 + (s.tcp[2] - s.target[2]) ** 2;
-    return { center: s.target, radius_m: Math.sqrt(Math.max(0, s.stl_b + d2)) };
-  }
-  return undefined;
+function normReach(rt) {
+  if (!rt.reach_active || !vec3(rt.reach_center_m) || num(rt.reach_radius_m) === undefined) return undefined;
+  const deadline = num(rt.reach_deadline_s);
+  const clock = num(rt.reach_clock_s);
+  const t = num(rt.sim_time_s ?? rt.t_s ?? rt.t);
+  return {
+    center: vec3(rt.reach_center_m),
+    radius_m: rt.reach_radius_m,
+    deadline_s: deadline,
+    clock_s: clock,
+    // Sim time of the deadline: the clock started at the switch.
+    t_deadline_s: deadline !== undefined && clock !== undefined ? t - clock + deadline : undefined,
+  };
 }
 
-function normStains(rt) {
+function normStains(rt, dec) {
   if (Array.isArray(rt.stains)) return rt.stains.map((st) => ({ center: vec3(st.center_m ?? st.position_m), radius_m: st.radius_m, detected: st.detected }));
   const st = rt.stain;
   if (st && typeof st === 'object') {
     if (st.present === false) return [];
-    if (Array.isArray(st.box_m)) return [boxStain(st.box_m, st.detected, st.covered)];
+    if (Array.isArray(st.box_m)) return [boxStain(st.box_m, st.detected, st.covered, dec.boardZ)];
     if (vec3(st.center_m ?? st.position_m)) return [{ center: vec3(st.center_m ?? st.position_m), radius_m: st.radius_m, detected: st.detected, covered: st.covered }];
   }
   // The box is the camera's detection: before the camera latency has passed there is a stain
   // but no box yet (the 3D view draws it where it was placed).
-  if (rt.stain_present && Array.isArray(rt.stain_box_m)) return [rt.stain_detected ? boxStain(rt.stain_box_m, true, rt.stain_covered) : { detected: false }];
+  if (rt.stain_present && Array.isArray(rt.stain_box_m)) return [rt.stain_detected ? boxStain(rt.stain_box_m, true, rt.stain_covered, dec.boardZ) : { detected: false }];
   return [];
 }
 
-function boxStain(b, detected, covered) {
-  const z = boardZ ?? 0;
+function boxStain(b, detected, covered, z) {
   return { center: [(b[0] + b[2]) / 2, (b[1] + b[3]) / 2, z], size: [Math.abs(b[2] - b[0]), Math.abs(b[3] - b[1])], detected, covered };
 }
-/** Height of the board (stain boxes are on it), from the latest description. */
-let boardZ = null;
 
 function normObject(rt) {
   const o = rt.eraser ?? rt.object;
@@ -317,7 +279,7 @@ export function decode(msg, bus, stats) {
       bus.emit('reset', {});
       return;
     case 'frame': {
-      const s = normSample(msg);
+      const s = normSample(msg, bus.get('scenario')?.decoding);
       if (!s) {
         stats.bad = (stats.bad ?? 0) + 1;
         return;
@@ -353,97 +315,12 @@ function emitDescription(d, bus) {
   if (sc.automaton) bus.emit('automaton', sc.automaton);
 }
 
-// --- timelines ---------------------------------------------------------------------------------
-
-/** Composer text → events: `<t_s> <command> [args]` per line, or JSON (array or {events}). */
-export function parseTimeline(text) {
-  const trimmed = text.trim();
-  if (!trimmed) return [];
-  if (/^\s*(\[\[event\]\]|[A-Za-z_]+\s*=)/m.test(trimmed)) return parseTomlTimeline(trimmed);
-  if (trimmed.startsWith('[') || trimmed.startsWith('{')) {
-    let j;
-    try {
-      j = JSON.parse(trimmed);
-    } catch (err) {
-      throw new Error(`not valid JSON (${err.message})`);
-    }
-    const evs = Array.isArray(j) ? j : j.events;
-    if (!Array.isArray(evs)) throw new Error('JSON timeline must be an array of events or {"events": [...]}');
-    return evs;
-  }
-  return trimmed.split('\n').map((line, i) => {
-    const l = line.replace(/#.*/, '').trim();
-    if (!l) return null;
-    const [t, kind, ...args] = l.split(/\s+/);
-    const at = Number(t);
-    if (!Number.isFinite(at) || at < 0) throw new Error(`line ${i + 1}: "${t}" is not a time in seconds`);
-    if (!kind) throw new Error(`line ${i + 1}: missing a command after the time`);
-    return { at_s: at, ...commandOf(kind, args, i + 1) };
-  }).filter(Boolean);
-}
-
-const KINDS = ['set', 'clear', 'stain', 'clear_stain', 'drop', 'push', 'gesture', 'person_enters', 'person_leaves', 'towel_dries'];
-
-/**
- * The runtime's TOML timeline (`rtlplan run --events`: `[[event]]` tables with `at_s`, `kind`
- * and parameters), read into the JSON events `POST /api/runs` takes (same keys). Only the flat
- * `key = value` subset that format uses is read.
- */
-function parseTomlTimeline(text) {
-  const events = [];
-  let cur = null;
-  text.split('\n').forEach((raw, i) => {
-    const line = raw.replace(/#.*$/, '').trim();
-    if (!line) return;
-    if (line === '[[event]]') {
-      cur = { line: i + 1 };
-      events.push(cur);
-      return;
-    }
-    const m = line.match(/^([A-Za-z_]+)\s*=\s*(.+)$/);
-    if (!m || !cur) throw new Error(`line ${i + 1}: expected \`key = value\` inside an [[event]] table`);
-    let v;
-    try {
-      v = JSON.parse(m[2].replace(/'/g, '"'));
-    } catch {
-      throw new Error(`line ${i + 1}: cannot read the value of ${m[1]}`);
-    }
-    cur[m[1]] = v;
-  });
-  return events.map(({ line, ...e }) => {
-    if (typeof e.at_s !== 'number' || !(e.at_s >= 0)) throw new Error(`line ${line}: event needs at_s >= 0`);
-    if (!KINDS.includes(e.kind)) throw new Error(`line ${line}: kind must be one of ${KINDS.join(', ')}`);
-    return e;
-  });
-}
-
-/** One composer line `<t_s> <kind> [args]` → an event in the runtime's timeline shape. */
-function commandOf(kind, args, line) {
-  const nums = args.map(Number);
-  const need = (n, what) => {
-    if (nums.length < n || nums.slice(0, n).some((x) => !Number.isFinite(x))) throw new Error(`line ${line}: ${kind} needs ${what}`);
-  };
-  switch (kind) {
-    case 'set':
-    case 'clear':
-      if (!args[0]) throw new Error(`line ${line}: ${kind} needs a proposition name`);
-      return { kind, prop: args[0] };
-    case 'stain':
-      need(2, 'x y [size_x size_y] (m)');
-      return { kind, center_m: nums.slice(0, 2), size_m: Number.isFinite(nums[2]) ? [nums[2], Number.isFinite(nums[3]) ? nums[3] : nums[2]] : [0.06, 0.06] };
-    case 'push':
-      need(3, 'fx fy fz [duration_s]');
-      return { kind, force_n: nums.slice(0, 3), duration_s: Number.isFinite(nums[3]) ? nums[3] : 0.3 };
-    default:
-      if (!KINDS.includes(kind)) throw new Error(`line ${line}: unknown event "${kind}" (one of ${KINDS.join(', ')})`);
-      return { kind };
-  }
-}
-
 // --- commands and REST ---------------------------------------------------------------------------
 
-export function makeActions() {
+/** REST and command actions; `scenario()` gives the live normalised scenario (its partition). */
+export function makeActions({ scenario = () => null } = {}) {
   const command = (c) => post('/api/session/commands', c);
+  const names = (kind) => (scenario()?.propositions ?? []).filter((p) => p.kind === kind).map((p) => p.name);
   return {
     setProp: (prop, value) => command({ type: 'set', prop, value }),
     event: (kind) => command({ type: kind }),
@@ -452,14 +329,15 @@ export function makeActions() {
     push: (force_n, duration_s) => command({ type: 'push', force_n, duration_s }),
     control: (what) => command(what === 'step' ? { type: 'step', ticks: 10 } : { type: what }),
     speed: (factor) => command({ type: 'speed', factor: factor === 0 ? 'max' : factor }),
-    checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: [...ctx.uncontrollable], controllable: [...ctx.controllable] }).then(normCheck),
+    checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: names('uncontrollable'), controllable: names('controllable') }).then(normCheck),
     applySpec: (formula) => post('/api/session/load', { formula }).then((r) => ({ description: r?.description })).catch((err) => {
       err.diagnostics = normCheck({ diagnostics: Array.isArray(err.details) ? err.details : [] }).diagnostics;
       throw err;
     }),
     listScenarios: () => get('/api/scenarios'),
     loadScenario: (scenario) => post('/api/session/load', { scenario }),
-    submitRun: ({ scenario, events, duration, seed }) => post('/api/runs', { scenario, events, duration_s: duration, seed }),
+    // The timeline text (composer lines, TOML or JSON) is the server's to parse.
+    submitRun: ({ scenario, timeline, duration, seed }) => post('/api/runs', { scenario, timeline, duration_s: duration, seed }),
     listRuns: () => get('/api/runs').then((r) => (Array.isArray(r) ? r : r?.runs ?? [])),
     deleteRun: (id) => del(`/api/runs/${encodeURIComponent(id)}`),
     traceUrl: (id, format) => `/api/runs/${encodeURIComponent(id)}/trace?format=${format}`,
@@ -473,19 +351,12 @@ export function makeActions() {
     getScenario: (name) => get(`/api/scenarios/${encodeURIComponent(name)}`),
     // HOA v1 text → the GUI's AutomatonJson (422 with line/column details on a bad file).
     automatonFromHoa: (text) => post('/api/automata/hoa', String(text), { timeoutMs: 30000 }),
-    parseTimeline,
-    timelineKinds: (sc) => [
-      ...(sc?.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).flatMap((p) => [
-        { label: `set ${p.name}`, template: `set ${p.name}` },
-        { label: `clear ${p.name}`, template: `clear ${p.name}` },
-      ]),
-      ...(sc?.stains ? [{ label: 'stain', template: `stain ${stainTemplate(sc)}` }, { label: 'clear stain', template: 'clear_stain' }] : []),
-      { label: 'push', template: 'push 0 30 0 0.3' },
-      ...(sc?.events ?? []).filter((e) => e.kind !== 'clear_stain').map((e) => ({ label: e.label ?? e.kind, template: e.kind === 'drop_object' ? 'drop' : e.kind })),
-    ],
+    // Composer templates from the served vocabulary: `set`/`clear` per user proposition, the
+    // others as the server's example line.
+    timelineKinds: (sc) => (sc?.vocabulary ?? []).filter((w) => w.applicable).flatMap((w) => (w.wire === 'set'
+      ? (sc.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).map((p) => ({ label: `${w.timeline} ${p.name}`, template: `${w.timeline} ${p.name}` }))
+      : w.example ? [{ label: w.label ?? w.timeline, template: w.example }] : [])),
     teach: {
-      // Probe the OpenAPI document rather than the endpoint, so an older server costs no 404.
-      available: () => get('/api/openapi.json').then((doc) => Object.keys(doc?.paths ?? {}).some((p) => p.startsWith('/api/teach'))),
       state: () => get('/api/teach'),
       mode: (on) => post('/api/teach/mode', { on }),
       startRecording: () => post('/api/teach/demos/start'),
@@ -496,12 +367,6 @@ export function makeActions() {
       bind: (motion, proposition) => post('/api/teach/bind', { motion, proposition }),
     },
   };
-}
-
-function stainTemplate(sc) {
-  const b = sc.board;
-  if (!b) return '0.5 0 0.06 0.06';
-  return `${b.center_m[0].toFixed(2)} ${b.center_m[1].toFixed(2)} 0.06 0.06`;
 }
 
 /**
@@ -528,7 +393,7 @@ export function normAnalysis(a) {
   return { ok, violations, summary: facts.join(' · ') };
 }
 
-/** Normalised check result: {rtl, diagnostics:[{from_byte,to_byte,message,severity,code}], assumption1, stats, automaton}. */
+/** Normalised check result: {rtl, diagnostics:[{from_byte,to_byte,line,column,code,text,message,severity}], assumption1, stats, automaton}. */
 export function normCheck(raw) {
   const r = raw ?? {};
   const diagnostics = (Array.isArray(r.diagnostics) ? r.diagnostics : []).map((d) => ({
@@ -537,6 +402,8 @@ export function normCheck(raw) {
     line: d.line,
     column: d.column,
     code: d.code,
+    // The server's message alone, and with its code for the editor's tooltip.
+    text: d.message ?? String(d),
     message: d.code && !String(d.message ?? '').includes(`[${d.code}]`) ? `${d.message} [${d.code}]` : d.message ?? String(d),
     // CodeMirror knows error / warning / info; the server also says note.
     severity: d.severity === 'note' ? 'info' : d.severity ?? 'error',

@@ -96,7 +96,19 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
   const buttons = await page.evaluate(() => [...document.querySelectorAll('#env-events button')].map((b) => b.dataset.event));
   const expected = (raw.events ?? []).filter((k) => !['set', 'place_stain', 'push'].includes(k));
   assert(JSON.stringify(buttons) === JSON.stringify(expected), `event buttons ${buttons} = the description's events ${expected}`);
-  console.log(`    CBF lines ${cbfLines.join(', ')}; event buttons ${buttons.join(', ')}`);
+  // The served vocabulary is the one source: button texts are its labels, the composer's
+  // templates its examples (set/clear per user proposition), and every example the server
+  // itself parses back (checked in runtime event.rs) is what the page offers.
+  const voc = raw.vocabulary;
+  assert(Array.isArray(voc) && voc.length >= 10 && voc.every((w) => w.wire && w.timeline && typeof w.applicable === 'boolean'), `the description serves the vocabulary: ${JSON.stringify(voc)?.slice(0, 200)}`);
+  const labels = await page.evaluate(() => [...document.querySelectorAll('#env-events button')].map((b) => b.textContent));
+  const served = buttons.map((k) => voc.find((w) => w.wire === k && w.applicable)?.label);
+  assert(JSON.stringify(labels) === JSON.stringify(served), `button texts ${labels} are the vocabulary's labels ${served}`);
+  const templates = await page.evaluate(() => [...document.querySelectorAll('#batch-event-kind option')].map((o) => o.value));
+  const users = sc.propositions.filter((p) => p.kind === 'uncontrollable' && p.user_settable).map((p) => p.name);
+  const want = voc.filter((w) => w.applicable).flatMap((w) => (w.wire === 'set' ? users.map((u) => `${w.timeline} ${u}`) : w.example ? [w.example] : []));
+  assert(JSON.stringify(templates) === JSON.stringify(want), `composer templates ${templates} are the vocabulary's ${want}`);
+  console.log(`    CBF lines ${cbfLines.join(', ')}; event buttons ${buttons.join(', ')} (${labels.join(', ')}); templates ${templates.join(' | ')}`);
   // Frame rate: requestAnimationFrame callbacks over 4 s windows while live frames stream in.
   // The machine is shared (other jobs load it), so up to 3 windows are measured and the best
   // one counts; every window is reported.
@@ -337,6 +349,11 @@ test('a spec with a syntax error shows the diagnostic in place and the session k
   assert(Math.abs(marked.pos - Math.min(span.start, bad.length - 1)) <= 1, `the red mark sits at ${span.start}, found ${marked.pos}`);
   const statusText = await page.textContent('#spec-status');
   assert(/error/.test(statusText), `status shows the error: ${statusText}`);
+  // The finding as the server's report locates it: its code and line:column, shown in the list.
+  const served = check.diagnostics.find((d) => d.severity === 'error');
+  const shown = await page.evaluate(() => { const el = document.querySelector('#spec-diags .diag.error'); return el && { text: el.textContent, code: el.dataset.code, line: el.dataset.line, column: el.dataset.column }; });
+  assert(shown && shown.code === served.code && Number(shown.line) === served.line && Number(shown.column) === served.column, `the list shows code ${served.code} at ${served.line}:${served.column}: ${JSON.stringify(shown)}`);
+  assert(shown.text.startsWith(`${served.line}:${served.column} error[${served.code}]`), `the row reads line:column severity[code]: ${shown.text}`);
   // Apply anyway: rejected with an in-page error, the session keeps running unchanged.
   const t0 = (await frame(page)).t_s;
   await page.click('#spec .panel-head button.primary');
@@ -384,6 +401,14 @@ test('a batch run submitted from the page finishes and opens as a replay', async
   const { page, errors } = await openDash(ctx, server);
   await page.click('.tab[data-tab="batch"]');
   await page.fill('#batch-duration', '8');
+  // The server parses the composer's text: a bad line comes back located, nothing is queued.
+  const before = await page.locator('#batch-list tr').count();
+  await page.fill('#batch-timeline', '1 set right\n2 stain 1');
+  await page.click('#batch-submit');
+  await page.waitForSelector('.notice.error', { timeout: 10_000 });
+  const bad = await page.textContent('.notice.error');
+  assert(/timeline:2:9/.test(bad) && /stain needs x y/.test(bad), `the bad line is located by the server: ${bad}`);
+  assert(await page.locator('#batch-list tr').count() === before, 'nothing queued');
   await page.fill('#batch-timeline', '1 set right\n4 clear right\n4 set left');
   await page.click('#batch-submit');
   await page.waitForSelector('#batch-list tr[data-status="done"]', { timeout: 90_000 });
@@ -405,7 +430,8 @@ test('a batch run submitted from the page finishes and opens as a replay', async
   await shot(page, 'batch-replay');
   await page.click('text=back to live');
   await page.waitForFunction(() => window.__dash.source === 'live' && window.__dash.bus.get('conn').state === 'open', null, { timeout: 15_000 });
-  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+  const real = errors.filter((e) => !/status of 422/.test(e)); // the rejected timeline itself
+  assert(real.length === 0, `no console errors: ${real.join(' | ')}`);
 });
 
 test('replays show the stain, the eraser and the reach ball; another scenario\'s replay brings its automaton and scene', async ({ ctx, server }) => {

@@ -75,6 +75,11 @@ pub struct RunRequest {
     /// A shipped timeline by name (`"whiteboard_fig6"`), or a list of events.
     #[serde(default)]
     pub events: Events,
+    /// Timeline text instead of `events`, parsed by the server: a timeline file (TOML,
+    /// `[[event]]` tables), composer lines (`<t_s> <kind> [args]`, one event per line, the
+    /// kinds and arguments of the description's `vocabulary`) or a JSON array of events.
+    /// Errors point at `timeline` with line and column.
+    pub timeline: Option<String>,
     /// Simulated seconds (default 30, capped by the server's limit); `--duration` in the CLI.
     pub duration_s: Option<f64>,
     pub seed: Option<u64>,
@@ -107,7 +112,19 @@ fn prepare(req: &RunRequest, limits: &Limits) -> Result<Prepared, ApiError> {
     )?;
     let duration_s = req.duration_s.unwrap_or(30.0);
     check_duration(duration_s, limits)?;
-    let timeline = timeline_of(&req.events, &scenario, limits)?;
+    let timeline = match req.timeline.as_deref().map(str::trim) {
+        Some(text) if !text.is_empty() => {
+            if req.events != Events::default() {
+                return Err(ApiError::invalid(
+                    "invalid_body",
+                    "give `events` or `timeline`, not both",
+                )
+                .with_details(vec![Detail::field("timeline", "with `events`")]));
+            }
+            timeline_text(text, &scenario, limits)?
+        }
+        _ => timeline_of(&req.events, &scenario, limits)?,
+    };
     Ok(Prepared {
         scenario,
         inline: req.scenario_toml.is_some(),
@@ -189,6 +206,48 @@ pub(crate) fn timeline_of(
         }
         err
     })
+}
+
+/// The timeline of a body's `timeline` text: a JSON array of events (or `{"events": [...]}`)
+/// goes the `events` way, a TOML timeline or composer lines are the runtime's to read
+/// (`Timeline::parse_text`); errors name `timeline` with line and column.
+fn timeline_text(text: &str, scenario: &Scenario, limits: &Limits) -> Result<Timeline, ApiError> {
+    // `[[event]]` opens a TOML timeline, not a JSON array.
+    if text.starts_with('{') || (text.starts_with('[') && !text.starts_with("[[")) {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Json {
+            List(Vec<EventSpec>),
+            Wrapped { events: Vec<EventSpec> },
+        }
+        return match serde_json::from_str::<Json>(text) {
+            Ok(Json::List(v) | Json::Wrapped { events: v }) => {
+                timeline_of(&Events::List(v), scenario, limits)
+            }
+            Err(e) => {
+                let m = format!("not a JSON array of events or {{\"events\": [...]}} ({e})");
+                Err(ApiError::invalid("invalid_event", m.clone())
+                    .with_details(vec![Detail::field("timeline", m)]))
+            }
+        };
+    }
+    let timeline = Timeline::parse_text(text, "timeline", scenario).map_err(|e| {
+        let mut err = to_api_in(&e, "timeline");
+        err.body.code = "invalid_event".into();
+        err
+    })?;
+    if timeline.events.len() > limits.max_events {
+        return Err(ApiError::invalid(
+            "too_many_events",
+            format!(
+                "{} events; at most {}",
+                timeline.events.len(),
+                limits.max_events
+            ),
+        )
+        .with_details(vec![Detail::field("timeline", "too many events")]));
+    }
+    Ok(timeline)
 }
 
 struct RunCtl {

@@ -1,9 +1,9 @@
 //! The static description of a session, sent once to each client.
 //!
 //! Owns the [`Description`] shape: propositions (name, kind, source or behaviour, bit), the
-//! behaviours' parameters, the automaton as GUI JSON, the scene geometry and safety sets, and
-//! the loop rates. Built from the compiled scenario ([`describe`]); never changes during a
-//! run.
+//! behaviours' parameters, the automaton as GUI JSON, the scene geometry and safety sets, the
+//! loop rates and the event vocabulary. Built from the compiled scenario ([`describe`]); never
+//! changes during a run.
 
 use serde::Serialize;
 
@@ -11,7 +11,7 @@ use rtlplan_automaton::AutomatonJson;
 use rtlplan_planner::Analysis;
 
 use crate::compiled::CompiledScenario;
-use crate::event::EventKind;
+use crate::event::{EventKind, ServedWord};
 use crate::scenario::{
     Behaviour, BehaviourKind, MotionParams, RobotSpec, SafetySet, SceneSpec, Source,
 };
@@ -33,6 +33,10 @@ pub struct Description {
     /// The event kinds that act on this scenario (`EventKind`'s wire tags, e.g.
     /// `drop_object`); others are accepted and ignored.
     pub events: Vec<&'static str>,
+    /// The whole event vocabulary (`crate::event::VOCABULARY`: wire tag, timeline word,
+    /// composer arguments), with what acts here, button texts and example composer lines:
+    /// the GUI builds its event buttons and timeline templates from it.
+    pub vocabulary: Vec<ServedWord>,
     pub motion: MotionParams,
     pub rates: RatesInfo,
     pub robot: RobotSpec,
@@ -106,6 +110,7 @@ pub fn describe(model: &CompiledScenario) -> Description {
         safety: s.safety.clone(),
         cbf_names: s.safety.iter().map(|x| x.name().to_string()).collect(),
         events: EventKind::applicable(s),
+        vocabulary: crate::event::vocabulary(s),
         motion: s.motion.clone(),
         rates: RatesInfo {
             planner_hz: s.rates.planner_hz,

@@ -46,36 +46,127 @@ pub enum EventKind {
     TowelDries,
 }
 
-impl EventKind {
-    /// Short machine name, as in timeline files.
-    pub fn name(&self) -> &'static str {
-        match self {
-            EventKind::Set { value: true, .. } => "set",
-            EventKind::Set { value: false, .. } => "clear",
-            EventKind::PlaceStain { .. } => "stain",
-            EventKind::ClearStain => "clear_stain",
-            EventKind::DropObject => "drop",
-            EventKind::Push { .. } => "push",
-            EventKind::Gesture => "gesture",
-            EventKind::PersonEnters => "person_enters",
-            EventKind::PersonLeaves => "person_leaves",
-            EventKind::TowelDries => "towel_dries",
-        }
+/// One word of the event vocabulary in all its spellings: the one table the timeline
+/// parser, the command check, the served description (`Description::vocabulary`) and the
+/// GUI's buttons and composer read.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct EventWord {
+    /// Tag in live commands (`POST /api/session/commands`, the WebSocket `command`), in
+    /// [`EventKind`]'s serde form and in `Description::events`.
+    pub wire: &'static str,
+    /// Kind in timeline files, `POST /api/runs` events and composer lines (`set` and `clear`
+    /// are one wire word with `value` true / false).
+    pub timeline: &'static str,
+    /// Parameters of a composer line `<t_s> <timeline> <args...>`, in order (`center_m`
+    /// takes two numbers, `force_n` three; trailing ones with a default may be left out).
+    pub args: &'static [&'static str],
+    /// Button text.
+    pub label: &'static str,
+}
+
+/// The event vocabulary, one row per timeline word.
+pub const VOCABULARY: [EventWord; 10] = [
+    EventWord {
+        wire: "set",
+        timeline: "set",
+        args: &["prop"],
+        label: "set",
+    },
+    EventWord {
+        wire: "set",
+        timeline: "clear",
+        args: &["prop"],
+        label: "clear",
+    },
+    EventWord {
+        wire: "place_stain",
+        timeline: "stain",
+        args: &["center_m", "size_m"],
+        label: "place stain",
+    },
+    EventWord {
+        wire: "clear_stain",
+        timeline: "clear_stain",
+        args: &[],
+        label: "clear stain by hand",
+    },
+    EventWord {
+        wire: "drop_object",
+        timeline: "drop",
+        args: &[],
+        label: "drop object",
+    },
+    EventWord {
+        wire: "push",
+        timeline: "push",
+        args: &["force_n", "duration_s"],
+        label: "push",
+    },
+    EventWord {
+        wire: "gesture",
+        timeline: "gesture",
+        args: &[],
+        label: "back gesture",
+    },
+    EventWord {
+        wire: "person_enters",
+        timeline: "person_enters",
+        args: &[],
+        label: "person enters",
+    },
+    EventWord {
+        wire: "person_leaves",
+        timeline: "person_leaves",
+        args: &[],
+        label: "person leaves",
+    },
+    EventWord {
+        wire: "towel_dries",
+        timeline: "towel_dries",
+        args: &[],
+        label: "towel dries now",
+    },
+];
+
+impl EventWord {
+    /// The row of a timeline word.
+    pub fn by_timeline(word: &str) -> Option<&'static EventWord> {
+        VOCABULARY.iter().find(|w| w.timeline == word)
     }
 
-    /// The serde tag of this kind (what the WebSocket and `Description::events` use).
+    /// The timeline words, for error messages (`set, clear, stain, ...`).
+    pub fn timeline_words() -> String {
+        let words: Vec<&str> = VOCABULARY.iter().map(|w| w.timeline).collect();
+        words.join(", ")
+    }
+}
+
+impl EventKind {
+    /// This event's row of [`VOCABULARY`].
+    pub fn word(&self) -> &'static EventWord {
+        let i = match self {
+            EventKind::Set { value: true, .. } => 0,
+            EventKind::Set { value: false, .. } => 1,
+            EventKind::PlaceStain { .. } => 2,
+            EventKind::ClearStain => 3,
+            EventKind::DropObject => 4,
+            EventKind::Push { .. } => 5,
+            EventKind::Gesture => 6,
+            EventKind::PersonEnters => 7,
+            EventKind::PersonLeaves => 8,
+            EventKind::TowelDries => 9,
+        };
+        &VOCABULARY[i]
+    }
+
+    /// Short machine name, as in timeline files.
+    pub fn name(&self) -> &'static str {
+        self.word().timeline
+    }
+
+    /// The serde tag, as on the wire (`place_stain`, `drop_object`).
     pub fn wire_name(&self) -> &'static str {
-        match self {
-            EventKind::Set { .. } => "set",
-            EventKind::PlaceStain { .. } => "place_stain",
-            EventKind::ClearStain => "clear_stain",
-            EventKind::DropObject => "drop_object",
-            EventKind::Push { .. } => "push",
-            EventKind::Gesture => "gesture",
-            EventKind::PersonEnters => "person_enters",
-            EventKind::PersonLeaves => "person_leaves",
-            EventKind::TowelDries => "towel_dries",
-        }
+        self.word().wire
     }
 
     /// Wire names of the kinds that act on `s` (from its propositions' sources; a push always
@@ -141,6 +232,57 @@ impl EventKind {
     }
 }
 
+/// One word of [`VOCABULARY`] as a scenario's description serves it: whether it acts on
+/// this scenario, its button text here and an example composer line, so the GUI builds its
+/// buttons and templates from the server's vocabulary instead of its own.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ServedWord {
+    #[serde(flatten)]
+    pub word: EventWord,
+    /// Acts on this scenario (others are accepted and ignored by a run; live commands are
+    /// refused with `not_in_scenario`).
+    pub applicable: bool,
+    /// Button text for this scenario (`drop eraser` where the gripper holds the eraser).
+    pub label: String,
+    /// A composer line without its time, e.g. `push 0 30 0 0.3` (empty when the scenario
+    /// has nothing for the word to act on, like `set` without user propositions).
+    pub example: String,
+}
+
+/// The vocabulary as `s`'s description serves it (`Description::vocabulary`).
+pub fn vocabulary(s: &Scenario) -> Vec<ServedWord> {
+    let applicable = EventKind::applicable(s);
+    let user = s
+        .uncontrollable
+        .iter()
+        .find(|u| u.source == Source::User)
+        .map(|u| u.name.as_str());
+    VOCABULARY
+        .iter()
+        .map(|w| {
+            let example = match w.timeline {
+                "set" | "clear" => user.map_or(String::new(), |p| format!("{} {p}", w.timeline)),
+                "stain" => {
+                    let c = s.scene.board.as_ref().map_or([0.5, 0.0], |b| b.center_m);
+                    format!("stain {:.2} {:.2} 0.06 0.06", c[0], c[1])
+                }
+                "push" => "push 0 30 0 0.3".to_string(),
+                t => t.to_string(),
+            };
+            let label = match (w.timeline, &s.robot.holding) {
+                ("drop", Some(held)) => format!("drop {held}"),
+                _ => w.label.to_string(),
+            };
+            ServedWord {
+                word: *w,
+                applicable: applicable.contains(&w.wire),
+                label,
+                example,
+            }
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -170,6 +312,46 @@ mod tests {
         for e in all {
             let v = serde_json::to_value(e).unwrap();
             assert_eq!(v["kind"], e.wire_name(), "{e:?}");
+            assert_eq!(EventWord::by_timeline(e.name()), Some(e.word()), "{e:?}");
         }
+        // `clear` is the other timeline word of `set`; every row is some event's.
+        let clear = EventKind::Set {
+            prop: 0,
+            value: false,
+        };
+        assert_eq!((clear.name(), clear.wire_name()), ("clear", "set"));
+        for w in &VOCABULARY {
+            assert!(
+                all.iter().chain([&clear]).any(|e| e.word() == w),
+                "{} has no event",
+                w.timeline
+            );
+        }
+    }
+
+    /// The served vocabulary marks what acts on each shipped scenario (as the command check
+    /// does) and gives examples the timeline parser reads back.
+    #[test]
+    fn served_vocabulary_matches_the_command_check_and_parses() {
+        for name in crate::shipped::scenario_names() {
+            let s = Scenario::shipped(name).unwrap();
+            let v = vocabulary(&s);
+            assert_eq!(v.len(), VOCABULARY.len());
+            let applicable = EventKind::applicable(&s);
+            for w in &v {
+                assert_eq!(w.applicable, applicable.contains(&w.word.wire), "{name}");
+                if w.applicable && !w.example.is_empty() {
+                    let line = format!("1 {}", w.example);
+                    let t = crate::timeline::Timeline::parse_text(&line, "composer", &s)
+                        .unwrap_or_else(|e| panic!("{name}: {line}: {e}"));
+                    assert_eq!(t.events[0].event.name(), w.word.timeline, "{name}");
+                }
+            }
+        }
+        let wb = Scenario::shipped("whiteboard").unwrap();
+        let drop = vocabulary(&wb)
+            .into_iter()
+            .find(|w| w.word.wire == "drop_object");
+        assert_eq!(drop.unwrap().label, "drop eraser");
     }
 }

@@ -25,8 +25,8 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::error::Error;
-use crate::event::EventKind;
+use crate::error::{Error, Located};
+use crate::event::{EventKind, EventWord};
 use crate::scenario::{FieldPath, Locator, Scenario, Source};
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
@@ -74,95 +74,155 @@ impl Timeline {
         Timeline::parse(&src, &path.display().to_string(), scenario)
     }
 
+    /// A timeline file (TOML, `[[event]]` tables).
     pub fn parse(src: &str, file: &str, scenario: &Scenario) -> Result<Timeline, Error> {
         let loc = Locator::new(file, src);
         let raw: RawTimeline = toml::from_str(src).map_err(|e| loc.toml(&e))?;
         let mut events = Vec::with_capacity(raw.event.len());
         for (i, e) in raw.event.iter().enumerate() {
             let p = FieldPath::root("event").index(i);
-            if !(e.at_s.is_finite() && e.at_s >= 0.0) {
-                return Err(loc.err(
-                    &p.key("at_s"),
-                    format!("at_s must be a finite time ≥ 0 s, got {}", e.at_s),
-                ));
-            }
-            let need = |present: bool, field: &str| {
-                if present {
-                    Ok(())
+            let err = |field: &str, m: String| {
+                if field.is_empty() {
+                    loc.err(&p, m)
                 } else {
-                    Err(loc.err(
-                        &p.key(field),
-                        format!("a `{}` event needs `{field}`", e.kind),
-                    ))
+                    loc.err(&p.key(field), m)
                 }
             };
-            let user_prop = |value: bool| -> Result<EventKind, Error> {
-                let name = e.prop.as_deref().ok_or_else(|| {
-                    loc.err(&p.key("prop"), format!("a `{}` event needs `prop`", e.kind))
-                })?;
-                let id = scenario.uncontrollable_id(name).ok_or_else(|| {
-                    loc.err(
-                        &p.key("prop"),
-                        format!(
-                            "`{name}` is not an uncontrollable proposition of `{}`",
-                            scenario.name
-                        ),
-                    )
-                })?;
-                if scenario.uncontrollable[id as usize].source != Source::User {
-                    return Err(loc.err(
-                        &p.key("prop"),
-                        format!("`{name}` comes from an environment model, not the user; use its event instead"),
-                    ));
-                }
-                Ok(EventKind::Set { prop: id, value })
+            events.push(timed(e, scenario, &err)?);
+        }
+        Ok(Timeline::new(events))
+    }
+
+    /// Timeline text as a client brings it: a timeline file (TOML, recognised by an
+    /// `[[event]]` table or a `key = value` line) or composer lines, one event per line:
+    /// `<t_s> <kind> [args]` (`#` starts a comment), the kinds and their arguments being
+    /// [`crate::event::VOCABULARY`]'s (`1 set left`, `3 stain 0.5 0.1 [0.06 0.06]`,
+    /// `4 push 0 30 0 [0.3]`, `6 drop`). Errors name the line and column.
+    pub fn parse_text(src: &str, file: &str, scenario: &Scenario) -> Result<Timeline, Error> {
+        let toml_like = src.lines().any(|l| {
+            let l = l.trim_start();
+            let key = l.split_once('=').map(|(k, _)| k.trim());
+            l.starts_with("[[")
+                || key.is_some_and(|k| {
+                    !k.is_empty() && k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_')
+                })
+        });
+        if toml_like {
+            return Timeline::parse(src, file, scenario);
+        }
+        let mut events = Vec::new();
+        for (i, line) in src.lines().enumerate() {
+            let text = line.split('#').next().unwrap_or("");
+            // Tokens with their 1-based columns.
+            let mut toks: Vec<(usize, &str)> = Vec::new();
+            let mut rest = text;
+            while let Some(start) = rest.find(|c: char| !c.is_whitespace()) {
+                let tail = &rest[start..];
+                let len = tail.find(char::is_whitespace).unwrap_or(tail.len());
+                let col = text.len() - rest.len() + start;
+                toks.push((text[..col].chars().count() + 1, &tail[..len]));
+                rest = &tail[len..];
+            }
+            let Some(&(_, t)) = toks.first() else {
+                continue;
             };
-            let kind = match e.kind.as_str() {
-                "set" => user_prop(true)?,
-                "clear" => user_prop(false)?,
-                "stain" => {
-                    need(e.center_m.is_some(), "center_m")?;
-                    need(e.size_m.is_some(), "size_m")?;
-                    let (center_m, size_m) =
-                        (e.center_m.unwrap_or_default(), e.size_m.unwrap_or_default());
-                    // Refused here as it would be live: off the board or out of reach.
-                    if let Some(st) = stain_model(scenario)
-                        && center_m.iter().chain(&size_m).all(|v| v.is_finite())
-                        && size_m.iter().all(|v| *v > 0.0)
-                    {
-                        st.check(center_m, size_m)
-                            .map_err(|m| loc.err(&p.key("center_m"), m))?;
+            let located = |col: usize, field: &str, m: String| {
+                Error::File(Located {
+                    file: file.to_string(),
+                    line: i + 1,
+                    col,
+                    field: field.to_string(),
+                    message: m,
+                })
+            };
+            let at_s: f64 = t
+                .parse()
+                .ok()
+                .filter(|v: &f64| v.is_finite() && *v >= 0.0)
+                .ok_or_else(|| located(1, "at_s", format!("\"{t}\" is not a time in seconds")))?;
+            let Some(&(kcol, kind)) = toks.get(1) else {
+                return Err(located(
+                    toks[0].0,
+                    "kind",
+                    "missing an event after the time".into(),
+                ));
+            };
+            let word = EventWord::by_timeline(kind).ok_or_else(|| {
+                located(
+                    kcol,
+                    "kind",
+                    format!(
+                        "unknown event \"{kind}\" (one of {})",
+                        EventWord::timeline_words()
+                    ),
+                )
+            })?;
+            let args = &toks[2..];
+            let mut e = RawEvent {
+                at_s,
+                kind: kind.to_string(),
+                prop: None,
+                center_m: None,
+                size_m: None,
+                force_n: None,
+                duration_s: None,
+            };
+            let col_of = |k: usize| args.get(k).map_or(kcol, |a| a.0);
+            let nums = || -> Result<Vec<f64>, Error> {
+                args.iter()
+                    .map(|&(c, a)| {
+                        a.parse::<f64>()
+                            .ok()
+                            .filter(|v| v.is_finite())
+                            .ok_or_else(|| located(c, "", format!("\"{a}\" is not a number")))
+                    })
+                    .collect()
+            };
+            let usage = |what: &str| located(col_of(0), "", format!("{kind} needs {what}"));
+            match word.args {
+                ["prop"] => {
+                    if args.len() != 1 {
+                        return Err(usage("a proposition name"));
                     }
-                    EventKind::PlaceStain { center_m, size_m }
+                    e.prop = Some(args[0].1.to_string());
                 }
-                "clear_stain" => EventKind::ClearStain,
-                "drop" => EventKind::DropObject,
-                "push" => {
-                    need(e.force_n.is_some(), "force_n")?;
-                    need(e.duration_s.is_some(), "duration_s")?;
-                    EventKind::Push {
-                        force_n: e.force_n.unwrap_or_default(),
-                        duration_s: e.duration_s.unwrap_or_default(),
+                ["center_m", "size_m"] => {
+                    let n = nums()?;
+                    match n.len() {
+                        2 => e.size_m = Some([0.06, 0.06]),
+                        3 => e.size_m = Some([n[2], n[2]]),
+                        4 => e.size_m = Some([n[2], n[3]]),
+                        _ => return Err(usage("x y [size_x size_y] (m)")),
+                    }
+                    e.center_m = Some([n[0], n[1]]);
+                }
+                ["force_n", "duration_s"] => {
+                    let n = nums()?;
+                    match n.len() {
+                        3 => e.duration_s = Some(0.3),
+                        4 => e.duration_s = Some(n[3]),
+                        _ => return Err(usage("fx fy fz [duration_s] (N, s)")),
+                    }
+                    e.force_n = Some([n[0], n[1], n[2]]);
+                }
+                _ => {
+                    if let Some(&(c, a)) = args.first() {
+                        return Err(located(
+                            c,
+                            "",
+                            format!("{kind} takes no arguments, got \"{a}\""),
+                        ));
                     }
                 }
-                "gesture" => EventKind::Gesture,
-                "person_enters" => EventKind::PersonEnters,
-                "person_leaves" => EventKind::PersonLeaves,
-                "towel_dries" => EventKind::TowelDries,
-                other => {
-                    return Err(loc.err(
-                        &p.key("kind"),
-                        format!(
-                            "unknown event `{other}`; expected set, clear, stain, clear_stain, drop, push, gesture, person_enters, person_leaves or towel_dries"
-                        ),
-                    ));
-                }
+            }
+            let err = |field: &str, m: String| {
+                let col = match field {
+                    "prop" | "center_m" => col_of(0),
+                    _ => kcol,
+                };
+                located(col, field, m)
             };
-            kind.validate().map_err(|m| loc.err(&p, m))?;
-            events.push(TimedEvent {
-                at_s: e.at_s,
-                event: kind,
-            });
+            events.push(timed(&e, scenario, &err)?);
         }
         Ok(Timeline::new(events))
     }
@@ -205,6 +265,99 @@ impl Timeline {
     pub fn last_s(&self) -> f64 {
         self.events.last().map_or(0.0, |e| e.at_s)
     }
+}
+
+/// One raw event (from a file or a composer line) checked against `scenario`; `err` locates a
+/// message at a field of it (`""`: the event as a whole).
+fn timed(
+    e: &RawEvent,
+    scenario: &Scenario,
+    err: &dyn Fn(&str, String) -> Error,
+) -> Result<TimedEvent, Error> {
+    if !(e.at_s.is_finite() && e.at_s >= 0.0) {
+        return Err(err(
+            "at_s",
+            format!("at_s must be a finite time ≥ 0 s, got {}", e.at_s),
+        ));
+    }
+    let need = |present: bool, field: &str| {
+        if present {
+            Ok(())
+        } else {
+            Err(err(field, format!("a `{}` event needs `{field}`", e.kind)))
+        }
+    };
+    let user_prop = |value: bool| -> Result<EventKind, Error> {
+        let name = e
+            .prop
+            .as_deref()
+            .ok_or_else(|| err("prop", format!("a `{}` event needs `prop`", e.kind)))?;
+        let id = scenario.uncontrollable_id(name).ok_or_else(|| {
+            err(
+                "prop",
+                format!(
+                    "`{name}` is not an uncontrollable proposition of `{}`",
+                    scenario.name
+                ),
+            )
+        })?;
+        if scenario.uncontrollable[id as usize].source != Source::User {
+            return Err(err(
+                "prop",
+                format!(
+                    "`{name}` comes from an environment model, not the user; use its event instead"
+                ),
+            ));
+        }
+        Ok(EventKind::Set { prop: id, value })
+    };
+    let Some(word) = EventWord::by_timeline(&e.kind) else {
+        return Err(err(
+            "kind",
+            format!(
+                "unknown event `{}`; expected one of {}",
+                e.kind,
+                EventWord::timeline_words()
+            ),
+        ));
+    };
+    let kind = match word.timeline {
+        "set" => user_prop(true)?,
+        "clear" => user_prop(false)?,
+        "stain" => {
+            need(e.center_m.is_some(), "center_m")?;
+            need(e.size_m.is_some(), "size_m")?;
+            let (center_m, size_m) = (e.center_m.unwrap_or_default(), e.size_m.unwrap_or_default());
+            // Refused here as it would be live: off the board or out of reach.
+            if let Some(st) = stain_model(scenario)
+                && center_m.iter().chain(&size_m).all(|v| v.is_finite())
+                && size_m.iter().all(|v| *v > 0.0)
+            {
+                st.check(center_m, size_m).map_err(|m| err("center_m", m))?;
+            }
+            EventKind::PlaceStain { center_m, size_m }
+        }
+        "clear_stain" => EventKind::ClearStain,
+        "drop" => EventKind::DropObject,
+        "push" => {
+            need(e.force_n.is_some(), "force_n")?;
+            need(e.duration_s.is_some(), "duration_s")?;
+            EventKind::Push {
+                force_n: e.force_n.unwrap_or_default(),
+                duration_s: e.duration_s.unwrap_or_default(),
+            }
+        }
+        "gesture" => EventKind::Gesture,
+        "person_enters" => EventKind::PersonEnters,
+        "person_leaves" => EventKind::PersonLeaves,
+        "towel_dries" => EventKind::TowelDries,
+        other => return Err(err("kind", format!("`{other}` has no event"))),
+    };
+    kind.validate().map_err(|m| err("", m))?;
+    Ok(TimedEvent {
+        at_s: e.at_s,
+        event: kind,
+    })
 }
 
 /// The scenario's stain model (board, camera, reachability), if it has a board.
@@ -586,6 +739,89 @@ mod tests {
             }
         }
         assert!(stains > 150, "{stains} stains in 300 timelines");
+    }
+
+    /// Composer lines (moved here from the web's own parser: the same inputs and findings)
+    /// read into the same events a timeline file gives, and bad lines name their line and
+    /// column.
+    #[test]
+    fn composer_lines_and_files_read_into_the_same_events() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let lines = "1 set right\n# comment\n2.5 clear right\n3 stain 0.5 0.1 0.1 0.15\n4 push 0 30 0\n5 gesture\n6 drop";
+        let t = Timeline::parse_text(lines, "composer", &s).unwrap();
+        assert_eq!(t.events.len(), 6);
+        let right = s.uncontrollable_id("right").unwrap();
+        assert_eq!(
+            t.events[0],
+            TimedEvent {
+                at_s: 1.0,
+                event: EventKind::Set {
+                    prop: right,
+                    value: true
+                }
+            }
+        );
+        assert_eq!(t.events[1].event.name(), "clear");
+        assert_eq!(
+            t.events[2].event,
+            EventKind::PlaceStain {
+                center_m: [0.5, 0.1],
+                size_m: [0.1, 0.15]
+            }
+        );
+        assert!(
+            matches!(t.events[3].event, EventKind::Push { duration_s, .. } if duration_s == 0.3)
+        );
+        assert_eq!(t.events[4].event, EventKind::Gesture);
+        assert_eq!(t.events[5].event, EventKind::DropObject);
+        // The same events as a timeline file: the file format round-trips them.
+        let file = t.to_toml(&s);
+        assert_eq!(Timeline::parse_text(&file, "t.toml", &s).unwrap(), t);
+        for (bad, line, col, needle) in [
+            ("x set right", 1, 1, "\"x\" is not a time"),
+            ("1 set", 1, 3, "set needs a proposition"),
+            ("1 set right\n2 stain 1", 2, 9, "stain needs x y"),
+            ("1 fly", 1, 3, "unknown event \"fly\""),
+            (
+                "1 set nope",
+                1,
+                7,
+                "`nope` is not an uncontrollable proposition",
+            ),
+            ("1 gesture now", 1, 11, "gesture takes no arguments"),
+            ("1 push 0 x 0", 1, 10, "\"x\" is not a number"),
+            ("1 push 0 0 0 99", 1, 3, "push duration 99 s"),
+        ] {
+            let Err(Error::File(l)) = Timeline::parse_text(bad, "composer", &s) else {
+                panic!("{bad:?} parsed");
+            };
+            assert_eq!((l.line, l.col), (line, col), "{bad:?}: {l}");
+            assert!(l.message.contains(needle), "{bad:?}: {l}");
+        }
+        // The TOML form, with its own located findings.
+        let toml = "[[event]]\nat_s = 2.0\nkind = \"set\"   # comment\nprop = \"left\"\n\n[[event]]\nat_s = 5.0\nkind = \"stain\"\ncenter_m = [0.45, -0.25]\nsize_m = [0.10, 0.15]\n[[event]]\nat_s = 12.0\nkind = \"push\"\nforce_n = [0.0, 30.0, 0.0]\nduration_s = 0.3";
+        let t = Timeline::parse_text(toml, "t.toml", &s).unwrap();
+        assert_eq!(t.events.len(), 3);
+        assert_eq!(
+            t.events[1].event,
+            EventKind::PlaceStain {
+                center_m: [0.45, -0.25],
+                size_m: [0.10, 0.15]
+            }
+        );
+        for (bad, needle) in [
+            ("[[event]]\nkind = \"set\"\nprop = \"x\"", "at_s"),
+            ("[[event]]\nat_s = 1\nkind = \"fly\"", "unknown event `fly`"),
+            ("at_s = 1", "unknown field"),
+        ] {
+            let e = Timeline::parse_text(bad, "t.toml", &s)
+                .unwrap_err()
+                .to_string();
+            assert!(
+                e.contains(needle) && e.starts_with("t.toml:"),
+                "{bad:?}: {e}"
+            );
+        }
     }
 
     /// Dense timelines have events throughout, 3-12 s apart, pushes within the bound, and

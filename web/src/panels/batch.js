@@ -57,16 +57,11 @@ export function mountBatch(root, { bus, actions }) {
   };
 
   submit.onclick = () => guarded('batch run', async () => {
-    let events;
-    try {
-      events = actions.parseTimeline(timeline.value);
-    } catch (err) {
-      notify(`timeline: ${err.message}`, { key: 'timeline' });
-      return;
-    }
     submit.disabled = true;
     try {
-      const res = await actions.submitRun({ scenario: scenarioSel.value || bus.get('scenario')?.name, events, duration: Number(duration.value), seed: Number(seed.value) });
+      // The server parses the timeline (composer lines, TOML or JSON); its errors read
+      // `timeline:<line>:<column>: ...`.
+      const res = await actions.submitRun({ scenario: scenarioSel.value || bus.get('scenario')?.name, timeline: timeline.value, duration: Number(duration.value), seed: Number(seed.value) });
       notify(`run ${res.id} queued`, { level: 'info' });
       await refresh();
     } finally {

@@ -1,21 +1,9 @@
 // Environment panel: the uncontrollable propositions the user sets (toggles with keyboard
-// shortcuts), the scenario's event buttons, and the size of a stain placed by clicking the
-// board in the 3D view. Owns only these controls; commands go through `actions`.
+// shortcuts), the scenario's event buttons (the description's vocabulary), and the size of a
+// stain placed by clicking the board in the 3D view. Owns only these controls; commands go through `actions`.
 
 import { h, panel } from '../ui.js';
 import { isTyping } from './scene3d.js';
-
-/** Events offered when the scenario knows them (kind → button text). */
-const EVENT_LABELS = {
-  drop_eraser: 'drop eraser',
-  back_gesture: 'back gesture',
-  gesture: 'back gesture',
-  person_enters: 'person enters',
-  person_leaves: 'person leaves',
-  towel_dries: 'towel dries now',
-  dry_towel: 'towel dries now',
-  clear_stain: 'clear stains',
-};
 
 export function mountEnvironment(root, { bus, actions }) {
   const body = panel(root, 'Environment', [h('span', { class: 'muted' }, 'σ_u')]);
@@ -52,7 +40,8 @@ export function mountEnvironment(root, { bus, actions }) {
       return b;
     }));
     const evs = sc?.events ?? [];
-    events.replaceChildren(...evs.map((ev) => h('button', { dataset: { event: ev.kind ?? ev }, onclick: () => actions.event(ev.kind ?? ev) }, ev.label ?? EVENT_LABELS[ev.kind ?? ev] ?? String(ev.kind ?? ev).replace(/_/g, ' '))));
+    // The scenario's event buttons, as the server's vocabulary names them.
+    events.replaceChildren(...evs.map((ev) => h('button', { dataset: { event: ev.kind }, onclick: () => actions.event(ev.kind) }, ev.label)));
     if (!evs.length) events.append(h('span', { class: 'muted' }, 'none'));
     stainRow.style.display = sc?.stains === false ? 'none' : '';
     paint();

@@ -91,9 +91,14 @@ export function mountSpec(root, { bus, actions }) {
       status.textContent = `${rtl} · ${st.states ?? '?'} states, ${st.edges ?? '?'} edges${ms}${text === state.running ? ' · running' : ' · not applied'}`;
       if (res.rtl === false) status.className = 'diag warn';
     }
+    // Each finding as the server's report locates it: line:column, severity[code], message.
     diagList.replaceChildren(...state.diagnostics.map((d) => {
-      const { line, col } = lineCol(text, d.from);
-      return longText(`${line}:${col}  ${d.message}`, { tag: 'div', attrs: { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to } } });
+      const at = d.line != null ? `${d.line}:${d.column ?? 1}` : (({ line, col }) => `${line}:${col}`)(lineCol(text, d.from));
+      const sev = d.severity === 'info' ? 'note' : d.severity;
+      const row = h('div', { class: `diag ${d.severity === 'error' ? 'error' : 'warn'}`, dataset: { from: d.from, to: d.to, code: d.code ?? '', line: d.line ?? '', column: d.column ?? '' } },
+        h('span', { class: 'mono diag-at' }, at), ' ', h('span', { class: 'mono diag-code' }, d.code ? `${sev}[${d.code}]` : sev), ' ');
+      row.append(longText(d.text ?? d.message));
+      return row;
     }));
     // An edit that does not compile has no report of its own: keep the running spec's.
     renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length);

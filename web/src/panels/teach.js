@@ -73,22 +73,17 @@ export function mountTeach(root, { bus, actions }) {
     bus.emit('teach-paths', paths);
   }
 
-  let probed = null;
   async function refresh() {
     pendingRefresh = true;
     lastRefresh = performance.now();
     let res;
     try {
-      probed ??= await actions.teach.available().catch(() => false);
-      if (!probed) throw Object.assign(new Error('no /api/teach paths in /api/openapi.json'), { status: 404 });
       res = await actions.teach.state();
       if (!res || typeof res !== 'object' || !('teach_mode' in res)) throw Object.assign(new Error('unexpected reply to GET /api/teach'), { status: 404 });
     } catch (err) {
       state.available = false;
       status.className = 'pending';
-      status.textContent = err.status === 404 || err.status === 405
-        ? 'pending: this server has no teach endpoints yet (proposed protocol in web/NEEDS.md)'
-        : `teach unavailable: ${err.message}`;
+      status.textContent = `teach unavailable: ${err.message}`;
       for (const b of [modeBtn, recBtn, learnBtn, bindBtn]) b.disabled = true;
       return;
     } finally {
