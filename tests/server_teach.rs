@@ -430,3 +430,61 @@ async fn teach_record_learn_bind() {
     server.stop().await;
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// A learn job runs under the server's `learn_timeout`: with a zero budget the job fails
+/// with the budget named in its error and stores no motion (the queue slot is released, so
+/// the next job runs).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_learn_job_stops_at_its_budget() {
+    let dir = std::env::temp_dir().join(format!("rtlplan-teach-budget-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut config = ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: PathBuf::from(&dir),
+        start_paused: true,
+        ..ServerConfig::default()
+    };
+    config.limits.learn_timeout = Duration::ZERO;
+    let server = rtlplan_api::start(config).await.unwrap();
+    let a = server.addr;
+    let r = post(a, "/api/teach/mode", json!({"on": true})).await;
+    assert_eq!(r.status, 200, "{}", r.body);
+    step(a, 50).await;
+    assert_eq!(
+        post(a, "/api/teach/demos/start", json!({})).await.status,
+        200
+    );
+    drag(a, 1, 3.0).await;
+    let d = post(a, "/api/teach/demos/stop", json!({})).await;
+    assert_eq!(d.status, 200, "{}", d.body);
+    let id = d.body["id"].as_str().unwrap().to_string();
+    for _ in 0..2 {
+        let r = post(
+            a,
+            "/api/teach/learn",
+            json!({"name": "loop", "demos": [id]}),
+        )
+        .await;
+        assert_eq!(r.status, 202, "{}", r.body);
+        let job_id = r.body["id"].as_str().unwrap().to_string();
+        let t0 = Instant::now();
+        let job = loop {
+            let j = get(a, &format!("/api/teach/jobs/{job_id}")).await.body;
+            if j["status"] == "done" || j["status"] == "failed" {
+                break j;
+            }
+            assert!(
+                t0.elapsed() < Duration::from_secs(60),
+                "learn job stuck: {j}"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        };
+        assert_eq!(job["status"], "failed", "{job}");
+        let e = job["error"].as_str().unwrap_or_default();
+        assert!(e.contains("learning stopped: time budget of 0 ms"), "{job}");
+    }
+    let t = get(a, "/api/teach").await.body;
+    assert!(t["motions"].as_array().unwrap().is_empty(), "{t}");
+    server.stop().await;
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -46,6 +46,9 @@ pub struct Limits {
     pub max_jobs: usize,
     /// CPU-heavy requests one client (peer IP) may run at once (429 `too_many_jobs`).
     pub max_jobs_per_client: usize,
+    /// Time budget of one teach-mode learn job (alignment, fit, every roll-out and
+    /// leave-one-out model): the job fails with `learning stopped: time budget ...` soon after.
+    pub learn_timeout: Duration,
 }
 
 /// The machine's cores (1 when unknown): the default number of batch workers.
@@ -73,6 +76,7 @@ impl Default for Limits {
             job_memory_bytes: 512 << 20,
             max_jobs: 4,
             max_jobs_per_client: 2,
+            learn_timeout: Duration::from_secs(60),
         }
     }
 }

@@ -10,7 +10,9 @@
 use std::collections::BTreeMap;
 use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Duration;
 
+use rtlplan_budget::Budget;
 use rtlplan_motion::{LearnedMotion, MotionKind};
 use rtlplan_runtime::learned::{MAX_TEACH_DEMOS, learn_from_recordings};
 use rtlplan_runtime::teach::RecordedDemo;
@@ -255,12 +257,14 @@ impl Teach {
     }
 
     /// Validate a learn request and queue it on the worker pool (`permits`); the job's id.
+    /// The learning runs under a budget of `time` from when it starts (not while queued).
     pub fn learn(
         self: &Arc<Self>,
         name: &str,
         demo_ids: &[String],
         kind: Option<MotionKind>,
         permits: Arc<Semaphore>,
+        time: Duration,
     ) -> Result<Job, ApiError> {
         if !valid_motion_name(name) {
             return Err(bad(
@@ -351,7 +355,7 @@ impl Teach {
         }
         let me = self.clone();
         let name = name.to_string();
-        tokio::spawn(async move { me.run_job(name, recordings, kind, ctl, permits).await });
+        tokio::spawn(async move { me.run_job(name, recordings, kind, ctl, permits, time).await });
         Ok(job)
     }
 
@@ -362,14 +366,16 @@ impl Teach {
         kind: Option<MotionKind>,
         ctl: Arc<JobCtl>,
         permits: Arc<Semaphore>,
+        time: Duration,
     ) {
         let permit = permits.acquire_owned().await;
         ctl.job.lock().unwrap_or_else(|p| p.into_inner()).status = JobStatus::Running;
         let c = ctl.clone();
         let n = name.clone();
         let out = tokio::task::spawn_blocking(move || {
+            let budget = Budget::with_time(time);
             let owned: Vec<RecordedDemo> = recordings.iter().map(|d| (**d).clone()).collect();
-            learn_from_recordings(&n, &owned, kind, &mut |f, line| {
+            learn_from_recordings(&n, &owned, kind, &budget, &mut |f, line| {
                 c.progress_bits.store(f.to_bits(), Ordering::Relaxed);
                 c.job.lock().unwrap_or_else(|p| p.into_inner()).last_line = Some(line.into());
             })
@@ -402,7 +408,10 @@ impl Teach {
             Ok(Err(e)) => {
                 j.status = JobStatus::Failed;
                 j.progress = f64::from_bits(ctl.progress_bits.load(Ordering::Relaxed));
-                j.error = Some(e.to_string());
+                j.error = Some(match e {
+                    rtlplan_runtime::Error::Exhausted(x) => format!("learning stopped: {x}"),
+                    e => e.to_string(),
+                });
             }
             Err(_) => {
                 j.status = JobStatus::Failed;

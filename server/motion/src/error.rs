@@ -25,6 +25,9 @@ pub enum MotionError {
     /// An input is out of its admissible range.
     #[error("invalid input: {0}")]
     Invalid(String),
+    /// Learning ran out of its time or memory budget, or was cancelled.
+    #[error("learning stopped: {0}")]
+    Budget(#[from] rtlplan_budget::Exhausted),
     /// Reading or writing a file failed.
     #[error("{path}: {source}")]
     Io {

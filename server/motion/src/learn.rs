@@ -24,12 +24,15 @@
 //! see each demonstration resampled to at most [`FIT_MAX_SAMPLES`] samples (alignment memory
 //! ≤ 4·[`FIT_MAX_SAMPLES`]² u32 per demo, 1.4 MB); DTW figures are bounded by
 //! `metrics::DTW_MAX_SAMPLES`; roll-outs are O(duration) in time and O(samples) in memory.
+//! [`learn_within`] also stops on a [`Budget`] (time, cancellation), read between steps and
+//! inside every roll-out, so a server's learn job ends soon after its deadline.
 //!
 //! Owns fitting, alignment and the learning report; never touches runtime state.
 
 use std::time::Instant;
 
 use nalgebra::{DMatrix, UnitQuaternion, Vector3};
+use rtlplan_budget::Budget;
 
 use crate::curve::{Basis, Curve};
 use crate::metrics::{dtw_per_pair_m, rms_m};
@@ -216,6 +219,18 @@ pub fn learn(
     options: &LearnOptions,
     progress: &mut dyn FnMut(&str),
 ) -> Result<(LearnedMotion, LearnReport), MotionError> {
+    learn_within(name, demos, options, &Budget::unlimited(), progress)
+}
+
+/// [`learn`] under `budget`: `Err(MotionError::Budget)` once it runs out (checked between
+/// alignment, fitting and evaluation steps and inside every roll-out).
+pub fn learn_within(
+    name: &str,
+    demos: &[Demo],
+    options: &LearnOptions,
+    budget: &Budget,
+    progress: &mut dyn FnMut(&str),
+) -> Result<(LearnedMotion, LearnReport), MotionError> {
     let start = Instant::now();
     if demos.is_empty() || demos.len() > MAX_DEMOS {
         return Err(MotionError::Learn(format!(
@@ -261,9 +276,11 @@ pub fn learn(
         with_orientation,
     };
     // phases of every demo aligned to demo 0 (and, for demo 0's leave-one-out, to demo 1)
-    let aligned = align_all(&setup, &fit_demos, 0, progress, name)?;
+    budget.check()?;
+    let aligned = align_all(&setup, &fit_demos, 0, budget, progress, name)?;
     let all: Vec<usize> = (0..demos.len()).collect();
     let (motion, fit_rms_m) = setup.model(name, &fit_demos, &aligned, &all)?;
+    budget.check()?;
     progress(&format!(
         "{name}: fit residual RMS {:.2} mm",
         fit_rms_m * 1e3
@@ -273,7 +290,7 @@ pub fn learn(
     let mut per_demo = Vec::with_capacity(demos.len());
     let mut rollouts = Vec::with_capacity(demos.len());
     for (d, demo) in demos.iter().enumerate() {
-        let (fig, roll) = evaluate(&motion, demo);
+        let (fig, roll) = evaluate_within(&motion, demo, budget)?;
         progress(&format!("{name}: demonstration {d}: {}", describe(&fig)));
         per_demo.push(fig);
         rollouts.push(roll);
@@ -282,7 +299,7 @@ pub fn learn(
     let mut loo_rollouts = Vec::new();
     if options.leave_one_out && demos.len() >= 2 {
         let aligned_to_1 = if demos.len() >= 3 {
-            Some(align_all(&setup, &fit_demos, 1, &mut |_| {}, name)?)
+            Some(align_all(&setup, &fit_demos, 1, budget, &mut |_| {}, name)?)
         } else {
             None
         };
@@ -292,12 +309,13 @@ pub fn learn(
                 (0, Some(a1)) => setup.model(name, &fit_demos, a1, &rest)?.0,
                 // one demo left: its own phases
                 (0, None) => {
-                    let own = align_all(&setup, &fit_demos[1..], 0, &mut |_| {}, name)?;
+                    let own = align_all(&setup, &fit_demos[1..], 0, budget, &mut |_| {}, name)?;
                     setup.model(name, &fit_demos[1..], &own, &[0])?.0
                 }
                 _ => setup.model(name, &fit_demos, &aligned, &rest)?.0,
             };
-            let (fig, roll) = evaluate(&model, demo);
+            budget.check()?;
+            let (fig, roll) = evaluate_within(&model, demo, budget)?;
             progress(&format!(
                 "{name}: without demonstration {i}, on it: {}",
                 describe(&fig)
@@ -359,7 +377,16 @@ fn resample(demo: &Demo) -> Demo {
 
 /// Rolls the learned field out from the demo's start at its times and measures it.
 pub fn evaluate(motion: &LearnedMotion, demo: &Demo) -> (DemoFigures, Demo) {
-    let roll = motion.rollout(demo.pos_m[0], &demo.t_s, DEFAULT_SEARCH_AHEAD_S);
+    evaluate_within(motion, demo, &Budget::unlimited()).expect("an unlimited budget never runs out")
+}
+
+fn evaluate_within(
+    motion: &LearnedMotion,
+    demo: &Demo,
+    budget: &Budget,
+) -> Result<(DemoFigures, Demo), MotionError> {
+    let roll = motion.rollout_within(demo.pos_m[0], &demo.t_s, DEFAULT_SEARCH_AHEAD_S, budget)?;
+    budget.check()?;
     let xs: Vec<Vector3<f64>> = roll.iter().map(|(x, _)| *x).collect();
     let shape = {
         let s: f64 = demo
@@ -417,14 +444,14 @@ pub fn evaluate(motion: &LearnedMotion, demo: &Demo) -> (DemoFigures, Demo) {
     } else {
         Vec::new()
     };
-    (
+    Ok((
         figures,
         Demo {
             t_s: demo.t_s.iter().map(|t| t - demo.t_s[0]).collect(),
             pos_m: xs,
             quat_wxyz,
         },
-    )
+    ))
 }
 
 /// What every model of one learning job shares.
@@ -505,6 +532,7 @@ fn align_all(
     setup: &Setup,
     demos: &[Demo],
     reference: usize,
+    budget: &Budget,
     progress: &mut dyn FnMut(&str),
     name: &str,
 ) -> Result<Vec<Vec<f64>>, MotionError> {
@@ -532,6 +560,7 @@ fn align_all(
         if d == reference {
             continue;
         }
+        budget.check()?;
         let shift = if setup.options.kind == MotionKind::Periodic {
             best_shift(&first, &demos[d], &phases[d])
         } else {

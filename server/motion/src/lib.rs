@@ -35,7 +35,7 @@ pub use barrier::{Plane, Scene, Sphere, Workspace};
 pub use coverage::{CoverMonitor, CoverRegion, CoverageParams};
 pub use demo::{Demo, parse_demos_csv, read_demos_csv, write_demos_csv};
 pub use error::MotionError;
-pub use learn::{LearnOptions, LearnReport, learn};
+pub use learn::{LearnOptions, LearnReport, learn, learn_within};
 pub use motion::{LearnedMotion, MotionKind};
 pub use planner::{
     Behaviour, Events, MotionId, MotionLibrary, MotionPlanner, PlannerParams, StepOutput,

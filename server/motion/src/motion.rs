@@ -20,6 +20,7 @@
 //! Owns evaluation, phase projection and roll-outs; never fits (see `learn`) nor solves QPs.
 
 use nalgebra::{UnitQuaternion, Vector3};
+use rtlplan_budget::{Budget, Exhausted};
 use serde::{Deserialize, Serialize};
 
 use crate::curve::{Curve, CurvePoint};
@@ -329,6 +330,19 @@ impl LearnedMotion {
         times_s: &[f64],
         search_ahead_s: f64,
     ) -> Vec<(Vector3<f64>, f64)> {
+        self.rollout_within(x0, times_s, search_ahead_s, &Budget::unlimited())
+            .expect("an unlimited budget never runs out")
+    }
+
+    /// [`Self::rollout`] that stops when `budget` runs out (read every 1 024 ticks, about
+    /// a second of simulated motion): a long demonstration's roll-out is O(duration).
+    pub fn rollout_within(
+        &self,
+        x0: Vector3<f64>,
+        times_s: &[f64],
+        search_ahead_s: f64,
+        budget: &Budget,
+    ) -> Result<Vec<(Vector3<f64>, f64)>, Exhausted> {
         let mut out = Vec::with_capacity(times_s.len());
         let mut x = x0;
         let mut phase = self.start_phase(&x);
@@ -341,11 +355,14 @@ impl LearnedMotion {
                 let f = self.track(&x, &mut phase, search_ahead_s);
                 x += f.velocity_mps * ROLLOUT_TICK_S;
                 k += 1;
+                if k.is_multiple_of(1024) {
+                    budget.check()?;
+                }
                 t = k as f64 * ROLLOUT_TICK_S;
             }
             out.push((x, phase));
         }
-        out
+        Ok(out)
     }
 }
 

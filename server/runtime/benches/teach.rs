@@ -5,6 +5,7 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, criterion_group, criterion_main};
+use rtlplan_budget::Budget;
 use rtlplan_runtime::learned::learn_from_recordings;
 use rtlplan_runtime::teach::{MAX_RECORD_SAMPLES, RECORD_EVERY_TICKS, RecordedDemo};
 use rtlplan_runtime::{EventKind, Frame, Scenario, Session};
@@ -87,7 +88,10 @@ fn teach(c: &mut Criterion) {
     g.sample_size(10);
     g.bench_function("learn_two_recorded_loops", |b| {
         b.iter(|| {
-            black_box(learn_from_recordings("circle", &demos, None, &mut |_, _| {}).expect("learn"))
+            black_box(
+                learn_from_recordings("circle", &demos, None, &Budget::unlimited(), &mut |_, _| {})
+                    .expect("learn"),
+            )
         })
     });
     g.finish();

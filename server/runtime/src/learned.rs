@@ -10,7 +10,10 @@
 
 use std::sync::Arc;
 
-use rtlplan_motion::{Demo, LearnOptions, LearnReport, LearnedMotion, MotionKind, learn};
+use rtlplan_budget::Budget;
+use rtlplan_motion::{
+    Demo, LearnOptions, LearnReport, LearnedMotion, MotionError, MotionKind, learn_within,
+};
 
 use crate::compiled::CompiledScenario;
 use crate::error::Error;
@@ -39,11 +42,13 @@ pub fn guess_kind(demos: &[Demo]) -> MotionKind {
 
 /// Learn motion `name` from teach-mode recordings. `kind` None guesses it ([`guess_kind`]).
 /// `progress(fraction, line)` gets the learner's lines with a fraction in [0, 1] (the learner
-/// reports a fixed sequence of steps per demonstration; the last call is 1.0).
+/// reports a fixed sequence of steps per demonstration; the last call is 1.0). Stops with
+/// [`Error::Exhausted`] when `budget` runs out.
 pub fn learn_from_recordings(
     name: &str,
     recordings: &[RecordedDemo],
     kind: Option<MotionKind>,
+    budget: &Budget,
     progress: &mut dyn FnMut(f64, &str),
 ) -> Result<Learned, Error> {
     let bad = |m: String| Error::Block {
@@ -78,11 +83,15 @@ pub fn learn_from_recordings(
     let steps = (1 + (n - 1) + 1 + n + if n >= 2 { n } else { 0 }) as f64;
     let mut seen = 0.0;
     progress(0.0, &format!("{name}: learning a {kind:?} motion"));
-    let (motion, report) = learn(name, &demos, &LearnOptions::new(kind), &mut |line| {
+    let options = LearnOptions::new(kind);
+    let (motion, report) = learn_within(name, &demos, &options, budget, &mut |line| {
         seen += 1.0;
         progress((seen / steps).min(0.99), line);
     })
-    .map_err(|e| bad(format!("learning `{name}`: {e}")))?;
+    .map_err(|e| match e {
+        MotionError::Budget(e) => Error::Exhausted(e),
+        e => bad(format!("learning `{name}`: {e}")),
+    })?;
     progress(1.0, &format!("{name}: learned"));
     Ok(Learned {
         motion: Arc::new(motion),

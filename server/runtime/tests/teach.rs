@@ -7,6 +7,7 @@
 //! (ẋ_ref changes by < 0.01 m/s per tick).
 
 use nalgebra::Vector3;
+use rtlplan_budget::{Budget, Exhausted};
 use rtlplan_motion::MotionKind;
 use rtlplan_runtime::frame::status;
 use rtlplan_runtime::learned::{bind_learned, learn_from_recordings};
@@ -188,10 +189,16 @@ fn teach_record_learn_bind_and_track_the_taught_circle() {
 
     // Learn, with progress.
     let mut fractions = Vec::new();
-    let learned = learn_from_recordings("taught_circle", &demos, None, &mut |p, line| {
-        fractions.push(p);
-        eprintln!("{p:.2} {line}");
-    })
+    let learned = learn_from_recordings(
+        "taught_circle",
+        &demos,
+        None,
+        &Budget::unlimited(),
+        &mut |p, line| {
+            fractions.push(p);
+            eprintln!("{p:.2} {line}");
+        },
+    )
     .unwrap();
     assert_eq!(learned.kind, MotionKind::Periodic);
     assert!(fractions.windows(2).all(|w| w[1] >= w[0]) && fractions.len() >= 5);
@@ -273,14 +280,33 @@ fn bad_teach_requests_are_refused_with_reasons() {
         r.expect_err("accepted").to_string()
     };
     let mut quiet = |_: f64, _: &str| {};
-    assert!(err(learn_from_recordings("x", &[], None, &mut quiet)).contains("1-32"));
+    assert!(
+        err(learn_from_recordings(
+            "x",
+            &[],
+            None,
+            &Budget::unlimited(),
+            &mut quiet
+        ))
+        .contains("1-32")
+    );
     let too_many = vec![line.clone(); 33];
-    assert!(err(learn_from_recordings("x", &too_many, None, &mut quiet)).contains("1-32"));
+    assert!(
+        err(learn_from_recordings(
+            "x",
+            &too_many,
+            None,
+            &Budget::unlimited(),
+            &mut quiet
+        ))
+        .contains("1-32")
+    );
     assert!(
         err(learn_from_recordings(
             "Bad Name",
             std::slice::from_ref(&line),
             None,
+            &Budget::unlimited(),
             &mut quiet
         ))
         .contains("name")
@@ -293,10 +319,18 @@ fn bad_teach_requests_are_refused_with_reasons() {
         truncated: false,
     };
     assert!(
-        err(learn_from_recordings("x", &[short], None, &mut quiet)).contains("demonstration 0")
+        err(learn_from_recordings(
+            "x",
+            &[short],
+            None,
+            &Budget::unlimited(),
+            &mut quiet
+        ))
+        .contains("demonstration 0")
     );
     // An open stroke learns as one.
-    let stroke = learn_from_recordings("stroke", &[line], None, &mut quiet).unwrap();
+    let stroke =
+        learn_from_recordings("stroke", &[line], None, &Budget::unlimited(), &mut quiet).unwrap();
     assert_eq!(stroke.kind, MotionKind::Open);
     let m = stroke.motion;
     let e = bind_learned(&model, "right", m.clone())
@@ -318,5 +352,60 @@ fn bad_teach_requests_are_refused_with_reasons() {
     assert_eq!(
         b.scenario.controllable.len(),
         model.scenario.controllable.len()
+    );
+}
+
+/// A 10⁵-sample recording (100 s at 1 kHz, a loop every 8 s): learned without a budget,
+/// and stopped by a short one with `Error::Exhausted` instead of running on. The times are
+/// printed, not asserted beyond a loose bound (the stop delay is what the budget is for).
+#[test]
+fn a_long_recording_learns_or_stops_at_its_budget() {
+    let n = 100_000;
+    let t_s: Vec<f64> = (0..n).map(|k| k as f64 * 1e-3).collect();
+    let pos_m = t_s
+        .iter()
+        .map(|&t| {
+            let th = 2.0 * std::f64::consts::PI * t / 8.0;
+            [0.45 + 0.1 * th.cos(), 0.15 * th.sin(), 0.05]
+        })
+        .collect();
+    let demo = RecordedDemo {
+        vel_mps: vec![[0.0; 3]; n],
+        t_s,
+        pos_m,
+        quat_wxyz: Vec::new(),
+        truncated: false,
+    };
+    let demos = std::slice::from_ref(&demo);
+    let t = std::time::Instant::now();
+    let learned = learn_from_recordings("long", demos, None, &Budget::unlimited(), &mut |_, _| {})
+        .expect("a 100 s recording learns");
+    let full_s = t.elapsed().as_secs_f64();
+    assert_eq!(learned.kind, MotionKind::Periodic);
+    assert_eq!(learned.report.rollouts[0].t_s.len(), n);
+
+    let budget_ms = 20;
+    let t = std::time::Instant::now();
+    let r = learn_from_recordings(
+        "long",
+        demos,
+        None,
+        &Budget::with_time(std::time::Duration::from_millis(budget_ms)),
+        &mut |_, _| {},
+    );
+    let stopped_s = t.elapsed().as_secs_f64();
+    match r {
+        Err(rtlplan_runtime::Error::Exhausted(Exhausted::Time { limit_ms })) => {
+            assert_eq!(limit_ms, budget_ms)
+        }
+        Err(e) => panic!("expected the time budget to stop it, got: {e}"),
+        Ok(_) => panic!("learned {n} samples within {budget_ms} ms (the budget was not read)"),
+    }
+    eprintln!(
+        "10^5-sample recording: learned in {full_s:.3} s; a {budget_ms} ms budget stopped it after {stopped_s:.3} s"
+    );
+    assert!(
+        stopped_s < full_s.max(0.5),
+        "stopped after {stopped_s:.3} s, the whole learn takes {full_s:.3} s"
     );
 }

@@ -192,9 +192,13 @@ pub async fn learn(
     State(app): State<AppState>,
     ApiJson(req): ApiJson<LearnRequest>,
 ) -> Result<Response, ApiError> {
-    let job = app
-        .teach
-        .learn(&req.name, &req.demos, req.kind, app.runs.permits())?;
+    let job = app.teach.learn(
+        &req.name,
+        &req.demos,
+        req.kind,
+        app.runs.permits(),
+        app.config.limits.learn_timeout,
+    )?;
     Ok((StatusCode::ACCEPTED, axum::Json(job)).into_response())
 }
 
