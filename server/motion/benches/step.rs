@@ -8,8 +8,8 @@ use std::time::Instant;
 use criterion::Criterion;
 use nalgebra::Vector3;
 use rtlplan_motion::{
-    Behaviour, CoverRegion, MotionLibrary, MotionPlanner, Plane, PlannerParams, Scene, Sphere,
-    Workspace, model_file,
+    CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, Plane, PlannerParams, Scene,
+    Sphere, Workspace, model_file,
 };
 
 fn library() -> MotionLibrary {
@@ -43,17 +43,17 @@ fn main() {
         max_m: Vector3::new(0.8, 0.6, 0.6),
     };
     let behaviours = [
-        ("step_track_under_60us", Behaviour::Track(0)),
+        ("step_track_under_60us", MotionBehaviour::Track(0)),
         (
             "step_reach_under_60us",
-            Behaviour::Reach {
+            MotionBehaviour::Reach {
                 target_m: Vector3::new(0.5, 0.3, 0.05),
                 drift: Some(0),
             },
         ),
         (
             "step_cover_under_60us",
-            Behaviour::Cover(CoverRegion {
+            MotionBehaviour::Cover(CoverRegion {
                 x_min_m: 0.4,
                 x_max_m: 0.5,
                 y_min_m: -0.3,
@@ -61,7 +61,7 @@ fn main() {
                 z_m: 0.02,
             }),
         ),
-        ("step_hold_under_60us", Behaviour::Hold),
+        ("step_hold_under_60us", MotionBehaviour::Hold),
     ];
     let mut c = Criterion::default().configure_from_args();
     for closed in [true, false] {

@@ -10,9 +10,9 @@
 //!   `generate` (seeded, human-like demos of the shipped patterns).
 //! - Runtime (Model/Data): [`MotionLibrary`] (motions + [`PlannerParams`]) and
 //!   [`MotionPlanner`]; `planner.step(&lib, behaviour, x_m, t_s, &scene) -> &StepOutput`
-//!   at 1 kHz, allocation-free on the closed-form path. Behaviours: [`Behaviour::Track`]
-//!   (CLF-CBF QP, paper eq. (safety_opt)), [`Behaviour::Reach`] (time-varying CBF, eq.
-//!   (CBF_opt), `stl`), [`Behaviour::Cover`] (online raster, `coverage`), [`Behaviour::Hold`].
+//!   at 1 kHz, allocation-free on the closed-form path. Behaviours: [`MotionBehaviour::Track`]
+//!   (CLF-CBF QP, paper eq. (safety_opt)), [`MotionBehaviour::Reach`] (time-varying CBF, eq.
+//!   (CBF_opt), `stl`), [`MotionBehaviour::Cover`] (online raster, `coverage`), [`MotionBehaviour::Hold`].
 //!   Safety CBFs (`barrier`): support plane, workspace box, moving spheres. QP (`qp`): exact
 //!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN.
 
@@ -38,5 +38,5 @@ pub use error::MotionError;
 pub use learn::{LearnOptions, LearnReport, learn, learn_within};
 pub use motion::{LearnedMotion, MotionKind};
 pub use planner::{
-    Behaviour, Events, MotionId, MotionLibrary, MotionPlanner, PlannerParams, StepOutput,
+    Events, MotionBehaviour, MotionId, MotionLibrary, MotionPlanner, PlannerParams, StepOutput,
 };

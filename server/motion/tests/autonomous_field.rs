@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use rtlplan_motion::generate::{Pattern, generate};
 use rtlplan_motion::motion::{DEFAULT_SEARCH_AHEAD_S, ROLLOUT_TICK_S};
 use rtlplan_motion::{
-    Behaviour, LearnOptions, LearnedMotion, MotionKind, MotionLibrary, MotionPlanner,
+    LearnOptions, LearnedMotion, MotionBehaviour, MotionKind, MotionLibrary, MotionPlanner,
     PlannerParams, Scene, learn,
 };
 
@@ -52,7 +52,13 @@ fn learner_rollout_is_the_runtime_field() {
         for k in 0..n {
             let (x, phase) = roll[k];
             let out = planner
-                .step(&lib, Behaviour::Track(0), x, times[k], &Scene::default())
+                .step(
+                    &lib,
+                    MotionBehaviour::Track(0),
+                    x,
+                    times[k],
+                    &Scene::default(),
+                )
                 .unwrap();
             // the roll-out's phase at sample k is the tracker's after its last tick, i.e. the
             // planner's phase of the previous tick; compare the next tick's

@@ -10,7 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rtlplan_motion::planner::Events;
 use rtlplan_motion::{
-    Behaviour, CoverRegion, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
+    CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
 };
 
 const DT: f64 = 1e-3;
@@ -91,10 +91,10 @@ fn safety_barriers_hold_under_random_pushes() {
             }
         }
         let behaviour = match trial % 4 {
-            0 => Behaviour::Hold,
-            1 => Behaviour::Track(0),
-            2 => Behaviour::Track(1),
-            _ => Behaviour::Reach {
+            0 => MotionBehaviour::Hold,
+            1 => MotionBehaviour::Track(0),
+            2 => MotionBehaviour::Track(1),
+            _ => MotionBehaviour::Reach {
                 target_m: rand_vec(
                     &mut rng,
                     Vector3::new(0.3, -0.5, -0.1),
@@ -163,7 +163,7 @@ fn reach_tasks_meet_their_deadlines() {
         } else {
             None
         };
-        let behaviour = Behaviour::Reach {
+        let behaviour = MotionBehaviour::Reach {
             target_m: target,
             drift,
         };
@@ -233,7 +233,7 @@ fn reach_tasks_meet_their_deadlines() {
     let out = planner
         .step(
             &lib,
-            Behaviour::Reach {
+            MotionBehaviour::Reach {
                 target_m: Vector3::new(0.5, 0.0, 0.2),
                 drift: None,
             },
@@ -248,7 +248,7 @@ fn reach_tasks_meet_their_deadlines() {
     let out = planner
         .step(
             &lib,
-            Behaviour::Reach {
+            MotionBehaviour::Reach {
                 target_m: Vector3::new(0.5, 0.0, -0.3),
                 drift: None,
             },
@@ -279,7 +279,7 @@ fn tracking_recovers_from_a_5cm_perturbation_within_one_period() {
         let mut last_phase = None::<f64>;
         let mut step = |planner: &mut MotionPlanner, x: &mut Vector3<f64>, t: &mut f64| {
             let out = planner
-                .step(&lib, Behaviour::Track(id), *x, *t, &scene)
+                .step(&lib, MotionBehaviour::Track(id), *x, *t, &scene)
                 .unwrap();
             if let Some(lp) = last_phase {
                 let dp = (out.phase - lp).rem_euclid(1.0);
@@ -330,7 +330,7 @@ fn mixing_keeps_the_command_continuous() {
         workspace: Some(common::workspace()),
         spheres: &[],
     };
-    let run = |mix: f64, to: Behaviour| -> f64 {
+    let run = |mix: f64, to: MotionBehaviour| -> f64 {
         let mut params = PlannerParams::default();
         params.mix_duration_s = mix;
         let lib = library(params);
@@ -340,7 +340,11 @@ fn mixing_keeps_the_command_continuous() {
         let mut max_jump: f64 = 0.0;
         for k in 0..4000 {
             let t = k as f64 * DT;
-            let b = if k < 2000 { Behaviour::Track(0) } else { to };
+            let b = if k < 2000 {
+                MotionBehaviour::Track(0)
+            } else {
+                to
+            };
             let out = planner.step(&lib, b, x, t, &scene).unwrap();
             if let Some(p) = prev
                 && k > 1000
@@ -353,13 +357,13 @@ fn mixing_keeps_the_command_continuous() {
         max_jump
     };
     for to in [
-        Behaviour::Track(1),
-        Behaviour::Hold,
-        Behaviour::Reach {
+        MotionBehaviour::Track(1),
+        MotionBehaviour::Hold,
+        MotionBehaviour::Reach {
             target_m: Vector3::new(0.6, 0.3, 0.1),
             drift: None,
         },
-        Behaviour::Cover(CoverRegion {
+        MotionBehaviour::Cover(CoverRegion {
             x_min_m: 0.4,
             x_max_m: 0.5,
             y_min_m: 0.0,
@@ -404,7 +408,13 @@ fn coverage_covers_the_region_and_reports_it() {
     let mut done_at = None;
     for k in 0..40_000 {
         let out = planner
-            .step(&lib, Behaviour::Cover(region), x, k as f64 * DT, &scene)
+            .step(
+                &lib,
+                MotionBehaviour::Cover(region),
+                x,
+                k as f64 * DT,
+                &scene,
+            )
             .unwrap();
         // True once 95 % is wiped; the raster is still followed to its end.
         if out.truth && done_at.is_none() {
@@ -472,7 +482,7 @@ fn coverage_that_misses_cells_restarts_over_the_rest() {
             x.z = 0.05;
         }
         let out = *planner
-            .step(&lib, Behaviour::Cover(region), x, t, &scene)
+            .step(&lib, MotionBehaviour::Cover(region), x, t, &scene)
             .unwrap();
         first_len.get_or_insert(planner.raster().length_m());
         if out.truth {
@@ -517,7 +527,7 @@ fn reach_arrives_early_and_holds_calmly() {
         // A previous behaviour moving away from the target (a reach further on, for 0.8 s).
         let mut t = 0.0;
         if v_prev > 0.0 {
-            let away = Behaviour::Reach {
+            let away = MotionBehaviour::Reach {
                 target_m: x + (x - target).normalize() * 0.4,
                 drift: None,
             };
@@ -529,7 +539,7 @@ fn reach_arrives_early_and_holds_calmly() {
             let v = planner.output().xdot_ref_mps.norm();
             assert!(v > v_prev, "moving away at {v} m/s");
         }
-        let b = Behaviour::Reach {
+        let b = MotionBehaviour::Reach {
             target_m: target,
             drift: None,
         };
@@ -572,7 +582,7 @@ fn empty_coverage_is_done_at_once_and_holds() {
         let out = planner
             .step(
                 &lib,
-                Behaviour::Cover(CoverRegion::empty(0.02)),
+                MotionBehaviour::Cover(CoverRegion::empty(0.02)),
                 x,
                 k as f64 * DT,
                 &scene,
@@ -592,7 +602,7 @@ fn bad_inputs_are_errors_not_panics() {
         planner
             .step(
                 &lib,
-                Behaviour::Hold,
+                MotionBehaviour::Hold,
                 Vector3::new(f64::NAN, 0.0, 0.0),
                 0.0,
                 &scene
@@ -603,7 +613,7 @@ fn bad_inputs_are_errors_not_panics() {
         planner
             .step(
                 &lib,
-                Behaviour::Hold,
+                MotionBehaviour::Hold,
                 Vector3::zeros(),
                 f64::INFINITY,
                 &scene
@@ -612,14 +622,20 @@ fn bad_inputs_are_errors_not_panics() {
     );
     assert!(
         planner
-            .step(&lib, Behaviour::Track(7), Vector3::zeros(), 0.0, &scene)
+            .step(
+                &lib,
+                MotionBehaviour::Track(7),
+                Vector3::zeros(),
+                0.0,
+                &scene
+            )
             .is_err()
     );
     assert!(
         planner
             .step(
                 &lib,
-                Behaviour::Reach {
+                MotionBehaviour::Reach {
                     target_m: Vector3::new(0.0, f64::NAN, 0.0),
                     drift: None
                 },
@@ -638,7 +654,7 @@ fn bad_inputs_are_errors_not_panics() {
         planner
             .step(
                 &lib,
-                Behaviour::Hold,
+                MotionBehaviour::Hold,
                 Vector3::zeros(),
                 0.0,
                 &Scene {
@@ -649,11 +665,11 @@ fn bad_inputs_are_errors_not_panics() {
             .is_err()
     );
     planner
-        .step(&lib, Behaviour::Hold, Vector3::zeros(), 1.0, &scene)
+        .step(&lib, MotionBehaviour::Hold, Vector3::zeros(), 1.0, &scene)
         .unwrap();
     assert!(
         planner
-            .step(&lib, Behaviour::Hold, Vector3::zeros(), 0.5, &scene)
+            .step(&lib, MotionBehaviour::Hold, Vector3::zeros(), 0.5, &scene)
             .is_err(),
         "time going backwards"
     );

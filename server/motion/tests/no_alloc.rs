@@ -6,7 +6,7 @@ mod common;
 
 use nalgebra::Vector3;
 use rtlplan_motion::{
-    Behaviour, CoverRegion, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
+    CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
 };
 
 fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
@@ -21,19 +21,19 @@ fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
         spheres: &sphere,
     };
     let behaviours = [
-        Behaviour::Track(0),
-        Behaviour::Reach {
+        MotionBehaviour::Track(0),
+        MotionBehaviour::Reach {
             target_m: Vector3::new(0.5, 0.2, 0.05),
             drift: Some(0),
         },
-        Behaviour::Cover(CoverRegion {
+        MotionBehaviour::Cover(CoverRegion {
             x_min_m: 0.4,
             x_max_m: 0.5,
             y_min_m: 0.1,
             y_max_m: 0.25,
             z_m: 0.02,
         }),
-        Behaviour::Hold,
+        MotionBehaviour::Hold,
     ];
     let mut x = lib.motion(0).unwrap().reference(0.0).pos_m;
     // warm-up tick outside the count (first use of the solver)

@@ -5,7 +5,7 @@ use nalgebra::{Vector3, Vector4};
 use proptest::prelude::*;
 use rtlplan_motion::qp::{QpProblem, QpSolver};
 use rtlplan_motion::{
-    Behaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere, model_file,
+    MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere, model_file,
     parse_demos_csv,
 };
 
@@ -39,7 +39,7 @@ proptest! {
         let scene = Scene { spheres: &spheres, ..Scene::default() };
         let mut planner = MotionPlanner::new();
         for k in 0..20 {
-            match planner.step(&lib, Behaviour::Reach { target_m: Vector3::from(target), drift: None }, Vector3::from(x), k as f64 * 1e-3, &scene) {
+            match planner.step(&lib, MotionBehaviour::Reach { target_m: Vector3::from(target), drift: None }, Vector3::from(x), k as f64 * 1e-3, &scene) {
                 Ok(out) => prop_assert!(out.xdot_ref_mps.iter().all(|v| v.is_finite()) && out.xdot_ref_mps.norm() <= 1.7 + 1e-9 || out.events.contains(rtlplan_motion::Events::LIMIT_YIELDED_TO_SAFETY)),
                 Err(_) => prop_assert!(r <= 0.0),
             }

@@ -69,7 +69,7 @@ fn shipped_motions_are_tracked_by_the_planner() {
     use nalgebra::Vector3;
     use rtlplan_motion::planner::Events;
     use rtlplan_motion::{
-        Behaviour, MotionKind, MotionLibrary, MotionPlanner, PlannerParams, Scene,
+        MotionBehaviour, MotionKind, MotionLibrary, MotionPlanner, PlannerParams, Scene,
     };
     let motions: Vec<_> = ALL_PATTERNS
         .iter()
@@ -86,7 +86,7 @@ fn shipped_motions_are_tracked_by_the_planner() {
             let out = planner
                 .step(
                     &lib,
-                    Behaviour::Track(id),
+                    MotionBehaviour::Track(id),
                     x,
                     k as f64 * 1e-3,
                     &Scene::default(),

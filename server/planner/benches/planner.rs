@@ -22,7 +22,7 @@ use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::translate::anchors;
 use rtlplan_automaton::{Automaton, TranslateOptions, Valuation, parse_hoa, translate};
 use rtlplan_planner::{
-    Behaviour, PlannerModel, PlannerState, SolveOptions, Status, guarantee, solve,
+    PlannedBehaviour, PlannerModel, PlannerState, SolveOptions, Status, guarantee, solve,
 };
 
 const CONTROLLABLE: [&str; 17] = [
@@ -107,11 +107,12 @@ fn trace(m: &PlannerModel, p_change: f64, len: usize) -> Vec<(Valuation, Valuati
     let mut sigma_u = envs[0];
     let mut out = Vec::with_capacity(len);
     for tick in 0..len {
-        if tick == 0 || rng.random_bool(p_change) || st.choose(m, sigma_u) == Behaviour::Hold {
+        if tick == 0 || rng.random_bool(p_change) || st.choose(m, sigma_u) == PlannedBehaviour::Hold
+        {
             let ok: Vec<Valuation> = envs
                 .iter()
                 .copied()
-                .filter(|&v| st.choose(m, v) != Behaviour::Hold)
+                .filter(|&v| st.choose(m, v) != PlannedBehaviour::Hold)
                 .collect();
             if let Some(&v) = ok.get(rng.random_range(0..ok.len().max(1))) {
                 sigma_u = v;

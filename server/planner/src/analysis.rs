@@ -20,7 +20,7 @@ use rtlplan_automaton::{Cube, Label, StateId};
 use rtlplan_budget::{Budget, Exhausted};
 use serde::Serialize;
 
-use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
+use crate::model::{PlanBuf, PlannedBehaviour, PlannerModel, slot_behaviour};
 use crate::state::PlannerState;
 
 /// Most planner configurations the closed-loop search explores.
@@ -259,7 +259,7 @@ fn closed_loop(model: &PlannerModel, budget: &Budget) -> Result<ClosedLoop, Exha
             let v = model.env_valuation(e);
             let st = &nodes[i].0;
             let b = st.choose(model, v);
-            if b == Behaviour::Hold {
+            if b == PlannedBehaviour::Hold {
                 let key = (st.state(), e);
                 if let std::collections::hash_map::Entry::Vacant(slot) = deadlocks.entry(key) {
                     let mut path = vec![e];
@@ -376,7 +376,7 @@ fn tautology(f: &[Cube]) -> bool {
 }
 
 /// Names of the behaviours of a lasso, for reports.
-pub fn behaviour_names(model: &PlannerModel, bs: &[Behaviour]) -> Vec<String> {
+pub fn behaviour_names(model: &PlannerModel, bs: &[PlannedBehaviour]) -> Vec<String> {
     bs.iter()
         .map(|&b| model.behaviour_name(b).to_string())
         .collect()

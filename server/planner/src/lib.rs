@@ -37,7 +37,7 @@
 //!
 //! ```
 //! use rtlplan_automaton::{Automaton, Cube, Label};
-//! use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status};
+//! use rtlplan_planner::{PlannedBehaviour, PlannerModel, PlannerState, Status};
 //!
 //! // G(hot -> stir): one accepting state, label `!hot | stir`.
 //! let mut aut = Automaton::new(vec!["hot".into(), "stir".into()], 1);
@@ -46,12 +46,12 @@
 //! let model = PlannerModel::new(aut, &["hot"], &["stir"]).unwrap(); // share it (Arc) between runs
 //! let mut run = PlannerState::new(&model);
 //! let hot = model.env_from_bools(&[true]);
-//! assert_eq!(run.choose(&model, hot), Behaviour::Run(0)); // stir now
-//! let out = run.step(&model, hot, model.behaviour_letter(Behaviour::Run(0)));
-//! assert_eq!((out.behaviour, out.status), (Behaviour::Run(0), Status::Replanned));
+//! assert_eq!(run.choose(&model, hot), PlannedBehaviour::Run(0)); // stir now
+//! let out = run.step(&model, hot, model.behaviour_letter(PlannedBehaviour::Run(0)));
+//! assert_eq!((out.behaviour, out.status), (PlannedBehaviour::Run(0), Status::Replanned));
 //! let out = run.step(&model, hot, model.behaviour_letter(out.behaviour));
 //! assert_eq!(out.status, Status::Following);
-//! assert_eq!(run.choose(&model, 0), Behaviour::Idle); // not hot: nothing to do
+//! assert_eq!(run.choose(&model, 0), PlannedBehaviour::Idle); // not hot: nothing to do
 //! ```
 
 mod analysis;
@@ -67,6 +67,6 @@ pub use game::strategy::StrategyTable;
 pub use game::witness::{CounterPlay, WitnessTick, counter_play};
 pub use game::{Method, SolveOptions, Synthesis, Verdict, solve};
 pub use model::{
-    Behaviour, Lasso, MAX_CONTROLLABLE, MAX_TABLE_ENTRIES, MAX_UNCONTROLLABLE, PlannerModel,
+    Lasso, MAX_CONTROLLABLE, MAX_TABLE_ENTRIES, MAX_UNCONTROLLABLE, PlannedBehaviour, PlannerModel,
 };
 pub use state::{PlanView, PlannerState, Status, StepOutput};

@@ -45,7 +45,7 @@ pub(crate) const NONE: u32 = u32::MAX;
 
 /// What the robot is told to do.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
-pub enum Behaviour {
+pub enum PlannedBehaviour {
     /// Execute controllable `i` (index into [`PlannerModel::controllables`]).
     Run(usize),
     /// The planned edge allows every controllable false: do nothing in particular.
@@ -335,10 +335,10 @@ impl PlannerModel {
     }
 
     /// The letter's controllable part for a behaviour (idle and hold: all false).
-    pub fn behaviour_letter(&self, b: Behaviour) -> Valuation {
+    pub fn behaviour_letter(&self, b: PlannedBehaviour) -> Valuation {
         match b {
-            Behaviour::Run(i) => self.c_bit[i],
-            Behaviour::Idle | Behaviour::Hold => 0,
+            PlannedBehaviour::Run(i) => self.c_bit[i],
+            PlannedBehaviour::Idle | PlannedBehaviour::Hold => 0,
         }
     }
 
@@ -357,11 +357,11 @@ impl PlannerModel {
     }
 
     /// Name of a behaviour: the controllable's name, `idle` or `hold`.
-    pub fn behaviour_name(&self, b: Behaviour) -> &str {
+    pub fn behaviour_name(&self, b: PlannedBehaviour) -> &str {
         match b {
-            Behaviour::Run(i) => &self.controllable[i],
-            Behaviour::Idle => "idle",
-            Behaviour::Hold => "hold",
+            PlannedBehaviour::Run(i) => &self.controllable[i],
+            PlannedBehaviour::Idle => "idle",
+            PlannedBehaviour::Hold => "hold",
         }
     }
 
@@ -543,11 +543,11 @@ impl PlanBuf {
     }
 }
 
-pub(crate) fn slot_behaviour(slot: u16) -> Behaviour {
+pub(crate) fn slot_behaviour(slot: u16) -> PlannedBehaviour {
     if slot == 0 {
-        Behaviour::Idle
+        PlannedBehaviour::Idle
     } else {
-        Behaviour::Run(slot as usize - 1)
+        PlannedBehaviour::Run(slot as usize - 1)
     }
 }
 
@@ -556,19 +556,19 @@ pub(crate) fn slot_behaviour(slot: u16) -> Behaviour {
 #[derive(Clone, PartialEq, Eq, Debug, Default)]
 pub struct Lasso {
     pub prefix: Vec<StateId>,
-    pub prefix_behaviours: Vec<Behaviour>,
+    pub prefix_behaviours: Vec<PlannedBehaviour>,
     pub cycle: Vec<StateId>,
-    pub cycle_behaviours: Vec<Behaviour>,
+    pub cycle_behaviours: Vec<PlannedBehaviour>,
 }
 
 impl Lasso {
-    /// Behaviour on the first planned edge.
-    pub fn first_behaviour(&self) -> Behaviour {
+    /// The behaviour on the first planned edge.
+    pub fn first_behaviour(&self) -> PlannedBehaviour {
         self.prefix_behaviours
             .first()
             .or(self.cycle_behaviours.first())
             .copied()
-            .unwrap_or(Behaviour::Hold)
+            .unwrap_or(PlannedBehaviour::Hold)
     }
 }
 

@@ -12,7 +12,7 @@
 //!   index (lines 10-11); if it stayed where it was, keep the plan (the paper's
 //!   `s = s'` case); if it moved anywhere else, replan (the paper does not);
 //! - no plan from any consistent state: [`Status::Deadlock`], behaviour
-//!   [`Behaviour::Hold`];
+//!   [`PlannedBehaviour::Hold`];
 //! - the letter has no transition at all (the observed word already violates
 //!   the specification): [`Status::Violation`]; the state is kept, as if the
 //!   letter had not happened, and the planner replans from it (recovery; the
@@ -51,7 +51,7 @@
 use rtlplan_automaton::{StateId, Valuation};
 
 use crate::game::strategy::StrategyTable;
-use crate::model::{Behaviour, PlanBuf, PlannerModel, slot_behaviour};
+use crate::model::{PlanBuf, PlannedBehaviour, PlannerModel, slot_behaviour};
 
 /// What happened on a tick.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
@@ -70,7 +70,7 @@ pub enum Status {
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
 pub struct StepOutput {
     /// What to execute next.
-    pub behaviour: Behaviour,
+    pub behaviour: PlannedBehaviour,
     /// The committed automaton state (the plan runs from it).
     pub state: StateId,
     pub status: Status,
@@ -94,11 +94,11 @@ pub struct PlanView<'a> {
 }
 
 impl PlanView<'_> {
-    pub fn prefix_behaviours(&self) -> impl Iterator<Item = Behaviour> + '_ {
+    pub fn prefix_behaviours(&self) -> impl Iterator<Item = PlannedBehaviour> + '_ {
         self.prefix_slots.iter().map(|&s| slot_behaviour(s))
     }
 
-    pub fn cycle_behaviours(&self) -> impl Iterator<Item = Behaviour> + '_ {
+    pub fn cycle_behaviours(&self) -> impl Iterator<Item = PlannedBehaviour> + '_ {
         self.cycle_slots.iter().map(|&s| slot_behaviour(s))
     }
 }
@@ -179,7 +179,7 @@ impl PlannerState {
             guided: false,
             walk_seen: vec![0; if model.strategy().is_some() { cap } else { 0 }],
             last: StepOutput {
-                behaviour: Behaviour::Hold,
+                behaviour: PlannedBehaviour::Hold,
                 state: q0,
                 status: Status::Replanned,
                 progress: 0,
@@ -203,7 +203,7 @@ impl PlannerState {
         self.guided = false;
         self.plan.clear();
         self.last = StepOutput {
-            behaviour: Behaviour::Hold,
+            behaviour: PlannedBehaviour::Hold,
             state: q0,
             status: Status::Replanned,
             progress: 0,
@@ -382,7 +382,7 @@ impl PlannerState {
     /// What to execute *now* if the current σ_u is `sigma_u`, without reading a
     /// letter: for a controller that reacts within the tick (choose, then
     /// [`step`](Self::step) with the chosen behaviour's letter).
-    pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> Behaviour {
+    pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> PlannedBehaviour {
         let e = model.env_index(sigma_u);
         if let Some(st) = model.strategy() {
             if st.wins(self.committed, e) {
@@ -398,9 +398,9 @@ impl PlannerState {
         match self.best_member(model, e) {
             Some(q) => match model.first_move(e, q, self.running) {
                 Some(m) => slot_behaviour(m.slot),
-                None => Behaviour::Hold,
+                None => PlannedBehaviour::Hold,
             },
-            None => Behaviour::Hold,
+            None => PlannedBehaviour::Hold,
         }
     }
 
@@ -524,11 +524,11 @@ impl PlannerState {
         }
     }
 
-    fn next_behaviour(&self) -> Behaviour {
+    fn next_behaviour(&self) -> PlannedBehaviour {
         if self.has_plan {
             slot_behaviour(self.next_edge().2)
         } else {
-            Behaviour::Hold
+            PlannedBehaviour::Hold
         }
     }
 }

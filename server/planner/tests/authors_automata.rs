@@ -11,15 +11,15 @@ use std::collections::VecDeque;
 
 use common::{Reference, authors_model, check_lasso, letter};
 use rtlplan_automaton::{StateId, Valuation};
-use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status, analyze};
+use rtlplan_planner::{PlannedBehaviour, PlannerModel, PlannerState, Status, analyze};
 
 /// Shortest one-hot letter path from the initial state to every state.
-fn paths(m: &PlannerModel) -> Vec<Option<Vec<(Valuation, Behaviour)>>> {
+fn paths(m: &PlannerModel) -> Vec<Option<Vec<(Valuation, PlannedBehaviour)>>> {
     let aut = m.automaton();
     let n = aut.num_states();
-    let mut behaviours = vec![Behaviour::Idle];
-    behaviours.extend((0..m.controllables().len()).map(Behaviour::Run));
-    let mut out: Vec<Option<Vec<(Valuation, Behaviour)>>> = vec![None; n];
+    let mut behaviours = vec![PlannedBehaviour::Idle];
+    behaviours.extend((0..m.controllables().len()).map(PlannedBehaviour::Run));
+    let mut out: Vec<Option<Vec<(Valuation, PlannedBehaviour)>>> = vec![None; n];
     out[aut.initial as usize] = Some(Vec::new());
     let mut queue = VecDeque::from([aut.initial]);
     while let Some(q) = queue.pop_front() {
@@ -51,7 +51,7 @@ fn check_tie_break(
     r: &Reference,
     q: StateId,
     running: Option<usize>,
-    first: (StateId, Behaviour),
+    first: (StateId, PlannedBehaviour),
 ) {
     let aut = m.automaton();
     let d = r.distance(q).unwrap();
@@ -72,23 +72,23 @@ fn check_tie_break(
         if !optimal(e.dst) {
             continue;
         }
-        let mut bs = vec![Behaviour::Idle];
-        bs.extend((0..m.controllables().len()).map(Behaviour::Run));
+        let mut bs = vec![PlannedBehaviour::Idle];
+        bs.extend((0..m.controllables().len()).map(PlannedBehaviour::Run));
         for b in bs {
             if e.label.eval(letter(m, r.sigma_u, b)) {
                 options.push(b);
             }
         }
     }
-    let want = if options.contains(&Behaviour::Idle) {
-        Behaviour::Idle
-    } else if let Some(run) = running.filter(|&i| options.contains(&Behaviour::Run(i))) {
-        Behaviour::Run(run)
+    let want = if options.contains(&PlannedBehaviour::Idle) {
+        PlannedBehaviour::Idle
+    } else if let Some(run) = running.filter(|&i| options.contains(&PlannedBehaviour::Run(i))) {
+        PlannedBehaviour::Run(run)
     } else {
         *options
             .iter()
             .min_by_key(|b| match b {
-                Behaviour::Run(i) => *i,
+                PlannedBehaviour::Run(i) => *i,
                 _ => usize::MAX,
             })
             .unwrap()
@@ -155,13 +155,17 @@ fn exhaustive(file: &str) -> Option<(usize, usize)> {
                 assert_eq!(st.states().collect::<Vec<_>>(), vec![q]);
             }
             if !any_plan {
-                assert_eq!(st.choose(&m, v), Behaviour::Hold, "{file} q={q}");
+                assert_eq!(st.choose(&m, v), PlannedBehaviour::Hold, "{file} q={q}");
                 continue;
             }
             let mut accepting_late = 0;
             for tick in 0..3 * n {
                 let b = st.choose(&m, v);
-                assert_ne!(b, Behaviour::Hold, "{file} q={q} σ_u={v:b} tick {tick}");
+                assert_ne!(
+                    b,
+                    PlannedBehaviour::Hold,
+                    "{file} q={q} σ_u={v:b} tick {tick}"
+                );
                 let out = st.step(&m, v, m.behaviour_letter(b));
                 assert!(
                     matches!(out.status, Status::Following | Status::Replanned),
@@ -201,8 +205,10 @@ fn exhaustive(file: &str) -> Option<(usize, usize)> {
                     .collect::<Vec<_>>(),
             );
             let b = match w.behaviour.as_str() {
-                "idle" => Behaviour::Idle,
-                name => Behaviour::Run(m.controllables().iter().position(|c| c == name).unwrap()),
+                "idle" => PlannedBehaviour::Idle,
+                name => {
+                    PlannedBehaviour::Run(m.controllables().iter().position(|c| c == name).unwrap())
+                }
             };
             let out = st.step(&m, v, m.behaviour_letter(b));
             assert_ne!(out.status, Status::Violation);
@@ -230,12 +236,12 @@ fn exhaustive(file: &str) -> Option<(usize, usize)> {
         for names in &seq[..seq.len() - 1] {
             let v = env_of(names);
             let b = st.choose(&m, v);
-            assert_ne!(b, Behaviour::Hold);
+            assert_ne!(b, PlannedBehaviour::Hold);
             st.step(&m, v, m.behaviour_letter(b));
         }
         assert_eq!(seq.last().unwrap(), &viol.env);
         assert_eq!(st.state(), viol.state);
-        assert_eq!(st.choose(&m, env_of(&viol.env)), Behaviour::Hold);
+        assert_eq!(st.choose(&m, env_of(&viol.env)), PlannedBehaviour::Hold);
         closed += 1;
     }
     assert_eq!(closed, an.closed_loop_deadlocks);

@@ -15,7 +15,7 @@ use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::{Automaton, TranslateOptions, Valuation, translate};
 use rtlplan_logic::lasso::holds;
 use rtlplan_logic::random::rtl_spec;
-use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status, analyze};
+use rtlplan_planner::{PlannedBehaviour, PlannerModel, PlannerState, Status, analyze};
 
 const UNC: [&str; 3] = ["u0", "u1", "u2"];
 const CTRL: [&str; 4] = ["c0", "c1", "c2", "c3"];
@@ -42,7 +42,7 @@ fn closed_loop(
             seen.insert(st.clone(), tick);
         }
         let b = st.choose(m, sigma_u);
-        if b == Behaviour::Hold {
+        if b == PlannedBehaviour::Hold {
             return Err(format!("hold at tick {tick} in state {}", st.state()));
         }
         let ctrl = m.behaviour_letter(b);
@@ -129,8 +129,10 @@ fn closed_loop_words_satisfy_the_spec() {
                             .collect::<Vec<_>>(),
                     );
                     let b = match w.behaviour.as_str() {
-                        "idle" => Behaviour::Idle,
-                        c => Behaviour::Run(m.controllables().iter().position(|x| x == c).unwrap()),
+                        "idle" => PlannedBehaviour::Idle,
+                        c => PlannedBehaviour::Run(
+                            m.controllables().iter().position(|x| x == c).unwrap(),
+                        ),
                     };
                     st.step(&m, env, m.behaviour_letter(b));
                 }
@@ -141,7 +143,11 @@ fn closed_loop_words_satisfy_the_spec() {
                         .map(|u| v.env.contains(u))
                         .collect::<Vec<_>>(),
                 );
-                assert_eq!(st.choose(&m, env), Behaviour::Hold, "seed {seed}: {f}");
+                assert_eq!(
+                    st.choose(&m, env),
+                    PlannedBehaviour::Hold,
+                    "seed {seed}: {f}"
+                );
                 witnesses_checked += 1;
             }
             continue;

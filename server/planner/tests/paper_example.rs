@@ -5,7 +5,7 @@ mod common;
 
 use common::{cube, fig3};
 use rtlplan_automaton::{Automaton, Label, TranslateOptions, translate};
-use rtlplan_planner::{Behaviour, PlannerModel, PlannerState, Status, analyze};
+use rtlplan_planner::{PlannedBehaviour, PlannerModel, PlannerState, Status, analyze};
 
 const H: u64 = 0b001;
 const S: u64 = 0b010;
@@ -22,8 +22,8 @@ fn paper_walk(m: &PlannerModel) {
         1u64 << m.automaton().ap_index("s").unwrap(),
         1u64 << m.automaton().ap_index("p").unwrap(),
     );
-    let stir = Behaviour::Run(0);
-    let press = Behaviour::Run(1);
+    let stir = PlannedBehaviour::Run(0);
+    let press = PlannedBehaviour::Run(1);
     let mut st = PlannerState::new(m);
     let q0 = m.automaton().initial;
     let out = st.step(m, h, s);
@@ -84,7 +84,7 @@ fn fig3_by_hand() {
     let out = st.step(&m, H, S);
     assert_eq!(
         (out.state, out.status, out.behaviour),
-        (1, Status::Deadlock, Behaviour::Hold)
+        (1, Status::Deadlock, PlannedBehaviour::Hold)
     );
     assert!(!a.unsatisfiable && !a.unsatisfiable_one_hot);
     assert!(
@@ -114,7 +114,7 @@ fn staying_put_keeps_the_plan_and_off_plan_moves_replan() {
         (out.state, out.status, out.progress),
         (1, Status::Following, 0)
     );
-    assert_eq!(out.behaviour, Behaviour::Run(1));
+    assert_eq!(out.behaviour, PlannedBehaviour::Run(1));
     // Idle letter under h = 0 from state 1 also stays.
     let out = st.step(&m, 0, 0);
     assert_eq!(out.status, Status::Following);
@@ -132,17 +132,17 @@ fn g_h_s() -> PlannerModel {
 fn idle_when_the_label_allows_all_controllables_false() {
     let m = g_h_s();
     let mut st = PlannerState::new(&m);
-    assert_eq!(st.choose(&m, 0), Behaviour::Idle);
-    assert_eq!(st.choose(&m, H), Behaviour::Run(0));
+    assert_eq!(st.choose(&m, 0), PlannedBehaviour::Idle);
+    assert_eq!(st.choose(&m, H), PlannedBehaviour::Run(0));
     let out = st.step(&m, 0, 0);
-    assert_eq!(out.behaviour, Behaviour::Idle);
+    assert_eq!(out.behaviour, PlannedBehaviour::Idle);
     // Idle is preferred even while s runs (the edge allows both).
     let out = st.step(&m, 0, S);
-    assert_eq!(out.behaviour, Behaviour::Idle);
+    assert_eq!(out.behaviour, PlannedBehaviour::Idle);
     let out = st.step(&m, H, S);
     assert_eq!(
         (out.behaviour, out.status),
-        (Behaviour::Run(0), Status::Replanned)
+        (PlannedBehaviour::Run(0), Status::Replanned)
     );
 }
 
@@ -153,7 +153,7 @@ fn violation_keeps_the_state_and_replans() {
     let out = st.step(&m, H, 0); // h without s: no transition
     assert_eq!(out.status, Status::Violation);
     assert_eq!(out.state, 0);
-    assert_eq!(out.behaviour, Behaviour::Run(0));
+    assert_eq!(out.behaviour, PlannedBehaviour::Run(0));
     let out = st.step(&m, H, S);
     assert_eq!(out.status, Status::Following);
 }
@@ -175,14 +175,14 @@ fn deadlock_is_reported_with_hold_and_a_witness() {
     assert_eq!(out.state, 1);
     assert_eq!(
         (out.status, out.behaviour),
-        (Status::Deadlock, Behaviour::Hold)
+        (Status::Deadlock, PlannedBehaviour::Hold)
     );
     assert!(st.plan().is_none());
     // The environment releases h: the run recovers.
     let out = st.step(&m, 0, 0);
     assert_eq!(
         (out.state, out.status, out.behaviour),
-        (0, Status::Replanned, Behaviour::Idle)
+        (0, Status::Replanned, PlannedBehaviour::Idle)
     );
     let an = analyze(&m);
     assert!(!an.assumption1);

@@ -24,7 +24,7 @@ use rtlplan_logic::{Formula, lasso::holds, parse, random::rtl_spec};
 use rtlplan_planner::game::counting::{self, Outcome, SafetyPlayer};
 use rtlplan_planner::game::{EnvStrategy, arena::Arena, negation_arena};
 use rtlplan_planner::{
-    Behaviour, PlannerModel, PlannerState, SolveOptions, Status, StrategyTable, Verdict,
+    PlannedBehaviour, PlannerModel, PlannerState, SolveOptions, Status, StrategyTable, Verdict,
     counter_play, solve,
 };
 
@@ -67,7 +67,7 @@ fn accepting_cycle(succ: &[Vec<usize>], acc: &[bool]) -> bool {
 }
 
 /// Letter of (σ_u index, behaviour) over `aut`'s APs, by name.
-fn letter_on(m: &PlannerModel, aut: &Automaton, e: usize, b: Behaviour) -> Valuation {
+fn letter_on(m: &PlannerModel, aut: &Automaton, e: usize, b: PlannedBehaviour) -> Valuation {
     let own = m.env_valuation(e) | m.behaviour_letter(b);
     let mut v = 0;
     for (i, name) in m.automaton().aps.iter().enumerate() {
@@ -99,7 +99,7 @@ fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> 
         for e in 0..m.num_envs() {
             let v = m.env_valuation(e);
             let b = st.choose(m, v);
-            if b == Behaviour::Hold {
+            if b == PlannedBehaviour::Hold {
                 return Err(format!(
                     "planner holds at state {} under σ_u {e}",
                     st.state()
@@ -143,8 +143,8 @@ fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> 
 fn env_certificate(m: &PlannerModel, choice: &[u32], pos: &Automaton) -> Result<(), String> {
     const DEAD: StateId = StateId::MAX;
     let aut = m.automaton();
-    let mut behaviours = vec![Behaviour::Idle];
-    behaviours.extend((0..m.controllables().len()).map(Behaviour::Run));
+    let mut behaviours = vec![PlannedBehaviour::Idle];
+    behaviours.extend((0..m.controllables().len()).map(PlannedBehaviour::Run));
     let mut index: HashMap<(StateId, StateId), usize> = HashMap::new();
     let mut nodes = vec![(aut.initial, pos.initial)];
     index.insert(nodes[0], 0);
@@ -257,7 +257,11 @@ fn random_closed_loop(m: &PlannerModel, rng: &mut ChaCha8Rng) -> (Vec<Valuation>
         };
         let v = m.env_valuation(e);
         let b = st.choose(m, v);
-        assert_ne!(b, Behaviour::Hold, "the guided planner held at tick {t}");
+        assert_ne!(
+            b,
+            PlannedBehaviour::Hold,
+            "the guided planner held at tick {t}"
+        );
         st.step(m, v, m.behaviour_letter(b));
         word.push(v | m.behaviour_letter(b));
     }

@@ -8,9 +8,7 @@
 //! [`resolve`]. The safety sets are [`crate::safety`]'s. Must not plan or solve anything.
 
 use nalgebra::Vector3;
-use rtlplan_motion::{
-    Behaviour as MotionBehaviour, CoverRegion, MotionId, MotionLibrary, PlannerParams,
-};
+use rtlplan_motion::{CoverRegion, MotionBehaviour, MotionId, MotionLibrary, PlannerParams};
 
 use crate::error::Error;
 use crate::safety::SafetyModel;

@@ -13,7 +13,7 @@ use rtlplan_planner::Analysis;
 use crate::compiled::CompiledScenario;
 use crate::event::{EventKind, ServedWord};
 use crate::scenario::{
-    Behaviour, BehaviourKind, MotionParams, RobotSpec, SafetySet, SceneSpec, Source,
+    BehaviourKind, BehaviourSpec, MotionParams, RobotSpec, SafetySet, SceneSpec, Source,
 };
 
 #[derive(Clone, Debug, Serialize)]
@@ -23,7 +23,7 @@ pub struct Description {
     pub formula: String,
     /// Uncontrollable first (bit i of σ_u), then controllable (bit i of σ_c).
     pub propositions: Vec<PropositionInfo>,
-    pub behaviours: Vec<Behaviour>,
+    pub behaviours: Vec<BehaviourSpec>,
     pub automaton: AutomatonJson,
     pub analysis: Analysis,
     pub scene: SceneSpec,

@@ -5,7 +5,7 @@
 //!
 //! Owns the shape and the location arithmetic of findings only; the CLI prints them, the
 //! server returns them, the GUI shows them. Must not run any stage of the pipeline (that is
-//! [`crate::compile`]) or know about HTTP.
+//! the `compile` module) or know about HTTP.
 
 use std::fmt;
 use std::ops::Range;

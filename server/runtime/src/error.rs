@@ -19,7 +19,7 @@ pub enum Error {
     #[error("specification: {0}")]
     Spec(String),
     /// The specification does not compile: located diagnostics (RTL check, translation,
-    /// planner), see [`crate::compile`].
+    /// planner), see the `compile` module.
     #[error("{0}")]
     Compile(Diagnostics),
     /// The compile ran out of its budget (time, memory, or cancelled): not the

@@ -2,7 +2,7 @@
 //! and [`line_col`] (byte offset to 1-based line and column).
 //!
 //! Owns the arithmetic of locations only, so that every error type (scenario and timeline
-//! files in [`crate::error`], specification diagnostics in [`crate::diagnostics`]) reports
+//! files in `error`, specification diagnostics in `diagnostics`) reports
 //! positions the same way. Must not know any file format.
 
 use std::fmt;

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 
-use super::library::{Behaviour, MotionId, MotionLibrary};
+use super::library::{MotionBehaviour, MotionId, MotionLibrary};
 use super::objective::{Objective, clf_objective};
 use super::{Events, MotionPlanner, REACH_SETTLE_MIX_S};
 use crate::barrier::Scene;
@@ -37,23 +37,23 @@ pub(super) enum Active {
 }
 
 impl MotionPlanner {
-    pub(super) fn is_switch(&self, b: &Behaviour) -> bool {
+    pub(super) fn is_switch(&self, b: &MotionBehaviour) -> bool {
         match (self.behaviour, b) {
             (None, _) => true,
-            (Some(Behaviour::Hold), Behaviour::Hold) => false,
-            (Some(Behaviour::Done), Behaviour::Done) => false,
-            (Some(Behaviour::Track(a)), Behaviour::Track(c)) => a != *c,
+            (Some(MotionBehaviour::Hold), MotionBehaviour::Hold) => false,
+            (Some(MotionBehaviour::Done), MotionBehaviour::Done) => false,
+            (Some(MotionBehaviour::Track(a)), MotionBehaviour::Track(c)) => a != *c,
             (
-                Some(Behaviour::Reach {
+                Some(MotionBehaviour::Reach {
                     target_m: a,
                     drift: da,
                 }),
-                Behaviour::Reach {
+                MotionBehaviour::Reach {
                     target_m: c,
                     drift: dc,
                 },
             ) => da != *dc || (a - c).norm() > 0.01,
-            (Some(Behaviour::Cover(a)), Behaviour::Cover(c)) => {
+            (Some(MotionBehaviour::Cover(a)), MotionBehaviour::Cover(c)) => {
                 (a.x_min_m - c.x_min_m).abs() > 0.01
                     || (a.x_max_m - c.x_max_m).abs() > 0.01
                     || (a.y_min_m - c.y_min_m).abs() > 0.01
@@ -67,7 +67,7 @@ impl MotionPlanner {
     pub(super) fn start(
         &mut self,
         lib: &MotionLibrary,
-        b: Behaviour,
+        b: MotionBehaviour,
         x: Vector3<f64>,
         t_s: f64,
         scene: &Scene,
@@ -83,23 +83,23 @@ impl MotionPlanner {
         // a behaviour without a DS forgets the phase: the next DS re-projects globally
         if matches!(
             b,
-            Behaviour::Hold
-                | Behaviour::Done
-                | Behaviour::Cover(_)
-                | Behaviour::Reach { drift: None, .. }
+            MotionBehaviour::Hold
+                | MotionBehaviour::Done
+                | MotionBehaviour::Cover(_)
+                | MotionBehaviour::Reach { drift: None, .. }
         ) {
             self.phase_motion = None;
         }
         self.active = match b {
-            Behaviour::Hold | Behaviour::Done => Active::Hold,
-            Behaviour::Track(id) => {
+            MotionBehaviour::Hold | MotionBehaviour::Done => Active::Hold,
+            MotionBehaviour::Track(id) => {
                 self.init_phase(lib, id, &x);
                 Active::Track {
                     id,
                     completed: false,
                 }
             }
-            Behaviour::Reach { target_m, drift } => {
+            MotionBehaviour::Reach { target_m, drift } => {
                 if let Some(id) = drift {
                     self.init_phase(lib, id, &x);
                 }
@@ -134,7 +134,7 @@ impl MotionPlanner {
                     reached,
                 }
             }
-            Behaviour::Cover(region) => {
+            MotionBehaviour::Cover(region) => {
                 self.raster.generate(&region, &p.coverage);
                 self.monitor.reset(&region, p.coverage.cell_m);
                 let empty = region.is_empty();

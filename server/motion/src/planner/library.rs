@@ -1,4 +1,4 @@
-//! The motion planner's Model: what a behaviour asks for ([`Behaviour`]), the parameters of
+//! The motion planner's Model: what a behaviour asks for ([`MotionBehaviour`]), the parameters of
 //! all behaviours ([`PlannerParams`]) and the immutable library of learned motions
 //! ([`MotionLibrary`]), shared by every planner that runs them.
 //!
@@ -17,11 +17,11 @@ pub type MotionId = usize;
 
 /// A behaviour: one controllable proposition of a specification.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Behaviour {
+pub enum MotionBehaviour {
     /// Zero reference velocity (idle, deadlock); safety still enforced.
     Hold,
     /// The behaviour's goal is already met (its target is gone: no stain left to reach or
-    /// wipe): hold like [`Behaviour::Hold`], and report the behaviour true.
+    /// wipe): hold like [`MotionBehaviour::Hold`], and report the behaviour true.
     Done,
     /// Track a learned motion.
     Track(MotionId),
@@ -170,7 +170,10 @@ impl MotionLibrary {
     }
 }
 
-pub(super) fn validate_behaviour(lib: &MotionLibrary, b: &Behaviour) -> Result<(), MotionError> {
+pub(super) fn validate_behaviour(
+    lib: &MotionLibrary,
+    b: &MotionBehaviour,
+) -> Result<(), MotionError> {
     let check_id = |id: MotionId| {
         if id < lib.motions.len() {
             Ok(())
@@ -182,15 +185,15 @@ pub(super) fn validate_behaviour(lib: &MotionLibrary, b: &Behaviour) -> Result<(
         }
     };
     match b {
-        Behaviour::Hold | Behaviour::Done => Ok(()),
-        Behaviour::Track(id) => check_id(*id),
-        Behaviour::Reach { target_m, drift } => {
+        MotionBehaviour::Hold | MotionBehaviour::Done => Ok(()),
+        MotionBehaviour::Track(id) => check_id(*id),
+        MotionBehaviour::Reach { target_m, drift } => {
             if !target_m.iter().all(|v| v.is_finite()) {
                 return Err(MotionError::NonFinite("reach target"));
             }
             drift.map_or(Ok(()), check_id)
         }
-        Behaviour::Cover(r) => {
+        MotionBehaviour::Cover(r) => {
             if !r.is_finite() {
                 return Err(MotionError::NonFinite("cover region"));
             }

@@ -38,7 +38,7 @@ use crate::qp::{QpProblem, QpSolver, QpStatus};
 
 use behaviours::Active;
 use library::validate_behaviour;
-pub use library::{Behaviour, MotionId, MotionLibrary, PlannerParams};
+pub use library::{MotionBehaviour, MotionId, MotionLibrary, PlannerParams};
 
 /// Blend from the reach's last command to the hold at its target over this long (s).
 pub const REACH_SETTLE_MIX_S: f64 = 0.3;
@@ -153,7 +153,7 @@ impl Default for StepOutput {
 #[derive(Debug)]
 pub struct MotionPlanner {
     active: Active,
-    behaviour: Option<Behaviour>,
+    behaviour: Option<MotionBehaviour>,
     /// Phase tracker of the last DS used (tracking or drift).
     phase: f64,
     phase_motion: Option<MotionId>,
@@ -245,7 +245,7 @@ impl MotionPlanner {
     pub fn step(
         &mut self,
         lib: &MotionLibrary,
-        behaviour: Behaviour,
+        behaviour: MotionBehaviour,
         x: Vector3<f64>,
         t_s: f64,
         scene: &Scene,
@@ -270,7 +270,7 @@ impl MotionPlanner {
 
         if self.is_switch(&behaviour) {
             self.start(lib, behaviour, x, t_s, scene, &mut events);
-        } else if let (Behaviour::Reach { target_m, .. }, Active::Reach { task, .. }) =
+        } else if let (MotionBehaviour::Reach { target_m, .. }, Active::Reach { task, .. }) =
             (behaviour, &mut self.active)
         {
             task.target_m = target_m; // small target updates keep the running task

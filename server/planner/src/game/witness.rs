@@ -17,7 +17,7 @@ use rtlplan_automaton::{StateId, Valuation};
 use serde::Serialize;
 
 use super::{EnvStrategy, Synthesis};
-use crate::model::{Behaviour, PlannerModel};
+use crate::model::{PlannedBehaviour, PlannerModel};
 use crate::state::PlannerState;
 
 /// Most ticks a witness play explores before giving up (never reached on a
@@ -110,7 +110,7 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
         });
         if let EnvStrategy::Counting { game } = strat {
             let s = match b {
-                Behaviour::Run(i) => i + 1,
+                PlannedBehaviour::Run(i) => i + 1,
                 _ => 0,
             };
             match game.next(memory, e, s) {

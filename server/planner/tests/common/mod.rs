@@ -5,7 +5,7 @@
 use std::collections::VecDeque;
 
 use rtlplan_automaton::{Automaton, Cube, Label, StateId, Valuation, parse_hoa};
-use rtlplan_planner::{Behaviour, Lasso, PlannerModel};
+use rtlplan_planner::{Lasso, PlannedBehaviour, PlannerModel};
 
 /// The authors' automaton `name`, or None when the reference data is absent (skip).
 pub fn authors(name: &str) -> Option<Automaton> {
@@ -53,15 +53,15 @@ pub fn fig3() -> Automaton {
 }
 
 /// Letter of a behaviour under σ_u.
-pub fn letter(model: &PlannerModel, sigma_u: Valuation, b: Behaviour) -> Valuation {
+pub fn letter(model: &PlannerModel, sigma_u: Valuation, b: PlannedBehaviour) -> Valuation {
     sigma_u | model.behaviour_letter(b)
 }
 
 /// Successors of `q` in the one-hot σ_u-filtered graph, by brute force over behaviours.
 pub fn filtered_succ(model: &PlannerModel, sigma_u: Valuation, q: StateId) -> Vec<StateId> {
     let aut = model.automaton();
-    let mut behaviours = vec![Behaviour::Idle];
-    behaviours.extend((0..model.controllables().len()).map(Behaviour::Run));
+    let mut behaviours = vec![PlannedBehaviour::Idle];
+    behaviours.extend((0..model.controllables().len()).map(PlannedBehaviour::Run));
     let mut out = Vec::new();
     for e in &aut.states[q as usize].edges {
         if behaviours
@@ -146,7 +146,7 @@ pub fn check_lasso(
 ) -> Result<(), String> {
     let aut = model.automaton();
     let sigma_u = r.sigma_u;
-    let edge_ok = |s: StateId, t: StateId, b: Behaviour| {
+    let edge_ok = |s: StateId, t: StateId, b: PlannedBehaviour| {
         aut.states[s as usize]
             .edges
             .iter()
@@ -183,7 +183,7 @@ pub fn check_lasso(
             ));
         }
     }
-    if plan.behaviours_all().any(|b| b == Behaviour::Hold) {
+    if plan.behaviours_all().any(|b| b == PlannedBehaviour::Hold) {
         return Err("hold inside a plan".into());
     }
     let want = r.distance(q);
@@ -204,11 +204,11 @@ pub fn check_lasso(
 }
 
 pub trait AllBehaviours {
-    fn behaviours_all(&self) -> impl Iterator<Item = Behaviour> + '_;
+    fn behaviours_all(&self) -> impl Iterator<Item = PlannedBehaviour> + '_;
 }
 
 impl AllBehaviours for Lasso {
-    fn behaviours_all(&self) -> impl Iterator<Item = Behaviour> + '_ {
+    fn behaviours_all(&self) -> impl Iterator<Item = PlannedBehaviour> + '_ {
         self.prefix_behaviours
             .iter()
             .chain(&self.cycle_behaviours)

@@ -9,7 +9,7 @@
 //! decide a verdict (the verifier reads the episodes) or touch the robot.
 
 use nalgebra::Vector3;
-use rtlplan_motion::{Behaviour as MotionBehaviour, StepOutput as MotionOutput};
+use rtlplan_motion::{MotionBehaviour, StepOutput as MotionOutput};
 
 use crate::record::ReachEpisode;
 use crate::scenario::{BehaviourKind, Scenario};

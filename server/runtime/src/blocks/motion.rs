@@ -8,7 +8,7 @@
 //! (that is [`super::monitor`]'s) or touch the robot.
 
 use nalgebra::Vector3;
-use rtlplan_motion::{Behaviour as MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
+use rtlplan_motion::{MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
 
 use crate::behaviours::{World, resolve};
 use crate::compiled::CompiledScenario;

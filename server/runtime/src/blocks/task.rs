@@ -6,7 +6,7 @@
 //! them to automaton letters through the compiled scenario. Must not record, notify or touch
 //! the motion side: its output says what happened, [`super::telemetry`] records it.
 
-use rtlplan_planner::{Behaviour as PlannedBehaviour, PlannerState, StepOutput};
+use rtlplan_planner::{PlannedBehaviour, PlannerState, StepOutput};
 
 use crate::compiled::CompiledScenario;
 

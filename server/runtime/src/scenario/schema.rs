@@ -39,7 +39,7 @@ pub struct Scenario {
     pub formula_at: (usize, usize, usize),
     pub rates: Rates,
     pub uncontrollable: Vec<Uncontrollable>,
-    pub controllable: Vec<Behaviour>,
+    pub controllable: Vec<BehaviourSpec>,
     pub safety: Vec<SafetySet>,
     pub scene: SceneSpec,
     pub environment: EnvironmentSpec,
@@ -120,7 +120,7 @@ pub struct Uncontrollable {
 
 /// A controllable proposition and the behaviour that makes it true.
 #[derive(Clone, Debug, Serialize)]
-pub struct Behaviour {
+pub struct BehaviourSpec {
     pub name: String,
     pub kind: BehaviourKind,
 }

@@ -151,7 +151,7 @@ pub(super) fn parse(src: &str, file: &str, models: Models<'_>) -> Result<Scenari
     for (i, b) in raw.controllable.iter().enumerate() {
         let p = FieldPath::root("controllable").index(i);
         check_name(&b.name, p.key("name"))?;
-        controllable.push(Behaviour {
+        controllable.push(BehaviourSpec {
             name: b.name.clone(),
             kind: behaviour_kind(&loc, &p, b, &raw.points, &models)?,
         });
