@@ -441,3 +441,108 @@ fn differential_against_bounded_synthesis_and_certificates() {
     );
     assert!(agree > 1000, "the oracle decided too few: {agree}");
 }
+
+/// The σ_u word of `play` against `pos` (an automaton of φ translated without
+/// the deterministic constructions, independent of the arena the claim was
+/// computed on), every robot move and every run: is there an accepting cycle,
+/// i.e. does some robot answer the word open loop and satisfy φ?
+fn some_robot_survives(
+    m: &PlannerModel,
+    play: &rtlplan_planner::CounterPlay,
+    pos: &Automaton,
+) -> bool {
+    let word: Vec<usize> = play
+        .ticks
+        .iter()
+        .map(|t| {
+            let bools: Vec<bool> = m
+                .uncontrollables()
+                .iter()
+                .map(|u| t.env.contains(u))
+                .collect();
+            m.env_index(m.env_from_bools(&bools))
+        })
+        .collect();
+    let c = play.word_cycle_start();
+    let mut behaviours = vec![Behaviour::Idle];
+    behaviours.extend((0..m.controllables().len()).map(Behaviour::Run));
+    let mut index: HashMap<(StateId, usize), usize> = HashMap::new();
+    let mut nodes = vec![(pos.initial, 0usize)];
+    index.insert(nodes[0], 0);
+    let mut succ: Vec<Vec<usize>> = Vec::new();
+    let mut i = 0;
+    while i < nodes.len() {
+        let (q, p) = nodes[i];
+        let np = if p + 1 < word.len() { p + 1 } else { c };
+        let mut out = Vec::new();
+        for &b in &behaviours {
+            for d in pos.successors(q, letter_on(m, pos, word[p], b)) {
+                let j = *index.entry((d, np)).or_insert_with(|| {
+                    nodes.push((d, np));
+                    nodes.len() - 1
+                });
+                out.push(j);
+            }
+        }
+        succ.push(out);
+        i += 1;
+    }
+    let acc: Vec<bool> = nodes
+        .iter()
+        .map(|&(q, _)| pos.states[q as usize].accepting)
+        .collect();
+    accepting_cycle(&succ, &acc)
+}
+
+/// `CounterPlay::open_loop` (the σ_u word alone defeats every robot: what a
+/// timeline can promise) against an independent product on an NBA of φ, both
+/// ways, over random unrealizable specs (most counter-plays are open loop,
+/// some need feedback: the environment answers the robot's moves); plus the
+/// fixed case `G(hot -> stir) & G F press` (keep `hot` true: open loop).
+#[test]
+fn open_loop_claims_agree_with_an_independent_product() {
+    let unc = ["u0", "u1", "u2"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut open, mut closed) = (0, 0);
+    for seed in 0..1500u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=3);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=4);
+        let f = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
+        let syn = solve(&m, None, &SolveOptions::default());
+        if syn.verdict != Verdict::Unrealizable {
+            continue;
+        }
+        let play = counter_play(&m, &syn).unwrap();
+        let pos = tr(&f, &aps, false);
+        let survives = some_robot_survives(&m, &play, &pos);
+        assert_eq!(
+            play.open_loop, !survives,
+            "seed {seed}: {f}: {}",
+            play.story
+        );
+        if play.open_loop {
+            open += 1;
+        } else {
+            if closed == 0 {
+                println!("needs feedback, e.g. seed {seed}: {f}: {}", play.story);
+            }
+            closed += 1;
+        }
+    }
+    let f = parse("G(hot -> stir) & G F press").unwrap();
+    let m = model_of(&f, &["hot"], &["stir", "press"]);
+    let syn = solve(&m, None, &SolveOptions::default());
+    let play = counter_play(&m, &syn).unwrap();
+    assert!(play.open_loop, "{}", play.story);
+    assert!(
+        play.ticks[play.word_cycle_start()..]
+            .iter()
+            .all(|t| t.env == ["hot"])
+    );
+    println!("unrealizable random specs: counter-play open loop {open}, needs feedback {closed}");
+    assert!(open > 50, "{open}");
+}

@@ -7,7 +7,8 @@
 //! plant, telemetry), the safety sets' one interpretation ([`safety`]), the one place where
 //! the blocks are wired ([`Session`]), the telemetry snapshot ([`Frame`]) and notifications,
 //! the run record and trace ([`record`]), event timelines, and the independent verification
-//! of a run record ([`verify`]) that yields the [`Summary`]; the
+//! of a run record ([`verify`]) that yields the [`Summary`]; an unrealizable
+//! specification's counter-strategy as a timeline to play ([`counter`]); the
 //! shipped scenarios embedded in the binary ([`shipped`]); and the runtime side of teach
 //! mode: the compliant session and its recorder ([`teach`]), learning and binding a taught
 //! motion ([`learned`]).
@@ -22,6 +23,7 @@ pub mod behaviours;
 pub mod blocks;
 pub mod compile;
 pub mod compiled;
+pub mod counter;
 pub mod describe;
 pub mod diagnostics;
 pub mod env;

@@ -9,13 +9,19 @@
 //! explaining why. Must not solve games (see [`super::buchi`], [`super::counting`]).
 //!
 //! Replaying the timeline against the same (deterministic) planner reproduces
-//! the play, which is what `rtlplan run --events` and the live session do.
+//! the play. A planner that sees other σ_c (the runtime's, whose σ_c is the
+//! behaviours' measured truth, one planner tick or more behind) may not follow
+//! the play; [`CounterPlay::open_loop`] says whether the σ_u word alone
+//! defeats every robot ([`defeats_every_robot`]), in which case the timeline
+//! `rtlplan run --events` and the live session play (runtime `counter`)
+//! violates the specification whatever the robot does.
 
 use std::collections::HashMap;
 
 use rtlplan_automaton::{StateId, Valuation};
 use serde::Serialize;
 
+use super::arena::Arena;
 use super::{EnvStrategy, Synthesis};
 use crate::model::{PlannedBehaviour, PlannerModel};
 use crate::state::PlannerState;
@@ -45,11 +51,28 @@ pub struct CounterPlay {
     pub cycle_start: Option<usize>,
     /// The automaton rejects the word (checked, not assumed).
     pub violating: bool,
+    /// The σ_u word alone defeats every robot: with σ_u per tick as in
+    /// `ticks[..]`, `ticks[word_cycle_start()..]` repeated forever, the
+    /// automaton rejects every letter sequence whatever σ_c the robot sets
+    /// (one behaviour or idle per tick) and whatever run it follows. Replayed
+    /// open loop (a timeline), it defeats any planner. False also when the
+    /// check's product exceeded [`MAX_OPEN_LOOP_NODES`].
+    pub open_loop: bool,
     /// Human-readable explanation.
     pub story: String,
 }
 
+/// Largest product (automaton states × word positions) the open-loop check explores.
+pub const MAX_OPEN_LOOP_NODES: usize = 2_000_000;
+
 impl CounterPlay {
+    /// Where the σ_u word's cycle starts: `cycle_start`, or for a play whose
+    /// run died the last tick (its σ_u held forever).
+    pub fn word_cycle_start(&self) -> usize {
+        self.cycle_start
+            .unwrap_or(self.ticks.len().saturating_sub(1))
+    }
+
     /// The σ_u per tick as automaton-AP valuations, for replay.
     pub fn env_valuations(&self, model: &PlannerModel) -> Vec<Valuation> {
         self.ticks
@@ -76,6 +99,7 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
     let mut seen: HashMap<(PlannerState, usize), usize> = HashMap::new();
     let mut ticks = Vec::new();
     let mut letters: Vec<Valuation> = Vec::new();
+    let mut env_word: Vec<usize> = Vec::new();
     let mut cycle_start = None;
     let mut died = false;
     for t in 0..MAX_WITNESS_TICKS {
@@ -101,6 +125,7 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
         let c = model.behaviour_letter(b);
         let out = run.step(model, v, c);
         letters.push(v | c);
+        env_word.push(e);
         let violation = out.status == crate::state::Status::Violation;
         ticks.push(WitnessTick {
             env: names(e),
@@ -133,12 +158,91 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
         false
     };
     let story = tell(model, &ticks, cycle_start, died);
+    let word_cycle = cycle_start.unwrap_or(env_word.len().saturating_sub(1));
+    let open_loop = !env_word.is_empty()
+        && defeats_every_robot(&syn.arena, &env_word, word_cycle) == Some(true);
     Some(CounterPlay {
         ticks,
         cycle_start,
         violating,
+        open_loop,
         story,
     })
+}
+
+/// Does the σ_u word `envs[..c] · envs[c..]^ω` (dense σ_u indices of `arena`)
+/// defeat every robot, i.e. is there no accepting run of the automaton on
+/// any letter sequence with that σ_u and any legal σ_c (idle or one
+/// controllable) per tick? Büchi emptiness of the product of the arena with
+/// the word's positions: accepting product nodes are pruned until each keeps
+/// a path of ≥ 1 step back into the set (Emerson–Lei fixpoint); the robot
+/// wins iff one survives. `None` when `envs` is empty, `c` out of range or
+/// the product exceeds [`MAX_OPEN_LOOP_NODES`].
+pub fn defeats_every_robot(arena: &Arena, envs: &[usize], c: usize) -> Option<bool> {
+    let len = envs.len();
+    if len == 0 || c >= len || arena.n.saturating_mul(len) > MAX_OPEN_LOOP_NODES {
+        return None;
+    }
+    let node = |q: StateId, p: usize| q as usize * len + p;
+    let next = |p: usize| if p + 1 < len { p + 1 } else { c };
+    // Reachable product nodes, their successors and predecessors.
+    let total = arena.n * len;
+    let mut reach = vec![false; total];
+    let mut succ: Vec<Vec<u32>> = vec![Vec::new(); total];
+    let mut stack = vec![node(arena.initial, 0)];
+    reach[node(arena.initial, 0)] = true;
+    while let Some(v) = stack.pop() {
+        let (q, p) = ((v / len) as StateId, v % len);
+        let np = next(p);
+        let mut out: Vec<u32> = arena
+            .moves(q, envs[p])
+            .iter()
+            .map(|m| node(m.dst, np) as u32)
+            .collect();
+        out.sort_unstable();
+        out.dedup();
+        for &w in &out {
+            if !reach[w as usize] {
+                reach[w as usize] = true;
+                stack.push(w as usize);
+            }
+        }
+        succ[v] = out;
+    }
+    let mut pred: Vec<Vec<u32>> = vec![Vec::new(); total];
+    for (v, out) in succ.iter().enumerate() {
+        for &w in out {
+            pred[w as usize].push(v as u32);
+        }
+    }
+    let mut keep: Vec<bool> = (0..total)
+        .map(|v| reach[v] && arena.accepting[v / len])
+        .collect();
+    loop {
+        // Nodes with a path of ≥ 1 step into `keep`.
+        let mut back = vec![false; total];
+        let mut stack: Vec<usize> = (0..total).filter(|&v| keep[v]).collect();
+        let mut seen = vec![false; total];
+        while let Some(w) = stack.pop() {
+            for &u in &pred[w] {
+                back[u as usize] = true;
+                if !seen[u as usize] {
+                    seen[u as usize] = true;
+                    stack.push(u as usize);
+                }
+            }
+        }
+        let mut changed = false;
+        for v in 0..total {
+            if keep[v] && !back[v] {
+                keep[v] = false;
+                changed = true;
+            }
+        }
+        if !changed {
+            return Some(!keep.iter().any(|&k| k));
+        }
+    }
 }
 
 fn set(names: &[String]) -> String {
