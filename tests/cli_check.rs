@@ -286,3 +286,81 @@ fn scenario_errors_are_located_in_the_file() {
     assert!(rest.starts_with(u.as_str()), "{at}: {rest}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 12: `rtlplan check <scenario> --counter-timeline FILE` writes the environment's
+/// counter-strategy of an unrealizable scenario as a timeline, and `rtlplan run <scenario>
+/// --events FILE` playing it ends `violated` by the run's independent verifier (the LTL
+/// oracle on the run's letters), while the same run without it is `satisfied`. Without a
+/// counter-strategy (a realizable scenario) nothing is written and the exit code says so.
+#[test]
+fn the_counter_timeline_of_an_unrealizable_scenario_makes_rtlplan_run_violate_it() {
+    // `w` owed infinitely often, forbidden on the tick after `h` changes: switching `h`
+    // every planner tick defeats any robot (Assumption 1 holds: no deadlock is reported).
+    let scenario = r#"
+name = "switching"
+formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
+
+[[uncontrollable]]
+name = "h"
+source = "user"
+
+[[controllable]]
+name = "w"
+behaviour = "hold"
+
+[scene]
+name = "switching"
+solids = []
+objects = []
+floor_z_m = -0.9
+
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#;
+    let dir = std::env::temp_dir().join(format!("rtlplan-counter-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let sc = dir.join("switching.toml");
+    std::fs::write(&sc, scenario).unwrap();
+    let events = dir.join("counter.toml");
+    let o = check(&[
+        sc.to_str().unwrap(),
+        "--counter-timeline",
+        events.to_str().unwrap(),
+        "--horizon",
+        "6",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{}{err}", stdout(&o));
+    assert!(stdout(&o).contains("UNREALIZABLE"), "{}", stdout(&o));
+    assert!(err.contains("open loop true, playable true"), "{err}");
+    let text = std::fs::read_to_string(&events).unwrap();
+    assert!(
+        text.contains("kind = \"set\"") && text.contains("kind = \"clear\""),
+        "{text}"
+    );
+    let run = |extra: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_rtlplan"))
+            .args(["run", sc.to_str().unwrap(), "--duration", "6"])
+            .args(extra)
+            .output()
+            .expect("run rtlplan");
+        let v: serde_json::Value = serde_json::from_str(stdout(&o).trim()).unwrap_or_else(|e| {
+            panic!("{e}: {}{}", stdout(&o), String::from_utf8_lossy(&o.stderr))
+        });
+        (o.status.code(), v)
+    };
+    let (code, v) = run(&["--events", events.to_str().unwrap()]);
+    assert_eq!(v["verdict"], "violated", "{v}");
+    assert_eq!(v["ltl_holds"], false, "{v}");
+    assert_eq!(v["deadlocks"], 0, "{v}");
+    assert_eq!(code, Some(1));
+    let (code, v) = run(&[]);
+    assert_eq!(v["verdict"], "satisfied", "{v}");
+    assert_eq!(code, Some(0));
+    // Realizable: no counter-strategy, nothing written.
+    let none = dir.join("none.toml");
+    let o = check(&["cooking", "--counter-timeline", none.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(!none.exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

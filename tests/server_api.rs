@@ -897,3 +897,135 @@ async fn queue_bound_answers_429() {
     }
     server.stop().await;
 }
+
+/// `w` owed infinitely often, forbidden on the tick after `h` changes: unrealizable, and the
+/// environment wins by switching `h` every planner tick (issue 12).
+const SWITCHING: &str = r#"
+name = "switching"
+formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
+
+[[uncontrollable]]
+name = "h"
+source = "user"
+
+[[controllable]]
+name = "w"
+behaviour = "hold"
+
+[scene]
+name = "switching"
+solids = []
+objects = []
+floor_z_m = -0.9
+
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#;
+
+/// Issue 12: the spec check of an unrealizable scenario carries its counter-strategy as a
+/// timeline, and `POST /api/session/counter-strategy` restarts the live session playing it
+/// (the σ_u the session reads switches as the counter-strategy does); a realizable live
+/// scenario has none (409), a bad horizon is refused (422).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn counter_strategy_in_the_spec_check_and_the_live_session() {
+    let server = rtlplan_api::start(ServerConfig {
+        start_paused: true,
+        ..config("counter")
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    let r = post(
+        a,
+        "/api/specs/check",
+        &json!({ "scenario_toml": SWITCHING }),
+    )
+    .await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let r = r.json();
+    assert_eq!(r["realizability"]["verdict"], "unrealizable", "{r}");
+    let ct = &r["counter_timeline"];
+    assert_eq!(ct["open_loop"], true, "{ct}");
+    assert_eq!(ct["playable"], true, "{ct}");
+    assert!(
+        ct["toml"].as_str().unwrap().contains("kind = \"clear\""),
+        "{ct}"
+    );
+    // A formula check has no scenario to play it in.
+    let f = post(
+        a,
+        "/api/specs/check",
+        &json!({"formula": "G F w & G(((h & X !h) | (!h & X h)) -> X !w)", "uncontrollable": ["h"], "controllable": ["w"]}),
+    )
+    .await
+    .json();
+    assert_eq!(f["realizability"]["verdict"], "unrealizable", "{f}");
+    assert!(f["counter_timeline"].is_null(), "{f}");
+
+    // The shipped whiteboard (live at start) is realizable.
+    assert_error(
+        &post(a, "/api/session/counter-strategy", &json!({})).await,
+        409,
+        "no_counter_strategy",
+    );
+    let l = post(
+        a,
+        "/api/session/load",
+        &json!({ "scenario_toml": SWITCHING }),
+    )
+    .await;
+    assert_eq!(l.status, 200, "{}", l.text());
+    assert_error(
+        &post(
+            a,
+            "/api/session/counter-strategy",
+            &json!({"horizon_s": -1.0}),
+        )
+        .await,
+        422,
+        "invalid_horizon",
+    );
+    let p = post(
+        a,
+        "/api/session/counter-strategy",
+        &json!({"horizon_s": 5.0}),
+    )
+    .await;
+    assert_eq!(p.status, 200, "{}", p.text());
+    let p = p.json();
+    assert!(
+        p["generation"].as_u64() > l.json()["generation"].as_u64(),
+        "{p}"
+    );
+    assert!(p["events"].as_u64().unwrap() > 100, "{p}");
+    assert_eq!(p["open_loop"], true, "{p}");
+    // Paused at t = 0 of the restarted session: step one planner period (2 ms) at a time and
+    // watch `h` switch.
+    let mut seen = Vec::new();
+    for k in 1..=6 {
+        let s = post(
+            a,
+            "/api/session/commands",
+            &json!({"type": "step", "ticks": 2}),
+        )
+        .await;
+        assert_eq!(s.status, 200, "{}", s.text());
+        // The published frame follows the ack: wait for this step's.
+        let t0 = Instant::now();
+        let v = loop {
+            let v = get(a, "/api/session").await.json();
+            let at = v["sim_time_s"].as_f64().unwrap_or(-1.0);
+            if v["generation"] == p["generation"] && (at - 0.002 * k as f64).abs() < 1e-9 {
+                break v;
+            }
+            assert!(t0.elapsed() < Duration::from_secs(10), "step {k}: {v}");
+            tokio::time::sleep(Duration::from_millis(5)).await;
+        };
+        seen.push(v["sigma_u"].as_array().unwrap().iter().any(|x| x == "h"));
+    }
+    assert!(
+        seen.windows(2).all(|w| w[0] != w[1]),
+        "h per planner tick: {seen:?}"
+    );
+    server.stop().await;
+}

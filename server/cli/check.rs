@@ -1,5 +1,8 @@
 //! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--allow-ltl] [--json]`,
-//! or `rtlplan check <scenario.toml | shipped name>` (the scenario's formula and partition).
+//! or `rtlplan check <scenario.toml | shipped name> [--counter-timeline FILE [--horizon S]]`
+//! (the scenario's formula and partition; for an unrealizable one, the environment's
+//! counter-strategy written as a timeline that `rtlplan run --events FILE` plays,
+//! `rtlplan_runtime::counter`).
 //!
 //! Owns: the command line of the RTL check: argument handling, the text and
 //! JSON reports, the exit code. Must not re-implement any logic: the stages are
@@ -45,6 +48,13 @@ pub struct Args {
     /// Print long formulas in full (text mode cuts them to 200 characters).
     #[arg(long)]
     pub full: bool,
+    /// Scenarios only: write the counter-strategy of an unrealizable specification to FILE
+    /// as an event timeline (`rtlplan run <scenario> --events FILE` plays it).
+    #[arg(long, value_name = "FILE")]
+    pub counter_timeline: Option<std::path::PathBuf>,
+    /// Simulated seconds the counter timeline covers (its cycle repeated).
+    #[arg(long, default_value_t = 20.0, value_name = "S")]
+    pub horizon: f64,
 }
 
 /// Longest formula text the text report prints without `--full`.
@@ -107,6 +117,12 @@ pub fn run(args: Args) -> ExitCode {
             return ExitCode::from(2);
         }
         Some(s) => (s.formula_text.as_str(), signature(s), formula_where(s)),
+        None if args.counter_timeline.is_some() => {
+            eprintln!(
+                "rtlplan check: --counter-timeline needs a scenario (its events are the scenario's)"
+            );
+            return ExitCode::from(2);
+        }
         None if !given => {
             eprintln!(
                 "rtlplan check: give a scenario file (.toml) or a shipped scenario's name, or a \
@@ -134,6 +150,41 @@ pub fn run(args: Args) -> ExitCode {
         }
     };
     let file = scenario.as_ref().map(|s| s.file.as_str());
+    if let (Some(path), Some(sc)) = (&args.counter_timeline, &scenario) {
+        if !(args.horizon.is_finite() && (0.0..=3600.0).contains(&args.horizon)) {
+            eprintln!("rtlplan check: --horizon must be within [0, 3600] s");
+            return ExitCode::from(2);
+        }
+        let found = match &outcome.analysis {
+            Some(Ok(r)) => {
+                rtlplan_runtime::counter::counter_timeline(sc, &r.guarantees, args.horizon)
+            }
+            _ => None,
+        };
+        let Some(ct) = found else {
+            eprintln!(
+                "rtlplan check: {} has no counter-strategy (realizable, unknown or not compiled): nothing written to {}",
+                sc.file,
+                path.display()
+            );
+            return ExitCode::from(1);
+        };
+        if let Err(e) = std::fs::write(path, ct.to_toml(sc)) {
+            eprintln!("rtlplan check: cannot write {}: {e}", path.display());
+            return ExitCode::from(1);
+        }
+        eprintln!(
+            "rtlplan check: counter-strategy written to {} ({} events over {:.3} s; open loop {}, playable {})",
+            path.display(),
+            ct.timeline.events.len(),
+            ct.horizon_s,
+            ct.open_loop,
+            ct.playable
+        );
+        for n in &ct.notes {
+            eprintln!("rtlplan check: note: {n}");
+        }
+    }
     if args.json {
         println!("{}", to_json(src, file, &sig, &outcome));
     } else {

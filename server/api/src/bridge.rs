@@ -380,6 +380,22 @@ impl Live {
         self.swap_in(move || Session::with_model(model, seed)).await
     }
 
+    /// [`Self::replace_model`] with `timeline` scheduled from t = 0 (the counter-strategy).
+    pub async fn replace_model_scheduled(
+        &self,
+        model: Arc<CompiledScenario>,
+        seed: u64,
+        timeline: rtlplan_runtime::Timeline,
+    ) -> Result<Arc<Current>, ApiError> {
+        let _serial = self.load_lock.lock().await;
+        self.swap_in(move || {
+            let mut s = Session::with_model(model, seed)?;
+            s.schedule(timeline);
+            Ok(s)
+        })
+        .await
+    }
+
     fn set_current(&self, next: Arc<Current>) {
         let mut g = self.current.write().unwrap_or_else(|p| p.into_inner());
         let old = g.0.clone();

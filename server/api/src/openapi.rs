@@ -19,6 +19,7 @@ use utoipa::OpenApi;
         crate::routes::session::get,
         crate::routes::session::load,
         crate::routes::session::command,
+        crate::routes::session::counter_strategy,
         crate::routes::runs::submit,
         crate::routes::runs::list,
         crate::routes::runs::get,

@@ -79,6 +79,10 @@ pub fn router(state: AppState) -> Router {
         .route("/api/session", get(session::get))
         .route("/api/session/load", post(session::load))
         .route("/api/session/commands", post(session::command))
+        .route(
+            "/api/session/counter-strategy",
+            post(session::counter_strategy),
+        )
         .route("/api/runs", post(runs::submit).get(runs::list))
         .route("/api/runs/{id}", get(runs::get).delete(runs::delete))
         .route("/api/runs/{id}/trace", get(runs::trace))

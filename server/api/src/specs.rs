@@ -73,6 +73,45 @@ pub struct CheckReport {
     #[schema(value_type = Object)]
     pub automaton: Option<AutomatonJson>,
     pub stats: Option<TranslationStats>,
+    /// For a `scenario_toml` check of an unrealizable specification: its counter-strategy as
+    /// a timeline of that scenario (what `rtlplan check --counter-timeline` writes); null
+    /// otherwise (a formula check has no scenario whose events could play it).
+    pub counter_timeline: Option<CounterTimelineReport>,
+}
+
+/// Simulated seconds a reported counter timeline covers (its cycle repeated).
+pub const COUNTER_HORIZON_S: f64 = 10.0;
+
+/// The environment's counter-strategy as a timeline (`rtlplan_runtime::counter`).
+#[derive(Clone, Debug, Serialize, ToSchema)]
+pub struct CounterTimelineReport {
+    /// The timeline file, as `rtlplan run --events` and `POST /api/runs` read it.
+    pub toml: String,
+    pub events: usize,
+    pub horizon_s: f64,
+    /// Planner period: the counter-strategy's tick k is at k × period_s.
+    pub period_s: f64,
+    /// The σ_u word alone defeats every robot (whatever behaviour runs each tick).
+    pub open_loop: bool,
+    /// The timeline drives every proposition the word changes (no group clash).
+    pub playable: bool,
+    pub notes: Vec<String>,
+}
+
+impl CounterTimelineReport {
+    pub fn of(scenario: &rtlplan_runtime::Scenario, guarantees: &Guarantees) -> Option<Self> {
+        let ct =
+            rtlplan_runtime::counter::counter_timeline(scenario, guarantees, COUNTER_HORIZON_S)?;
+        Some(CounterTimelineReport {
+            toml: ct.to_toml(scenario),
+            events: ct.timeline.events.len(),
+            horizon_s: ct.horizon_s,
+            period_s: ct.period_s,
+            open_loop: ct.open_loop,
+            playable: ct.playable,
+            notes: ct.notes,
+        })
+    }
 }
 
 /// Check a request; `Err` only for limits, malformed requests and an exhausted `budget` (4xx),
@@ -82,21 +121,22 @@ pub fn check(
     limits: &Limits,
     budget: &Budget,
 ) -> Result<CheckReport, ApiError> {
-    let (formula, sig, assume, path) = match (&req.formula, &req.scenario_toml) {
+    let (formula, sig, assume, path, scenario) = match (&req.formula, &req.scenario_toml) {
         (Some(f), None) => {
             let sig = Signature {
                 uncontrollable: req.uncontrollable.clone(),
                 controllable: req.controllable.clone(),
             };
-            (f.clone(), sig, Vec::new(), "formula")
+            (f.clone(), sig, Vec::new(), "formula", None)
         }
         (None, Some(t)) => {
             let s = inline(t, limits)?;
             (
                 s.formula_text.clone(),
                 signature(&s),
-                s.assume,
+                s.assume.clone(),
                 "scenario_toml.formula",
+                Some(s),
             )
         }
         _ => {
@@ -119,7 +159,11 @@ pub fn check(
         &compile_options(req.allow_ltl, limits, budget),
     )
     .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
-    Ok(report(&formula, path, &check))
+    let mut out = report(&formula, path, &check);
+    if let (Some(s), Some(g)) = (&scenario, &out.realizability) {
+        out.counter_timeline = CounterTimelineReport::of(s, g);
+    }
+    Ok(out)
 }
 
 /// The server's compile options: its AP and translation-time limits and a job's `budget`
@@ -176,5 +220,6 @@ pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
             edges: st.edges,
             translate_ms: st.time.as_secs_f64() * 1e3,
         }),
+        counter_timeline: None,
     }
 }

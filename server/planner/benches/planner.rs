@@ -10,7 +10,9 @@
 //! a timing loop prints per-tick p50 / p99 / max by status (criterion gives no
 //! percentiles). Realizability (issue 12): `solve_under_50ms/*` times the game
 //! solve per workload and `guided_step_under_1us/*` a tick of the planner
-//! following the winning strategy (workloads the robot wins somewhere).
+//! following the winning strategy (workloads the robot wins somewhere);
+//! `guarantee/*` the whole report (solve, strategy tables, counter-strategy)
+//! and `strategy_table/*` the tables alone.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -22,7 +24,8 @@ use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::translate::anchors;
 use rtlplan_automaton::{Automaton, TranslateOptions, Valuation, parse_hoa, translate};
 use rtlplan_planner::{
-    PlannedBehaviour, PlannerModel, PlannerState, SolveOptions, Status, guarantee, solve,
+    PlannedBehaviour, PlannerModel, PlannerState, SolveOptions, Status, StrategyTable, guarantee,
+    solve,
 };
 
 const CONTROLLABLE: [&str; 17] = [
@@ -213,6 +216,18 @@ fn bench(c: &mut Criterion) {
         let plain = PlannerModel::clone(&m);
         c.bench_function(&format!("solve_under_50ms/{name}"), |b| {
             b.iter(|| solve(black_box(&plain), None, &SolveOptions::default()).verdict)
+        });
+        let syn = solve(&plain, None, &SolveOptions::default());
+        c.bench_function(&format!("strategy_table/{name}"), |b| {
+            b.iter(|| StrategyTable::new(black_box(&plain), &syn).deviations)
+        });
+        c.bench_function(&format!("guarantee/{name}"), |b| {
+            b.iter(|| {
+                let mut m = PlannerModel::clone(&plain);
+                guarantee(&mut m, &|| None, &SolveOptions::default())
+                    .0
+                    .winning_pairs
+            })
         });
         if m.strategy().is_some() {
             let steady = trace(&m, 0.005, 20_000);

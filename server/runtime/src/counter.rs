@@ -19,9 +19,10 @@
 
 use serde::Serialize;
 
-use crate::compiled::CompiledScenario;
+use rtlplan_planner::Guarantees;
+
 use crate::event::EventKind;
-use crate::scenario::Source;
+use crate::scenario::{Scenario, Source};
 use crate::timeline::{TimedEvent, Timeline};
 
 /// Most events an exported timeline holds (a cycle that switches every planner tick over a
@@ -56,10 +57,10 @@ pub struct CounterTimeline {
 
 impl CounterTimeline {
     /// The timeline file (TOML, the format `rtlplan run --events` reads), with a header.
-    pub fn to_toml(&self, model: &CompiledScenario) -> String {
+    pub fn to_toml(&self, scenario: &Scenario) -> String {
         let mut s = format!(
             "# Counter-strategy of `{}` (issue 12): σ_u per planner tick ({:.1} ms), {} tick(s) then a cycle of {} repeated to {:.3} s.\n# open_loop = {} (the σ_u word alone defeats every robot), playable = {}.\n",
-            model.scenario.name,
+            scenario.name,
             self.period_s * 1e3,
             self.prefix_ticks,
             self.cycle_ticks,
@@ -74,7 +75,7 @@ impl CounterTimeline {
             s.push_str(&format!("# note: {n}\n"));
         }
         s.push('\n');
-        s.push_str(&self.timeline.to_toml(&model.scenario));
+        s.push_str(&self.timeline.to_toml(scenario));
         s
     }
 }
@@ -86,14 +87,19 @@ fn source_name(s: Source) -> String {
         .unwrap_or_default()
 }
 
-/// The counter-strategy of `model` as a timeline over `[0, horizon_s]`; `None` when the
-/// specification has none (realizable, or the solve ran out of budget).
-pub fn counter_timeline(model: &CompiledScenario, horizon_s: f64) -> Option<CounterTimeline> {
-    let play = model.guarantees.counter_strategy.as_ref()?;
+/// The counter-strategy in `guarantees` (the compiled scenario's, or a spec check's against
+/// `scenario`'s propositions) as a timeline of `scenario` over `[0, horizon_s]`; `None` when
+/// the specification has none (realizable, or the solve ran out of budget).
+pub fn counter_timeline(
+    scenario: &Scenario,
+    guarantees: &Guarantees,
+    horizon_s: f64,
+) -> Option<CounterTimeline> {
+    let play = guarantees.counter_strategy.as_ref()?;
     if play.ticks.is_empty() {
         return None;
     }
-    let sc = &model.scenario;
+    let sc = scenario;
     let period_s = 1.0 / f64::from(sc.rates.planner_hz);
     // The word: σ_u per tick as scenario bits (bit i = i-th declared uncontrollable).
     let word: Vec<u64> = play

@@ -58,7 +58,7 @@ fn the_counter_timeline_makes_the_session_violate_the_spec() {
         "{:?}",
         model.analysis.violations
     );
-    let ct = counter_timeline(&model, 6.0).expect("a counter-strategy");
+    let ct = counter_timeline(&sc, &model.guarantees, 6.0).expect("a counter-strategy");
     assert!(ct.open_loop, "{}", ct.story);
     assert!(ct.playable, "{:?}", ct.notes);
     assert!(ct.cycle_ticks >= 2, "only switching wins: {}", ct.story);
@@ -71,7 +71,7 @@ fn the_counter_timeline_makes_the_session_violate_the_spec() {
         &ct.timeline.events[..4]
     );
     // The file `rtlplan check --counter-timeline` writes is what `rtlplan run --events` reads.
-    let back = Timeline::parse(&ct.to_toml(&model), "counter.toml", &sc).unwrap();
+    let back = Timeline::parse(&ct.to_toml(&sc), "counter.toml", &sc).unwrap();
     assert_eq!(back, ct.timeline);
 
     let out = run(&model, &ct.timeline, &opts(6.0)).unwrap();

@@ -1,4 +1,6 @@
-//! The live session: `GET /api/session`, `POST /api/session/load`, `POST /api/session/commands`.
+//! The live session: `GET /api/session`, `POST /api/session/load`, `POST /api/session/commands`,
+//! `POST /api/session/counter-strategy` (restart it playing the environment's counter-strategy,
+//! issue 12).
 
 use axum::extract::State;
 use serde::{Deserialize, Serialize};
@@ -163,5 +165,74 @@ pub async fn command(
     Ok(axum::Json(Applied {
         applied: ack.ok,
         sim_time_s: ack.sim_time_s,
+    }))
+}
+
+/// `POST /api/session/counter-strategy`: how long the counter-strategy plays.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct CounterRequest {
+    /// Simulated seconds of the timeline (its cycle repeated), default 60, at most 600.
+    pub horizon_s: Option<f64>,
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct CounterPlayed {
+    /// The restarted session's generation.
+    pub generation: u64,
+    /// Events scheduled, over `horizon_s` simulated seconds from t = 0.
+    pub events: usize,
+    pub horizon_s: f64,
+    /// The σ_u word alone defeats every robot, so the run violates the specification.
+    pub open_loop: bool,
+    /// The timeline drives every proposition the counter-strategy changes.
+    pub playable: bool,
+    pub notes: Vec<String>,
+    /// How the environment wins.
+    pub story: String,
+}
+
+/// Restart the live scenario (same compiled model and seed, t = 0) with the environment's
+/// counter-strategy scheduled as a timeline (`rtlplan_runtime::counter`), so the user watches
+/// the violation. 409 when the specification has no counter-strategy (realizable or unknown).
+#[utoipa::path(post, path = "/api/session/counter-strategy", request_body = CounterRequest, responses((status = 400, description = "malformed JSON or query", body = crate::error::ErrorBody), (status = 401, description = "token required", body = crate::error::ErrorBody), (status = 413, description = "body too large", body = crate::error::ErrorBody), (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+
+    (status = 200, body = CounterPlayed), (status = 409, body = crate::error::ErrorBody), (status = 422, body = crate::error::ErrorBody)))]
+pub async fn counter_strategy(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<CounterRequest>,
+) -> Result<axum::Json<CounterPlayed>, ApiError> {
+    let horizon_s = req.horizon_s.unwrap_or(60.0);
+    if !(horizon_s.is_finite() && horizon_s > 0.0 && horizon_s <= 600.0) {
+        return Err(ApiError::invalid(
+            "invalid_horizon",
+            format!("horizon_s must be within (0, 600] s, got {horizon_s}"),
+        ));
+    }
+    let cur = app.live.current();
+    let g = &cur.model.guarantees;
+    let Some(ct) = rtlplan_runtime::counter::counter_timeline(&cur.scenario, g, horizon_s) else {
+        return Err(ApiError::conflict(
+            "no_counter_strategy",
+            format!(
+                "`{}` is {}: the environment has no winning strategy to play",
+                cur.scenario.name,
+                g.verdict.as_str()
+            ),
+        ));
+    };
+    let events = ct.timeline.events.len();
+    let now = app
+        .live
+        .replace_model_scheduled(cur.model.clone(), cur.seed, ct.timeline)
+        .await?;
+    Ok(axum::Json(CounterPlayed {
+        generation: now.generation,
+        events,
+        horizon_s: ct.horizon_s,
+        open_loop: ct.open_loop,
+        playable: ct.playable,
+        notes: ct.notes,
+        story: ct.story,
     }))
 }
