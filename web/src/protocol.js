@@ -69,6 +69,7 @@ export function normDescription(d) {
     automaton: d.automaton,
     board: d.scene?.board,
     analysis: normAnalysis(d.analysis),
+    realizability: normRealizability(d.realizability),
     safety: Array.isArray(d.safety) ? d.safety : [],
     decoding,
     raw: d,
@@ -336,6 +337,8 @@ export function makeActions({ scenario = () => null } = {}) {
     }),
     listScenarios: () => get('/api/scenarios'),
     loadScenario: (scenario) => post('/api/session/load', { scenario }),
+    // Restart the live scenario playing the environment's counter-strategy (unrealizable specs).
+    playCounterStrategy: (horizon_s = 60) => post('/api/session/counter-strategy', { horizon_s }),
     // The timeline text (composer lines, TOML or JSON) is the server's to parse.
     submitRun: ({ scenario, timeline, duration, seed }) => post('/api/runs', { scenario, timeline, duration_s: duration, seed }),
     listRuns: () => get('/api/runs').then((r) => (Array.isArray(r) ? r : r?.runs ?? [])),
@@ -393,6 +396,26 @@ export function normAnalysis(a) {
   return { ok, violations, summary: facts.join(' · ') };
 }
 
+/**
+ * Realizability (issue 12), from the planner's Guarantees ({verdict, method, winning_pairs,
+ * pairs, losing_states, depends_on_assumptions, counter_strategy: {story, ...}}): the verdict,
+ * the losing states (the automaton view colours them) and the counter-strategy's story.
+ */
+export function normRealizability(g) {
+  if (!g || typeof g !== 'object' || typeof g.verdict !== 'string') return undefined;
+  const pairs = Number.isFinite(g.pairs) ? g.pairs : undefined;
+  return {
+    verdict: g.verdict,
+    method: g.method?.kind ?? '',
+    winning: Number.isFinite(g.winning_pairs) ? g.winning_pairs : undefined,
+    pairs,
+    losingStates: Array.isArray(g.losing_states) ? g.losing_states.filter(Number.isInteger) : [],
+    dependsOnAssumptions: g.depends_on_assumptions ?? null,
+    story: typeof g.counter_strategy?.story === 'string' ? g.counter_strategy.story : '',
+    counter: !!g.counter_strategy,
+  };
+}
+
 /** Normalised check result: {rtl, diagnostics:[{from_byte,to_byte,line,column,code,text,message,severity}], assumption1, stats, automaton}. */
 export function normCheck(raw) {
   const r = raw ?? {};
@@ -414,6 +437,7 @@ export function normCheck(raw) {
     strict: r.strict,
     diagnostics,
     assumption1: normAnalysis(r.assumption1 ?? r.analysis),
+    realizability: normRealizability(r.realizability),
     stats: r.stats,
     automaton: r.automaton,
   };

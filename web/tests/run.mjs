@@ -324,6 +324,116 @@ test('the top bar loads mannequin and cooking into the live session: scene, auto
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 });
 
+// Issue 12: an unrealizable scenario (`w` owed infinitely often, forbidden on the tick after
+// `h` changes: the environment wins by switching `h` every planner tick; Assumption 1 holds).
+const SWITCHING_TOML = `name = "switching"
+formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
+
+[[uncontrollable]]
+name = "h"
+source = "user"
+
+[[controllable]]
+name = "w"
+behaviour = "hold"
+
+[scene]
+name = "switching"
+solids = []
+objects = []
+floor_z_m = -0.9
+
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+`;
+
+/** Load scenario TOML (or a shipped name) into the live session and wait until the page shows it. */
+async function loadLive(page, server, body, name) {
+  const r = await fetch(`${server.base}/api/session/load`, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(body) });
+  if (!r.ok) throw new Error(`load ${name} → ${r.status} ${await r.text()}`);
+  const d = (await r.json()).description;
+  await page.waitForFunction((n) => window.__dash.bus.get('scenario')?.name === n, name, { timeout: 30_000 });
+  await page.waitForFunction((n) => window.__dash.automaton.st.aut?.states.length === n && window.__dash.automaton.st.svg, d.automaton.states.length, { timeout: 60_000 });
+  return d;
+}
+
+test('the automaton view marks the states the robot cannot win from (realizability)', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const marked = () => page.evaluate(() => [...document.querySelectorAll('#aut-graph svg.base .node.losing')].map((n) => Number(n.dataset.state)).sort((a, b) => a - b));
+  try {
+    // The shipped whiteboard is realizable from every reachable pair: nothing is marked.
+    const wb = await fetch(`${server.base}/api/session`).then((r) => r.json());
+    assert(wb.description.realizability?.verdict === 'realizable', `whiteboard realizable: ${JSON.stringify(wb.description.realizability?.verdict)}`);
+    assert(JSON.stringify(await marked()) === JSON.stringify(wb.description.realizability.losing_states), `whiteboard: marked ${await marked()} = losing ${wb.description.realizability.losing_states}`);
+    const d = await loadLive(page, server, { scenario_toml: SWITCHING_TOML }, 'switching');
+    const losing = d.realizability.losing_states;
+    assert(d.realizability.verdict === 'unrealizable' && losing.length > 0, `switching: unrealizable with losing states (${JSON.stringify(d.realizability)})`);
+    await page.waitForFunction((n) => document.querySelectorAll('#aut-graph svg.base .node.losing').length === n, losing.length, { timeout: 10_000 });
+    const m = await marked();
+    assert(JSON.stringify(m) === JSON.stringify([...losing].sort((a, b) => a - b)), `marked ${m} = the description's losing states ${losing}`);
+    assert(await page.locator('#aut-losing-legend').isVisible(), 'the legend names them');
+    console.log(`    whiteboard: 0 marked; switching: losing states ${m.join(', ')} of ${d.automaton.states.length} marked`);
+    await shot(page, 'automaton-losing');
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('the spec panel shows the realizability verdict beside the Assumption-1 result', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const text = (sel) => page.evaluate((s) => document.querySelector(s)?.textContent ?? '', sel);
+  try {
+    await page.waitForFunction(() => /^realizable/.test(document.querySelector('#a1-realizability')?.textContent ?? ''), null, { timeout: 20_000 });
+    const wb = await text('#a1-realizability');
+    await loadLive(page, server, { scenario_toml: SWITCHING_TOML }, 'switching');
+    await page.waitForFunction(() => /^unrealizable/.test(document.querySelector('#a1-realizability')?.textContent ?? ''), null, { timeout: 20_000 });
+    const sw = await text('#a1-realizability');
+    const a1 = await text('#a1-verdict');
+    console.log(`    whiteboard: ${wb.slice(0, 80)}\n    switching: A1 "${a1.slice(0, 40)}…", ${sw.slice(0, 120)}…`);
+    // Assumption 1 holds here (every constant σ_u has a plan) and yet the spec is unrealizable:
+    // the two results side by side say different things.
+    assert(/^holds/.test(a1), `Assumption 1 holds for switching: ${a1}`);
+    assert(/robot wins from 0\//.test(sw) && /environment sets h/.test(sw), `the verdict carries the region and the counter-strategy's story: ${sw}`);
+    await shot(page, 'spec-realizability');
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+test('"play counter-strategy" restarts the live session playing the environment\'s winning strategy', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  try {
+    assert(!(await page.locator('#aut-counter').isVisible()), 'no counter-strategy button for the realizable whiteboard');
+    await loadLive(page, server, { scenario_toml: SWITCHING_TOML }, 'switching');
+    await page.waitForSelector('#aut-counter', { state: 'visible', timeout: 10_000 });
+    await waitFrame(page, () => window.__dash.bus.get('frame')?.t_s > 1.5, null, 20_000, 'the switching session to run 1.5 s');
+    // Without the counter-strategy nobody switches `h`.
+    const before = await page.evaluate(() => window.__dash.bus.get('frame').sigma_u);
+    assert(before.h === false, `h is off before: ${JSON.stringify(before)}`);
+    await page.evaluate(() => {
+      window.__dash.__hSeen = new Set();
+      window.__dash.__minT = Infinity;
+      window.__dash.bus.on('frame', (f) => {
+        window.__dash.__hSeen.add(!!f.sigma_u?.h);
+        window.__dash.__minT = Math.min(window.__dash.__minT, f.t_s);
+      });
+    });
+    await page.click('#aut-counter');
+    await page.waitForFunction(() => window.__dash.automaton.st.counterPlays === 1, null, { timeout: 20_000 });
+    // The session restarted at t = 0 and `h` now switches every planner tick (frames sample both).
+    await waitFrame(page, () => window.__dash.__minT < 1 && window.__dash.__hSeen.has(true) && window.__dash.__hSeen.has(false), null, 20_000, 'a restart and h switching');
+    const notice = await page.evaluate(() => document.body.textContent.match(/counter-strategy: session restarted[^\n]*/)?.[0] ?? '');
+    console.log(`    ${notice.slice(0, 160)}`);
+    assert(/defeats any robot/.test(notice), `the notice says the timeline defeats any robot: ${notice}`);
+    await shot(page, 'counter-strategy');
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+}, { needsPath: '/api/session/counter-strategy' });
+
 test('a spec with a syntax error shows the diagnostic in place and the session keeps running', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const running = await page.evaluate(() => window.__dash.spec.state.running);

@@ -1,14 +1,14 @@
 //! The static description of a session, sent once to each client.
 //!
 //! Owns the [`Description`] shape: propositions (name, kind, source or behaviour, bit), the
-//! behaviours' parameters, the automaton as GUI JSON, the scene geometry and safety sets, the
-//! loop rates and the event vocabulary. Built from the compiled scenario ([`describe`]); never
-//! changes during a run.
+//! behaviours' parameters, the automaton as GUI JSON with its analysis and realizability, the
+//! scene geometry and safety sets, the loop rates and the event vocabulary. Built from the
+//! compiled scenario ([`describe`]); never changes during a run.
 
 use serde::Serialize;
 
 use rtlplan_automaton::AutomatonJson;
-use rtlplan_planner::Analysis;
+use rtlplan_planner::{Analysis, CounterPlay, Guarantees, Method, Verdict};
 
 use crate::compiled::CompiledScenario;
 use crate::event::{EventKind, ServedWord};
@@ -26,6 +26,9 @@ pub struct Description {
     pub behaviours: Vec<BehaviourSpec>,
     pub automaton: AutomatonJson,
     pub analysis: Analysis,
+    /// Realizability (issue 12): verdict, winning region, losing states (the dashboard colours
+    /// them), the counter-strategy of an unrealizable specification.
+    pub realizability: RealizabilityInfo,
     pub scene: SceneSpec,
     pub safety: Vec<SafetySet>,
     /// Names of the safety sets, in the order of `Frame::cbf`.
@@ -40,6 +43,35 @@ pub struct Description {
     pub motion: MotionParams,
     pub rates: RatesInfo,
     pub robot: RobotSpec,
+}
+
+/// The compiled scenario's [`Guarantees`] without what differs between two compilations of
+/// the same scenario (the solve time), so that a description is a function of the scenario.
+#[derive(Clone, Debug, Serialize)]
+pub struct RealizabilityInfo {
+    pub verdict: Verdict,
+    pub method: Method,
+    pub winning_pairs: usize,
+    pub pairs: usize,
+    pub initial_winning: bool,
+    pub losing_states: Vec<rtlplan_automaton::StateId>,
+    pub depends_on_assumptions: Option<bool>,
+    pub counter_strategy: Option<CounterPlay>,
+}
+
+impl RealizabilityInfo {
+    pub fn of(g: &Guarantees) -> RealizabilityInfo {
+        RealizabilityInfo {
+            verdict: g.verdict,
+            method: g.method,
+            winning_pairs: g.winning_pairs,
+            pairs: g.pairs,
+            initial_winning: g.initial_winning,
+            losing_states: g.losing_states.clone(),
+            depends_on_assumptions: g.depends_on_assumptions,
+            counter_strategy: g.counter_strategy.clone(),
+        }
+    }
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -106,6 +138,7 @@ pub fn describe(model: &CompiledScenario) -> Description {
         behaviours: s.controllable.clone(),
         automaton: model.automaton_json(),
         analysis: model.analysis.clone(),
+        realizability: RealizabilityInfo::of(&model.guarantees),
         scene: s.scene.clone(),
         safety: s.safety.clone(),
         cbf_names: s.safety.iter().map(|x| x.name().to_string()).collect(),

@@ -1,8 +1,12 @@
 // Automaton panel: the Büchi automaton laid out once per spec (Graphviz WASM in a worker, no
 // edge labels), then highlighted by toggling classes only: current state, planned prefix and
 // accepting cycle, out-edges of the current state with their guards. Accepting states are
-// double circles. Below it, a strip of automaton state and active behaviour over sim time,
-// sharing the plots' time window. Never lays out per frame.
+// double circles; states the robot cannot win from under every σ_u (the realizability game,
+// issue 12) are drawn as losing, once per layout. For an unrealizable live spec, "play
+// counter-strategy" restarts the session with the environment's winning strategy scheduled
+// (POST /api/session/counter-strategy), so the violation plays out on screen. Below it, a
+// strip of automaton state and active behaviour over sim time, sharing the plots' time window.
+// Never lays out per frame.
 
 import { automatonDot, layoutEngine } from '../automaton-dot.js';
 import { h, panel, notify } from '../ui.js';
@@ -18,8 +22,9 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
   const openBtn = h('button', { id: 'aut-open', title: 'view a HOA v1 automaton file (read by the server)' }, 'open HOA…');
   const liveBtn = h('button', { id: 'aut-live', title: 'back to the live session\'s automaton', style: { display: 'none' } }, 'live');
   const focusBtn = h('button', { title: 'dim everything but the current state, its successors and the plan (for dense automata)' }, 'focus');
+  const counterBtn = h('button', { id: 'aut-counter', title: 'restart the session with the environment\'s winning strategy (the spec is unrealizable): watch the violation', style: { display: 'none' } }, 'play counter-strategy');
   const info = h('span', { class: 'muted mono', id: 'aut-info' }, '');
-  const body = panel(root, 'Automaton', [info, liveBtn, openBtn, fileInput, focusBtn, fitBtn]);
+  const body = panel(root, 'Automaton', [info, counterBtn, liveBtn, openBtn, fileInput, focusBtn, fitBtn]);
   const graph = h('div', { class: 'graph', id: 'aut-graph' }, h('div', { class: 'busy' }, 'no automaton yet'));
   const tooltip = h('div', { class: 'tooltip', style: { display: 'none' } });
   graph.append(tooltip);
@@ -28,6 +33,7 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     h('span', {}, h('i', { style: { background: 'var(--warn)' } }), 'planned prefix'),
     h('span', {}, h('i', { style: { background: 'var(--cycle)' } }), 'accepting cycle'),
     h('span', {}, '◎ accepting'),
+    h('span', { id: 'aut-losing-legend', title: 'the robot cannot win from these states under every σ_u (realizability game)' }, h('i', { style: { background: 'var(--bad)' } }), 'losing'),
     h('span', { id: 'aut-now', class: 'mono', style: { marginLeft: 'auto', color: 'var(--text)' } }, ''));
   const strip = h('canvas', { class: 'strip', id: 'aut-strip' });
   body.append(graph, legend, strip);
@@ -60,7 +66,7 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
 
   function show(aut) {
     if (!aut || !Array.isArray(aut.states) || !Array.isArray(aut.edges)) return;
-    const key = `${aut.states.length}/${aut.edges.length}/${aut.edges.map((e) => `${e.src}>${e.dst}:${e.label}`).join(';')}`;
+    const key = autKey(aut);
     if (st.aut && st.key === key) return; // same automaton: keep the layout
     st.key = key;
     st.aut = aut;
@@ -131,10 +137,43 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     info.textContent = `${st.file ? `${st.file.length > 16 ? `${st.file.slice(0, 15)}…` : st.file}: ` : ''}${st.aut.states.length} q · ${st.aut.edges.length} e`;
     info.title = `${st.aut.states.length} states, ${st.aut.edges.length} edges, laid out once by Graphviz ${layoutEngine(st.aut)} in ${st.layoutMs.toFixed(0)} ms`;
     st.marked.clear();
+    markLosing();
     fit();
     const f = bus.get('frame');
     if (f) highlight(f.state, f.plan, true);
   }
+
+  // --- losing states: marked on the base SVG once per layout (they change with the spec only) --
+  let losing = []; // the live spec's losing states, of the automaton with key `losingKey`
+  let losingKey = null;
+  function markLosing() {
+    if (!st.svg) return;
+    const mark = st.file || st.key !== losingKey ? new Set() : new Set(losing);
+    for (const [id, el] of st.nodes) el.classList.toggle('losing', mark.has(id));
+    st.losing = [...mark].filter((id) => st.nodes.has(id)).sort((a, b) => a - b);
+  }
+  bus.on('scenario', (sc) => {
+    const g = sc?.realizability;
+    losing = g?.losingStates ?? [];
+    losingKey = sc?.automaton ? autKey(sc.automaton) : null;
+    counterBtn.style.display = g?.counter ? '' : 'none';
+    markLosing();
+  });
+  counterBtn.onclick = async () => {
+    if (!actions?.playCounterStrategy) return;
+    counterBtn.disabled = true;
+    try {
+      const r = await actions.playCounterStrategy(60);
+      st.counterPlays = (st.counterPlays ?? 0) + 1;
+      const how = r?.open_loop ? 'it defeats any robot' : 'it may need feedback the timeline cannot give';
+      const notes = r?.notes?.length ? ` (${r.notes.join('; ')})` : '';
+      notify(`counter-strategy: session restarted with ${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s; ${how}${notes}`, { level: 'info', key: 'counter' });
+    } catch (err) {
+      notify(`counter-strategy not played: ${err.message}`, { key: 'counter' });
+    } finally {
+      counterBtn.disabled = false;
+    }
+  };
 
   // --- highlighting: the overlay gets class-marked copies of the few elements that change ------
   function highlight(cur, plan, force = false) {
@@ -408,6 +447,10 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
   });
 
   return { st, show, segs, fit, highlight };
+}
+
+function autKey(aut) {
+  return `${aut.states.length}/${aut.edges.length}/${aut.edges.map((e) => `${e.src}>${e.dst}:${e.label}`).join(';')}`;
 }
 
 function shorten(label) {

@@ -101,22 +101,35 @@ export function mountSpec(root, { bus, actions }) {
       return row;
     }));
     // An edit that does not compile has no report of its own: keep the running spec's.
-    renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length);
+    renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length,
+      res.assumption1 ? res.realizability : state.runningRealizability);
   }
 
-  function renderA1(rep, ofRunning = false) {
+  // Realizability (issue 12) beside Assumption 1: the game's verdict, the winning region and,
+  // for an unrealizable spec, how the environment wins.
+  function realizabilityLine(g) {
+    if (!g) return '';
+    const region = g.pairs !== undefined ? ` · robot wins from ${g.winning}/${g.pairs} (state, σ_u) pairs` : '';
+    const dep = g.dependsOnAssumptions === true ? ' · only thanks to the assumptions' : '';
+    const cls = g.verdict === 'realizable' ? 'ok' : g.verdict === 'unrealizable' ? 'error' : 'warn';
+    return h('div', { class: `diag ${cls}`, id: 'a1-realizability', title: g.story || g.method },
+      `${g.verdict}${region}${dep}${g.verdict === 'realizable' ? '' : g.story ? ` — ${g.story}` : ''}`);
+  }
+
+  function renderA1(rep, ofRunning = false, real = undefined) {
     if (!rep) {
       a1.replaceChildren(h('div', { class: 'muted' }, '—'));
       return;
     }
     if (ofRunning) {
-      renderA1(rep);
+      renderA1(rep, false, real);
       a1.prepend(h('div', { class: 'muted' }, 'of the running spec (the edit does not compile):'));
       return;
     }
     const items = rep.violations ?? [];
     a1.replaceChildren(
       h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}`, id: 'a1-verdict' }, rep.ok ? 'holds: from every reachable state, every constant σ_u has an accepting plan' : `violated: ${items.length} deadlocking (state, σ_u) pair${items.length === 1 ? '' : 's'}`),
+      realizabilityLine(real),
       rep.summary ? h('div', { class: 'muted mono', style: { fontSize: '10.5px' } }, rep.summary) : '',
       ...items.slice(0, 6).map((v) => h('div', { class: 'diag warn mono' }, v)),
       items.length > 6 ? h('div', { class: 'muted' }, `… ${items.length - 6} more`) : '',
@@ -155,7 +168,8 @@ export function mountSpec(root, { bus, actions }) {
     state.running = sc.spec ?? '';
     if (!editedAway) setText(state.running);
     state.runningAnalysis = sc.analysis;
-    if (sc.analysis && !state.lastCheck) renderA1(sc.analysis);
+    state.runningRealizability = sc.realizability;
+    if (sc.analysis && !state.lastCheck) renderA1(sc.analysis, false, sc.realizability);
     valueCells.clear();
     tbody.replaceChildren(...(sc.propositions ?? []).map((p) => {
       const v = h('td', { class: 'v-false' }, '—');
