@@ -296,27 +296,7 @@ fn scenario_errors_are_located_in_the_file() {
 fn the_counter_timeline_of_an_unrealizable_scenario_makes_rtlplan_run_violate_it() {
     // `w` owed infinitely often, forbidden on the tick after `h` changes: switching `h`
     // every planner tick defeats any robot (Assumption 1 holds: no deadlock is reported).
-    let scenario = r#"
-name = "switching"
-formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
-
-[[uncontrollable]]
-name = "h"
-source = "user"
-
-[[controllable]]
-name = "w"
-behaviour = "hold"
-
-[scene]
-name = "switching"
-solids = []
-objects = []
-floor_z_m = -0.9
-
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#;
+    let scenario = include_str!("../specs/examples/switching.toml");
     let dir = std::env::temp_dir().join(format!("rtlplan-counter-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let sc = dir.join("switching.toml");

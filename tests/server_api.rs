@@ -900,27 +900,7 @@ async fn queue_bound_answers_429() {
 
 /// `w` owed infinitely often, forbidden on the tick after `h` changes: unrealizable, and the
 /// environment wins by switching `h` every planner tick (issue 12).
-const SWITCHING: &str = r#"
-name = "switching"
-formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
-
-[[uncontrollable]]
-name = "h"
-source = "user"
-
-[[controllable]]
-name = "w"
-behaviour = "hold"
-
-[scene]
-name = "switching"
-solids = []
-objects = []
-floor_z_m = -0.9
-
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#;
+const SWITCHING: &str = include_str!("../specs/examples/switching.toml");
 
 /// Issue 12: the spec check of an unrealizable scenario carries its counter-strategy as a
 /// timeline, and `POST /api/session/counter-strategy` restarts the live session playing it

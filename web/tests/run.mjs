@@ -326,26 +326,7 @@ test('the top bar loads mannequin and cooking into the live session: scene, auto
 
 // Issue 12: an unrealizable scenario (`w` owed infinitely often, forbidden on the tick after
 // `h` changes: the environment wins by switching `h` every planner tick; Assumption 1 holds).
-const SWITCHING_TOML = `name = "switching"
-formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
-
-[[uncontrollable]]
-name = "h"
-source = "user"
-
-[[controllable]]
-name = "w"
-behaviour = "hold"
-
-[scene]
-name = "switching"
-solids = []
-objects = []
-floor_z_m = -0.9
-
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-`;
+const SWITCHING_TOML = readFileSync(join(repo, 'specs/examples/switching.toml'), 'utf8');
 
 /** Load scenario TOML (or a shipped name) into the live session and wait until the page shows it. */
 async function loadLive(page, server, body, name) {

@@ -16,27 +16,7 @@ use rtlplan_runtime::{CompiledScenario, EventKind, Scenario, Timeline, Verdict};
 /// every planner tick defeats any robot. Under any constant σ_u there is an accepting plan
 /// (Assumption 1 holds, the planner never reports a deadlock): only switching wins, which
 /// a fixed timeline can do.
-const SWITCHING: &str = r#"
-name = "switching"
-formula = "G F w & G(((h & X !h) | (!h & X h)) -> X !w)"
-
-[[uncontrollable]]
-name = "h"
-source = "user"
-
-[[controllable]]
-name = "w"
-behaviour = "hold"
-
-[scene]
-name = "switching"
-solids = []
-objects = []
-floor_z_m = -0.9
-
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#;
+const SWITCHING: &str = include_str!("../../../specs/examples/switching.toml");
 
 fn opts(duration_s: f64) -> RunOptions {
     RunOptions {
