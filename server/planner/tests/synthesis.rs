@@ -464,8 +464,8 @@ fn some_robot_survives(
         })
         .collect();
     let c = play.word_cycle_start();
-    let mut behaviours = vec![Behaviour::Idle];
-    behaviours.extend((0..m.controllables().len()).map(Behaviour::Run));
+    let mut behaviours = vec![PlannedBehaviour::Idle];
+    behaviours.extend((0..m.controllables().len()).map(PlannedBehaviour::Run));
     let mut index: HashMap<(StateId, usize), usize> = HashMap::new();
     let mut nodes = vec![(pos.initial, 0usize)];
     index.insert(nodes[0], 0);
