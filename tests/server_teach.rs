@@ -69,6 +69,22 @@ async fn drag(a: std::net::SocketAddr, loops: usize, force_n: f64) {
     }
 }
 
+/// Poll learn job `id` until it is `done` or `failed` (at most 60 s); its last state.
+async fn finished_job(a: std::net::SocketAddr, id: &str) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let j = get(a, &format!("/api/teach/jobs/{id}")).await.body;
+        if j["status"] == "done" || j["status"] == "failed" {
+            return j;
+        }
+        assert!(
+            t0.elapsed() < Duration::from_secs(60),
+            "learn job stuck: {j}"
+        );
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
 fn extent_m(path: &[Value]) -> f64 {
     let p: Vec<[f64; 3]> = path
         .iter()
@@ -251,17 +267,7 @@ async fn teach_record_learn_bind() {
     assert_eq!(r.status, 202, "{}", r.body);
     let job_id = r.body["id"].as_str().unwrap().to_string();
     let t0 = Instant::now();
-    let job = loop {
-        let j = get(a, &format!("/api/teach/jobs/{job_id}")).await.body;
-        if j["status"] == "done" || j["status"] == "failed" {
-            break j;
-        }
-        assert!(
-            t0.elapsed() < Duration::from_secs(60),
-            "learn job stuck: {j}"
-        );
-        tokio::time::sleep(Duration::from_millis(20)).await;
-    };
+    let job = finished_job(a, &job_id).await;
     assert_eq!(job["status"], "done", "{job}");
     assert_eq!(job["progress"], 1.0);
     let fit = job["fit_error"].as_f64().unwrap();
@@ -466,19 +472,7 @@ async fn a_learn_job_stops_at_its_budget() {
         )
         .await;
         assert_eq!(r.status, 202, "{}", r.body);
-        let job_id = r.body["id"].as_str().unwrap().to_string();
-        let t0 = Instant::now();
-        let job = loop {
-            let j = get(a, &format!("/api/teach/jobs/{job_id}")).await.body;
-            if j["status"] == "done" || j["status"] == "failed" {
-                break j;
-            }
-            assert!(
-                t0.elapsed() < Duration::from_secs(60),
-                "learn job stuck: {j}"
-            );
-            tokio::time::sleep(Duration::from_millis(20)).await;
-        };
+        let job = finished_job(a, r.body["id"].as_str().unwrap()).await;
         assert_eq!(job["status"], "failed", "{job}");
         let e = job["error"].as_str().unwrap_or_default();
         assert!(e.contains("learning stopped: time budget of 0 ms"), "{job}");
