@@ -267,10 +267,16 @@ impl LearnedMotion {
                 best = (d2, (j as f64 + s) * step);
             }
         }
-        // Refine on the smooth curve (Newton on (x*(u) − x)·x*'(u) = 0, steps of at most one
-        // table segment): the chord projection alone is off by the chord-arc gap, and the
-        // forward-only window below would turn that jitter into a systematic phase lead.
-        let mut u = best.1;
+        self.refine(best.1, x, from, back, ahead)
+    }
+
+    /// The chord phase `chord_u` refined on the smooth curve (Newton on
+    /// (x*(u) − x)·x*'(u) = 0, steps of at most one table segment) and kept inside the window:
+    /// the chord projection alone is off by the chord-arc gap, and the forward-only window
+    /// would turn that jitter into a systematic phase lead.
+    fn refine(&self, chord_u: f64, x: &Vector3<f64>, from: f64, back: f64, ahead: f64) -> f64 {
+        let step = self.table_step();
+        let mut u = chord_u;
         for _ in 0..2 {
             let p = self.curve.eval(u);
             let e = p.pos_m - x;
@@ -280,7 +286,6 @@ impl LearnedMotion {
                 u -= (g / dg).clamp(-step, step);
             }
         }
-        // Keep the result inside the window.
         let (lo_u, hi_u) = (from - back, from + ahead);
         let u = match self.kind {
             MotionKind::Periodic => u.clamp(lo_u, hi_u),
@@ -415,35 +420,6 @@ mod tests {
         best
     }
 
-    /// The chord phase the bounded scan picks, with the Newton refinement undone: the same
-    /// refinement runs on both, so comparing [`LearnedMotion::project`] to a reference
-    /// built on [`scan_every_segment`] compares the scans.
-    fn project_with(
-        m: &LearnedMotion,
-        chord_u: f64,
-        x: &Vector3<f64>,
-        from: f64,
-        back: f64,
-        ahead: f64,
-    ) -> f64 {
-        let step = m.table_step();
-        let mut u = chord_u;
-        for _ in 0..2 {
-            let p = m.curve.eval(u);
-            let e = p.pos_m - x;
-            let g = e.dot(&p.d1);
-            let dg = p.d1.norm_squared() + e.dot(&p.d2);
-            if dg > 0.0 {
-                u -= (g / dg).clamp(-step, step);
-            }
-        }
-        let (lo_u, hi_u) = (from - back, from + ahead);
-        m.wrap(match m.kind {
-            MotionKind::Periodic => u.clamp(lo_u, hi_u),
-            MotionKind::Open => u.clamp(lo_u.max(0.0), hi_u.min(1.0)),
-        })
-    }
-
     /// A self-crossing loop (a figure eight with a third harmonic) and a curved stroke.
     fn motions() -> [LearnedMotion; 2] {
         let eight = Curve {
@@ -505,7 +481,7 @@ mod tests {
                     _ => (tau, 0.0, 4.0 * m.table_step()),
                 };
                 let (_, chord_u) = scan_every_segment(&m, &x, from, back, ahead);
-                let want = project_with(&m, chord_u, &x, from, back, ahead);
+                let want = m.refine(chord_u, &x, from, back, ahead);
                 let got = m.project(&x, from, back, ahead);
                 assert_eq!(
                     got.to_bits(),
