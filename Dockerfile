@@ -1,7 +1,7 @@
 # rtlplan: the dashboard server with the browser app embedded.
 #   docker build -t rtlplan . && docker run -p 8080:8080 rtlplan
 # Bound to 0.0.0.0 with no RTLPLAN_TOKEN, the server generates a token and prints the dashboard
-# URL carrying it (`docker logs`): open http://127.0.0.1:8080/?token=... . Commands need it.
+# URL carrying it (`docker logs`): open http://127.0.0.1:8080/?token=... . Every API request and socket needs it.
 # Every stage runs scripts/build.sh, the same build script used outside Docker.
 
 # --- 1. front end (web/ → web/dist) ---------------------------------------------------------

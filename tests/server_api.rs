@@ -537,7 +537,7 @@ fn o_has_path(openapi: &Value, p: &str) -> bool {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn token_guards_mutations_only() {
+async fn token_guards_every_api_request_and_socket() {
     let server = rtlplan_api::start(ServerConfig {
         token: Some("s3cret".into()),
         ..config("token")
@@ -545,7 +545,23 @@ async fn token_guards_mutations_only() {
     .await
     .unwrap();
     let a = server.addr;
-    assert_eq!(get(a, "/api/session").await.status, 200);
+    let bearer = "Authorization: Bearer s3cret\r\n";
+    // Reads need the token too, as a header or (for links and sockets) a query parameter.
+    assert_error(&get(a, "/api/session").await, 401, "unauthorized");
+    assert_error(&get(a, "/api/runs").await, 401, "unauthorized");
+    assert_error(
+        &get(a, "/api/session?token=wrong").await,
+        401,
+        "unauthorized",
+    );
+    assert_eq!(
+        http(a, "GET", "/api/session", None, bearer).await.status,
+        200
+    );
+    assert_eq!(get(a, "/api/session?token=s3cret").await.status, 200);
+    // Public: the dashboard page (it must load to read the token from its URL) and the probe.
+    assert_eq!(get(a, "/").await.status, 200);
+    assert_ne!(get(a, "/api/health").await.status, 401);
     let cmd = json!({"type": "pause"}).to_string();
     assert_error(
         &http(a, "POST", "/api/session/commands", Some(cmd.as_bytes()), "").await,
@@ -569,28 +585,21 @@ async fn token_guards_mutations_only() {
         "POST",
         "/api/session/commands",
         Some(cmd.as_bytes()),
-        "Authorization: Bearer s3cret\r\n",
+        bearer,
     )
     .await;
     assert_eq!(ok.status, 200, "{}", ok.text());
-    // WS commands need the token too.
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws"))
+    // The WebSocket upgrade needs it: refused without, and then commands need nothing more.
+    match tokio_tungstenite::connect_async(format!("ws://{a}/ws")).await {
+        Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 401),
+        other => panic!("expected a 401 refusal, got {:?}", other.map(|_| ())),
+    }
+    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws?token=s3cret"))
         .await
         .unwrap();
     let _hello = ws.next().await;
     ws.send(Message::text(
-        json!({"op": "command", "id": 5, "command": {"type": "resume"}}).to_string(),
-    ))
-    .await
-    .unwrap();
-    let reply = next_op(&mut ws, "error", Duration::from_secs(5)).await;
-    assert_eq!(
-        (reply["id"].as_u64(), reply["code"].as_str()),
-        (Some(5), Some("unauthorized"))
-    );
-    ws.send(Message::text(
-        json!({"op": "command", "id": 6, "token": "s3cret", "command": {"type": "resume"}})
-            .to_string(),
+        json!({"op": "command", "id": 6, "command": {"type": "resume"}}).to_string(),
     ))
     .await
     .unwrap();

@@ -367,7 +367,7 @@ async fn foxglove_protocol_channels_rate_commands_and_errors() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn foxglove_publishing_needs_the_token() {
+async fn foxglove_needs_the_token_to_connect() {
     let server = rtlplan_api::start(ServerConfig {
         token: Some("s3cret".into()),
         ..config("token")
@@ -377,29 +377,37 @@ async fn foxglove_publishing_needs_the_token() {
     let a = server.addr;
     let adv = json!({"op": "advertise", "channels": [{"id": 1, "topic": "/commands", "encoding": "json", "schemaName": "rtlplan.Command"}]}).to_string();
 
-    // Reading needs no token; publishing does.
-    let mut ws = connect(format!("ws://{a}/foxglove")).await;
-    next_op(&mut ws, "advertise", Duration::from_secs(5)).await;
-    ws.send(Message::text(adv.clone())).await.unwrap();
-    let (level, m) = next_status(&mut ws).await;
-    assert_eq!(level, 2);
-    assert!(m.contains("token"), "{m}");
-    ws.send(client_data(1, &json!({"type": "pause"})))
-        .await
-        .unwrap();
-    let (level, m) = next_status(&mut ws).await;
-    assert_eq!(level, 2);
-    assert!(m.contains("token"), "{m}");
+    // Without the token, or with a wrong one, the upgrade itself is refused (401): the frames
+    // are the user's too, not only the commands.
+    for url in [
+        format!("ws://{a}/foxglove"),
+        format!("ws://{a}/foxglove?token=wrong"),
+    ] {
+        let mut req = url.clone().into_client_request().unwrap();
+        req.headers_mut().insert(
+            "Sec-WebSocket-Protocol",
+            "foxglove.websocket.v1".parse().unwrap(),
+        );
+        match tokio_tungstenite::connect_async(req).await {
+            Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => {
+                assert_eq!(resp.status(), 401, "{url}")
+            }
+            other => panic!("{url}: expected a 401 refusal, got {:?}", other.map(|_| ())),
+        }
+    }
     assert_eq!(
-        loop_stats(a).await["paused"],
+        http(
+            a,
+            "GET",
+            "/api/session",
+            None,
+            "Authorization: Bearer s3cret\r\n"
+        )
+        .await
+        .json()["paused"],
         false,
-        "refused command changed nothing"
+        "nothing changed"
     );
-
-    let mut ws = connect(format!("ws://{a}/foxglove?token=wrong")).await;
-    next_op(&mut ws, "advertise", Duration::from_secs(5)).await;
-    ws.send(Message::text(adv.clone())).await.unwrap();
-    assert_eq!(next_status(&mut ws).await.0, 2);
 
     let mut ws = connect(format!("ws://{a}/foxglove?token=s3cret")).await;
     next_op(&mut ws, "advertise", Duration::from_secs(5)).await;
@@ -411,7 +419,17 @@ async fn foxglove_publishing_needs_the_token() {
     assert_eq!(level, 0, "{m}");
     // The session state follows the published frames (every 16 ms).
     let t0 = Instant::now();
-    while loop_stats(a).await["paused"] != true {
+    while http(
+        a,
+        "GET",
+        "/api/session",
+        None,
+        "Authorization: Bearer s3cret\r\n",
+    )
+    .await
+    .json()["paused"]
+        != true
+    {
         assert!(
             t0.elapsed() < Duration::from_secs(3),
             "the command was applied"

@@ -106,21 +106,24 @@ async fn exposed_without_a_token_generates_one_for_rest_and_ws() {
     );
     let ok = command(a, &pause, Some(&token)).await;
     assert_eq!(ok.status, 200, "{}", ok.text());
-    // Reads stay open (the dashboard page itself, the session state).
-    assert_eq!(http(a, "GET", "/api/session", None, "").await.status, 200);
+    // Reads need it too; only the dashboard page (which reads the token from its URL) is open.
+    assert_error(
+        &http(a, "GET", "/api/session", None, "").await,
+        401,
+        "unauthorized",
+    );
+    let bearer = format!("Authorization: Bearer {token}\r\n");
+    assert_eq!(
+        http(a, "GET", "/api/session", None, &bearer).await.status,
+        200
+    );
     assert_eq!(http(a, "GET", "/", None, "").await.status, 200);
 
-    // WebSocket: without the token a command is refused; opened with ?token= it is accepted.
-    let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws"))
-        .await
-        .unwrap();
-    next_op(&mut ws, "hello", Duration::from_secs(5)).await;
-    let r = ws_command(&mut ws, 1, json!({"type": "resume"})).await;
-    assert_eq!(
-        (r["op"].as_str(), r["code"].as_str()),
-        (Some("error"), Some("unauthorized")),
-        "{r}"
-    );
+    // WebSocket: without the token the upgrade is refused; opened with ?token= it is accepted.
+    match tokio_tungstenite::connect_async(format!("ws://{a}/ws")).await {
+        Err(tokio_tungstenite::tungstenite::Error::Http(resp)) => assert_eq!(resp.status(), 401),
+        other => panic!("expected a 401 refusal, got {:?}", other.map(|_| ())),
+    }
     let (mut ws, _) = tokio_tungstenite::connect_async(format!("ws://{a}/ws?token={token}"))
         .await
         .unwrap();

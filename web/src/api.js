@@ -42,6 +42,16 @@ export function token() {
   return cachedToken;
 }
 
+/**
+ * `path` with the token as a query parameter, for what cannot send a header: download links and
+ * plain `fetch`es of server files. Unchanged when no token is kept.
+ */
+export function authorizedUrl(path) {
+  const t = token();
+  if (!t) return path;
+  return `${path}${path.includes('?') ? '&' : '?'}token=${encodeURIComponent(t)}`;
+}
+
 export async function request(method, path, body, { raw = false, timeoutMs = 15000 } = {}) {
   const headers = {};
   const t = token();

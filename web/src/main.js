@@ -8,6 +8,7 @@ import { TimeBase } from './timebase.js';
 import { Connection } from './connection.js';
 import { Replay } from './replay.js';
 import * as proto from './protocol.js';
+import { authorizedUrl } from './api.js';
 import { notify, guarded } from './ui.js';
 import { mountScene } from './panels/scene3d.js';
 import { mountPlots } from './panels/plots.js';
@@ -77,7 +78,7 @@ bus.on('notification', (n) => {
 const env = mountEnvironment(document.getElementById('environment'), { bus, actions });
 mountRunControl(document.getElementById('runcontrol'), { bus, actions });
 const spec = mountSpec(document.getElementById('spec'), { bus, actions });
-const scene = mountScene(document.getElementById('scene'), { bus, actions, robotUrdfPath: proto.ROBOT_URDF, getStainRadius: env.getStainRadius });
+const scene = mountScene(document.getElementById('scene'), { bus, actions, robotUrdfPath: authorizedUrl(proto.ROBOT_URDF), getStainRadius: env.getStainRadius });
 const plots = mountPlots(document.getElementById('plots'), { bus, history, timebase });
 const automaton = mountAutomaton(document.getElementById('automaton'), { bus, timebase, actions });
 const batch = mountBatch(document.getElementById('batch'), { bus, actions });

@@ -8,7 +8,7 @@
 // composer examples) is the server's (`vocabulary` in the description); timelines are parsed
 // by the server (`POST /api/runs` takes the composer's text). Must not touch the DOM.
 
-import { get, post, del } from './api.js';
+import { get, post, del, authorizedUrl } from './api.js';
 
 export const WS_PATH = '/ws';
 export const ROBOT_URDF = '/api/robot/urdf';
@@ -343,7 +343,7 @@ export function makeActions({ scenario = () => null } = {}) {
     submitRun: ({ scenario, timeline, duration, seed }) => post('/api/runs', { scenario, timeline, duration_s: duration, seed }),
     listRuns: () => get('/api/runs').then((r) => (Array.isArray(r) ? r : r?.runs ?? [])),
     deleteRun: (id) => del(`/api/runs/${encodeURIComponent(id)}`),
-    traceUrl: (id, format) => `/api/runs/${encodeURIComponent(id)}/trace?format=${format}`,
+    traceUrl: (id, format) => authorizedUrl(`/api/runs/${encodeURIComponent(id)}/trace?format=${format}`),
     fetchTrace: (id) => get(`/api/runs/${encodeURIComponent(id)}/trace?format=json`, { timeoutMs: 60000 }),
     getRun: (id) => get(`/api/runs/${encodeURIComponent(id)}`),
     // Sweeps: the body of `rtlplan sweep` (runs, seed, duration_s, events | random_events).

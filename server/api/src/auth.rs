@@ -1,13 +1,19 @@
-//! The token: required on every mutating request and WS command when one is in force.
+//! The token: when one is in force, every API request and WebSocket upgrade needs it.
 //!
 //! Owns the middleware, the constant-time comparison and [`generate_token`], the random token
 //! a server bound to anything but loopback makes for itself when `RTLPLAN_TOKEN` is unset
-//! (Jupyter's convention: printed once at start-up in the dashboard URL). Reads need no token.
+//! (Jupyter's convention: printed once at start-up in the dashboard URL). Reads need it too: the
+//! live frames, stored runs and traces are the user's. Only the dashboard's own files (the page
+//! must load to pick the token up from its URL) and the liveness probe stay public. The token
+//! comes as `Authorization: Bearer <token>` or, where a client cannot set headers (a browser
+//! WebSocket, a download link, Foxglove), as the `token` query parameter.
 
-use axum::extract::{Request, State};
-use axum::http::{Method, header};
+use axum::extract::{Query, Request, State};
+use axum::http::header;
 use axum::middleware::Next;
 use axum::response::{IntoResponse, Response};
+
+use serde::Deserialize;
 
 use crate::error::ApiError;
 use crate::state::AppState;
@@ -33,15 +39,32 @@ pub fn token_matches(expected: Option<&str>, given: Option<&str>) -> bool {
     a.iter().zip(b).fold(0u8, |acc, (x, y)| acc | (x ^ y)) == 0
 }
 
+/// Paths that need no token even when one is in force.
+fn is_public(path: &str) -> bool {
+    let guarded = path.starts_with("/api/") || path == "/ws" || path == "/foxglove";
+    !guarded || path == "/api/health"
+}
+
+#[derive(Deserialize)]
+struct TokenQuery {
+    token: Option<String>,
+}
+
 pub async fn require_token(State(app): State<AppState>, req: Request, next: Next) -> Response {
-    let mutating = !matches!(*req.method(), Method::GET | Method::HEAD | Method::OPTIONS);
-    if mutating && app.config.token.is_some() {
-        let given = req
+    let Some(expected) = app.config.token.as_deref() else {
+        return next.run(req).await;
+    };
+    if !is_public(req.uri().path()) {
+        let header = req
             .headers()
             .get(header::AUTHORIZATION)
             .and_then(|v| v.to_str().ok())
             .and_then(|v| v.strip_prefix("Bearer "));
-        if !token_matches(app.config.token.as_deref(), given) {
+        let query = Query::<TokenQuery>::try_from_uri(req.uri())
+            .ok()
+            .and_then(|Query(q)| q.token);
+        let given = header.or(query.as_deref());
+        if !token_matches(Some(expected), given) {
             return ApiError::unauthorized().into_response();
         }
     }
@@ -50,7 +73,29 @@ pub async fn require_token(State(app): State<AppState>, req: Request, next: Next
 
 #[cfg(test)]
 mod tests {
-    use super::{generate_token, token_matches};
+    use super::{generate_token, is_public, token_matches};
+
+    #[test]
+    fn only_the_page_and_the_probe_are_public() {
+        for p in [
+            "/",
+            "/index.html",
+            "/assets/main.js",
+            "/api/health",
+            "/apis",
+        ] {
+            assert!(is_public(p), "{p}");
+        }
+        for p in [
+            "/api/session",
+            "/api/runs/x/trace",
+            "/api/openapi.json",
+            "/ws",
+            "/foxglove",
+        ] {
+            assert!(!is_public(p), "{p}");
+        }
+    }
 
     #[test]
     fn generated_tokens_are_long_hex_and_differ() {

@@ -95,7 +95,7 @@ impl ApiError {
         ApiError::new(
             StatusCode::UNAUTHORIZED,
             "unauthorized",
-            "this server requires a token on mutating requests and commands (`Authorization: Bearer <token>`): open the dashboard with the URL the server printed at start-up (`?token=...`), or use RTLPLAN_TOKEN",
+            "this server requires its token (`Authorization: Bearer <token>` or `?token=<token>`): open the dashboard with the URL the server printed at start-up, or use RTLPLAN_TOKEN",
         )
     }
 

@@ -9,9 +9,9 @@
 //! `rate_hz`, like `/ws`), notifications from its `broadcast`; the real-time thread never waits
 //! on this socket. A client channel (encoding `json`, any topic, schema `rtlplan.Command`)
 //! carries commands with exactly the body of `POST /api/session/commands`; they go through
-//! [`crate::bridge::Live::command`] (the same validation as `/ws` and REST) and need the token
-//! like them (`auth::token_matches`): given in the URL's `token` query parameter, since a
-//! Foxglove client cannot send a per-message token. Malformed client messages get a status
+//! [`crate::bridge::Live::command`] (the same validation as `/ws` and REST). With a token in
+//! force the upgrade itself needs it (`crate::auth`), in the URL's `token` query parameter since
+//! a Foxglove client cannot send headers. Malformed client messages get a status
 //! message of level error and change nothing. Must not encode messages itself (that is
 //! `rtlplan-foxglove`).
 
@@ -31,7 +31,6 @@ use serde::Deserialize;
 use serde_json::{Value, json};
 use tokio::sync::{broadcast, mpsc};
 
-use crate::auth::token_matches;
 use crate::error::ApiError;
 use crate::state::AppState;
 use crate::wire::Command;
@@ -43,7 +42,6 @@ pub const SUBPROTOCOL: &str = "foxglove.websocket.v1";
 pub const DEFAULT_RATE_HZ: f64 = 30.0;
 const MAX_SUBSCRIPTIONS: usize = 64;
 const MAX_CLIENT_CHANNELS: usize = 16;
-const NEEDS_TOKEN: &str = "publishing commands needs the server's token: connect with ?token=...";
 
 /// Channel id on the wire = position in [`Topic::ALL`] + 1.
 fn channel_id(t: Topic) -> u32 {
@@ -75,9 +73,8 @@ pub async fn upgrade(
         Some(r) if r.is_finite() => r.clamp(1.0, 60.0),
         _ => DEFAULT_RATE_HZ,
     };
-    let authed = token_matches(app.config.token.as_deref(), q.token.as_deref());
     ws.max_message_size(64 * 1024)
-        .on_upgrade(move |socket| client(app, socket, rate_hz, authed))
+        .on_upgrade(move |socket| client(app, socket, rate_hz))
 }
 
 /// What the reader hands the writer (the writer owns the socket's sink and the state).
@@ -177,7 +174,7 @@ fn time_msg(t_ns: u64) -> Bytes {
     Bytes::from(b)
 }
 
-async fn client(app: AppState, socket: WebSocket, rate_hz: f64, authed: bool) {
+async fn client(app: AppState, socket: WebSocket, rate_hz: f64) {
     app.ws_clients.fetch_add(1, Ordering::Relaxed);
     let (mut sink, mut stream) = socket.split();
     let (in_tx, mut in_rx) = mpsc::channel::<Inbound>(64);
@@ -188,8 +185,8 @@ async fn client(app: AppState, socket: WebSocket, rate_hz: f64, authed: bool) {
         let mut channels: HashMap<u32, String> = HashMap::new();
         while let Some(Ok(msg)) = stream.next().await {
             let reply = match msg {
-                Message::Text(t) => read_op(&t, authed, &mut channels),
-                Message::Binary(b) => Some(publish(&reader_app, &b, authed, &channels).await),
+                Message::Text(t) => read_op(&t, &mut channels),
+                Message::Binary(b) => Some(publish(&reader_app, &b, &channels).await),
                 Message::Close(_) => break,
                 _ => None,
             };
@@ -319,7 +316,7 @@ fn encoder_for(app: &AppState, generation: u64) -> Option<Encoder> {
 }
 
 /// One text op of the client; `None` when nothing needs to reach the writer.
-fn read_op(text: &str, authed: bool, channels: &mut HashMap<u32, String>) -> Option<Inbound> {
+fn read_op(text: &str, channels: &mut HashMap<u32, String>) -> Option<Inbound> {
     let op = match serde_json::from_str::<ClientOp>(text) {
         Ok(op) => op,
         Err(e) => {
@@ -358,9 +355,6 @@ fn read_op(text: &str, authed: bool, channels: &mut HashMap<u32, String>) -> Opt
         }
         ClientOp::Unsubscribe { subscription_ids } => Some(Inbound::Unsubscribe(subscription_ids)),
         ClientOp::Advertise { channels: list } => {
-            if !authed {
-                return Some(Inbound::Status(2, NEEDS_TOKEN.into()));
-            }
             for c in list {
                 if c.encoding != "json" {
                     return Some(Inbound::Status(
@@ -392,12 +386,7 @@ fn read_op(text: &str, authed: bool, channels: &mut HashMap<u32, String>) -> Opt
 
 /// One binary Client Message Data (opcode 1, channel id, a command as JSON): validated and
 /// applied like a `/ws` command; the answer is a status message.
-async fn publish(
-    app: &AppState,
-    b: &[u8],
-    authed: bool,
-    channels: &HashMap<u32, String>,
-) -> Inbound {
+async fn publish(app: &AppState, b: &[u8], channels: &HashMap<u32, String>) -> Inbound {
     if b.len() < 5 || b[0] != 1 {
         return Inbound::Status(
             2,
@@ -406,9 +395,6 @@ async fn publish(
                 b.len()
             ),
         );
-    }
-    if !authed {
-        return Inbound::Status(2, NEEDS_TOKEN.into());
     }
     let id = u32::from_le_bytes([b[1], b[2], b[3], b[4]]);
     let Some(topic) = channels.get(&id) else {

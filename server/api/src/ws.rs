@@ -19,7 +19,6 @@ use serde::Deserialize;
 use serde_json::json;
 use tokio::sync::{broadcast, mpsc};
 
-use crate::auth::token_matches;
 use crate::error::ApiError;
 use crate::state::AppState;
 use crate::wire::{Command, PROTOCOL_VERSION, session_state};
@@ -28,11 +27,10 @@ const SEND_TIMEOUT: Duration = Duration::from_millis(250);
 const PING_EVERY: Duration = Duration::from_secs(15);
 const SILENT_LIMIT: Duration = Duration::from_secs(45);
 
-/// The query of both WebSocket routes (`/ws`, `/foxglove`).
+/// The query of both WebSocket routes (`/ws`, `/foxglove`); `token` is read by `crate::auth`.
 #[derive(Deserialize)]
 pub struct WsQuery {
     pub(crate) rate_hz: Option<f64>,
-    pub(crate) token: Option<String>,
 }
 
 /// The checks before either WebSocket upgrade: a well-formed query, room under the client limit.
@@ -41,11 +39,9 @@ pub(crate) fn admit(
     q: Result<Query<WsQuery>, QueryRejection>,
 ) -> Result<WsQuery, Response> {
     let Ok(Query(q)) = q else {
-        return Err(ApiError::bad_request(
-            "invalid_query",
-            "rate_hz must be a number, token a string",
-        )
-        .into_response());
+        return Err(
+            ApiError::bad_request("invalid_query", "rate_hz must be a number").into_response(),
+        );
     };
     if app.ws_clients.load(Ordering::Relaxed) as usize >= app.config.limits.max_ws_clients {
         return Err(
@@ -58,14 +54,8 @@ pub(crate) fn admit(
 #[derive(Deserialize)]
 #[serde(tag = "op", rename_all = "snake_case")]
 enum ClientMsg {
-    Subscribe {
-        rate_hz: f64,
-    },
-    Command {
-        id: Option<u64>,
-        token: Option<String>,
-        command: Command,
-    },
+    Subscribe { rate_hz: f64 },
+    Command { id: Option<u64>, command: Command },
 }
 
 enum Out {
@@ -91,12 +81,11 @@ pub async fn upgrade(
         Err(r) => return r,
     };
     let rate = clamp_rate(q.rate_hz.unwrap_or(30.0));
-    let authed = token_matches(app.config.token.as_deref(), q.token.as_deref());
     ws.max_message_size(64 * 1024)
-        .on_upgrade(move |socket| client(app, socket, rate, authed))
+        .on_upgrade(move |socket| client(app, socket, rate))
 }
 
-async fn client(app: AppState, socket: WebSocket, rate_hz: f64, authed: bool) {
+async fn client(app: AppState, socket: WebSocket, rate_hz: f64) {
     app.ws_clients.fetch_add(1, Ordering::Relaxed);
     let (mut sink, mut stream) = socket.split();
     let (out_tx, mut out_rx) = mpsc::channel::<Out>(64);
@@ -123,19 +112,15 @@ async fn client(app: AppState, socket: WebSocket, rate_hz: f64, authed: bool) {
                     let _ = out_tx.send(Out::Rate(clamp_rate(rate_hz))).await;
                     None
                 }
-                Ok(ClientMsg::Command { id, token, command }) => {
-                    let ok = authed
-                        || token_matches(reader_app.config.token.as_deref(), token.as_deref());
-                    if !ok {
-                        Some(error_msg(id, &ApiError::unauthorized()))
-                    } else {
-                        match reader_app.live.command(&command).await {
-                            Ok(ack) => Some(
-                                json!({"op": "ack", "id": id, "sim_time_s": ack.sim_time_s})
-                                    .to_string(),
-                            ),
-                            Err(e) => Some(error_msg(id, &e)),
-                        }
+                // The socket was authenticated at the upgrade (`crate::auth`); a `token` field
+                // in the message, which older clients send, is ignored.
+                Ok(ClientMsg::Command { id, command }) => {
+                    match reader_app.live.command(&command).await {
+                        Ok(ack) => Some(
+                            json!({"op": "ack", "id": id, "sim_time_s": ack.sim_time_s})
+                                .to_string(),
+                        ),
+                        Err(e) => Some(error_msg(id, &e)),
                     }
                 }
             };
