@@ -226,3 +226,47 @@ fn shipped_scenarios_plan_everywhere() {
         assert_eq!(o.status.code(), Some(2));
     }
 }
+
+/// `rtlplan plan --all | head -1`: the reader leaves after one line while the planner still has
+/// 3 072 lines (about 600 KB, far past a 64 KiB pipe buffer) to print. The binary ends quietly
+/// (SIGPIPE, as `cat` does), never with a "failed printing to stdout" panic.
+#[test]
+fn a_reader_that_leaves_early_ends_the_listing_quietly() {
+    use std::io::{BufRead, BufReader};
+    use std::os::unix::process::ExitStatusExt;
+    use std::process::Stdio;
+
+    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/mannequin.toml");
+    let full = plan(&[spec, "--all"]);
+    assert!(
+        full.status.success(),
+        "{}",
+        String::from_utf8_lossy(&full.stderr)
+    );
+    assert!(
+        full.stdout.len() > 4 * 65_536,
+        "{} bytes",
+        full.stdout.len()
+    );
+
+    let mut child = Command::new(env!("CARGO_BIN_EXE_rtlplan"))
+        .args(["plan", spec, "--all"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut first = String::new();
+    BufReader::new(child.stdout.take().unwrap())
+        .read_line(&mut first)
+        .unwrap();
+    assert!(first.starts_with("{\"state\""), "{first}");
+    // The reader is dropped here: the pipe closes with most of the listing unwritten.
+    let out = child.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    assert!(
+        out.status.signal() == Some(libc::SIGPIPE) || out.status.success(),
+        "{:?}: {stderr}",
+        out.status
+    );
+}

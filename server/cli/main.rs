@@ -46,8 +46,32 @@ enum Command {
     Serve(serve::Args),
 }
 
+/// Rust ignores SIGPIPE, so `println!` panics once the reader of a pipe has gone
+/// (`rtlplan plan --all | head`). The one-shot commands take the Unix default back and end
+/// quietly, as `cat` does. The server, the worker and sweeps keep ignoring it: a closed socket
+/// is an error to handle there, never a reason to die.
+fn end_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called first in main, before any thread exists; SIG_DFL is a valid disposition.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
+    if matches!(
+        cli.command,
+        Some(
+            Command::Translate(_)
+                | Command::Check(_)
+                | Command::Learn(_)
+                | Command::Plan(_)
+                | Command::Run(_)
+        )
+    ) {
+        end_quietly_on_closed_pipe();
+    }
     match cli.command {
         Some(Command::Translate(args)) => translate::run(args),
         Some(Command::Check(args)) => check::run(args),
