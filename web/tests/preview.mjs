@@ -29,7 +29,9 @@ const page = await ctx.newPage();
 const errors = watchErrors(page, [/404/, /WebSocket/]);
 await page.goto(base);
 const big = process.argv.includes('--mannequin');
-const aut = big ? hoaToJson(readFileSync('/work/shared/data/automata/mannequin.hoa', 'utf8')) : {
+// The authors' data (not redistributable): RTLPLAN_SHARED_DATA, else ../shared/data beside the clone.
+const shared = process.env.RTLPLAN_SHARED_DATA ?? join(here, '../../../shared/data');
+const aut = big ? hoaToJson(readFileSync(join(shared, 'automata/mannequin.hoa'), 'utf8')) : {
   aps: ['left', 'right', 'stain', 'wipe_left', 'wipe_right', 'reach_stain', 'wipe_stain'], initial: 0, deterministic: false,
   states: [0, 1, 2, 3, 4].map((id) => ({ id, accepting: id === 1 || id === 2 })),
   edges: [[0, 1, 'left & wipe_left'], [0, 2, 'right & wipe_right'], [1, 1, 'left & wipe_left'], [1, 2, 'right & wipe_right'], [2, 2, 'right & wipe_right'], [2, 1, 'left & wipe_left'], [1, 3, 'stain & reach_stain'], [2, 3, 'stain & reach_stain'], [3, 4, 'stain & wipe_stain'], [4, 1, '!stain & left'], [4, 2, '!stain & right'], [3, 3, 'stain & reach_stain']].map(([src, dst, label]) => ({ src, dst, label, cubes: [] })),

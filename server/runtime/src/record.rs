@@ -117,8 +117,6 @@ pub struct RunStats {
     pub behaviour_start_s: Vec<f64>,
     /// Applied events (time, kind).
     pub applied: Vec<(f64, EventKind)>,
-    #[serde(skip)]
-    pub now_s: f64,
 }
 
 impl RunStats {
@@ -141,7 +139,6 @@ impl RunStats {
             behaviours: Vec::with_capacity(256),
             behaviour_start_s: Vec::with_capacity(256),
             applied: Vec::with_capacity(64),
-            now_s: 0.0,
         }
     }
 
