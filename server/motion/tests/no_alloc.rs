@@ -1,13 +1,35 @@
 //! The per-tick path allocates nothing (closed-form fast path; clarabel's own solve()
 //! allocates a little internally): this thread's allocations (allocation-counter) around 4 000 planner
-//! steps over every behaviour type (including a switch, mixing and the safety filter).
+//! steps over every behaviour type (including a switch, mixing and the safety filter), on a
+//! motion with a learned tool orientation (so every track tick also evaluates q*(φ)); and the
+//! field's own tick (`track`) and `orientation_at` called directly.
 
 mod common;
 
 use nalgebra::Vector3;
+use rtlplan_motion::curve::{Basis, Curve};
+use rtlplan_motion::motion::{DEFAULT_SEARCH_AHEAD_S, ROLLOUT_TICK_S};
+use rtlplan_motion::orientation::OrientationPath;
 use rtlplan_motion::{
-    CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
+    CoverRegion, LearnedMotion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams,
+    Scene, Sphere,
 };
+
+/// The test ellipse with a tool orientation tilting along it (tool down ⊗ exp(r(τ))).
+fn oriented_ellipse() -> LearnedMotion {
+    let mut r = vec![[0.0; 3]; 5];
+    r[1] = [0.2, 0.0, 0.0];
+    r[4] = [0.0, 0.1, 0.05];
+    common::ellipse_motion("m", Vector3::new(0.45, -0.28, 0.02), 0.12, 0.16, 6.0).with_orientation(
+        Some(OrientationPath {
+            mean_wxyz: [0.0, 1.0, 0.0, 0.0],
+            curve: Curve {
+                basis: Basis::Fourier,
+                coefficients: r,
+            },
+        }),
+    )
+}
 
 fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
     let sphere = [Sphere {
@@ -50,17 +72,7 @@ fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
 
 #[test]
 fn planner_steps_allocate_nothing() {
-    let lib = MotionLibrary::new(
-        vec![common::ellipse_motion(
-            "m",
-            Vector3::new(0.45, -0.28, 0.02),
-            0.12,
-            0.16,
-            6.0,
-        )],
-        PlannerParams::default(),
-    )
-    .unwrap();
+    let lib = MotionLibrary::new(vec![oriented_ellipse()], PlannerParams::default()).unwrap();
     let mut planner = MotionPlanner::new();
     let n = run(&mut planner, &lib);
     assert_eq!(n, 0, "{n} allocations in 4 000 closed-form-path steps");
@@ -71,4 +83,25 @@ fn planner_steps_allocate_nothing() {
     // data updates are in place); bound it so a regression on our side shows.
     eprintln!("clarabel-only path: {n} allocations in 4 000 steps");
     assert!(n <= 3 * 4000, "{n} allocations in 4 000 clarabel steps");
+}
+
+#[test]
+fn the_field_tick_and_the_learned_orientation_allocate_nothing() {
+    let m = oriented_ellipse();
+    let mut x = m.reference(0.1).pos_m + Vector3::new(0.01, -0.005, 0.002);
+    let mut phase = m.start_phase(&x);
+    let mut tilt = 0.0;
+    let n = allocation_counter::measure(|| {
+        for _ in 0..4000 {
+            let f = m.track(&x, &mut phase, DEFAULT_SEARCH_AHEAD_S);
+            x += f.velocity_mps * ROLLOUT_TICK_S;
+            tilt += m.orientation_at(phase).expect("learned").angle();
+        }
+    })
+    .count_total;
+    assert!(tilt > 0.0);
+    assert_eq!(
+        n, 0,
+        "{n} allocations in 4 000 track + orientation_at calls"
+    );
 }

@@ -60,6 +60,9 @@ pub struct Frame {
     /// Tool-centre point position and orientation (w, x, y, z) in the base frame.
     pub tcp_pos_m: [f64; 3],
     pub tcp_quat: [f64; 4],
+    /// The tool orientation the controller's orientation DS tracks (w, x, y, z): a tracked
+    /// motion's learned q*(φ), else tool down, blended over a switch's mixing ramp.
+    pub tcp_quat_desired: [f64; 4],
     pub tcp_vel_mps: [f64; 3],
     /// Reference velocity sent to the impedance controller.
     pub xdot_ref_mps: [f64; 3],

@@ -323,7 +323,7 @@ impl Session {
             release: self.env_out.release_object,
         });
         let cmd = controller(m.out.xdot_ref_mps, self.teach.on);
-        let plant = self.plant.step(&cmd, grip);
+        let plant = self.plant.step(&cmd, grip, &m.orientation);
         tm.non_finite(plant.non_finite);
         let t_next = (self.tick + 1) as f64 * TICK_S;
         tm.stats.safety.step(

@@ -29,7 +29,7 @@ mod behaviours;
 pub mod library;
 mod objective;
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 
 use crate::MotionError;
 use crate::barrier::{MAX_SAFETY, SafetyRows, Scene};
@@ -114,6 +114,10 @@ pub struct StepOutput {
     /// Truth value of the active behaviour (paper Definition 1).
     pub truth: bool,
     pub events: Events,
+    /// The tool orientation the tracked motion commands at this tick's phase (its learned
+    /// q*(φ), [`crate::LearnedMotion::orientation_at`]); `None` when the behaviour is not a
+    /// track of a motion with a learned orientation (the host keeps its default then).
+    pub orientation: Option<UnitQuaternion<f64>>,
 }
 
 impl StepOutput {
@@ -145,6 +149,7 @@ impl Default for StepOutput {
             beta: 1.0,
             truth: false,
             events: Events::default(),
+            orientation: None,
         }
     }
 }
@@ -372,6 +377,10 @@ impl MotionPlanner {
             ),
             _ => (None, None, None),
         };
+        let orientation = match self.active {
+            Active::Track { id, .. } => lib.motions[id].orientation_at(self.phase),
+            _ => None,
+        };
         let mut safety_barriers = [0.0; MAX_SAFETY];
         for (slot, r) in safety_barriers.iter_mut().zip(self.safety.rows()) {
             *slot = r.value;
@@ -390,6 +399,7 @@ impl MotionPlanner {
             beta,
             truth,
             events,
+            orientation,
         };
         Ok(&self.out)
     }

@@ -4,11 +4,15 @@
 //! compiled [`crate::behaviours::MotionModel`]), the per-tick barrier scene
 //! ([`crate::safety::BarrierScene`]) and the last stain box the camera reported (kept while a
 //! stain behaviour finishes). Each tick it resolves the behaviour's targets from the world
-//! ([`crate::behaviours::resolve`]) and runs one CLF-CBF QP step. Must not decide truth values
-//! (that is [`super::monitor`]'s) or touch the robot.
+//! ([`crate::behaviours::resolve`]) and runs one CLF-CBF QP step. It also owns the tool
+//! orientation the controller's orientation DS is given: a tracked motion's learned q*(φ)
+//! when it has one, else the controller's default (tool down), blended over the planner's
+//! mixing ramp on a switch (slerp by β) so the desired orientation never jumps. Must not
+//! decide truth values (that is [`super::monitor`]'s) or touch the robot.
 
-use nalgebra::Vector3;
-use rtlplan_motion::{MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
+use nalgebra::{UnitQuaternion, Vector3};
+use rtlplan_motion::{Events, MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
+use rtlplan_robot::controller::tool_down_orientation;
 
 use crate::behaviours::{World, resolve};
 use crate::compiled::CompiledScenario;
@@ -39,6 +43,8 @@ pub struct MotionTick {
     pub behaviour: MotionBehaviour,
     /// The planner refused the inputs (the output is the default: zero velocity).
     pub failed: bool,
+    /// The tool orientation for the controller's orientation DS this tick.
+    pub orientation: UnitQuaternion<f64>,
 }
 
 /// Data of the motion planner block.
@@ -48,6 +54,8 @@ pub struct MotionBlock {
     barriers: BarrierScene,
     /// Last stain box the camera reported (kept while a stain behaviour finishes).
     stain_box_m: Option<[f64; 4]>,
+    /// The orientation commanded when the running mix started (slerped to the new one by β).
+    orientation_from: UnitQuaternion<f64>,
     last: MotionTick,
 }
 
@@ -57,10 +65,12 @@ impl MotionBlock {
             planner: MotionPlanner::new(),
             barriers: BarrierScene::new(&model.safety),
             stain_box_m: None,
+            orientation_from: tool_down_orientation(),
             last: MotionTick {
                 out: MotionOutput::default(),
                 behaviour: MotionBehaviour::Hold,
                 failed: false,
+                orientation: tool_down_orientation(),
             },
         }
     }
@@ -94,12 +104,36 @@ impl MotionBlock {
             Ok(out) => (*out, false),
             Err(_) => (MotionOutput::default(), true),
         };
+        let orientation = if failed {
+            self.last.orientation
+        } else {
+            self.orientation(&out)
+        };
         self.last = MotionTick {
             out,
             behaviour: mb,
             failed,
+            orientation,
         };
         self.last
+    }
+
+    /// The desired tool orientation after tick `out`: the motion's learned one (else tool
+    /// down), reached along the planner's mixing ramp from the one commanded at the switch.
+    /// No allocation.
+    fn orientation(&mut self, out: &MotionOutput) -> UnitQuaternion<f64> {
+        if out.events.contains(Events::SWITCHED) {
+            self.orientation_from = self.last.orientation;
+        }
+        let target = out.orientation.unwrap_or_else(tool_down_orientation);
+        if out.beta >= 1.0 {
+            return target;
+        }
+        // try_slerp takes the shorter way (q ~ −q); it is undefined only half a turn apart,
+        // where the target is commanded at once (the orientation DS clips the error).
+        self.orientation_from
+            .try_slerp(&target, out.beta.max(0.0), 1e-9)
+            .unwrap_or(target)
     }
 
     /// The same world under another specification: the new model's barrier scene (swapped

@@ -5,9 +5,10 @@
 //! it should), which scene object is the scenario's, and the measured outputs the other blocks
 //! read (TCP position, "holding the object"). The controller's mode is chosen here: velocity
 //! tracking of ẋ_ref, the robot crate's compliant teach mode, or a hold when ẋ_ref is not
-//! finite. Must not plan or decide what the gripper does (that is [`super::gripper`]'s).
+//! finite; the orientation DS gets the tool orientation the motion block chose. Must not plan
+//! or decide what the gripper does (that is [`super::gripper`]'s).
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use rtlplan_robot::{Command, GripperCommand, Robot, RobotConfig, Vector7};
 
 use crate::error::Error;
@@ -64,12 +65,19 @@ impl Plant {
         })
     }
 
-    /// One tick: the gripper command (if any), then the controller's `cmd` through the
-    /// simulator. No allocation.
-    pub fn step(&mut self, cmd: &Command, gripper: Option<GripperCommand>) -> PlantOutput {
+    /// One tick: the gripper command (if any) and the desired tool `orientation` (the
+    /// controller's orientation DS), then the controller's `cmd` through the simulator. No
+    /// allocation.
+    pub fn step(
+        &mut self,
+        cmd: &Command,
+        gripper: Option<GripperCommand>,
+        orientation: &UnitQuaternion<f64>,
+    ) -> PlantOutput {
         if let Some(g) = gripper {
             self.robot.set_gripper(g);
         }
+        self.robot.set_desired_orientation(*orientation);
         let mut non_finite = false;
         if self.robot.step(cmd).is_err() {
             non_finite = true;

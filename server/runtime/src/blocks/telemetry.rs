@@ -231,6 +231,8 @@ impl Telemetry {
         }
         let o = robot.tcp_orientation();
         f.tcp_quat = [o.w, o.i, o.j, o.k];
+        let d = robot.controller().desired_orientation();
+        f.tcp_quat_desired = [d.w, d.i, d.j, d.k];
         f.tcp_vel_mps = robot.tcp_velocity().into();
         let out = v.motion;
         f.xdot_ref_mps = out.xdot_ref_mps.into();
