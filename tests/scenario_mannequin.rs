@@ -101,6 +101,106 @@ fn fig7_legs_hands_back_dry_dip_squeeze_resume() {
     );
 }
 
+/// Contact with the mannequin (its parts fitted to the demonstrated wipes, specs/mannequin.toml):
+/// the towel rides on the legs, pressing with a small normal force, the hands and the back
+/// are wiped with contact on, and a 60 N push straight down while wiping the legs moves the
+/// towel no more than a few millimetres into them. The run is verified as usual.
+#[test]
+fn the_towel_rides_on_the_fitted_mannequin_and_a_push_does_not_go_through() {
+    let (s, m) = load("mannequin");
+    let hand = prop(&s, "hand");
+    let push_s = 6.0;
+    let events = vec![
+        (
+            push_s,
+            EventKind::Push {
+                force_n: [0.0, 0.0, -60.0],
+                duration_s: 0.5,
+            },
+        ),
+        (
+            12.0,
+            EventKind::Set {
+                prop: hand,
+                value: true,
+            },
+        ),
+        (18.0, EventKind::Gesture),
+    ];
+    let out = run_events(&m, events, 24.0, 3);
+    assert_satisfied(&out);
+    let seq = sequence(&out);
+    assert_eq!(
+        seq[..4],
+        ["w_leg", "w_hand", "w_back", "w_hand"],
+        "{}",
+        out.summary.to_json_line()
+    );
+    let rows = &out.trace.as_ref().expect("trace").rows;
+    let id = |n: &str| i32::from(s.controllable_id(n).unwrap());
+    // Per wiping behaviour: the largest tool normal force (N), the share of its rows with the
+    // towel pressing (> 0.1 N), the deepest penetration (m).
+    let stats = |b: i32, t0: f64, t1: f64| {
+        let rs: Vec<_> = rows
+            .iter()
+            .filter(|r| r.behaviour == b && r.t_s >= t0 && r.t_s < t1)
+            .collect();
+        let max_n = rs
+            .iter()
+            .map(|r| r.contact_tool_normal_n)
+            .fold(0.0, f64::max);
+        let pressing = rs.iter().filter(|r| r.contact_tool_normal_n > 0.1).count();
+        let pen = rs
+            .iter()
+            .map(|r| r.contact_penetration_m)
+            .fold(0.0, f64::max);
+        (
+            max_n,
+            pressing as f64 / rs.len().max(1) as f64,
+            pen,
+            rs.len(),
+        )
+    };
+    let legs = stats(id("w_leg"), 0.0, push_s);
+    let hands = stats(id("w_hand"), 0.0, 1e9);
+    let back = stats(id("w_back"), 0.0, 1e9);
+    eprintln!(
+        "mannequin contact (max tool normal N, share pressing, max depth m, rows): legs {legs:?}, hands {hands:?}, back {back:?}"
+    );
+    // The towel presses on the legs (a small force, not a shove) and touches hands and back.
+    assert!(
+        legs.0 > 0.5 && legs.0 < 30.0 && legs.1 > 0.1,
+        "legs: {legs:?}"
+    );
+    for (name, st) in [("hands", hands), ("back", back)] {
+        assert!(st.3 > 100 && st.0 > 0.1, "{name}: {st:?}");
+    }
+    // The push: the legs hold the towel up; it goes a few millimetres in, not through.
+    let during: Vec<_> = rows
+        .iter()
+        .filter(|r| r.t_s >= push_s && r.t_s <= push_s + 1.0)
+        .collect();
+    let peak_n = during
+        .iter()
+        .map(|r| r.contact_force_n[2])
+        .fold(0.0, f64::max);
+    let peak_depth = during
+        .iter()
+        .map(|r| r.contact_penetration_m)
+        .fold(0.0, f64::max);
+    eprintln!("mannequin push: peak upward contact force {peak_n:.1} N, depth {peak_depth:.4} m");
+    assert!(peak_n > 30.0, "the legs push back: {peak_n} N");
+    assert!(peak_depth < 0.005, "depth {peak_depth} m");
+    let all_depth = rows
+        .iter()
+        .map(|r| r.contact_penetration_m)
+        .fold(0.0, f64::max);
+    assert!(
+        all_depth < 0.005,
+        "deepest penetration of the run {all_depth} m"
+    );
+}
+
 /// 100 seeded random timelines (switches, gestures, drying, a person coming and going,
 /// pushes): every run verified, no violation, no deadlock.
 /// (Session 1 measured 90 / 10 / 0: d_p / b_p deadline misses — a reach that rode the

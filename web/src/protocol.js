@@ -166,6 +166,7 @@ export function normSample(raw, dec = NO_DECODING) {
     stains: normStains(rt, dec),
     eraser: normObject(rt),
     force_n: vec3(rt.external_force_n ?? rt.force_n),
+    contact: normContact(rt),
     status: num(rt.status),
   };
   s.reach = normReach(rt);
@@ -259,11 +260,29 @@ function normObject(rt) {
   return undefined;
 }
 
+/**
+ * Contact with the scene's solids (server/runtime/src/frame.rs `contact_*`): the total force's
+ * magnitude (N), the tool's normal force (N, what a wipe presses with) and the deepest
+ * penetration (m). WS frames and trace rows carry the same fields.
+ */
+function normContact(rt) {
+  const f = vec3(rt.contact_force_n);
+  const tool = num(rt.contact_tool_normal_n);
+  const pen = num(rt.contact_penetration_m);
+  if (!f && tool === undefined && pen === undefined) return undefined;
+  return { force_n: f ? Math.hypot(f[0], f[1], f[2]) : undefined, tool_normal_n: tool, penetration_m: pen };
+}
+
 /** Numeric channels of a sample for the History (CSV export takes these columns). */
 export function channels(s) {
   const out = { clf_v: s.clf_v, stl_b: s.stl_b, qp_us: s.qp_us, speed_mps: s.speed_mps, ref_speed_mps: s.ref_speed_mps, state: s.state, reach_radius_m: s.reach?.radius_m };
   if (s.cbf) for (const k in s.cbf) out[`cbf:${k}`] = s.cbf[k];
   if (s.tcp) [out.tcp_x_m, out.tcp_y_m, out.tcp_z_m] = s.tcp;
+  if (s.contact) {
+    out.contact_n = s.contact.force_n;
+    out.contact_tool_n = s.contact.tool_normal_n;
+    out.contact_pen_mm = s.contact.penetration_m === undefined ? undefined : s.contact.penetration_m * 1000;
+  }
   return out;
 }
 

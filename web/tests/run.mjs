@@ -740,6 +740,43 @@ test('reconnects by itself after a server restart', async ({ ctx, server }) => {
   assert(real.length === 0, `no other errors: ${real.join(' | ')}`);
 });
 
+test('the contact plot shows the board pushing back on a 60 N push, with the tool a few mm in', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const names = await page.evaluate(() => window.__dash.plots.charts.find((c) => c.def.id === 'contact').names);
+  assert(JSON.stringify(names) === '["contact_n","contact_tool_n","contact_pen_mm"]', `contact lines: ${names}`);
+  await page.waitForTimeout(1500);
+  const r = await fetch(`${server.base}/api/session/commands`, { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify({ type: 'push', force_n: [0, 0, -60], duration_s: 0.5 }) });
+  assert(r.ok, `push accepted: ${r.status}`);
+  // The largest values the dashboard's history holds (the frames of the push and after).
+  const peak = () => page.evaluate(() => {
+    const h = window.__dash.history;
+    const max = (n) => {
+      const c = h.channels.get(n);
+      let m = -Infinity;
+      for (let k = 0; c && k < h.len; k++) {
+        const v = c[h.idx(k)];
+        if (v > m) m = v;
+      }
+      return m;
+    };
+    return { force: max('contact_n'), tool: max('contact_tool_n'), pen: max('contact_pen_mm') };
+  });
+  await page.waitForFunction(() => {
+    const c = window.__dash.history.channels.get('contact_n');
+    const h = window.__dash.history;
+    for (let k = 0; c && k < h.len; k++) if (c[h.idx(k)] > 40) return true;
+    return false;
+  }, null, { timeout: 10_000 }).catch(() => {});
+  const p = await peak();
+  report.contact_push_peak = p;
+  assert(p.force > 40, `the board pushes back (${p.force} N peak)`);
+  assert(p.pen > 0 && p.pen < 5, `the tool stays within a few mm of the surface (${p.pen} mm)`);
+  const readout = await page.textContent('#plots .plot[data-chart="contact"] .readout');
+  assert(/tool_n/.test(readout) && /pen_mm/.test(readout), `readout names the contact lines: ${readout}`);
+  await shot(page, 'plots-contact');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('plots pause the view while data keeps buffering, and export the visible range as CSV', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   await page.waitForTimeout(2000);

@@ -152,6 +152,16 @@ export const unitTests = [
     // Without names (no description), sets are numbered.
     assert(JSON.stringify(Object.keys(normSample({ sim_time_s: 1, cbf: [1, 2, 0, 0, 0, 0], cbf_count: 2 }).cbf)) === '["set_1","set_2"]', 'numbered sets');
   }],
+  ['protocol: contact force, tool normal force and penetration become the contact plot\'s channels', () => {
+    const s = normSample({ sim_time_s: 1, contact_force_n: [3, 0, 4], contact_tool_normal_n: 2.5, contact_penetration_m: 0.0012 });
+    assert(s.contact.force_n === 5 && s.contact.tool_normal_n === 2.5, JSON.stringify(s.contact));
+    const ch = channels(s);
+    assert(ch.contact_n === 5 && ch.contact_tool_n === 2.5 && Math.abs(ch.contact_pen_mm - 1.2) < 1e-12, JSON.stringify(ch));
+    // A trace row without contact fields (older runs) has no contact lines, not zeros.
+    const old = channels(normSample({ sim_time_s: 1, qp_time_us: 3 }));
+    assert(!('contact_n' in old) && !('contact_pen_mm' in old), JSON.stringify(old));
+    assert(normSample({ sim_time_s: 1, contact_force_n: [NaN, 0, 0], contact_tool_normal_n: 'x' }).contact === undefined, 'bad fields dropped');
+  }],
   ['protocol: the reach ball and its deadline come from the reach_* fields while a reach runs', () => {
     normDescription({ scenario: 'w', propositions: [{ name: 'reach', kind: 'controllable', behaviour: 'reach' }] });
     const on = normSample({ sim_time_s: 10, behaviour_name: 'reach', tcp_pos_m: [0.3, 0, 0], target_m: [0, 0, 0], stl_barrier: 0.01, reach_active: true, reach_center_m: [0, 0, 0.1], reach_radius_m: 0.25, reach_deadline_s: 3, reach_clock_s: 1.25 });

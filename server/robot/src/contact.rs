@@ -12,7 +12,7 @@
 //! step's stability bound up to ~150 N of normal force.
 //!
 //! Geometry: spheres on the robot vs the scene's primitive solids ([`crate::scene::Shape`]):
-//! the supports always, the obstacles with [`ContactConfig::obstacles`],
+//! the supports always, the obstacles with [`ContactConfig::obstacles`] (on by default),
 //! with the normal from the solid's signed-distance gradient (central differences). The tool
 //! sphere is the held object's pad (centred on the object, radius its half height) while an
 //! object is held, and the fingertips (at the TCP) otherwise.
@@ -44,10 +44,9 @@ pub struct ContactConfig {
     /// Radius of the fingertip sphere at the TCP when nothing is held (m).
     pub fingertip_radius_m: f64,
     /// Contact with obstacle solids too (mannequin parts, bowl), not only with supports
-    /// (board, table, holders). Off by default: the shipped mannequin shapes are coarse and
-    /// the demonstrated wiping motions pass up to 8 cm inside them (wipe_back in `back`,
-    /// wipe_hands in `left_arm` / `torso`), so solid obstacles would keep the tool off the
-    /// demonstrations; on once the shapes are fitted to the demonstrated surfaces.
+    /// (board, table, holders). On by default: the shipped mannequin's parts are fitted to the
+    /// demonstrated wipes (specs/mannequin.toml), so the towel rides on them; off gives the
+    /// old supports-only contact (a scene whose obstacles cut its own motions).
     pub obstacles: bool,
 }
 
@@ -60,7 +59,7 @@ impl Default for ContactConfig {
             friction_mu: 0.4,
             slip_speed_m_per_s: 0.05,
             fingertip_radius_m: 0.01,
-            obstacles: false,
+            obstacles: true,
         }
     }
 }

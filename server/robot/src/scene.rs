@@ -329,10 +329,11 @@ impl Scene {
         }
     }
 
-    /// The mannequin lying on a table, from the extents the authors' demos cover: legs
-    /// x 0.29–0.51, y −0.64…0.02, z 0.18–0.27; hands x 0.16–0.66, y 0.18–0.59, z 0.21–0.56;
-    /// back x 0.22–0.53, y 0.32–0.60, z 0.28–0.48. Shapes sit just below those wiping
-    /// extents; the water bowl at the authors' dip position (0.67, −0.35); the towel beside it.
+    /// The mannequin lying on a table, its wiped parts fitted to the shipped demonstrations
+    /// (specs/motions/wipe_{legs,hands,back}.csv; the same solids as specs/mannequin.toml,
+    /// whose comment gives the fit): the legs one capsule along y, the arms and the back
+    /// capsules under the demonstrated strokes, a low torso slab; the water bowl at the
+    /// authors' dip position (0.67, −0.35); the towel beside it.
     pub fn mannequin() -> Scene {
         let table_top = 0.15;
         Scene {
@@ -347,45 +348,46 @@ impl Scene {
                     },
                 },
                 Solid {
-                    name: "left_leg".into(),
+                    name: "legs".into(),
                     role: SolidRole::Obstacle,
                     shape: Shape::Capsule {
-                        a_m: [0.35, -0.60, 0.165],
-                        b_m: [0.35, -0.02, 0.165],
-                        radius_m: 0.045,
-                    },
-                },
-                Solid {
-                    name: "right_leg".into(),
-                    role: SolidRole::Obstacle,
-                    shape: Shape::Capsule {
-                        a_m: [0.45, -0.60, 0.165],
-                        b_m: [0.45, -0.02, 0.165],
-                        radius_m: 0.045,
+                        a_m: [0.448, -0.62, 0.090],
+                        b_m: [0.448, 0.0, 0.090],
+                        radius_m: 0.142,
                     },
                 },
                 Solid {
                     name: "torso".into(),
                     role: SolidRole::Obstacle,
                     shape: Shape::Box {
-                        center_m: [0.40, 0.30, 0.22],
-                        half_extents_m: [0.14, 0.28, 0.06],
+                        center_m: [0.40, 0.30, 0.175],
+                        half_extents_m: [0.14, 0.28, 0.025],
                     },
                 },
                 Solid {
-                    name: "back".into(),
+                    name: "back_lower".into(),
                     role: SolidRole::Obstacle,
-                    shape: Shape::Box {
-                        center_m: [0.375, 0.46, 0.35],
-                        half_extents_m: [0.145, 0.13, 0.09],
+                    shape: Shape::Capsule {
+                        a_m: [0.449, 0.425, 0.300],
+                        b_m: [0.510, 0.343, 0.244],
+                        radius_m: 0.04,
+                    },
+                },
+                Solid {
+                    name: "back_upper".into(),
+                    role: SolidRole::Obstacle,
+                    shape: Shape::Capsule {
+                        a_m: [0.298, 0.513, 0.366],
+                        b_m: [0.448, 0.393, 0.311],
+                        radius_m: 0.03,
                     },
                 },
                 Solid {
                     name: "left_arm".into(),
                     role: SolidRole::Obstacle,
                     shape: Shape::Capsule {
-                        a_m: [0.20, 0.40, 0.18],
-                        b_m: [0.22, 0.22, 0.46],
+                        a_m: [0.210, 0.201, 0.347],
+                        b_m: [0.205, 0.498, 0.175],
                         radius_m: 0.035,
                     },
                 },
@@ -393,8 +395,8 @@ impl Scene {
                     name: "right_arm".into(),
                     role: SolidRole::Obstacle,
                     shape: Shape::Capsule {
-                        a_m: [0.62, 0.40, 0.18],
-                        b_m: [0.60, 0.22, 0.46],
+                        a_m: [0.615, 0.227, 0.515],
+                        b_m: [0.609, 0.515, 0.349],
                         radius_m: 0.035,
                     },
                 },
@@ -492,7 +494,7 @@ mod tests {
             radius_m: 0.1,
         };
         let e = s.validate().unwrap_err();
-        assert_eq!(e.item, "left_leg");
+        assert_eq!(e.item, "legs");
         assert!(e.to_string().contains("center_m"), "{e}");
         assert!(serde_json::from_str::<Scene>(r#"{"name":"x","solids":[{"name":"a","role":"support","shape":{"type":"cone"}}],"objects":[],"floor_z_m":0}"#).is_err());
     }

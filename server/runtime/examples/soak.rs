@@ -10,6 +10,8 @@
 //!     --runs 1000 --duration 120 --max-push 60 [--scenario whiteboard] [--first-seed 0]
 //! ```
 //! `--budget-s S` stops starting new runs after S wall seconds and reports how many ran.
+//! `--trace-dir D` re-runs each failing seed with its trace and writes `D/<scenario>-<seed>.csv`
+//! and the timeline `D/<scenario>-<seed>.timeline.json` (what a reproduction needs).
 
 use std::time::Instant;
 
@@ -25,6 +27,7 @@ struct Args {
     scenarios: Vec<String>,
     first_seed: u64,
     budget_s: f64,
+    trace_dir: Option<std::path::PathBuf>,
 }
 
 fn args() -> Args {
@@ -35,6 +38,7 @@ fn args() -> Args {
         scenarios: vec!["whiteboard".into(), "mannequin".into(), "cooking".into()],
         first_seed: 0,
         budget_s: f64::INFINITY,
+        trace_dir: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -47,10 +51,38 @@ fn args() -> Args {
             "--scenario" => a.scenarios = vec![v],
             "--first-seed" => a.first_seed = num(&v) as u64,
             "--budget-s" => a.budget_s = num(&v),
+            "--trace-dir" => a.trace_dir = Some(v.into()),
             _ => panic!("unknown option {k}"),
         }
     }
     a
+}
+
+/// The failing run again, with its trace, as CSV beside its timeline.
+fn write_failure(
+    dir: &std::path::Path,
+    m: &std::sync::Arc<CompiledScenario>,
+    t: &rtlplan_runtime::timeline::Timeline,
+    name: &str,
+    seed: u64,
+    duration_s: f64,
+) {
+    let opts = RunOptions {
+        duration_s,
+        seed,
+        record_trace: true,
+        keep_notifications: false,
+    };
+    let out = run(m, t, &opts).unwrap_or_else(|e| panic!("{name} seed {seed}: {e}"));
+    std::fs::create_dir_all(dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    let base = dir.join(format!("{name}-{seed}"));
+    if let Some(trace) = &out.trace {
+        std::fs::write(base.with_extension("csv"), trace.to_csv())
+            .unwrap_or_else(|e| panic!("{}: {e}", base.display()));
+    }
+    let json = serde_json::to_string_pretty(t).unwrap_or_else(|e| panic!("timeline: {e}"));
+    std::fs::write(base.with_extension("timeline.json"), json)
+        .unwrap_or_else(|e| panic!("{}: {e}", base.display()));
 }
 
 fn main() {
@@ -100,6 +132,9 @@ fn main() {
             if sm.verdict != Verdict::Satisfied {
                 println!("{name} seed {seed}: {}", sm.to_json_line());
                 failing.push(seed);
+                if let Some(dir) = &a.trace_dir {
+                    write_failure(dir, &m, &t, name, seed, a.duration_s);
+                }
             }
         }
         println!(

@@ -1,4 +1,5 @@
-// Plots panel: safety CBF values, CLF V, STL barrier, QP time and TCP speed against sim time.
+// Plots panel: safety CBF values, CLF V, STL barrier, QP time, TCP speed and contact (force,
+// the tool's normal force, penetration) against sim time.
 // Owns the uPlot charts, their synced x-zoom, the cursor readout and CSV export of the visible
 // range. Reads only the shared History and TimeBase; never decides what the channels contain.
 
@@ -19,6 +20,9 @@ const CHARTS = [
   { id: 'stl', title: 'STL barrier b(x,t)  ┆ deadline', channels: ['stl_b'], zero: true, deadlines: true },
   { id: 'qp', title: 'QP time [µs] (max/frame)', channels: ['qp_us'], budget: 1000 },
   { id: 'speed', title: 'TCP speed [m/s]', channels: ['speed_mps', 'ref_speed_mps'] },
+  // What the solids push back with: the total, the tool's normal force (a wipe's press) and
+  // the deepest penetration (mm; a push must not drive the tool more than a few mm in).
+  { id: 'contact', title: 'contact [N] ┆ depth [mm]', channels: ['contact_n', 'contact_tool_n', 'contact_pen_mm'], zero: true },
 ];
 
 export function mountPlots(root, { bus, history, timebase }) {
@@ -153,7 +157,7 @@ export function mountPlots(root, { bus, history, timebase }) {
       }
       // Short names keep several series on the one-line header; the full text is the tooltip.
       const label = (n) => {
-        const b = n.replace(/^cbf:/, '').replace(/_mps$|_us$/, '');
+        const b = n.replace(/^cbf:|^contact_/, '').replace(/_mps$|_us$/, '');
         return ch.names.length > 1 && b.length > 6 ? `${b.slice(0, 5)}…` : b;
       };
       ch.readout.replaceChildren(
