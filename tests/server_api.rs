@@ -506,6 +506,65 @@ async fn hoa_upload_and_scenario_detail() {
             "{path}: {d}"
         );
     }
+    // Issue 14: a scenario_toml check locates its findings in the TOML (file line, column
+    // and byte span of the offending text), not in the formula on its own.
+    let bad = src.replacen(
+        "!(w_left & w_right)",
+        "!(w_left & w_right) & G(w_left -> left)",
+        1,
+    );
+    assert_ne!(bad, src);
+    let r = post(a, "/api/specs/check", &json!({"scenario_toml": bad})).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let d = r.json()["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["severity"] == "error")
+        .cloned()
+        .expect("an error");
+    assert_eq!(d["code"], "not-a-reaction", "{d}");
+    assert_eq!(d["path"], "scenario_toml.formula", "{d}");
+    let (start, end) = (
+        d["span"]["start"].as_u64().unwrap() as usize,
+        d["span"]["end"].as_u64().unwrap() as usize,
+    );
+    assert_eq!(&bad[start..end], "G(w_left -> left)", "{d}");
+    let (line, col) = (
+        d["line"].as_u64().unwrap() as usize,
+        d["column"].as_u64().unwrap() as usize,
+    );
+    let text_line = bad.lines().nth(line - 1).unwrap();
+    assert!(
+        text_line.starts_with("G(!(w_left & w_right) & G(w_left -> left)"),
+        "{d}"
+    );
+    assert!(text_line[col - 1..].starts_with("G(w_left -> left)"), "{d}");
+    // A safety set the motion planner cannot take is a located finding too: a second
+    // plane, at its `[[safety]]` in the file; the live session is unchanged.
+    let before = get(a, "/api/session").await.json()["generation"].clone();
+    let two_planes = format!(
+        "{src}\n[[safety]]\nname = \"shelf\"\nkind = \"plane\"\npoint_m = [0.0, 0.0, 0.5]\nnormal = [0.0, 0.0, -1.0]\ndepth_m = 0.01\n"
+    );
+    let r = post(
+        a,
+        "/api/session/load",
+        &json!({"scenario_toml": two_planes}),
+    )
+    .await;
+    assert_error(&r, 422, "invalid_spec");
+    let d = &r.json()["details"][0];
+    assert_eq!(d["path"], "scenario_toml.safety[2]", "{d}");
+    assert!(
+        d["message"]
+            .as_str()
+            .unwrap()
+            .starts_with("[safety] at most one plane"),
+        "{d}"
+    );
+    let line = d["line"].as_u64().unwrap() as usize;
+    assert!(line > src.lines().count(), "at the added set: {d}");
+    assert_eq!(get(a, "/api/session").await.json()["generation"], before);
     // The same text with the shipped motion runs.
     let ok = post(a, "/api/specs/check", &json!({"scenario_toml": src})).await;
     assert_eq!(ok.status, 200, "{}", ok.text());

@@ -245,7 +245,7 @@ fn to_text(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome, width: u
     let (f, report) = match &o.parsed {
         Err(e) => {
             line("verdict:        INVALID (syntax error)".into());
-            if let Some(d) = o.located.0.first().filter(|_| file.is_some()) {
+            if let Some(d) = o.located.items.first().filter(|_| file.is_some()) {
                 line(location(d));
             }
             line(e.to_string());
@@ -263,7 +263,7 @@ fn to_text(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome, width: u
         "valid RTL specification (with documented extensions; see notes)"
     };
     line(format!("verdict:        {verdict}"));
-    for (d, at) in report.diagnostics.iter().zip(&o.located.0) {
+    for (d, at) in report.diagnostics.iter().zip(&o.located.items) {
         if file.is_some() {
             line(location(at));
         }
@@ -334,7 +334,7 @@ fn to_json(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome) -> Value
             v["diagnostics"] = report
                 .diagnostics
                 .iter()
-                .zip(&o.located.0)
+                .zip(&o.located.items)
                 .map(|(d, at)| {
                     json!({
                         "file": at.file,

@@ -298,15 +298,13 @@ fn execute(
         code: code.into(),
         message: m,
     };
-    let model = compile(&p.scenario, &compile_options(false, limits, budget)).map_err(|e| {
-        let code = match &e {
-            rtlplan_runtime::Error::Exhausted(rtlplan_budget::Exhausted::Time { .. }) => {
-                "time_budget_exceeded"
-            }
-            rtlplan_runtime::Error::Exhausted(_) => "cancelled",
-            _ => "compile_failed",
+    let model = compile(&p.scenario, &compile_options(false, limits, budget)).map_err(|d| {
+        let code = match &d.exhausted {
+            Some(rtlplan_budget::Exhausted::Time { .. }) => "time_budget_exceeded",
+            Some(_) => "cancelled",
+            None => "compile_failed",
         };
-        fail(code, e.to_string())
+        fail(code, rtlplan_runtime::Error::from(d).to_string())
     })?;
     let opts = RunOptions {
         duration_s: p.duration_s,

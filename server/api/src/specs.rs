@@ -9,7 +9,9 @@ use rtlplan_automaton::{AutomatonJson, to_json};
 use rtlplan_budget::Budget;
 use rtlplan_logic::rtl::Signature;
 use rtlplan_planner::{Analysis, Guarantees};
-use rtlplan_runtime::compile::{CompileOptions, SpecCheck, Where, check_spec, signature};
+use rtlplan_runtime::compile::{
+    CompileOptions, SpecCheck, Where, check_spec, formula_where, signature,
+};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -38,7 +40,8 @@ pub struct Diagnostic {
     pub severity: String,
     pub code: String,
     pub message: String,
-    /// Request field the span points into (`formula`, or `scenario_toml`).
+    /// The field the finding is about (`formula`, or `scenario_toml.formula`); span, line
+    /// and column are in the text of the request field (`formula`, or `scenario_toml`).
     pub path: String,
     pub span: Option<Span>,
     pub line: Option<usize>,
@@ -121,24 +124,9 @@ pub fn check(
     limits: &Limits,
     budget: &Budget,
 ) -> Result<CheckReport, ApiError> {
-    let (formula, sig, assume, path, scenario) = match (&req.formula, &req.scenario_toml) {
-        (Some(f), None) => {
-            let sig = Signature {
-                uncontrollable: req.uncontrollable.clone(),
-                controllable: req.controllable.clone(),
-            };
-            (f.clone(), sig, Vec::new(), "formula", None)
-        }
-        (None, Some(t)) => {
-            let s = inline(t, limits)?;
-            (
-                s.formula_text.clone(),
-                signature(&s),
-                s.assume.clone(),
-                "scenario_toml.formula",
-                Some(s),
-            )
-        }
+    let scenario = match (&req.formula, &req.scenario_toml) {
+        (Some(_), None) => None,
+        (None, Some(t)) => Some(inline(t, limits)?),
         _ => {
             return Err(ApiError::invalid(
                 "invalid_body",
@@ -146,20 +134,40 @@ pub fn check(
             ));
         }
     };
+    // A formula is located in itself; a scenario's formula in the scenario text, so the
+    // findings' line, column and span are the TOML's (as `rtlplan check <file>` prints them).
+    let (at, sig, assume, path) = match (&scenario, &req.formula) {
+        (Some(s), _) => (
+            formula_where(s),
+            signature(s),
+            s.assume.as_slice(),
+            "scenario_toml.formula",
+        ),
+        (None, Some(f)) => (
+            Where::text("formula", f),
+            Signature {
+                uncontrollable: req.uncontrollable.clone(),
+                controllable: req.controllable.clone(),
+            },
+            &[][..],
+            "formula",
+        ),
+        (None, None) => unreachable!("one of them, checked above"),
+    };
     check_formula_limits(
-        &formula,
+        at.formula,
         sig.uncontrollable.len() + sig.controllable.len(),
         limits,
         path,
     )?;
     let check = check_spec(
-        Where::text(path, &formula),
+        at,
         &sig,
-        &assume,
+        assume,
         &compile_options(req.allow_ltl, limits, budget),
     )
     .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
-    let mut out = report(&formula, path, &check);
+    let mut out = report(at.formula, path, &check);
     if let (Some(s), Some(g)) = (&scenario, &out.realizability) {
         out.counter_timeline = CounterTimelineReport::of(s, g);
     }
@@ -177,8 +185,8 @@ pub fn compile_options(allow_ltl: bool, limits: &Limits, budget: &Budget) -> Com
     }
 }
 
-/// The report shape of a [`SpecCheck`] of `src` (spans and line/column relative to the
-/// formula text, `path` naming the request field it came from).
+/// The report shape of a [`SpecCheck`] of `src` (spans and line/column as the check located
+/// them: in the formula text, or in the scenario file around it; `path` naming the field).
 pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
     let rtl = check.rtl.as_ref();
     let translated = match &check.translation {
@@ -196,7 +204,7 @@ pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
         formula: src.to_string(),
         diagnostics: check
             .diagnostics
-            .0
+            .items
             .iter()
             .map(|d| Diagnostic {
                 severity: d.severity.into(),

@@ -12,7 +12,7 @@ use rtlplan_motion::{CoverRegion, MotionBehaviour, MotionId, MotionLibrary, Plan
 
 use crate::error::Error;
 use crate::safety::SafetyModel;
-use crate::scenario::{BehaviourKind, ReachTarget, Scenario};
+use crate::scenario::{BehaviourKind, FieldPath, ReachTarget, Scenario};
 
 /// The motion-side model of a scenario (shared by its runs).
 #[derive(Debug)]
@@ -36,11 +36,17 @@ impl MotionModel {
         };
         let mut motions = Vec::new();
         let mut motion_ids = Vec::new();
-        for b in &s.controllable {
+        for (i, b) in s.controllable.iter().enumerate() {
             match &b.kind {
                 BehaviourKind::Track { motion, .. } => {
                     motion_ids.push(Some(motions.len()));
-                    motions.push(motion.load()?);
+                    // Located at the field that names it, like the validator's errors.
+                    let at = FieldPath::root("controllable").index(i).key("motion");
+                    motions.push(
+                        motion
+                            .load()
+                            .map_err(|e| s.field_error(&at, e.to_string()))?,
+                    );
                 }
                 _ => motion_ids.push(None),
             }

@@ -274,16 +274,9 @@ pub fn signature(s: &Scenario) -> Signature {
 }
 
 /// The scenario's formula located in its file (spans of [`check_spec`] then point into
-/// the TOML text).
+/// the TOML text): [`Scenario::formula_where`].
 pub fn formula_where(s: &Scenario) -> Where<'_> {
-    let (offset, line, column) = s.formula_at;
-    Where {
-        file: &s.file,
-        formula: &s.formula_text,
-        offset,
-        line,
-        column,
-    }
+    s.formula_where()
 }
 
 /// Compile `scenario` for its runs: [`check_spec`] on its formula and assumptions (RTL
@@ -291,10 +284,15 @@ pub fn formula_where(s: &Scenario) -> Where<'_> {
 /// Assumption-1 violation, or unrealizable ones, are accepted (the planner reports the
 /// deadlock at run time); the analysis and the guarantees are kept.
 ///
-/// Errors: [`Error::Compile`] with the located diagnostics when the specification does not
-/// compile, [`Error::Exhausted`] when `opts.budget` ran out; the motion side's refusals keep
-/// their own kind ([`Error::Spec`], [`Error::Block`]).
-pub fn compile(scenario: &Scenario, opts: &CompileOptions) -> Result<Arc<CompiledScenario>, Error> {
+/// Errors: the located [`Diagnostics`] of every stage that failed: the formula's (syntax,
+/// RTL, translation, planner), the scenario's motions and safety sets (codes `motion`,
+/// `safety`, at their field in the file), or a compile stopped at `opts.budget`
+/// ([`Diagnostics::exhausted`], code `budget`). `Error::from` turns them into
+/// [`Error::Compile`] / [`Error::Exhausted`].
+pub fn compile(
+    scenario: &Scenario,
+    opts: &CompileOptions,
+) -> Result<Arc<CompiledScenario>, Diagnostics> {
     let opts = CompileOptions {
         allow_ltl: false,
         ..opts.clone()
@@ -305,21 +303,24 @@ pub fn compile(scenario: &Scenario, opts: &CompileOptions) -> Result<Arc<Compile
         &scenario.assume,
         &opts,
     )
-    .map_err(Error::Exhausted)?;
+    .map_err(Diagnostics::exhausted)?;
     from_check(scenario, check)
 }
 
 /// The compiled scenario of a [`check_spec`] of `scenario`'s formula, assumptions and
 /// partition (for callers that also report the check, like the live formula load): nothing
-/// is parsed, translated or solved again. [`Error::Compile`] when the check did not pass.
-pub fn from_check(scenario: &Scenario, check: SpecCheck) -> Result<Arc<CompiledScenario>, Error> {
+/// is parsed, translated or solved again. The check's diagnostics when it did not pass.
+pub fn from_check(
+    scenario: &Scenario,
+    check: SpecCheck,
+) -> Result<Arc<CompiledScenario>, Diagnostics> {
     match check {
         SpecCheck {
             translation: Some(Ok((automaton, _))),
             planner: Some(Ok(p)),
             ..
         } => CompiledScenario::assemble(scenario, automaton, p.model, p.analysis, p.guarantees),
-        SpecCheck { diagnostics, .. } => Err(Error::Compile(diagnostics)),
+        SpecCheck { diagnostics, .. } => Err(diagnostics),
     }
 }
 
@@ -327,7 +328,7 @@ impl CompiledScenario {
     /// [`compile`] with the default options (no limits beyond the translator's own,
     /// unlimited budget): `rtlplan run`, tests, benches.
     pub fn new(scenario: &Scenario) -> Result<Arc<CompiledScenario>, Error> {
-        compile(scenario, &CompileOptions::default())
+        Ok(compile(scenario, &CompileOptions::default())?)
     }
 }
 
@@ -395,7 +396,7 @@ mod tests {
             Ok(s) => s,
             Err(e) => panic!("{e}"),
         };
-        let Err(Error::Compile(d)) = compile(&s, &CompileOptions::default()) else {
+        let Err(d) = compile(&s, &CompileOptions::default()) else {
             panic!("G(stir -> hot) puts an uncontrollable in a consequent");
         };
         let e = d.errors().next().expect("one error");
@@ -427,6 +428,49 @@ mod tests {
         assert_eq!(&f[e.span.clone().unwrap()], "hot");
         assert_eq!((e.line, e.column), (Some(2), Some(13)));
         assert!(!c.ok() && c.translation.is_none());
+    }
+
+    /// Issue 14: a scenario whose safety sets or motions the motion planner refuses does
+    /// not compile, with a located finding at the offending field (no unlocated spec error).
+    #[test]
+    fn motion_side_refusals_are_located() {
+        let shipped = crate::shipped::scenario_source("whiteboard").unwrap();
+        let toml = format!(
+            "{shipped}\n[[safety]]\nname = \"shelf\"\nkind = \"plane\"\npoint_m = [0.0, 0.0, 0.5]\nnormal = [0.0, 0.0, -1.0]\ndepth_m = 0.01\n"
+        );
+        let s = Scenario::parse_inline(&toml, "planes.toml").unwrap();
+        let d = compile(&s, &CompileOptions::default()).unwrap_err();
+        let e = d.errors().next().unwrap();
+        assert_eq!(
+            (e.code.as_str(), e.field.as_deref(), e.file.as_str()),
+            ("safety", Some("safety[2]"), "planes.toml"),
+            "{d}"
+        );
+        let line = e.line.unwrap();
+        assert!(line > shipped.lines().count(), "{d}");
+        assert!(
+            d.to_string().starts_with(&format!(
+                "planes.toml:{line}:{}: field `safety[2]`: error[safety]: at most one plane",
+                e.column.unwrap()
+            )),
+            "{d}"
+        );
+        assert!(matches!(Error::from(d), Error::Compile(_)));
+        // Rebinding onto another formula is located at the new scenario's formula.
+        let m = CompiledScenario::new(&Scenario::shipped("whiteboard").unwrap()).unwrap();
+        let other = Scenario::shipped("mannequin").unwrap();
+        let d = m.rebind(other.clone()).unwrap_err();
+        let e = d.errors().next().unwrap();
+        assert_eq!(
+            (e.code.as_str(), e.field.as_deref()),
+            ("rebind", Some("formula")),
+            "{d}"
+        );
+        assert_eq!(
+            (e.line, e.column),
+            (Some(other.formula_at.1), Some(other.formula_at.2)),
+            "{d}"
+        );
     }
 
     /// The limits reach the translator, and a failing stage stops the pipeline with a
@@ -470,7 +514,7 @@ mod tests {
         )
         .unwrap();
         assert!(c.parsed.is_err() && c.rtl.is_none());
-        let d = &c.diagnostics.0[0];
+        let d = &c.diagnostics.items[0];
         assert_eq!(
             (d.code.as_str(), d.line, d.column),
             ("syntax", Some(1), Some(8))
@@ -491,9 +535,12 @@ mod tests {
         let cancelled = CompileOptions::default();
         cancelled.budget.cancel();
         let s = Scenario::shipped("cooking").unwrap();
+        let d = compile(&s, &cancelled).unwrap_err();
+        assert_eq!(d.exhausted, Some(Exhausted::Cancelled));
+        assert_eq!(d.errors().next().unwrap().code, "budget", "{d}");
         assert!(matches!(
-            compile(&s, &cancelled),
-            Err(Error::Exhausted(Exhausted::Cancelled))
+            Error::from(d),
+            Error::Exhausted(Exhausted::Cancelled)
         ));
     }
 }

@@ -13,7 +13,7 @@ use rtlplan_automaton::{Automaton, AutomatonJson};
 use rtlplan_planner::{Analysis, Guarantees, PlannerModel};
 
 use crate::behaviours::MotionModel;
-use crate::error::Error;
+use crate::diagnostics::Diagnostics;
 use crate::safety::SafetyModel;
 use crate::scenario::Scenario;
 
@@ -40,16 +40,16 @@ pub struct CompiledScenario {
 impl CompiledScenario {
     /// The compiled specification's parts (from `crate::compile`, the one pipeline:
     /// `CompiledScenario::new` and `compile` live there), with the scenario's motion side
-    /// and AP bit layout added.
+    /// and AP bit layout added. A motion or safety set the motion planner refuses is a
+    /// located finding (code `motion` / `safety`).
     pub(crate) fn assemble(
         scenario: &Scenario,
         automaton: Automaton,
         planner: PlannerModel,
         analysis: Analysis,
         guarantees: Guarantees,
-    ) -> Result<Arc<CompiledScenario>, Error> {
-        let motion = MotionModel::new(scenario)?;
-        let safety = SafetyModel::new(scenario)?;
+    ) -> Result<Arc<CompiledScenario>, Diagnostics> {
+        let (motion, safety) = motion_side(scenario)?;
         let un: Vec<&str> = scenario
             .uncontrollable
             .iter()
@@ -80,17 +80,22 @@ impl CompiledScenario {
     /// The same specification with another motion side: `scenario` must declare the same
     /// formula and propositions (only behaviours' parameters and motions differ), so the
     /// automaton, plan tables and analysis are reused and only the motion model is rebuilt.
-    pub fn rebind(&self, scenario: Scenario) -> Result<Arc<CompiledScenario>, Error> {
+    /// Otherwise a finding (code `rebind`) at `scenario`'s formula.
+    pub fn rebind(&self, scenario: Scenario) -> Result<Arc<CompiledScenario>, Diagnostics> {
         if scenario.formula_text != self.scenario.formula_text
             || scenario.ap_names() != self.ap_names
         {
-            return Err(Error::Spec(format!(
-                "{}: rebinding needs the same formula and propositions",
-                scenario.file
-            )));
+            let mut d = Diagnostics::default();
+            d.push(
+                scenario.formula_where(),
+                "error",
+                "rebind",
+                "rebinding needs the same formula and propositions".into(),
+                Some(0..scenario.formula_text.len()),
+            );
+            return Err(d);
         }
-        let motion = MotionModel::new(&scenario)?;
-        let safety = SafetyModel::new(&scenario)?;
+        let (motion, safety) = motion_side(&scenario)?;
         Ok(Arc::new(CompiledScenario {
             automaton: self.automaton.clone(),
             planner: self.planner.clone(),
@@ -133,6 +138,13 @@ impl CompiledScenario {
     pub fn automaton_json(&self) -> AutomatonJson {
         rtlplan_automaton::to_json(&self.automaton)
     }
+}
+
+/// The scenario's motion model and safety sets; a refusal as a located finding.
+fn motion_side(s: &Scenario) -> Result<(MotionModel, SafetyModel), Diagnostics> {
+    let motion = MotionModel::new(s).map_err(|e| e.into_diagnostics("motion", &s.file))?;
+    let safety = SafetyModel::new(s).map_err(|e| e.into_diagnostics("safety", &s.file))?;
+    Ok((motion, safety))
 }
 
 #[cfg(test)]

@@ -134,5 +134,5 @@ pub fn bind_learned(
         motion: MotionRef::Learned(motion),
         tolerance_m,
     };
-    model.rebind(s)
+    Ok(model.rebind(s)?)
 }

@@ -23,7 +23,7 @@ use rtlplan_motion::{Plane, Scene, Sphere, Workspace};
 use serde::Serialize;
 
 use crate::error::Error;
-use crate::scenario::{SafetySet, Scenario};
+use crate::scenario::{FieldPath, SafetySet, Scenario};
 
 /// Safety sets a frame reports one by one (1 plane + 1 box + 4 spheres, the motion planner's
 /// limit).
@@ -60,16 +60,29 @@ fn v3(a: [f64; 3]) -> Vector3<f64> {
 
 impl SafetyModel {
     /// At most one plane, one box, [`MAX_SPHERES`] spheres and [`MAX_SAFETY_SETS`] sets in
-    /// all (the motion planner's and the frame's limits).
+    /// all (the motion planner's and the frame's limits); a set beyond them is a file error
+    /// located at `safety[i]` ([`Error::File`]).
     pub fn new(s: &Scenario) -> Result<SafetyModel, Error> {
         let (mut plane, mut workspace, mut spheres, mut person_sphere) =
             (None, None, Vec::new(), None);
-        for set in &s.safety {
+        // A set the motion planner cannot take, located at `safety[i]` in the file.
+        let refuse =
+            |i: usize, message: String| s.field_error(&FieldPath::root("safety").index(i), message);
+        if s.safety.len() > MAX_SAFETY_SETS {
+            return Err(refuse(
+                MAX_SAFETY_SETS,
+                format!(
+                    "{} safety sets; at most {MAX_SAFETY_SETS} (the motion planner's limit)",
+                    s.safety.len()
+                ),
+            ));
+        }
+        for (i, set) in s.safety.iter().enumerate() {
             let dup = |what: &str| {
-                Error::Spec(format!(
-                    "{}: at most one {what} safety set (the motion planner's limit)",
-                    s.file
-                ))
+                refuse(
+                    i,
+                    format!("at most one {what} safety set (the motion planner's limit)"),
+                )
             };
             match set {
                 SafetySet::Plane {
@@ -103,10 +116,12 @@ impl SafetyModel {
                     ..
                 } => {
                     if spheres.len() == MAX_SPHERES {
-                        return Err(Error::Spec(format!(
-                            "{}: at most {MAX_SPHERES} sphere safety sets",
-                            s.file
-                        )));
+                        return Err(refuse(
+                            i,
+                            format!(
+                                "at most {MAX_SPHERES} sphere safety sets (the motion planner's limit)"
+                            ),
+                        ));
                     }
                     if *follows_person {
                         person_sphere = Some((spheres.len(), *radius_m));
@@ -118,13 +133,6 @@ impl SafetyModel {
                     });
                 }
             }
-        }
-        if s.safety.len() > MAX_SAFETY_SETS {
-            return Err(Error::Spec(format!(
-                "{}: {} safety sets; at most {MAX_SAFETY_SETS}",
-                s.file,
-                s.safety.len()
-            )));
         }
         Ok(SafetyModel {
             layout: layout(&s.safety),

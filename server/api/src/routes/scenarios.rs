@@ -107,7 +107,7 @@ fn describe_shipped(app: &AppState, s: &Scenario) -> Result<Arc<Value>, ApiError
     let limits = &app.config.limits;
     let budget = rtlplan_budget::Budget::new(limits.job_timeout, limits.job_memory_bytes);
     let model = compile(s, &crate::specs::compile_options(false, limits, &budget))
-        .map_err(|e| crate::runtime_error::to_api(&e))?;
+        .map_err(|d| crate::runtime_error::diagnostics_to_api(&d, "scenario"))?;
     let d = Arc::new(
         serde_json::to_value(rtlplan_runtime::session::describe(&model))
             .map_err(|e| ApiError::internal(format!("description of `{}`: {e}", s.name)))?,

@@ -118,7 +118,8 @@ pub async fn load(
                     }
                     s.formula_text = src;
                     s.formula_at = (0, 1, 1);
-                    from_check(&s, check).map_err(|e| crate::runtime_error::to_api(&e))
+                    from_check(&s, check)
+                        .map_err(|d| crate::runtime_error::diagnostics_to_api(&d, "formula"))
                 })
                 .await?
         }
@@ -127,8 +128,13 @@ pub async fn load(
             app.jobs
                 .run(client, "scenario compile", time, bytes, move |budget| {
                     let s = resolve_scenario(n.as_deref(), t.as_deref(), &limits)?;
+                    let field = if t.is_some() {
+                        "scenario_toml"
+                    } else {
+                        "scenario"
+                    };
                     compile(&s, &compile_options(false, &limits, budget))
-                        .map_err(|e| crate::runtime_error::to_api(&e))
+                        .map_err(|d| crate::runtime_error::diagnostics_to_api(&d, field))
                 })
                 .await?
         }

@@ -141,10 +141,11 @@ fn start_robot(s: &Scenario) -> Result<(Robot, Option<usize>), Error> {
                 Robot::at_tcp_position(RobotConfig::default(), world, &Vector3::from(x))
                     .map_err(err)
             }
-            (None, None) => Err(Error::Spec(format!(
-                "{}: no initial robot configuration",
-                s.file
-            ))),
+            // The validator requires one of them (`robot`).
+            (None, None) => Err(Error::Block {
+                block: "robot",
+                message: format!("{}: no initial robot configuration", s.file),
+            }),
         }
     };
     let mut world = s.scene.world.clone();
@@ -155,11 +156,10 @@ fn start_robot(s: &Scenario) -> Result<(Robot, Option<usize>), Error> {
         .objects
         .iter()
         .position(|o| &o.name == name)
-        .ok_or_else(|| {
-            Error::Spec(format!(
-                "{}: held object `{name}` is not in the scene",
-                s.file
-            ))
+        // The validator checks `robot.holding` against the scene.
+        .ok_or_else(|| Error::Block {
+            block: "robot",
+            message: format!("{}: held object `{name}` is not in the scene", s.file),
         })?;
     // Put the object between the fingers and close them before t = 0.
     let probe = build(world.clone())?;

@@ -10,6 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
+use crate::diagnostics::Where;
 use crate::error::Error;
 
 mod locate;
@@ -57,6 +58,26 @@ impl Scenario {
     /// error at `controllable[i].motion`.
     pub fn parse_inline(src: &str, file: &str) -> Result<Scenario, Error> {
         validate::parse(src, file, Models::ShippedOnly)
+    }
+
+    /// The formula located in the file: spans of a check of `formula_text` then point into
+    /// the TOML text.
+    pub fn formula_where(&self) -> Where<'_> {
+        let (offset, line, column) = self.formula_at;
+        Where {
+            file: &self.file,
+            field: Some("formula"),
+            formula: &self.formula_text,
+            offset,
+            line,
+            column,
+        }
+    }
+
+    /// A problem with the field at `path` (`safety[4]`, `controllable[1].motion`) found after
+    /// validation, located in this scenario's file like the validator's own errors.
+    pub(crate) fn field_error(&self, path: &FieldPath, message: impl Into<String>) -> Error {
+        Locator::new(&self.file, &self.source).err(path, message)
     }
 
     /// All propositions in automaton order: uncontrollable first, then controllable.

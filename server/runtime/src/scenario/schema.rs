@@ -37,6 +37,10 @@ pub struct Scenario {
     /// diagnostics that point into the formula).
     #[serde(skip)]
     pub formula_at: (usize, usize, usize),
+    /// The file's text, to locate a finding about any field after validation (a safety
+    /// set the motion planner cannot take, a motion file that does not load).
+    #[serde(skip)]
+    pub(crate) source: std::sync::Arc<str>,
     pub rates: Rates,
     pub uncontrollable: Vec<Uncontrollable>,
     pub controllable: Vec<BehaviourSpec>,

@@ -419,6 +419,7 @@ pub(super) fn parse(src: &str, file: &str, models: Models<'_>) -> Result<Scenari
         assume_text,
         assume,
         formula_at: (content_off, formula_line, formula_col),
+        source: src.into(),
         rates: raw.rates,
         uncontrollable,
         controllable,
