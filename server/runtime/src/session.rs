@@ -95,6 +95,10 @@ pub struct Switch {
     task: TaskPlanner,
     barriers: BarrierScene,
     telemetry: Telemetry,
+    /// A new seed for the environment's random stream (a load with another seed), or keep.
+    seed: Option<u64>,
+    /// Leave teach mode at the switch (a teach bind: the taught motion runs from here).
+    leave_teach: bool,
 }
 
 /// Whether `b` runs in `a`'s world: the same scene, robot and environment models, so the
@@ -137,7 +141,23 @@ impl Switch {
             barriers: BarrierScene::new(&model.safety),
             telemetry: Telemetry::new(&model.safety, model.scenario.rates.trace_every_ticks()),
             model,
+            seed: None,
+            leave_teach: false,
         })
+    }
+
+    /// Run on with `seed`: the environment draws from its stream from the switch on (the
+    /// world's state carries over as on any switch).
+    pub fn with_seed(mut self, seed: u64) -> Switch {
+        self.seed = Some(seed);
+        self
+    }
+
+    /// Leave teach mode at the switch (a teach bind): a recording stops, the planner resumes
+    /// from the new automaton's initial state.
+    pub fn leaving_teach_mode(mut self) -> Switch {
+        self.leave_teach = true;
+        self
     }
 
     /// The model this switch runs (before the switch) or replaced (after it).
@@ -375,8 +395,9 @@ impl Session {
 
     /// Run `switch`'s specification from the next tick on, in the same world: the robot,
     /// its object, the environment's state (stains, the person, pushes, `user` propositions
-    /// by name; σ_u itself when the propositions are the same), teach mode and the clock
-    /// carry on; the task
+    /// by name; σ_u itself when the propositions are the same), teach mode (unless the switch
+    /// leaves it: [`Switch::leaving_teach_mode`]) and the clock carry on; with
+    /// [`Switch::with_seed`] the environment draws from the new seed's stream; the task
     /// planner starts from the automaton's initial state on the current σ_u (on the next
     /// tick), the executed behaviour stops and the next one mixes in from the motion planner's
     /// last command, as on any switch; the record (letters, statistics, trace) starts afresh,
@@ -398,6 +419,13 @@ impl Session {
             std::mem::swap(&mut self.env, env);
             self.sigma_u = 0;
             self.env_out.sigma_u = 0;
+        }
+        if let Some(seed) = switch.seed.as_mut() {
+            self.env.reseed(*seed);
+            std::mem::swap(&mut self.seed, seed);
+        }
+        if switch.leave_teach {
+            self.teach.leave();
         }
         self.task.restart_at(self.tick, self.teach.on);
         self.motion.rebind(&mut switch.barriers);
@@ -449,8 +477,7 @@ impl Session {
             self.gripper.switched();
         }
         if !on {
-            self.teach.recorder.stop();
-            self.teach.push_until_s = 0.0;
+            self.teach.leave();
         }
         self.fill_frame();
     }

@@ -98,6 +98,14 @@ impl TeachMode {
         }
     }
 
+    /// Leave teach mode: a running recording stops (its samples stay to be taken), the
+    /// guiding push ends. The caller resumes the task planner.
+    pub fn leave(&mut self) {
+        self.on = false;
+        self.recorder.stop();
+        self.push_until_s = 0.0;
+    }
+
     pub fn state(&self) -> TeachState {
         TeachState {
             teach_mode: self.on,

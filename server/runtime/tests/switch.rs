@@ -30,17 +30,22 @@ fn run(session: &mut Session, ticks: u32) {
     }
 }
 
-#[test]
-fn an_edited_spec_keeps_the_world_and_restarts_the_automaton() {
-    let s = Scenario::shipped("whiteboard").unwrap();
-    let mut session = Session::new(&s, 5).unwrap();
-    run(&mut session, 3000);
+/// A 6 cm stain in the robot's reach on the board.
+fn place_stain(session: &mut Session) {
     session
         .apply(EventKind::PlaceStain {
             center_m: [0.45, -0.25],
             size_m: [0.06, 0.06],
         })
         .unwrap();
+}
+
+#[test]
+fn an_edited_spec_keeps_the_world_and_restarts_the_automaton() {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let mut session = Session::new(&s, 5).unwrap();
+    run(&mut session, 3000);
+    place_stain(&mut session);
     run(&mut session, 300);
     let mut before = Frame::default();
     session.frame(&mut before);
@@ -227,4 +232,60 @@ fn other_propositions_over_the_same_world_keep_its_state() {
         bit("pause"),
         "a new proposition starts at its initial value"
     );
+}
+
+/// A load with another seed keeps the world too: the clock, the robot and the stain carry on
+/// and the environment draws from the new seed's stream from the switch on (two sessions
+/// switched with the same seed see the same noisy stain, with another seed another one); a
+/// teach bind's switch leaves teach mode and the planner resumes.
+#[test]
+fn another_seed_keeps_the_world_and_a_bind_leaves_teach_mode() {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let detected = |seed: u64| {
+        let mut session = Session::new(&s, 1).unwrap();
+        run(&mut session, 1500);
+        let mut before = Frame::default();
+        session.frame(&mut before);
+        let switch = session
+            .prepare_switch(edited(&s, SWAPPED))
+            .unwrap()
+            .with_seed(seed);
+        let mut switch = switch;
+        let info = allocation_counter::measure(|| session.switch_model(&mut switch));
+        assert_eq!(info.count_total, 0, "the switch allocated");
+        assert_eq!(session.seed(), seed);
+        let mut after = Frame::default();
+        session.frame(&mut after);
+        assert_eq!(
+            (after.tick, after.q_rad),
+            (before.tick, before.q_rad),
+            "the world carries on"
+        );
+        place_stain(&mut session);
+        run(&mut session, 1500);
+        session.frame(&mut after);
+        assert!(after.stain_detected, "the camera sees the stain");
+        after.stain_box_m
+    };
+    let (a, a2, b) = (detected(7), detected(7), detected(8));
+    assert_eq!(a, a2, "the same seed, the same camera noise");
+    assert_ne!(a, b, "another seed, another draw of the camera noise");
+
+    let mut session = Session::new(&s, 1).unwrap();
+    run(&mut session, 500);
+    session.set_teach_mode(true);
+    run(&mut session, 10);
+    let mut f = Frame::default();
+    session.frame(&mut f);
+    let tick = f.tick;
+    let mut switch = session
+        .prepare_switch(edited(&s, SWAPPED))
+        .unwrap()
+        .leaving_teach_mode();
+    session.switch_model(&mut switch);
+    assert!(!session.teach_state().teach_mode, "a bind ends teach mode");
+    run(&mut session, 10);
+    session.frame(&mut f);
+    assert!(f.behaviour >= 0, "the planner resumed: {f:?}");
+    assert_eq!(f.tick, tick + 10, "the clock carried on");
 }

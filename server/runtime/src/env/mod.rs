@@ -70,6 +70,11 @@ fn bit(s: &Scenario, src: Source) -> Option<u32> {
     s.source_id(src).map(u32::from)
 }
 
+/// The environment's random stream of a run's seed: separate from any other consumer of it.
+fn rng_of(seed: u64) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0fe4_u64)
+}
+
 impl Environment {
     pub fn new(s: &Scenario, seed: u64) -> Environment {
         let mut user_bits = 0u64;
@@ -116,9 +121,14 @@ impl Environment {
             push_until_s: f64::NEG_INFINITY,
             release_pending: false,
             drop_force_n: e.gripper.drop_force_n,
-            // Separate stream from any other consumer of the seed.
-            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0fe4_u64),
+            rng: rng_of(seed),
         }
+    }
+
+    /// Draw the camera noise from `seed`'s stream from now on (a live seed change that keeps
+    /// the world); the world's state is untouched. No allocation.
+    pub fn reseed(&mut self, seed: u64) {
+        self.rng = rng_of(seed);
     }
 
     /// Why `ev` would be refused here (a stain out of the board or of the robot's reach),
