@@ -4,9 +4,10 @@
 // Also reads trace rows of batch runs (the runtime's Frame fields: bitmask σ, behaviour index)
 // into the same normalised sample, with the decoding context of their scenario's description
 // (no module-level state: `normDescription(d).decoding` is passed along). Unknown or malformed
-// messages are counted and ignored. The event vocabulary (wire tags, timeline words, labels,
-// composer examples) is the server's (`vocabulary` in the description); timelines are parsed
-// by the server (`POST /api/runs` takes the composer's text). Must not touch the DOM.
+// messages are counted and ignored. The vocabulary (event wire tags, timeline words, labels,
+// composer examples; the run controls and their arguments) is the server's (`vocabulary` in
+// the description); timelines are parsed by the server (`POST /api/runs` takes the
+// composer's text). Must not touch the DOM.
 
 import { get, post, del, authorizedUrl } from './api.js';
 
@@ -25,7 +26,7 @@ const OWN_CONTROLS = new Set(['set', 'place_stain', 'push']);
 // --- description → scenario ----------------------------------------------------------------
 
 /**
- * Normalised scenario: {name, title, spec, propositions, events, vocabulary, scene, stains,
+ * Normalised scenario: {name, title, spec, propositions, events, vocabulary, controls, scene, stains,
  * decoding}. `decoding` is what samples of this scenario need (σ bit orders, safety-set names,
  * board height): pass it to `normSample`.
  */
@@ -52,9 +53,10 @@ export function normDescription(d) {
     cbfNames: Array.isArray(d.cbf_names) ? d.cbf_names.map(String) : [],
     boardZ: d.scene?.board?.surface_z_m ?? 0,
   };
-  // The server's vocabulary: every event word with what acts here, its label and an example.
-  const vocabulary = (Array.isArray(d.vocabulary) ? d.vocabulary : []).filter((w) => w && typeof w.wire === 'string' && typeof w.timeline === 'string');
-  const acting = vocabulary.filter((w) => w.applicable);
+  // The server's vocabulary: every event word with what acts here, its label and an example,
+  // and the run controls (pause, resume, reset, step, speed) with their arguments and ranges.
+  const vocabulary = (Array.isArray(d.vocabulary) ? d.vocabulary : []).filter((w) => w && typeof w.wire === 'string');
+  const acting = vocabulary.filter((w) => w.class === 'event' && w.applicable);
   const seen = new Set();
   const events = acting.filter((w) => !OWN_CONTROLS.has(w.wire) && !seen.has(w.wire) && seen.add(w.wire)).map((w) => ({ kind: w.wire, label: w.label ?? w.wire }));
   return {
@@ -64,6 +66,7 @@ export function normDescription(d) {
     propositions: props,
     events,
     vocabulary,
+    controls: vocabulary.filter((w) => w.class === 'control'),
     stains: acting.some((w) => w.wire === 'place_stain'),
     scene: normScene(d.scene),
     automaton: d.automaton,
@@ -347,8 +350,8 @@ export function makeActions({ scenario = () => null } = {}) {
     // The runtime's stain: a box on the board plane (centre x, y and extent), here a square.
     placeStain: (position_m, radius_m) => command({ type: 'place_stain', center_m: [position_m[0], position_m[1]], size_m: [2 * radius_m, 2 * radius_m] }),
     push: (force_n, duration_s) => command({ type: 'push', force_n, duration_s }),
-    control: (what) => command(what === 'step' ? { type: 'step', ticks: 10 } : { type: what }),
-    speed: (factor) => command({ type: 'speed', factor: factor === 0 ? 'max' : factor }),
+    // A run control of the served vocabulary with its arguments (`step` {ticks}, `speed` {factor}).
+    control: (word, args = {}) => command({ ...args, type: word }),
     checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: names('uncontrollable'), controllable: names('controllable') }).then(normCheck),
     applySpec: (formula) => post('/api/session/load', { formula }).then((r) => ({ description: r?.description })).catch((err) => {
       err.diagnostics = normCheck({ diagnostics: Array.isArray(err.details) ? err.details : [] }).diagnostics;
@@ -375,7 +378,7 @@ export function makeActions({ scenario = () => null } = {}) {
     automatonFromHoa: (text) => post('/api/automata/hoa', String(text), { timeoutMs: 30000 }),
     // Composer templates from the served vocabulary: `set`/`clear` per user proposition, the
     // others as the server's example line.
-    timelineKinds: (sc) => (sc?.vocabulary ?? []).filter((w) => w.applicable).flatMap((w) => (w.wire === 'set'
+    timelineKinds: (sc) => (sc?.vocabulary ?? []).filter((w) => w.class === 'event' && w.applicable).flatMap((w) => (w.wire === 'set'
       ? (sc.propositions ?? []).filter((p) => p.kind === 'uncontrollable' && p.user_settable).map((p) => ({ label: `${w.timeline} ${p.name}`, template: `${w.timeline} ${p.name}` }))
       : w.example ? [{ label: w.label ?? w.timeline, template: w.example }] : [])),
     teach: {

@@ -100,7 +100,19 @@ test('loads with no console errors, renders the scene at >= 30 fps', async ({ ct
   // templates its examples (set/clear per user proposition), and every example the server
   // itself parses back (checked in runtime event.rs) is what the page offers.
   const voc = raw.vocabulary;
-  assert(Array.isArray(voc) && voc.length >= 10 && voc.every((w) => w.wire && w.timeline && typeof w.applicable === 'boolean'), `the description serves the vocabulary: ${JSON.stringify(voc)?.slice(0, 200)}`);
+  assert(Array.isArray(voc) && voc.length >= 10 && voc.every((w) => w.wire && (w.class === 'control' ? w.timeline === null : w.timeline) && typeof w.applicable === 'boolean'), `the description serves the vocabulary: ${JSON.stringify(voc)?.slice(0, 200)}`);
+  // The run controls are the vocabulary's control words: their labels and help, the step's
+  // ticks and the speed selector's factors within the words' argument ranges.
+  const controls = voc.filter((w) => w.class === 'control');
+  assert(JSON.stringify(controls.map((w) => w.wire)) === JSON.stringify(['pause', 'resume', 'reset', 'step', 'speed']), `control words ${controls.map((w) => w.wire)}`);
+  const rc = await page.evaluate(() => ({
+    buttons: [...document.querySelectorAll('#runcontrol .group button')].map((b) => ({ id: b.id, text: b.textContent, title: b.title })),
+    speeds: [...document.querySelectorAll('#speed option')].map((o) => o.value),
+  }));
+  const word = (k) => controls.find((w) => w.wire === k);
+  const factor = word('speed').args.find((a) => a.name === 'factor');
+  assert(rc.buttons.find((b) => b.id === 'btn-step')?.title.startsWith(word('step').help) && rc.buttons.find((b) => b.id === 'btn-reset')?.title === word('reset').help, `run control buttons from the vocabulary: ${JSON.stringify(rc.buttons)}`);
+  assert(rc.speeds.includes('max') && rc.speeds.filter((v) => v !== 'max').every((v) => Number(v) >= factor.min && Number(v) <= factor.max), `speed options ${rc.speeds} within [${factor.min}, ${factor.max}]`);
   const labels = await page.evaluate(() => [...document.querySelectorAll('#env-events button')].map((b) => b.textContent));
   const served = buttons.map((k) => voc.find((w) => w.wire === k && w.applicable)?.label);
   assert(JSON.stringify(labels) === JSON.stringify(served), `button texts ${labels} are the vocabulary's labels ${served}`);

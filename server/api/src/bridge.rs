@@ -270,8 +270,8 @@ impl Live {
                     })
                     .await?;
                 if !ack.ok {
-                    let m = match cmd {
-                        Command::Step { .. } => {
+                    let m = match cmd.word.wire {
+                        "step" => {
                             "step only applies while the session is paused (send pause first)"
                         }
                         _ => "the session is faulted; load a scenario or reset",

@@ -36,9 +36,10 @@ pub struct Description {
     /// The event kinds that act on this scenario (`EventKind`'s wire tags, e.g.
     /// `drop_object`); others are accepted and ignored.
     pub events: Vec<&'static str>,
-    /// The whole event vocabulary (`crate::event::VOCABULARY`: wire tag, timeline word,
-    /// composer arguments), with what acts here, button texts and example composer lines:
-    /// the GUI builds its event buttons and timeline templates from it.
+    /// The whole vocabulary (`crate::vocabulary::VOCABULARY`: events and run controls, wire
+    /// tag, timeline word, arguments with types, units, ranges and defaults), with what acts
+    /// here, button texts and example composer lines: the GUI builds its event buttons, run
+    /// controls and timeline templates from it.
     pub vocabulary: Vec<ServedWord>,
     pub motion: MotionParams,
     pub rates: RatesInfo,

@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::scenario::{Scenario, Source};
+pub use crate::vocabulary::{Arg, VOCABULARY, Word, WordClass};
 
 /// Index of an uncontrollable proposition in [`crate::Scenario::uncontrollable`].
 pub type PropId = u16;
@@ -46,104 +47,9 @@ pub enum EventKind {
     TowelDries,
 }
 
-/// One word of the event vocabulary in all its spellings: the one table the timeline
-/// parser, the command check, the served description (`Description::vocabulary`) and the
-/// GUI's buttons and composer read.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
-pub struct EventWord {
-    /// Tag in live commands (`POST /api/session/commands`, the WebSocket `command`), in
-    /// [`EventKind`]'s serde form and in `Description::events`.
-    pub wire: &'static str,
-    /// Kind in timeline files, `POST /api/runs` events and composer lines (`set` and `clear`
-    /// are one wire word with `value` true / false).
-    pub timeline: &'static str,
-    /// Parameters of a composer line `<t_s> <timeline> <args...>`, in order (`center_m`
-    /// takes two numbers, `force_n` three; trailing ones with a default may be left out).
-    pub args: &'static [&'static str],
-    /// Button text.
-    pub label: &'static str,
-}
-
-/// The event vocabulary, one row per timeline word.
-pub const VOCABULARY: [EventWord; 10] = [
-    EventWord {
-        wire: "set",
-        timeline: "set",
-        args: &["prop"],
-        label: "set",
-    },
-    EventWord {
-        wire: "set",
-        timeline: "clear",
-        args: &["prop"],
-        label: "clear",
-    },
-    EventWord {
-        wire: "place_stain",
-        timeline: "stain",
-        args: &["center_m", "size_m"],
-        label: "place stain",
-    },
-    EventWord {
-        wire: "clear_stain",
-        timeline: "clear_stain",
-        args: &[],
-        label: "clear stain by hand",
-    },
-    EventWord {
-        wire: "drop_object",
-        timeline: "drop",
-        args: &[],
-        label: "drop object",
-    },
-    EventWord {
-        wire: "push",
-        timeline: "push",
-        args: &["force_n", "duration_s"],
-        label: "push",
-    },
-    EventWord {
-        wire: "gesture",
-        timeline: "gesture",
-        args: &[],
-        label: "back gesture",
-    },
-    EventWord {
-        wire: "person_enters",
-        timeline: "person_enters",
-        args: &[],
-        label: "person enters",
-    },
-    EventWord {
-        wire: "person_leaves",
-        timeline: "person_leaves",
-        args: &[],
-        label: "person leaves",
-    },
-    EventWord {
-        wire: "towel_dries",
-        timeline: "towel_dries",
-        args: &[],
-        label: "towel dries now",
-    },
-];
-
-impl EventWord {
-    /// The row of a timeline word.
-    pub fn by_timeline(word: &str) -> Option<&'static EventWord> {
-        VOCABULARY.iter().find(|w| w.timeline == word)
-    }
-
-    /// The timeline words, for error messages (`set, clear, stain, ...`).
-    pub fn timeline_words() -> String {
-        let words: Vec<&str> = VOCABULARY.iter().map(|w| w.timeline).collect();
-        words.join(", ")
-    }
-}
-
 impl EventKind {
-    /// This event's row of [`VOCABULARY`].
-    pub fn word(&self) -> &'static EventWord {
+    /// This event's row of [`VOCABULARY`] (its events come first, in this order).
+    pub fn word(&self) -> &'static Word {
         let i = match self {
             EventKind::Set { value: true, .. } => 0,
             EventKind::Set { value: false, .. } => 1,
@@ -161,7 +67,9 @@ impl EventKind {
 
     /// Short machine name, as in timeline files.
     pub fn name(&self) -> &'static str {
-        self.word().timeline
+        self.word()
+            .timeline
+            .expect("an event word has a timeline word")
     }
 
     /// The serde tag, as on the wire (`place_stain`, `drop_object`).
@@ -196,17 +104,26 @@ impl EventKind {
         v
     }
 
-    /// Reject non-finite or out-of-range parameters (NaN forces, negative sizes...).
+    /// Reject non-finite or out-of-range parameters (NaN forces, negative sizes...), within
+    /// the ranges of [`VOCABULARY`]'s arguments. No allocation unless refused (events are
+    /// applied on the real-time thread).
     pub fn validate(&self) -> Result<(), String> {
+        let range = |name: &str| {
+            self.word()
+                .arg(name)
+                .and_then(|a| a.min.zip(a.max))
+                .unwrap_or((f64::NEG_INFINITY, f64::INFINITY))
+        };
         let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
         match self {
             EventKind::PlaceStain { center_m, size_m } => {
                 if !finite(center_m) || !finite(size_m) {
                     return Err("stain position and size must be finite".into());
                 }
-                if size_m.iter().any(|&s| !(0.005..=1.0).contains(&s)) {
+                let (lo, hi) = range("size_m");
+                if size_m.iter().any(|s| !(lo..=hi).contains(s)) {
                     return Err(format!(
-                        "stain size {size_m:?} m must be within [0.005, 1] m per axis"
+                        "stain size {size_m:?} m must be within [{lo}, {hi}] m per axis"
                     ));
                 }
             }
@@ -217,12 +134,14 @@ impl EventKind {
                 if !finite(force_n) || !duration_s.is_finite() {
                     return Err("push force and duration must be finite".into());
                 }
-                if force_n.iter().map(|f| f * f).sum::<f64>().sqrt() > 200.0 {
-                    return Err("push force above 200 N".into());
+                let (_, max_n) = range("force_n");
+                if force_n.iter().map(|f| f * f).sum::<f64>().sqrt() > max_n {
+                    return Err(format!("push force above {max_n} N"));
                 }
-                if !(0.0..=10.0).contains(duration_s) {
+                let (lo, hi) = range("duration_s");
+                if !(lo..=hi).contains(duration_s) {
                     return Err(format!(
-                        "push duration {duration_s} s must be within [0, 10] s"
+                        "push duration {duration_s} s must be within [{lo}, {hi}] s"
                     ));
                 }
             }
@@ -234,18 +153,22 @@ impl EventKind {
 
 /// One word of [`VOCABULARY`] as a scenario's description serves it: whether it acts on
 /// this scenario, its button text here and an example composer line, so the GUI builds its
-/// buttons and templates from the server's vocabulary instead of its own.
+/// buttons, run controls and templates from the server's vocabulary instead of its own.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ServedWord {
-    #[serde(flatten)]
-    pub word: EventWord,
-    /// Acts on this scenario (others are accepted and ignored by a run; live commands are
-    /// refused with `not_in_scenario`).
+    pub class: WordClass,
+    pub wire: &'static str,
+    pub timeline: Option<&'static str>,
+    pub args: &'static [Arg],
+    pub help: &'static str,
+    /// Acts on this scenario (other events are accepted and ignored by a run; live commands
+    /// are refused with `not_in_scenario`); run controls always do.
     pub applicable: bool,
     /// Button text for this scenario (`drop eraser` where the gripper holds the eraser).
     pub label: String,
-    /// A composer line without its time, e.g. `push 0 30 0 0.3` (empty when the scenario
-    /// has nothing for the word to act on, like `set` without user propositions).
+    /// A composer line without its time, e.g. `push 0 30 0 0.3` (empty for run controls and
+    /// when the scenario has nothing for the word to act on, like `set` without user
+    /// propositions).
     pub example: String,
 }
 
@@ -261,21 +184,26 @@ pub fn vocabulary(s: &Scenario) -> Vec<ServedWord> {
         .iter()
         .map(|w| {
             let example = match w.timeline {
-                "set" | "clear" => user.map_or(String::new(), |p| format!("{} {p}", w.timeline)),
-                "stain" => {
+                None => String::new(),
+                Some(t @ ("set" | "clear")) => user.map_or(String::new(), |p| format!("{t} {p}")),
+                Some("stain") => {
                     let c = s.scene.board.as_ref().map_or([0.5, 0.0], |b| b.center_m);
                     format!("stain {:.2} {:.2} 0.06 0.06", c[0], c[1])
                 }
-                "push" => "push 0 30 0 0.3".to_string(),
-                t => t.to_string(),
+                Some("push") => "push 0 30 0 0.3".to_string(),
+                Some(t) => t.to_string(),
             };
             let label = match (w.timeline, &s.robot.holding) {
-                ("drop", Some(held)) => format!("drop {held}"),
+                (Some("drop"), Some(held)) => format!("drop {held}"),
                 _ => w.label.to_string(),
             };
             ServedWord {
-                word: *w,
-                applicable: applicable.contains(&w.wire),
+                class: w.class,
+                wire: w.wire,
+                timeline: w.timeline,
+                args: w.args,
+                help: w.help,
+                applicable: w.class == WordClass::Control || applicable.contains(&w.wire),
                 label,
                 example,
             }
@@ -312,7 +240,7 @@ mod tests {
         for e in all {
             let v = serde_json::to_value(e).unwrap();
             assert_eq!(v["kind"], e.wire_name(), "{e:?}");
-            assert_eq!(EventWord::by_timeline(e.name()), Some(e.word()), "{e:?}");
+            assert_eq!(Word::by_timeline(e.name()), Some(e.word()), "{e:?}");
         }
         // `clear` is the other timeline word of `set`; every row is some event's.
         let clear = EventKind::Set {
@@ -320,10 +248,10 @@ mod tests {
             value: false,
         };
         assert_eq!((clear.name(), clear.wire_name()), ("clear", "set"));
-        for w in &VOCABULARY {
+        for w in VOCABULARY.iter().filter(|w| w.class == WordClass::Event) {
             assert!(
                 all.iter().chain([&clear]).any(|e| e.word() == w),
-                "{} has no event",
+                "{:?} has no event",
                 w.timeline
             );
         }
@@ -339,19 +267,23 @@ mod tests {
             assert_eq!(v.len(), VOCABULARY.len());
             let applicable = EventKind::applicable(&s);
             for w in &v {
-                assert_eq!(w.applicable, applicable.contains(&w.word.wire), "{name}");
+                if w.class == WordClass::Control {
+                    assert!(w.applicable && w.example.is_empty() && w.timeline.is_none());
+                    continue;
+                }
+                assert_eq!(w.applicable, applicable.contains(&w.wire), "{name}");
                 if w.applicable && !w.example.is_empty() {
                     let line = format!("1 {}", w.example);
                     let t = crate::timeline::Timeline::parse_text(&line, "composer", &s)
                         .unwrap_or_else(|e| panic!("{name}: {line}: {e}"));
-                    assert_eq!(t.events[0].event.name(), w.word.timeline, "{name}");
+                    assert_eq!(Some(t.events[0].event.name()), w.timeline, "{name}");
                 }
             }
         }
         let wb = Scenario::shipped("whiteboard").unwrap();
         let drop = vocabulary(&wb)
             .into_iter()
-            .find(|w| w.word.wire == "drop_object");
+            .find(|w| w.wire == "drop_object");
         assert_eq!(drop.unwrap().label, "drop eraser");
     }
 }

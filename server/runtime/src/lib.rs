@@ -43,6 +43,7 @@ pub mod sweep;
 pub mod teach;
 pub mod timeline;
 pub mod verify;
+pub mod vocabulary;
 
 pub use compile::{CompileOptions, compile};
 pub use compiled::CompiledScenario;

@@ -26,8 +26,9 @@
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Error, Located};
-use crate::event::{EventKind, EventWord};
+use crate::event::EventKind;
 use crate::scenario::{FieldPath, Locator, Scenario, Source};
+use crate::vocabulary::Word;
 
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct TimedEvent {
@@ -147,13 +148,13 @@ impl Timeline {
                     "missing an event after the time".into(),
                 ));
             };
-            let word = EventWord::by_timeline(kind).ok_or_else(|| {
+            let word = Word::by_timeline(kind).ok_or_else(|| {
                 located(
                     kcol,
                     "kind",
                     format!(
                         "unknown event \"{kind}\" (one of {})",
-                        EventWord::timeline_words()
+                        Word::timeline_words()
                     ),
                 )
             })?;
@@ -179,27 +180,30 @@ impl Timeline {
                     .collect()
             };
             let usage = |what: &str| located(col_of(0), "", format!("{kind} needs {what}"));
-            match word.args {
-                ["prop"] => {
+            // The left-out trailing arguments take the vocabulary's defaults.
+            let default = |name: &str| word.arg(name).and_then(|a| a.default).unwrap_or(0.0);
+            match word.wire {
+                "set" => {
                     if args.len() != 1 {
                         return Err(usage("a proposition name"));
                     }
                     e.prop = Some(args[0].1.to_string());
                 }
-                ["center_m", "size_m"] => {
+                "place_stain" => {
                     let n = nums()?;
+                    let d = default("size_m");
                     match n.len() {
-                        2 => e.size_m = Some([0.06, 0.06]),
+                        2 => e.size_m = Some([d, d]),
                         3 => e.size_m = Some([n[2], n[2]]),
                         4 => e.size_m = Some([n[2], n[3]]),
                         _ => return Err(usage("x y [size_x size_y] (m)")),
                     }
                     e.center_m = Some([n[0], n[1]]);
                 }
-                ["force_n", "duration_s"] => {
+                "push" => {
                     let n = nums()?;
                     match n.len() {
-                        3 => e.duration_s = Some(0.3),
+                        3 => e.duration_s = Some(default("duration_s")),
                         4 => e.duration_s = Some(n[3]),
                         _ => return Err(usage("fx fy fz [duration_s] (N, s)")),
                     }
@@ -311,17 +315,17 @@ fn timed(
         }
         Ok(EventKind::Set { prop: id, value })
     };
-    let Some(word) = EventWord::by_timeline(&e.kind) else {
+    let Some(word) = Word::by_timeline(&e.kind) else {
         return Err(err(
             "kind",
             format!(
                 "unknown event `{}`; expected one of {}",
                 e.kind,
-                EventWord::timeline_words()
+                Word::timeline_words()
             ),
         ));
     };
-    let kind = match word.timeline {
+    let kind = match word.timeline.unwrap_or_default() {
         "set" => user_prop(true)?,
         "clear" => user_prop(false)?,
         "stain" => {

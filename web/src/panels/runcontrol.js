@@ -1,17 +1,69 @@
-// Run control (top bar): pause/resume/reset/step and speed of the live session, real-time
-// factor and loop lateness, connection state, sim time and the data source (live / replay).
-// Owns these controls only; commands go through `actions`.
+// Run control (top bar): the live session's run controls, built from the server's vocabulary
+// (the description's control words: pause/resume, step, reset, speed, with their arguments and
+// ranges), real-time factor and loop lateness, connection state, sim time and the data source
+// (live / replay). Owns these controls only; commands go through `actions`.
 
 import { h, fmt } from '../ui.js';
 import { isTyping } from './scene3d.js';
 
+/** Speed factors the selector offers, within the `speed` word's range (plus "max" if it takes it). */
+const FACTORS = [0.1, 0.25, 0.5, 1, 2, 5, 10, 25, 100];
+/** Ticks of one `step` press: one planner period at 100 Hz, within the word's range. */
+const STEP_TICKS = 10;
+
 export function mountRunControl(root, { bus, actions }) {
   const conn = h('span', { class: 'stat', id: 'conn-state' }, h('span', { class: 'dot connecting' }), 'connecting');
-  const pauseBtn = h('button', { id: 'btn-pause', title: 'pause / resume the simulation (Space)', onclick: () => actions.control(paused ? 'resume' : 'pause') }, 'pause');
-  const stepBtn = h('button', { id: 'btn-step', title: 'advance one planner step while paused (S)', onclick: () => actions.control('step') }, 'step');
-  const resetBtn = h('button', { id: 'btn-reset', title: 'restart the scenario', onclick: () => actions.control('reset') }, 'reset');
-  const speed = h('select', { id: 'speed', title: 'simulation speed', onchange: () => actions.speed(Number(speed.value)) },
-    ...[0.1, 0.25, 0.5, 1, 2, 5, 10, 0].map((s) => h('option', { value: s, selected: s === 1 }, s === 0 ? 'max' : `${s}×`)));
+  const group = h('div', { class: 'group' });
+  const pauseBtn = h('button', { id: 'btn-pause', onclick: () => words.has(paused ? 'resume' : 'pause') && actions.control(paused ? 'resume' : 'pause') }, 'pause');
+  const stepBtn = h('button', { id: 'btn-step', onclick: () => actions.control('step', stepArgs) }, 'step');
+  const resetBtn = h('button', { id: 'btn-reset', onclick: () => actions.control('reset') }, 'reset');
+  const speed = h('select', { id: 'speed', onchange: () => actions.control('speed', { factor: speed.value === 'max' ? 'max' : Number(speed.value) }) });
+  let words = new Map();
+  let stepArgs = {};
+  // The controls of the served vocabulary: known words get their widget, any other control
+  // word without required arguments a plain button.
+  bus.on('scenario', (sc) => {
+    const controls = sc?.controls ?? [];
+    const key = controls.map((w) => w.wire).join();
+    if (key === [...words.keys()].join()) return;
+    words = new Map(controls.map((w) => [w.wire, w]));
+    const parts = [];
+    if (words.has('pause') || words.has('resume')) {
+      pauseBtn.title = `${words.get('pause')?.help ?? ''} / ${words.get('resume')?.help ?? ''} (Space)`;
+      parts.push(pauseBtn);
+    }
+    const step = words.get('step');
+    if (step) {
+      const t = step.args?.find((a) => a.name === 'ticks');
+      const n = Math.min(Math.max(STEP_TICKS, t?.min ?? 1), t?.max ?? STEP_TICKS);
+      stepArgs = t ? { ticks: n } : {};
+      stepBtn.textContent = step.label;
+      stepBtn.title = `${step.help}: ${n} ${t?.unit ?? 'ticks'} (S)`;
+      parts.push(stepBtn);
+    }
+    const reset = words.get('reset');
+    if (reset) {
+      resetBtn.textContent = reset.label;
+      resetBtn.title = reset.help;
+      parts.push(resetBtn);
+    }
+    const sp = words.get('speed');
+    const f = sp?.args?.find((a) => a.name === 'factor');
+    if (sp && f) {
+      const keep = speed.value || '1';
+      const inRange = FACTORS.filter((x) => x >= (f.min ?? 0) && x <= (f.max ?? Infinity));
+      speed.replaceChildren(...inRange.map((x) => h('option', { value: String(x) }, `${x}×`)),
+        ...(f.type === 'number_or_max' ? [h('option', { value: 'max' }, 'max')] : []));
+      speed.value = [...speed.options].some((o) => o.value === keep) ? keep : '1';
+      speed.title = sp.help;
+      parts.push(speed);
+    }
+    for (const w of controls) {
+      if (['pause', 'resume', 'step', 'reset', 'speed'].includes(w.wire) || (w.args ?? []).some((a) => a.default == null)) continue;
+      parts.push(h('button', { dataset: { control: w.wire }, title: w.help, onclick: () => actions.control(w.wire) }, w.label));
+    }
+    group.replaceChildren(...parts);
+  });
   const simT = h('span', { class: 'stat', id: 'sim-time' }, 't ', h('b', {}, '—'));
   const rtf = h('span', { class: 'stat', id: 'rtf', title: 'real-time factor (sim s per wall s)' }, 'RTF ', h('b', {}, '—'));
   const late = h('span', { class: 'stat', id: 'lateness', title: 'loop tick lateness p50 / p99 / max, overruns' }, 'late ', h('b', {}, '—'));
@@ -19,7 +71,7 @@ export function mountRunControl(root, { bus, actions }) {
   const source = h('span', { class: 'badge live', id: 'source' }, 'live');
   const flags = h('span', { id: 'status-flags', class: 'row' });
   const backLive = h('button', { style: { display: 'none' }, onclick: () => actions.goLive() }, 'back to live');
-  root.append(h('div', { class: 'group' }, pauseBtn, stepBtn, resetBtn, speed), simT, rtf, late, rate, flags, source, backLive, conn);
+  root.append(group, simT, rtf, late, rate, flags, source, backLive, conn);
 
   let paused = false;
   let count = 0;
@@ -38,10 +90,10 @@ export function mountRunControl(root, { bus, actions }) {
   bus.on('session', (s) => {
     if (!s) return;
     paused = !!s.paused;
-    pauseBtn.textContent = paused ? 'resume' : 'pause';
+    pauseBtn.textContent = words.get(paused ? 'resume' : 'pause')?.label ?? (paused ? 'resume' : 'pause');
     pauseBtn.classList.toggle('on', paused);
     stepBtn.disabled = !paused;
-    const v = s.speed === 'max' ? '0' : String(s.speed ?? 1);
+    const v = s.speed === 'max' ? 'max' : String(s.speed ?? 1);
     if (s.speed !== undefined && speed.value !== v) {
       if (![...speed.options].some((o) => o.value === v)) speed.append(h('option', { value: v }, `${v}×`));
       speed.value = v;

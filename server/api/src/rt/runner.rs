@@ -31,8 +31,9 @@ pub enum Pace {
 }
 
 impl Pace {
-    pub const MIN_FACTOR: f64 = 0.1;
-    pub const MAX_FACTOR: f64 = 100.0;
+    /// The `speed` command's range (the vocabulary's).
+    pub const MIN_FACTOR: f64 = rtlplan_runtime::vocabulary::SPEED_FACTOR.min.unwrap();
+    pub const MAX_FACTOR: f64 = rtlplan_runtime::vocabulary::SPEED_FACTOR.max.unwrap();
 }
 
 /// A request to the runner. `id` is echoed in the [`Report::Ack`].
