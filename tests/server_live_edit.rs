@@ -184,6 +184,17 @@ async fn live_edits_keep_the_world_and_bad_specs_change_nothing() {
     let kept = frame_at(&mut ws, 4502, switched).await;
     assert_eq!(kept["stain_present"], true, "{kept}");
     assert_eq!(kept["q_rad"], next["q_rad"]);
+    // Another seed (issue 14) switches in place too: the environment's random stream is the
+    // new seed's from here on, the world stays.
+    let (status, loaded) = post(
+        a,
+        "/api/session/load",
+        json!({"scenario": "whiteboard", "seed": 99}),
+    )
+    .await;
+    assert_eq!(status, 200, "{loaded}");
+    let reseeded = frame_at(&mut ws, 4502, switched).await;
+    assert_eq!(world(&reseeded), world(&kept), "a new seed moved the world");
     let (status, loaded) = post(a, "/api/session/load", json!({"scenario": "cooking"})).await;
     assert_eq!(status, 200, "{loaded}");
     let s = session_of(a, &loaded["generation"]).await;

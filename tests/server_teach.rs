@@ -365,9 +365,10 @@ async fn teach_record_learn_bind() {
             "proposition",
         );
     }
-    let before = get(a, "/api/session").await.body["generation"]
-        .as_u64()
-        .unwrap();
+    let state = get(a, "/api/session").await.body;
+    let before = state["generation"].as_u64().unwrap();
+    let t_before = state["sim_time_s"].as_f64().unwrap();
+    assert!(t_before > 0.1, "{state}");
     let r = post(
         a,
         "/api/teach/bind",
@@ -385,7 +386,10 @@ async fn teach_record_learn_bind() {
         w_right.to_string().contains("learned:taught"),
         "the bound behaviour names the learned motion: {w_right}"
     );
-    // The swapped session is a fresh one: not in teach mode; it runs the taught motion.
+    // The bind switched the live session in place (issue 14): the clock carries on (a fresh
+    // session would be at t = 0); teach mode is over; it runs the taught motion.
+    let state = get(a, "/api/session").await.body;
+    assert_eq!(state["sim_time_s"].as_f64().unwrap(), t_before, "{state}");
     let t = get(a, "/api/teach").await.body;
     assert_eq!(t["teach_mode"], false, "{t}");
     let taught = t["motions"]

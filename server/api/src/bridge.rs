@@ -325,24 +325,48 @@ impl Live {
         }
     }
 
-    /// Run `model` on the live session. In the session's world (the same scene, robot and
-    /// environment models: a live spec edit, or a scenario that keeps the scene) and with the
-    /// same seed, the session switches in place: the robot, its object, the stains and the
-    /// clock carry on, the new automaton starts from its initial state on the current σ_u and
-    /// the motion mixes in from the current velocity (`Session::switch_model`). Otherwise, or
-    /// when the session is faulted, a fresh session replaces it ([`Live::replace_model`]).
+    /// Run `model` on the live session with `seed`. In the session's world (the same scene,
+    /// robot and environment models: a live spec edit, or a scenario that keeps the scene) the
+    /// session switches in place: the robot, its object, the stains and the clock carry on,
+    /// the new automaton starts from its initial state on the current σ_u and the motion mixes
+    /// in from the current velocity (`Session::switch_model`); another seed reseeds the
+    /// environment's random stream from there on. Otherwise, or when the session is faulted,
+    /// a fresh session replaces it ([`Live::replace_model`]).
     pub async fn load_model(
         &self,
         model: Arc<CompiledScenario>,
         seed: u64,
     ) -> Result<Arc<Current>, ApiError> {
+        self.switch_in(model, seed, false).await
+    }
+
+    /// A teach bind: [`Live::load_model`] on the rebound model with the session's seed,
+    /// leaving teach mode at the switch (the taught motion runs from the robot's pose).
+    pub async fn bind_model(&self, model: Arc<CompiledScenario>) -> Result<Arc<Current>, ApiError> {
+        let seed = self.current().seed;
+        self.switch_in(model, seed, true).await
+    }
+
+    async fn switch_in(
+        &self,
+        model: Arc<CompiledScenario>,
+        seed: u64,
+        leave_teach: bool,
+    ) -> Result<Arc<Current>, ApiError> {
         let _serial = self.load_lock.lock().await;
         let cur = self.current();
         let faulted = self.latest().published.is_some_and(|p| p.faulted);
-        if seed == cur.seed
-            && !faulted
-            && let Ok(switch) = Switch::new(&cur.model, model.clone())
-        {
+        if !faulted && let Ok(switch) = Switch::new(&cur.model, model.clone()) {
+            let switch = if seed == cur.seed {
+                switch
+            } else {
+                switch.with_seed(seed)
+            };
+            let switch = if leave_teach {
+                switch.leaving_teach_mode()
+            } else {
+                switch
+            };
             let generation = self.next_generation.fetch_add(1, Ordering::Relaxed);
             let next = Arc::new(current_of(&model, seed, generation));
             self.set_current(next.clone());
@@ -370,7 +394,7 @@ impl Live {
         self.swap_in(move || Session::with_model(model, seed)).await
     }
 
-    /// Swap in a fresh session on an already compiled model (a reset, a teach bind).
+    /// Swap in a fresh session on an already compiled model (a reset).
     pub async fn replace_model(
         &self,
         model: Arc<CompiledScenario>,

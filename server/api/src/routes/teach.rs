@@ -2,7 +2,7 @@
 //! demo start/stop/get/delete, learn jobs, bind.
 //!
 //! Handlers only: the live session is changed through `Live::request` (between ticks on the
-//! real-time thread) and `Live::replace_model`; demos, motions and jobs are `crate::teach`'s;
+//! real-time thread) and `Live::bind_model`; demos, motions and jobs are `crate::teach`'s;
 //! learning and binding are `rtlplan_runtime::learned`'s.
 
 use axum::extract::rejection::PathRejection;
@@ -224,8 +224,9 @@ pub struct BindRequest {
     pub proposition: String,
 }
 
-/// The proposition's behaviour tracks the learned motion from now on: the live session is
-/// swapped for one on the rebound model (like a load; the formula is not recompiled).
+/// The proposition's behaviour tracks the learned motion from now on: the live session
+/// switches to the rebound model in place (like a live spec edit: the robot, its object, the
+/// stains and the clock carry on; the formula is not recompiled) and leaves teach mode.
 #[utoipa::path(post, path = "/api/teach/bind", request_body = BindRequest, responses(
     (status = 200, body = Loaded),
     (status = 400, description = "unknown motion, unknown or uncontrollable proposition", body = crate::error::ErrorBody),
@@ -255,7 +256,7 @@ pub async fn bind(
         ApiError::bad_request("invalid_proposition", m.clone())
             .with_details(vec![Detail::field("proposition", m)])
     })?;
-    let next = app.live.replace_model(rebound, cur.seed).await?;
+    let next = app.live.bind_model(rebound).await?;
     app.teach.mark_bound(&req.motion, &req.proposition);
     Ok(axum::Json(Loaded {
         generation: next.generation,
