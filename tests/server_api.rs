@@ -469,6 +469,54 @@ async fn hoa_upload_and_scenario_detail() {
         "invalid_body",
     );
     assert_error(&hoa(b"", "text/plain").await, 422, "invalid_hoa");
+    // Issue 14: over a partition (here the query's) an upload goes through the planner stage
+    // of the one pipeline: the analysis and realizability the runtime's check gives.
+    const ONE: &str = "HOA: v1\nStates: 1\nStart: 0\nAP: 1 \"a\"\nacc-name: Buchi\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[0] 0\n--END--\n";
+    let over = |q: &str| {
+        let path = format!("/api/automata/hoa?{q}");
+        async move { http_typed(a, "POST", &path, Some(ONE.as_bytes()), "text/plain", "").await }
+    };
+    let r = over("uncontrollable=&controllable=a").await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let j = r.json();
+    let sig = rtlplan_logic::rtl::Signature {
+        uncontrollable: vec![],
+        controllable: vec!["a".into()],
+    };
+    let want = rtlplan_runtime::compile::check_automaton(
+        rtlplan_runtime::compile::Where::text("body", ONE),
+        Some(&sig),
+        &rtlplan_runtime::compile::CompileOptions::default(),
+    )
+    .unwrap();
+    let want = want.planner.unwrap().unwrap();
+    assert_eq!(
+        j["realizability"]["verdict"],
+        json!(want.guarantees.verdict),
+        "{j}"
+    );
+    assert_eq!(
+        j["assumption1"],
+        serde_json::to_value(&want.analysis).unwrap(),
+        "{j}"
+    );
+    assert_eq!(j["states"].as_array().unwrap().len(), 1, "{j}");
+    // Without a partition (`a` is none of the live whiteboard's propositions): the automaton
+    // alone; an undeclared proposition is the planner's finding, the automaton still drawn.
+    let j = hoa(ONE.as_bytes(), "text/plain").await.json();
+    assert!(
+        j.get("realizability").is_none() && j["states"].is_array(),
+        "{j}"
+    );
+    let r = over("uncontrollable=b&controllable=").await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let j = r.json();
+    assert_eq!(j["diagnostics"][0]["code"], "planner", "{j}");
+    assert!(
+        j["states"].is_array() && j.get("realizability").is_none(),
+        "{j}"
+    );
+    assert_error(&over("colour=red").await, 400, "invalid_query");
 
     // Scenario detail carries the compiled description, the same one `hello` sends for
     // the live session (here: whiteboard is live).

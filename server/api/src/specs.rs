@@ -10,7 +10,7 @@ use rtlplan_budget::Budget;
 use rtlplan_logic::rtl::Signature;
 use rtlplan_planner::{Analysis, Guarantees};
 use rtlplan_runtime::compile::{
-    CompileOptions, SpecCheck, Where, check_spec, formula_where, signature,
+    CompileOptions, Diagnostics, SpecCheck, Where, check_spec, formula_where, signature,
 };
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
@@ -185,6 +185,26 @@ pub fn compile_options(allow_ltl: bool, limits: &Limits, budget: &Budget) -> Com
     }
 }
 
+/// The report shape of a compile's findings, each at `path`.
+pub fn diagnostics_of(d: &Diagnostics, path: &str) -> Vec<Diagnostic> {
+    d.items
+        .iter()
+        .map(|d| Diagnostic {
+            severity: d.severity.into(),
+            code: d.code.clone(),
+            message: d.message.clone(),
+            path: path.into(),
+            span: d.span.as_ref().map(|s| Span {
+                start: s.start,
+                end: s.end,
+            }),
+            line: d.line,
+            column: d.column,
+            rendered: d.rendered.clone(),
+        })
+        .collect()
+}
+
 /// The report shape of a [`SpecCheck`] of `src` (spans and line/column as the check located
 /// them: in the formula text, or in the scenario file around it; `path` naming the field).
 pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
@@ -202,24 +222,7 @@ pub fn report(src: &str, path: &str, check: &SpecCheck) -> CheckReport {
         rtl: rtl.is_some_and(|r| r.valid),
         strict: rtl.is_some_and(|r| r.strict),
         formula: src.to_string(),
-        diagnostics: check
-            .diagnostics
-            .items
-            .iter()
-            .map(|d| Diagnostic {
-                severity: d.severity.into(),
-                code: d.code.clone(),
-                message: d.message.clone(),
-                path: path.into(),
-                span: d.span.as_ref().map(|s| Span {
-                    start: s.start,
-                    end: s.end,
-                }),
-                line: d.line,
-                column: d.column,
-                rendered: d.rendered.clone(),
-            })
-            .collect(),
+        diagnostics: diagnostics_of(&check.diagnostics, path),
         assumption1: planned.map(|p| p.analysis.clone()),
         realizability: planned.map(|p| p.guarantees.clone()),
         automaton: translated.map(|(aut, _)| to_json(aut)),

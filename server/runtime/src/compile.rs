@@ -203,15 +203,55 @@ pub fn check_spec(
         }
     };
     out.translation = Some(translated);
+    let negation = || translate(&Formula::not(spec.clone()), &opts.translate(&aps, false)).ok();
+    let mut planned = match plan_stage(aut, sig, &negation, at, &mut out.diagnostics, opts)? {
+        Ok(p) => p,
+        Err(e) => {
+            out.planner = Some(Err(e));
+            return Ok(out);
+        }
+    };
+    if !assume.is_empty() {
+        // Does the verdict hold only thanks to the assumptions?
+        let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
+        let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
+        let solve_opts = SolveOptions {
+            budget: budget.clone(),
+            ..SolveOptions::default()
+        };
+        let alone = translate(f, &opts.translate(&aps, true))
+            .ok()
+            .and_then(|aut| PlannerModel::new(aut, &u, &c).ok())
+            .map(|m| solve(&m, None, &solve_opts).verdict);
+        budget.check()?;
+        planned.guarantees.depends_on_assumptions = alone.map(|v| v != planned.guarantees.verdict);
+    }
+    planner_findings(&planned, at, &mut out.diagnostics);
+    out.planner = Some(Ok(planned));
+    Ok(out)
+}
+
+/// The planner stage of a check, on an automaton (translated, or read from HOA): the planner
+/// model over `sig`, Algorithm 1's Assumption-1 analysis and the realizability game
+/// (`negation` gives the negation's automaton for bounded synthesis when the automaton is
+/// nondeterministic on legal letters). A refusal is an error finding (code `planner`) and
+/// `Ok(Err(_))`; `Err` only when the budget ran out.
+fn plan_stage(
+    aut: Automaton,
+    sig: &Signature,
+    negation: &dyn Fn() -> Option<Automaton>,
+    at: Where<'_>,
+    diags: &mut Diagnostics,
+    opts: &CompileOptions,
+) -> Result<Result<Planned, String>, Exhausted> {
+    let budget = &opts.budget;
     let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
     let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
     let mut model = match PlannerModel::new(aut, &u, &c) {
         Ok(m) => m,
         Err(e) => {
-            out.diagnostics
-                .push(at, "error", "planner", e.to_string(), None);
-            out.planner = Some(Err(e.to_string()));
-            return Ok(out);
+            diags.push(at, "error", "planner", e.to_string(), None);
+            return Ok(Err(e.to_string()));
         }
     };
     budget.check()?;
@@ -220,49 +260,126 @@ pub fn check_spec(
         budget: budget.clone(),
         ..SolveOptions::default()
     };
-    let negation = || translate(&Formula::not(spec.clone()), &opts.translate(&aps, false)).ok();
-    let (mut guarantees, _) = guarantee(&mut model, &negation, &solve_opts);
+    let (guarantees, _) = guarantee(&mut model, negation, &solve_opts);
     budget.check()?;
-    if !assume.is_empty() {
-        // Does the verdict hold only thanks to the assumptions?
-        let alone = translate(f, &opts.translate(&aps, true))
-            .ok()
-            .and_then(|aut| PlannerModel::new(aut, &u, &c).ok())
-            .map(|m| solve(&m, None, &solve_opts).verdict);
-        budget.check()?;
-        guarantees.depends_on_assumptions = alone.map(|v| v != guarantees.verdict);
-    }
-    if guarantees.verdict != Verdict::Realizable {
-        let why = guarantees
+    Ok(Ok(Planned {
+        model,
+        analysis,
+        guarantees,
+    }))
+}
+
+/// The planner stage's warnings: an unrealizable (or undecided) game with its
+/// counter-strategy's story, an Assumption-1 violation.
+fn planner_findings(p: &Planned, at: Where<'_>, diags: &mut Diagnostics) {
+    if p.guarantees.verdict != Verdict::Realizable {
+        let why = p
+            .guarantees
             .counter_strategy
             .as_ref()
-            .map_or(String::new(), |p| format!(": {}", p.story));
-        out.diagnostics.push(
+            .map_or(String::new(), |c| format!(": {}", c.story));
+        diags.push(
             at,
             "warning",
             "realizability",
-            format!("the specification is {}{why}", guarantees.verdict.as_str()),
+            format!(
+                "the specification is {}{why}",
+                p.guarantees.verdict.as_str()
+            ),
             None,
         );
     }
-    if !analysis.assumption1 {
-        out.diagnostics.push(
+    if !p.analysis.assumption1 {
+        diags.push(
             at,
             "warning",
             "assumption1",
             format!(
                 "Assumption 1 fails in {} (state, σ_u) pairs: the planner can deadlock",
-                analysis.violations.len()
+                p.analysis.violations.len()
             ),
             None,
         );
     }
-    out.planner = Some(Ok(Planned {
-        model,
-        analysis,
-        guarantees,
-    }));
+}
+
+/// A Büchi automaton the user brings (HOA v1 text) through the same pipeline as a formula:
+/// read, then, over a partition, the planner stage (Assumption-1 analysis, realizability)
+/// under the same limits (`max_aps`), budget and diagnostics; there is nothing to translate.
+pub struct AutomatonCheck {
+    /// The automaton read, `None` when the text is not HOA the reader takes.
+    pub automaton: Option<Automaton>,
+    /// The planner, its analysis and realizability, or why the planner refused; `None`
+    /// without a partition or when an earlier stage failed.
+    pub planner: Option<Result<Planned, String>>,
+    /// The findings, located in the HOA text (code `hoa` for a reader error, `limit` past
+    /// `max_aps`, then the planner stage's).
+    pub diagnostics: Diagnostics,
+}
+
+/// Read `at.formula` as HOA and, when `sig` is given, run the planner stage on it (as
+/// [`check_spec`] does after its translation: no assumptions, and no bounded synthesis on a
+/// negation, which an automaton does not have). `Err` only when `opts.budget` ran out.
+pub fn check_automaton(
+    at: Where<'_>,
+    sig: Option<&Signature>,
+    opts: &CompileOptions,
+) -> Result<AutomatonCheck, Exhausted> {
+    opts.budget.check()?;
+    let mut out = AutomatonCheck {
+        automaton: None,
+        planner: None,
+        diagnostics: Diagnostics::default(),
+    };
+    let aut = match rtlplan_automaton::parse_hoa(at.formula) {
+        Ok(a) => a,
+        Err(e) => {
+            let off = offset_of(at.formula, e.line, e.column);
+            let end = at.formula[off..]
+                .chars()
+                .next()
+                .map_or(off, |c| off + c.len_utf8());
+            out.diagnostics
+                .push(at, "error", "hoa", e.message.clone(), Some(off..end));
+            return Ok(out);
+        }
+    };
+    let max_aps = opts.max_aps.min(MAX_APS);
+    if aut.aps.len() > max_aps {
+        out.diagnostics.push(
+            at,
+            "error",
+            "limit",
+            format!(
+                "{} atomic propositions; at most {max_aps} are allowed",
+                aut.aps.len()
+            ),
+            None,
+        );
+        out.automaton = Some(aut);
+        return Ok(out);
+    }
+    out.automaton = Some(aut.clone());
+    if let Some(sig) = sig {
+        let planned = plan_stage(aut, sig, &|| None, at, &mut out.diagnostics, opts)?;
+        out.planner = Some(planned);
+    }
     Ok(out)
+}
+
+/// Byte offset of 1-based (`line`, `column`) (columns in characters) in `src`.
+fn offset_of(src: &str, line: usize, column: usize) -> usize {
+    let mut off = 0;
+    for (i, l) in src.split_inclusive('\n').enumerate() {
+        if i + 1 == line {
+            return off
+                + l.char_indices()
+                    .nth(column.saturating_sub(1))
+                    .map_or(l.trim_end_matches('\n').len(), |(b, _)| b);
+        }
+        off += l.len();
+    }
+    src.len()
 }
 
 /// The scenario's partition as an RTL signature (declaration order).
@@ -471,6 +588,71 @@ mod tests {
             (Some(other.formula_at.1), Some(other.formula_at.2)),
             "{d}"
         );
+    }
+
+    /// Issue 14: an automaton brought as HOA goes through the same planner stage: the
+    /// shipped scenarios' automata, written as HOA and read back over their partition, get
+    /// the analysis and verdict their compile has (differential); a reader error is located
+    /// in the text, and `max_aps` applies.
+    #[test]
+    fn hoa_automata_go_through_the_planner_stage() {
+        for name in crate::shipped::scenario_names() {
+            let s = Scenario::shipped(name).unwrap();
+            let m = compile(&s, &CompileOptions::default()).unwrap();
+            let hoa = rtlplan_automaton::to_hoa(&m.automaton, Some(name));
+            let c = check_automaton(
+                Where::text("body", &hoa),
+                Some(&signature(&s)),
+                &CompileOptions::default(),
+            )
+            .unwrap();
+            let p = c.planner.as_ref().unwrap().as_ref().unwrap();
+            assert_eq!(
+                serde_json::to_value(&p.analysis).unwrap(),
+                serde_json::to_value(&m.analysis).unwrap(),
+                "{name}"
+            );
+            assert_eq!(p.guarantees.verdict, m.guarantees.verdict, "{name}");
+            assert_eq!(c.automaton.as_ref(), Some(&m.automaton), "{name}");
+            // Without a partition: the automaton only.
+            let c = check_automaton(Where::text("body", &hoa), None, &CompileOptions::default())
+                .unwrap();
+            assert!(c.planner.is_none() && c.automaton.is_some() && c.diagnostics.items.is_empty());
+        }
+        let hoa = "HOA: v1\nStates: 1\nStart: 0\nAP: 1 \"a\"\nacc-name: Buchi\nAcceptance: 1 Inf(0)\n--BODY--\nState: 0 {0}\n[0 & ] 0\n--END--\n";
+        let c =
+            check_automaton(Where::text("body", hoa), None, &CompileOptions::default()).unwrap();
+        let d = &c.diagnostics.items[0];
+        assert_eq!(
+            (d.code.as_str(), d.line),
+            ("hoa", Some(9)),
+            "{}",
+            c.diagnostics
+        );
+        let ok = hoa.replace("[0 & ] 0", "[0] 0");
+        let tight = CompileOptions {
+            max_aps: 0,
+            ..CompileOptions::default()
+        };
+        let c = check_automaton(Where::text("body", &ok), None, &tight).unwrap();
+        assert_eq!(c.diagnostics.errors().next().unwrap().code, "limit");
+        let sig = Signature {
+            uncontrollable: vec![],
+            controllable: vec!["a".into()],
+        };
+        let c = check_automaton(
+            Where::text("body", &ok),
+            Some(&sig),
+            &CompileOptions::default(),
+        )
+        .unwrap();
+        let p = c.planner.unwrap().unwrap();
+        assert_eq!(p.guarantees.verdict, Verdict::Realizable);
+        let spent = CompileOptions {
+            budget: Budget::new(Duration::ZERO, usize::MAX),
+            ..CompileOptions::default()
+        };
+        assert!(check_automaton(Where::text("body", &ok), Some(&sig), &spent).is_err());
     }
 
     /// The limits reach the translator, and a failing stage stops the pipeline with a

@@ -423,7 +423,9 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
       st.fileError = null;
       liveBtn.style.display = '';
       show(aut);
-      notify(`${file.name}: ${aut.states.length} states, ${aut.edges.length} edges (view only; the live highlight pauses)`, { level: 'info', key: 'hoa' });
+      // Over the live scenario's propositions the server also analysed it (the one pipeline).
+      const verdict = aut.realizability ? `; ${aut.realizability.verdict}${aut.assumption1?.assumption1 === false ? ', Assumption 1 fails' : ''}` : '';
+      notify(`${file.name}: ${aut.states.length} states, ${aut.edges.length} edges${verdict} (view only; the live highlight pauses)`, { level: 'info', key: 'hoa' });
     } catch (err) {
       const d = Array.isArray(err.details) ? err.details[0] : null;
       st.fileError = { message: err.message, line: d?.line, column: d?.column, status: err.status };

@@ -1,14 +1,25 @@
-//! `POST /api/automata/hoa`: HOA v1 text in, the GUI's `AutomatonJson` out.
+//! `POST /api/automata/hoa`: HOA v1 text in, the GUI's `AutomatonJson` out, with the planner's
+//! analysis and realizability over a partition (issue 14: an uploaded automaton goes through
+//! the one pipeline, `rtlplan_runtime::compile::check_automaton`, as a job under the server's
+//! limits and budget, with its located diagnostics).
 //!
-//! Owns the request limits (body size, state count) and the mapping of a HOA reader error to a
-//! positioned 422. Parsing is `rtlplan_automaton::hoa`'s; this file re-implements none of it.
+//! Owns the request limits (body size, state count), the partition (query or the live
+//! scenario's) and the mapping of a HOA reader error to a positioned 422. Parsing is
+//! `rtlplan_automaton::hoa`'s, the planner stage the runtime's; this file re-implements none of
+//! it.
 
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::rejection::QueryRejection;
+use axum::extract::{Query, State};
 use axum::http::{HeaderMap, header};
 use rtlplan_automaton::{AutomatonJson, HoaError, parse_hoa, to_json};
+use rtlplan_logic::rtl::Signature;
+use rtlplan_planner::{Analysis, Guarantees};
+use rtlplan_runtime::compile::{Where, check_automaton};
+use serde::{Deserialize, Serialize};
 
 use crate::error::{ApiError, Detail, Span};
+use crate::specs::{Diagnostic, compile_options, diagnostics_of};
 use crate::state::AppState;
 
 /// Byte range of the character at 1-based (`line`, `column`) of `src` (columns in characters).
@@ -103,8 +114,16 @@ fn largest_literal(src: &str) -> Option<(u64, usize, usize)> {
     best
 }
 
-/// Parse `src` as HOA and convert it, within the server's state limit.
-pub fn hoa_to_json(src: &str, max_states: usize) -> Result<AutomatonJson, ApiError> {
+/// Parse `src` as HOA and convert it, within the server's state limit (the reader's checks
+/// of [`from_hoa`], without the planner stage).
+#[cfg(test)]
+fn hoa_to_json(src: &str, max_states: usize) -> Result<AutomatonJson, ApiError> {
+    Ok(to_json(&read_hoa(src, max_states)?))
+}
+
+/// Refuse a text that names a state number past `max_states` before reading it, then read it
+/// (422 `too_many_states` / `invalid_hoa` at the line and column).
+fn read_hoa(src: &str, max_states: usize) -> Result<rtlplan_automaton::Automaton, ApiError> {
     if let Some((v, line, column)) = largest_literal(src)
         && v >= max_states as u64
     {
@@ -128,25 +147,99 @@ pub fn hoa_to_json(src: &str, max_states: usize) -> Result<AutomatonJson, ApiErr
         return Err(ApiError::invalid("too_many_states", m.clone())
             .with_details(vec![Detail::field("body", m)]));
     }
-    Ok(to_json(&aut))
+    Ok(aut)
 }
 
-/// HOA v1 text (state-based Büchi, explicit labels) → `AutomatonJson`; 422 `invalid_hoa` with
-/// the line, column and byte span of the first error.
+/// `?uncontrollable=a,b&controllable=c,d`: the partition to analyse the automaton over.
+#[derive(Clone, Debug, Default, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HoaQuery {
+    pub uncontrollable: Option<String>,
+    pub controllable: Option<String>,
+}
+
+/// The upload's report: the automaton as the GUI draws it and, over a partition, the
+/// planner's findings, Assumption-1 analysis and realizability (as `POST /api/specs/check`
+/// reports them); without a partition just the automaton.
+#[derive(Serialize)]
+pub struct HoaReport {
+    #[serde(flatten)]
+    pub automaton: AutomatonJson,
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub diagnostics: Vec<Diagnostic>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub assumption1: Option<Analysis>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub realizability: Option<Guarantees>,
+}
+
+/// The partition of an upload: the query's, else the live scenario's when it declares every
+/// proposition of the automaton (restricted to them), else none.
+fn partition(
+    q: &HoaQuery,
+    aut: &rtlplan_automaton::Automaton,
+    live: &rtlplan_runtime::Scenario,
+) -> Option<Signature> {
+    let list = |s: &Option<String>| -> Vec<String> {
+        s.as_deref()
+            .unwrap_or("")
+            .split(',')
+            .map(str::trim)
+            .filter(|x| !x.is_empty())
+            .map(String::from)
+            .collect()
+    };
+    if q.uncontrollable.is_some() || q.controllable.is_some() {
+        return Some(Signature {
+            uncontrollable: list(&q.uncontrollable),
+            controllable: list(&q.controllable),
+        });
+    }
+    let has = |n: &String| aut.aps.contains(n);
+    let u: Vec<String> = live
+        .uncontrollable
+        .iter()
+        .map(|x| x.name.clone())
+        .filter(has)
+        .collect();
+    let c: Vec<String> = live
+        .controllable
+        .iter()
+        .map(|x| x.name.clone())
+        .filter(has)
+        .collect();
+    (u.len() + c.len() == aut.aps.len()).then_some(Signature {
+        uncontrollable: u,
+        controllable: c,
+    })
+}
+
+/// HOA v1 text (state-based Büchi, explicit labels) → `AutomatonJson`, plus over a partition
+/// (`?uncontrollable=&controllable=`, or the live scenario's when it declares every AP) the
+/// planner's `diagnostics`, `assumption1` and `realizability`; 422 `invalid_hoa` with the line,
+/// column and byte span of the first error. Runs as a job (the server's time and memory
+/// budget, its job limits, `max_aps`).
 #[utoipa::path(post, path = "/api/automata/hoa",
     request_body(content = String, content_type = "text/plain", description = "HOA v1 text"),
+    params(
+        ("uncontrollable" = Option<String>, Query, description = "comma-separated uncontrollable propositions (with `controllable`: the partition the planner analyses the automaton over)"),
+        ("controllable" = Option<String>, Query, description = "comma-separated controllable propositions")),
     responses(
-        (status = 200, description = "the automaton as the GUI draws it", body = Object),
-        (status = 400, description = "body is not UTF-8", body = crate::error::ErrorBody),
+        (status = 200, description = "the automaton as the GUI draws it, with the planner's report over a partition", body = Object),
+        (status = 400, description = "body is not UTF-8, or a malformed query", body = crate::error::ErrorBody),
         (status = 401, description = "token required", body = crate::error::ErrorBody),
         (status = 413, description = "body too large", body = crate::error::ErrorBody),
         (status = 415, description = "not text/plain", body = crate::error::ErrorBody),
-        (status = 422, description = "invalid HOA or too many states", body = crate::error::ErrorBody)))]
+        (status = 422, description = "invalid HOA, too many states or propositions, or the budget ran out", body = crate::error::ErrorBody),
+        (status = 429, description = "too many jobs", body = crate::error::ErrorBody)))]
 pub async fn from_hoa(
     State(app): State<AppState>,
+    client: crate::jobs::Client,
+    q: Result<Query<HoaQuery>, QueryRejection>,
     headers: HeaderMap,
     body: Result<Bytes, axum::extract::rejection::BytesRejection>,
-) -> Result<axum::Json<AutomatonJson>, ApiError> {
+) -> Result<axum::Json<HoaReport>, ApiError> {
+    let Query(q) = q.map_err(|e| ApiError::bad_request("invalid_query", e.body_text()))?;
     let ctype = headers
         .get(header::CONTENT_TYPE)
         .and_then(|v| v.to_str().ok())
@@ -175,10 +268,36 @@ pub async fn from_hoa(
     let text = String::from_utf8(body.to_vec()).map_err(|e| {
         ApiError::bad_request("invalid_body", format!("the body is not UTF-8: {e}"))
     })?;
-    let max = app.config.limits.max_hoa_states;
-    tokio::task::spawn_blocking(move || hoa_to_json(&text, max))
+    let limits = app.config.limits.clone();
+    let live = app.live.current().scenario.clone();
+    app.jobs
+        .run(
+            client,
+            "automaton check",
+            limits.job_timeout,
+            limits.job_memory_bytes,
+            move |budget| {
+                let aut = read_hoa(&text, limits.max_hoa_states)?;
+                let sig = partition(&q, &aut, &live);
+                let opts = compile_options(false, &limits, budget);
+                let check = check_automaton(Where::text("body", &text), sig.as_ref(), &opts)
+                    .map_err(|e| crate::jobs::exhausted("the automaton check", &e))?;
+                if let Some(d) = check.diagnostics.errors().find(|d| d.code == "limit") {
+                    return Err(
+                        ApiError::invalid("too_many_propositions", d.message.clone())
+                            .with_details(vec![Detail::field("body", d.message.clone())]),
+                    );
+                }
+                let planned = check.planner.as_ref().and_then(|p| p.as_ref().ok());
+                Ok(HoaReport {
+                    automaton: to_json(&aut),
+                    diagnostics: diagnostics_of(&check.diagnostics, "body"),
+                    assumption1: planned.map(|p| p.analysis.clone()),
+                    realizability: planned.map(|p| p.guarantees.clone()),
+                })
+            },
+        )
         .await
-        .map_err(|_| ApiError::invalid("invalid_hoa", "the HOA reader panicked on this input"))?
         .map(axum::Json)
 }
 
