@@ -173,20 +173,25 @@ export const unitTests = [
     assert(normSample({ sim_time_s: 1, reach_active: true, reach_center_m: [NaN, 0, 0], reach_radius_m: 0.2 }).reach === undefined, 'malformed centre');
   }],
   ['protocol: event buttons and composer templates come from the served vocabulary', () => {
+    // The served shape (server/runtime/src/vocabulary.rs): events, then run controls.
+    const arg = (name, type, extra = {}) => ({ name, type, unit: '', min: null, max: null, default: null, ...extra });
     const vocabulary = [
-      { wire: 'set', timeline: 'set', args: ['prop'], label: 'set', applicable: true, example: 'set left' },
-      { wire: 'set', timeline: 'clear', args: ['prop'], label: 'clear', applicable: true, example: 'clear left' },
-      { wire: 'place_stain', timeline: 'stain', args: ['center_m', 'size_m'], label: 'place stain', applicable: true, example: 'stain 0.48 0.00 0.06 0.06' },
-      { wire: 'clear_stain', timeline: 'clear_stain', args: [], label: 'clear stain by hand', applicable: true, example: 'clear_stain' },
-      { wire: 'drop_object', timeline: 'drop', args: [], label: 'drop towel', applicable: true, example: 'drop' },
-      { wire: 'push', timeline: 'push', args: ['force_n', 'duration_s'], label: 'push', applicable: true, example: 'push 0 30 0 0.3' },
-      { wire: 'gesture', timeline: 'gesture', args: [], label: 'back gesture', applicable: false, example: 'gesture' },
+      { class: 'event', wire: 'set', timeline: 'set', args: [arg('prop', 'proposition'), arg('value', 'bool', { default: 1 })], label: 'set', applicable: true, example: 'set left' },
+      { class: 'event', wire: 'set', timeline: 'clear', args: [arg('prop', 'proposition')], label: 'clear', applicable: true, example: 'clear left' },
+      { class: 'event', wire: 'place_stain', timeline: 'stain', args: [arg('center_m', 'vec2'), arg('size_m', 'vec2')], label: 'place stain', applicable: true, example: 'stain 0.48 0.00 0.06 0.06' },
+      { class: 'event', wire: 'clear_stain', timeline: 'clear_stain', args: [], label: 'clear stain by hand', applicable: true, example: 'clear_stain' },
+      { class: 'event', wire: 'drop_object', timeline: 'drop', args: [], label: 'drop towel', applicable: true, example: 'drop' },
+      { class: 'event', wire: 'push', timeline: 'push', args: [arg('force_n', 'vec3'), arg('duration_s', 'number')], label: 'push', applicable: true, example: 'push 0 30 0 0.3' },
+      { class: 'event', wire: 'gesture', timeline: 'gesture', args: [], label: 'back gesture', applicable: false, example: 'gesture' },
+      { class: 'control', wire: 'step', timeline: null, args: [arg('ticks', 'integer', { min: 1, max: 10000, default: 1 })], label: 'step', applicable: true, example: '' },
     ];
     const sc = normDescription({ scenario: 'w', propositions: [{ name: 'left', kind: 'uncontrollable', source: 'user' }, { name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }], vocabulary });
     assert(JSON.stringify(sc.events.map((e) => e.kind)) === '["clear_stain","drop_object"]', JSON.stringify(sc.events));
     assert(sc.events[1].label === 'drop towel' && sc.stains === true, JSON.stringify(sc.events));
     const kinds = makeActions().timelineKinds(sc).map((k) => k.template);
     assert(JSON.stringify(kinds) === '["set left","clear left","stain 0.48 0.00 0.06 0.06","clear_stain","drop","push 0 30 0 0.3"]', JSON.stringify(kinds));
+    // Run controls are no event buttons or templates: the run-control bar reads them.
+    assert(JSON.stringify(sc.controls.map((w) => w.wire)) === '["step"]' && sc.controls[0].args[0].max === 10000, JSON.stringify(sc.controls));
     const none = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }], vocabulary: vocabulary.map((w) => ({ ...w, applicable: w.wire === 'push' })) });
     assert(none.events.length === 0 && none.stains === false, 'only what the server marks applicable');
     const bare = normDescription({ scenario: 'w', propositions: [{ name: 'stain', kind: 'uncontrollable', source: 'stain_camera' }] });
