@@ -9,6 +9,7 @@
 mod auth;
 pub mod batch;
 pub mod bridge;
+pub mod command;
 pub mod config;
 pub mod error;
 mod foxglove_ws;
