@@ -2,7 +2,8 @@
 //! it the way the runtime runs it.
 //!
 //! Method (deterministic, closed form): each demonstration is put on a normalised phase
-//! τ = (t − t₀)/T_d (its own duration, so speed profiles are kept); demonstrations after the
+//! τ = (t − t₀)/T_d (its own period, so speed profiles are kept: a stroke's duration, a loop's
+//! time to come back to its start, [`loop_period_s`]); demonstrations after the
 //! first are phase-aligned to the first by the circular shift (loops) that minimises the
 //! squared distance (a discrete, rigid version of the phase alignment used for rhythmic
 //! movement primitives, Gams et al., "On-line learning and modulation of periodic movements
@@ -95,7 +96,8 @@ pub struct DemoFigures {
     /// Open strokes: distance from the roll-out's last sample to the demonstration's (m).
     pub goal_error_m: Option<f64>,
     /// Loops: the roll-out's period (the demo's duration over the tracked phase advance)
-    /// minus the demonstration's duration (s).
+    /// minus the demonstration's period ([`loop_period_s`]: its duration, corrected by the
+    /// time it stops short of or runs past its start) (s).
     pub period_error_s: Option<f64>,
     /// Full pose: RMS angle between the demonstrated orientation and the orientation the
     /// runtime commands at the demonstrated positions (tracker run along them) (degrees).
@@ -269,6 +271,13 @@ pub fn learn_within(
         demos.len()
     ));
     let with_orientation = demos.iter().all(|d| !d.quat_wxyz.is_empty());
+    let periods_s: Vec<f64> = demos
+        .iter()
+        .map(|d| match options.kind {
+            MotionKind::Periodic => loop_period_s(d),
+            MotionKind::Open => d.duration_s(),
+        })
+        .collect();
     let setup = Setup {
         basis,
         n_basis,
@@ -277,9 +286,9 @@ pub fn learn_within(
     };
     // phases of every demo aligned to demo 0 (and, for demo 0's leave-one-out, to demo 1)
     budget.check()?;
-    let aligned = align_all(&setup, &fit_demos, 0, budget, progress, name)?;
+    let aligned = align_all(&setup, &fit_demos, &periods_s, 0, budget, progress, name)?;
     let all: Vec<usize> = (0..demos.len()).collect();
-    let (motion, fit_rms_m) = setup.model(name, &fit_demos, &aligned, &all)?;
+    let (motion, fit_rms_m) = setup.model(name, &fit_demos, &aligned, &periods_s, &all)?;
     budget.check()?;
     progress(&format!(
         "{name}: fit residual RMS {:.2} mm",
@@ -299,20 +308,34 @@ pub fn learn_within(
     let mut loo_rollouts = Vec::new();
     if options.leave_one_out && demos.len() >= 2 {
         let aligned_to_1 = if demos.len() >= 3 {
-            Some(align_all(&setup, &fit_demos, 1, budget, &mut |_| {}, name)?)
+            Some(align_all(
+                &setup,
+                &fit_demos,
+                &periods_s,
+                1,
+                budget,
+                &mut |_| {},
+                name,
+            )?)
         } else {
             None
         };
         for (i, demo) in demos.iter().enumerate() {
             let rest: Vec<usize> = (0..demos.len()).filter(|&k| k != i).collect();
             let model = match (i, &aligned_to_1) {
-                (0, Some(a1)) => setup.model(name, &fit_demos, a1, &rest)?.0,
+                (0, Some(a1)) => setup.model(name, &fit_demos, a1, &periods_s, &rest)?.0,
                 // one demo left: its own phases
                 (0, None) => {
-                    let own = align_all(&setup, &fit_demos[1..], 0, budget, &mut |_| {}, name)?;
-                    setup.model(name, &fit_demos[1..], &own, &[0])?.0
+                    let (own_demos, own_periods) = (&fit_demos[1..], &periods_s[1..]);
+                    let own =
+                        align_all(&setup, own_demos, own_periods, 0, budget, &mut |_| {}, name)?;
+                    setup.model(name, own_demos, &own, own_periods, &[0])?.0
                 }
-                _ => setup.model(name, &fit_demos, &aligned, &rest)?.0,
+                _ => {
+                    setup
+                        .model(name, &fit_demos, &aligned, &periods_s, &rest)?
+                        .0
+                }
             };
             budget.check()?;
             let (fig, roll) = evaluate_within(&model, demo, budget)?;
@@ -412,7 +435,7 @@ fn evaluate_within(
             } else {
                 f64::INFINITY
             };
-            (None, Some(period - t))
+            (None, Some(period - loop_period_s(demo)))
         }
     };
     let orientation_error_deg = match (&motion.orientation, demo.quat_wxyz.is_empty()) {
@@ -469,6 +492,7 @@ impl Setup {
         name: &str,
         demos: &[Demo],
         phases: &[Vec<f64>],
+        periods_s: &[f64],
         use_demos: &[usize],
     ) -> Result<(LearnedMotion, f64), MotionError> {
         let pos: Vec<&[Vector3<f64>]> = use_demos.iter().map(|&d| &demos[d].pos_m[..]).collect();
@@ -509,11 +533,8 @@ impl Setup {
             None
         };
         // the mean pace of the demonstrations (one field has one pace)
-        let period_s = use_demos
-            .iter()
-            .map(|&d| demos[d].duration_s())
-            .sum::<f64>()
-            / use_demos.len() as f64;
+        let period_s =
+            use_demos.iter().map(|&d| periods_s[d]).sum::<f64>() / use_demos.len() as f64;
         let motion = LearnedMotion::new(
             name.to_string(),
             self.options.kind,
@@ -526,11 +547,12 @@ impl Setup {
     }
 }
 
-/// Phases of every demo: demo `reference` on its own normalised time, the others shifted
-/// (loops) and time-warped onto the fit of demo `reference`.
+/// Phases of every demo: demo `reference` on its own normalised time (t − t₀)/`periods_s`,
+/// the others shifted (loops) and time-warped onto the fit of demo `reference`.
 fn align_all(
     setup: &Setup,
     demos: &[Demo],
+    periods_s: &[f64],
     reference: usize,
     budget: &Budget,
     progress: &mut dyn FnMut(&str),
@@ -538,12 +560,8 @@ fn align_all(
 ) -> Result<Vec<Vec<f64>>, MotionError> {
     let phases: Vec<Vec<f64>> = demos
         .iter()
-        .map(|d| {
-            d.t_s
-                .iter()
-                .map(|t| (t - d.t_s[0]) / d.duration_s())
-                .collect()
-        })
+        .zip(periods_s)
+        .map(|(d, period)| d.t_s.iter().map(|t| (t - d.t_s[0]) / period).collect())
         .collect();
     if demos.len() == 1 {
         return Ok(phases);
@@ -566,7 +584,8 @@ fn align_all(
         } else {
             0.0
         };
-        out[d] = align_phases(&first, &demos[d], shift, setup.options.kind);
+        let span = demos[d].duration_s() / periods_s[d];
+        out[d] = align_phases(&first, &demos[d], shift, span, setup.options.kind);
         progress(&format!(
             "{name}: demonstration {d} aligned (phase shift {shift:+.4})"
         ));
@@ -682,14 +701,21 @@ fn best_shift(reference: &Curve, demo: &Demo, phases: &[f64]) -> f64 {
 }
 
 /// Monotone time warping (dynamic time warping, Sakoe & Chiba 1978) of a demo onto a
-/// reference curve: each sample gets a phase on a grid over `[shift − 0.05, shift + 1.05]`,
-/// phases never decrease, advance at most 3× the nominal rate per sample, and the first and
-/// last samples stay within 0.05 of `shift` and `shift + 1`.
-fn align_phases(reference: &Curve, demo: &Demo, shift: f64, kind: MotionKind) -> Vec<f64> {
+/// reference curve: each sample gets a phase on a grid over `[shift − 0.05, shift + span +
+/// 0.05]` (`span`: the demo's duration over its period, about 1), phases never decrease,
+/// advance at most 3× the nominal rate per sample, and the first and last samples stay within
+/// 0.05 of `shift` and `shift + span`.
+fn align_phases(
+    reference: &Curve,
+    demo: &Demo,
+    shift: f64,
+    span: f64,
+    kind: MotionKind,
+) -> Vec<f64> {
     let n = demo.pos_m.len();
     let m = 4 * n;
     let (lo, hi) = match kind {
-        MotionKind::Periodic => (shift - 0.05, shift + 1.05),
+        MotionKind::Periodic => (shift - 0.05, shift + span + 0.05),
         MotionKind::Open => (0.0, 1.0),
     };
     let grid: Vec<f64> = (0..m)
@@ -720,13 +746,10 @@ fn align_phases(reference: &Curve, demo: &Demo, shift: f64, kind: MotionKind) ->
         }
         std::mem::swap(&mut cost, &mut next);
     }
-    let end = shift
-        + if kind == MotionKind::Periodic {
-            1.0
-        } else {
-            0.0
-        }
-        + if kind == MotionKind::Open { 1.0 } else { 0.0 };
+    let end = match kind {
+        MotionKind::Periodic => shift + span,
+        MotionKind::Open => 1.0,
+    };
     let mut j = (0..m)
         .filter(|&j| near(grid[j], end))
         .min_by(|&a, &b| cost[a].total_cmp(&cost[b]))
@@ -739,6 +762,34 @@ fn align_phases(reference: &Curve, demo: &Demo, shift: f64, kind: MotionKind) ->
         }
     }
     out
+}
+
+/// A loop demonstration's period: the time it takes to come back to where it started. A
+/// recorded loop seldom ends exactly at its start. When it stops short of it (its end lies
+/// behind the start along the start direction), the rest of the loop, the gap
+/// |x_end − x₀|, would take gap / v̄ more at the mean v̄ of its start and end speeds: the
+/// period is the duration plus that (at most a quarter more). Putting the demo on
+/// (t − t₀)/period, not on (t − t₀)/duration, keeps the fit from closing the gap in zero time
+/// (which put the fitted start ahead of the demo's and the whole roll-out out of step): the
+/// gap sits where the demo has no samples, and the start is on the reference at phase 0.
+/// A loop that runs past its start keeps its duration (its last samples overlap its first).
+/// Positive and finite for any demonstration `validate` accepts.
+pub fn loop_period_s(demo: &Demo) -> f64 {
+    let (t, x) = (&demo.t_s, &demo.pos_m);
+    let n = x.len();
+    let duration = demo.duration_s();
+    if n < 4 || duration <= 0.0 {
+        return duration;
+    }
+    let edge = (n / 20).max(1);
+    let speed = |a: usize, b: usize| (x[b] - x[a]).norm() / (t[b] - t[a]).max(1e-12);
+    let gap = x[n - 1] - x[0];
+    if gap.dot(&(x[edge] - x[0])) >= 0.0 {
+        return duration;
+    }
+    let v = 0.5 * (speed(0, edge) + speed(n - 1 - edge, n - 1));
+    let extra = if v > 1e-9 { gap.norm() / v } else { 0.0 };
+    duration + extra.min(0.25 * duration)
 }
 
 /// Convenience: the mean of positions (used by generators and tests).

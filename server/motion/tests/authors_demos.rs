@@ -1,10 +1,12 @@
 //! The learned DS of each of the authors' five demonstration files: position RMS of the
 //! autonomous field rolled out from the demo start (the runtime's tracker, no clock: see
-//! `LearnedMotion::rollout`) below the authors' own Neural ODEs on the same protocol
-//! (../shared/data/README.md: right 8.3, left 8.1, legs 6.6, hands 13.5, back 7.0 mm), and the
-//! timing-free shape within 2 mm. (Until issue 13 this test asserted < 5 mm on a roll-out that
-//! advanced the phase with a clock at the demo's own rate; the autonomous field's figures are
-//! right 3.2, left 5.8, legs 2.4, hands 6.2, back 0.3 mm: `rtlplan learn <file> --periodic`.)
+//! `LearnedMotion::rollout`) under issue 13's 5 mm goal and below the authors' own Neural ODEs
+//! on the same protocol (../shared/data/README.md: right 8.3, left 8.1, legs 6.6, hands 13.5,
+//! back 7.0 mm), and the timing-free shape within 2 mm. Measured: right 3.22, left 1.26, legs
+//! 2.35, hands 1.69, back 0.27 mm (`rtlplan learn <file> --periodic|--open`, right with demo
+//! 0's rows only). Left and hands were 5.84 / 6.18 mm until a loop's phase used its period
+//! (`learn::loop_period_s`: a recorded loop that stops short of its start is put on
+//! (t − t₀)/period, not (t − t₀)/duration), so the fit no longer closes the gap at the start.
 
 use std::path::PathBuf;
 
@@ -32,6 +34,11 @@ fn check(file: &str, kind: MotionKind, authors_mm: f64) -> Option<Vec<f64>> {
         report.train_seconds
     );
     for (d, rms) in report.rms_m.iter().enumerate() {
+        assert!(
+            *rms < 5e-3,
+            "{file} demo {d}: roll-out RMS {:.2} mm ≥ the 5 mm goal",
+            rms * 1e3
+        );
         assert!(
             *rms < authors_mm * 1e-3,
             "{file} demo {d}: roll-out RMS {:.2} mm ≥ the authors' {authors_mm} mm",

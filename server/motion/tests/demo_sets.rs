@@ -4,11 +4,16 @@
 //! code), on average over the demonstrations; on the full-pose sets the learned orientation
 //! is within 5° of the demonstrated one on average (own and leave-one-out models).
 //! The mean pairwise DTW is checked against the figures README lists (within 10 %).
+//!
+//! The goal is read per set, as the issue words it (the set's mean leave-one-out DTW against
+//! its mean pairwise DTW). The per-demonstration reading is printed beside it: demo i's
+//! leave-one-out DTW against demo i's own mean DTW to the other demos (an outlier demo is far
+//! from the others too), and how many demos meet it.
 
 mod common;
 
 use rtlplan_motion::learn::{DemoFigures, detect_kind};
-use rtlplan_motion::metrics::mean_pairwise_dtw_m;
+use rtlplan_motion::metrics::{dtw_per_pair_m, mean_pairwise_dtw_m};
 use rtlplan_motion::{LearnOptions, learn, read_demos_csv};
 
 /// (file, mean pairwise DTW README lists, mm)
@@ -52,6 +57,33 @@ fn check(file: &str, readme_mm: f64) {
         report.train_seconds,
         report.evaluate_seconds,
     );
+    // Per demonstration: its leave-one-out DTW against its own mean DTW to the others.
+    let own_pairwise: Vec<f64> = (0..demos.len())
+        .map(|i| {
+            let others = (0..demos.len()).filter(|&j| j != i);
+            others
+                .map(|j| dtw_per_pair_m(&demos[i].pos_m, &demos[j].pos_m))
+                .sum::<f64>()
+                / (demos.len() - 1) as f64
+        })
+        .collect();
+    let met = report
+        .leave_one_out
+        .iter()
+        .zip(&own_pairwise)
+        .filter(|(f, p)| f.dtw_m <= **p)
+        .count();
+    eprintln!(
+        "{file}: per demo, LOO DTW / its mean DTW to the others (mm): {}; met by {met} of {}",
+        report
+            .leave_one_out
+            .iter()
+            .zip(&own_pairwise)
+            .map(|(f, p)| format!("{:.1}/{:.1}", f.dtw_m * 1e3, p * 1e3))
+            .collect::<Vec<_>>()
+            .join(" "),
+        demos.len()
+    );
     assert!(
         (pairwise * 1e3 - readme_mm).abs() <= 0.1 * readme_mm,
         "{file}: mean pairwise DTW {:.2} mm, README says {readme_mm}",
@@ -77,7 +109,20 @@ fn check(file: &str, readme_mm: f64) {
             .map(ori)
             .fold(0.0, f64::max);
         eprintln!(
-            "{file}: orientation error mean {own:.2}° (own), {loo:.2}° (leave-one-out), worst {worst:.2}°"
+            "{file}: orientation error mean {own:.2}° (own), {loo:.2}° (leave-one-out), worst {worst:.2}°; \
+             per demo own [{}], LOO [{}]",
+            report
+                .per_demo
+                .iter()
+                .map(|f| format!("{:.1}", ori(f)))
+                .collect::<Vec<_>>()
+                .join(" "),
+            report
+                .leave_one_out
+                .iter()
+                .map(|f| format!("{:.1}", ori(f)))
+                .collect::<Vec<_>>()
+                .join(" ")
         );
         assert!(
             own < 5.0 && loo < 5.0,
