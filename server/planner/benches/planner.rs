@@ -12,7 +12,10 @@
 //! solve per workload and `guided_step_under_1us/*` a tick of the planner
 //! following the winning strategy (workloads the robot wins somewhere);
 //! `guarantee/*` the whole report (solve, strategy tables, counter-strategy)
-//! and `strategy_table/*` the tables alone.
+//! and `strategy_table/*` the tables alone; `counting_step_under_1us/*` a tick
+//! of the planner following a bounded-synthesis strategy (specifications with
+//! environment assumptions, which only the counting game on the negation
+//! decides), with `plain_step/*` the same trace without the strategy.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -245,6 +248,69 @@ fn bench(c: &mut Criterion) {
                     let (u, ctl) = steady[i];
                     i += 1;
                     black_box(st.step(&m, u, ctl))
+                })
+            });
+        }
+    }
+    // Bounded-synthesis strategies (issue 12): assume -> guarantee.
+    for (name, text, unc, ctrl) in [
+        (
+            "assume_hot",
+            "(G F !hot) -> (G(hot -> stir) & G F press)",
+            &["hot"][..],
+            &["stir", "press"][..],
+        ),
+        (
+            "assume_two",
+            "(G F (b & !a)) -> (G(a -> c) & G F d & G F e)",
+            &["a", "b"][..],
+            &["c", "d", "e"][..],
+        ),
+    ] {
+        let f = rtlplan_logic::parse(text).expect("bench formula");
+        let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+        let opts = |det| TranslateOptions {
+            aps: Some(aps.clone()),
+            determinize: det,
+            ..TranslateOptions::default()
+        };
+        let aut = translate(&f, &opts(true)).expect("translates");
+        let mut m = PlannerModel::new(aut, unc, ctrl).expect("partition");
+        let neg = || translate(&rtlplan_logic::Formula::not(f.clone()), &opts(false)).ok();
+        let (g, _) = guarantee(&mut m, &neg, &SolveOptions::default());
+        println!(
+            "{name:<16} {} by {:?}, strategy {}, {:?} safe counting functions, solve {:.3} ms",
+            g.verdict.as_str(),
+            g.method,
+            g.strategy,
+            g.counting_nodes,
+            g.solve_ms
+        );
+        if m.counting_strategy().is_none() {
+            continue;
+        }
+        let steady = trace(&m, 0.005, 20_000);
+        let busy = trace(&m, 1.0, 20_000);
+        percentiles(&format!("{name} counting steady"), &m, &steady);
+        percentiles(&format!("{name} counting busy"), &m, &busy);
+        let mut plain = PlannerModel::clone(&m);
+        plain.set_counting_strategy(None);
+        for (kind, model, tr) in [
+            ("counting_step_under_1us", &m, &steady),
+            ("counting_replan_under_1us", &m, &busy),
+            ("plain_step", &plain, &steady),
+        ] {
+            let mut st = PlannerState::new(model);
+            let mut i = 0;
+            c.bench_function(&format!("{kind}/{name}"), |b| {
+                b.iter(|| {
+                    if i == tr.len() {
+                        i = 0;
+                        st.reset(model);
+                    }
+                    let (u, ctl) = tr[i];
+                    i += 1;
+                    black_box(st.step(model, u, ctl))
                 })
             });
         }

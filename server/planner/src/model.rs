@@ -32,6 +32,7 @@
 use rtlplan_automaton::{Automaton, StateId, Valuation};
 
 use crate::error::PlannerError;
+use crate::game::counting_strategy::CountingStrategy;
 use crate::game::strategy::StrategyTable;
 
 /// Largest number of uncontrollables the automaton may mention (2^16 tables).
@@ -96,6 +97,9 @@ pub struct PlannerModel {
     cycle_target: Vec<StateId>,
     /// The robot's winning strategy, when attached ([`PlannerModel::set_strategy`]).
     strategy: Option<StrategyTable>,
+    /// The robot's bounded-synthesis strategy, when attached
+    /// ([`PlannerModel::set_counting_strategy`]).
+    counting: Option<CountingStrategy>,
 }
 
 fn index_of(aut: &Automaton, name: &str) -> Option<usize> {
@@ -168,6 +172,7 @@ impl PlannerModel {
             cycle_move: Vec::new(),
             cycle_target: Vec::new(),
             strategy: None,
+            counting: None,
         };
         let mut any_edge = vec![Vec::new(); n];
         for (q, s) in m.aut.states.iter().enumerate() {
@@ -346,8 +351,30 @@ impl PlannerModel {
     /// it from every winning (state, σ_u) and report `guaranteed` (see
     /// [`crate::state`]). Build it with [`StrategyTable::new`] from this model's
     /// [`crate::game::solve`].
+    /// Attaching one drops a [`CountingStrategy`].
     pub fn set_strategy(&mut self, strategy: Option<StrategyTable>) {
+        if strategy.is_some() {
+            self.counting = None;
+        }
         self.strategy = strategy;
+    }
+
+    /// Attach (or drop) the robot's bounded-synthesis strategy
+    /// ([`crate::Method::BoundedRobot`]; build it with [`CountingStrategy::new`]
+    /// from the solve's `robot_game`): runs then keep a counting node and take
+    /// only safe slots while it is safe (see [`crate::state`]). Attaching one
+    /// drops a [`StrategyTable`].
+    pub fn set_counting_strategy(&mut self, counting: Option<CountingStrategy>) {
+        if counting.is_some() {
+            self.strategy = None;
+        }
+        self.counting = counting;
+    }
+
+    /// The attached bounded-synthesis strategy.
+    #[inline]
+    pub fn counting_strategy(&self) -> Option<&CountingStrategy> {
+        self.counting.as_ref()
     }
 
     /// The attached strategy.
@@ -420,6 +447,22 @@ impl PlannerModel {
         match self.c_bit.iter().position(|&b| b == c) {
             Some(i) => i as u16 + 1,
             None => 0,
+        }
+    }
+
+    /// Slot of an observed controllable valuation when it is a robot move of
+    /// the game (none or exactly one controllable true); `None` otherwise.
+    #[inline]
+    pub(crate) fn exact_slot_of(&self, sigma_c: Valuation) -> Option<u16> {
+        let c = sigma_c & self.c_mask;
+        match c.count_ones() {
+            0 => Some(0),
+            1 => self
+                .c_bit
+                .iter()
+                .position(|&b| b == c)
+                .map(|i| i as u16 + 1),
+            _ => None,
         }
     }
 
@@ -540,6 +583,14 @@ impl PlanBuf {
         self.prefix_slots.clear();
         self.cycle.clear();
         self.cycle_slots.clear();
+    }
+}
+
+/// The slot of a behaviour (idle and hold: 0, the idle letter).
+pub(crate) fn behaviour_slot(b: PlannedBehaviour) -> u16 {
+    match b {
+        PlannedBehaviour::Run(i) => i as u16 + 1,
+        PlannedBehaviour::Idle | PlannedBehaviour::Hold => 0,
     }
 }
 

@@ -47,11 +47,27 @@
 //! plan is the strategy's (false: "outside guarantees", Algorithm 1 as before).
 //! With [`PlannerState::step`] alone the behaviour is decided one tick before
 //! the σ_u it meets (Moore order), which the game does not cover.
+//!
+//! # With a bounded-synthesis strategy (beyond the paper)
+//! When the model carries a [`crate::game::counting_strategy::CountingStrategy`]
+//! (the verdict came from the robot's counting game on the negation, e.g. a
+//! specification with liveness assumptions, which has no deterministic Büchi
+//! automaton), the run also keeps the game's node: the counting function of
+//! the negation's automaton on the word so far, updated from each tick's
+//! observed (σ_u, slot). While the node is safe, [`PlannerState::choose`] and
+//! the behaviour [`PlannerState::step`] returns are Algorithm 1's when that
+//! slot keeps the node safe (σ_u assumed unchanged for `step`), else the first
+//! safe slot in the tie-break order, and the output is `guaranteed`. The
+//! automaton states, plan and status are tracked as without a strategy (the
+//! plan may then differ from the behaviour). A letter that leaves the safe
+//! region (a σ_c the strategy did not pick, or several behaviours at once)
+//! ends the guarantee for the rest of the run ("outside guarantees",
+//! Algorithm 1 from then on) until [`PlannerState::reset`].
 
 use rtlplan_automaton::{StateId, Valuation};
 
 use crate::game::strategy::StrategyTable;
-use crate::model::{PlanBuf, PlannedBehaviour, PlannerModel, slot_behaviour};
+use crate::model::{NONE, PlanBuf, PlannedBehaviour, PlannerModel, behaviour_slot, slot_behaviour};
 
 /// What happened on a tick.
 #[derive(Clone, Copy, PartialEq, Eq, Hash, Debug)]
@@ -123,6 +139,8 @@ pub struct PlannerState {
     guided: bool,
     /// Scratch for closing strategy walks: position + 1 per (state, slot).
     walk_seen: Vec<u32>,
+    /// The bounded-synthesis strategy's node (`NONE`: none attached, or left).
+    count: u32,
     last: StepOutput,
 }
 
@@ -137,6 +155,7 @@ impl PlannerState {
             self.running,
             self.pos,
             self.guided,
+            self.count,
         )
     }
 }
@@ -178,6 +197,7 @@ impl PlannerState {
             pos: 0,
             guided: false,
             walk_seen: vec![0; if model.strategy().is_some() { cap } else { 0 }],
+            count: start_node(model),
             last: StepOutput {
                 behaviour: PlannedBehaviour::Hold,
                 state: q0,
@@ -201,6 +221,7 @@ impl PlannerState {
         self.running = 0;
         self.pos = 0;
         self.guided = false;
+        self.count = start_node(model);
         self.plan.clear();
         self.last = StepOutput {
             behaviour: PlannedBehaviour::Hold,
@@ -226,6 +247,12 @@ impl PlannerState {
         let r = model.slot_of(sigma_c);
         let (prev_committed, prev_running) = (self.committed, self.running);
         self.running = r;
+        if let Some(cs) = model.counting_strategy() {
+            self.count = match model.exact_slot_of(sigma_c) {
+                Some(s) => cs.next(self.count, e, s),
+                None => NONE,
+            };
+        }
         let planned = if self.has_plan && self.has_env && self.env == e {
             let (from, to, _) = self.next_edge();
             Some((from, to))
@@ -283,14 +310,32 @@ impl PlannerState {
                 Status::Deadlock
             }
         };
+        let (behaviour, guaranteed) = match self.counting_pick(model, e, self.next_behaviour()) {
+            Some(b) => (b, true),
+            None => (self.next_behaviour(), self.has_plan && self.guided),
+        };
         self.last = StepOutput {
-            behaviour: self.next_behaviour(),
+            behaviour,
             state: self.committed,
             status,
             progress: self.pos,
-            guaranteed: self.has_plan && self.guided,
+            guaranteed,
         };
         self.last
+    }
+
+    /// With a counting strategy and a safe node: `algorithm1` when its slot
+    /// keeps the node safe under `e`, else the first safe slot.
+    #[inline]
+    fn counting_pick(
+        &self,
+        model: &PlannerModel,
+        e: usize,
+        algorithm1: PlannedBehaviour,
+    ) -> Option<PlannedBehaviour> {
+        let cs = model.counting_strategy()?;
+        cs.pick(self.count, e, behaviour_slot(algorithm1), self.running)
+            .map(slot_behaviour)
     }
 
     /// The tick's outcome when a strategy is attached (the set is already stepped).
@@ -384,6 +429,12 @@ impl PlannerState {
     /// [`step`](Self::step) with the chosen behaviour's letter).
     pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> PlannedBehaviour {
         let e = model.env_index(sigma_u);
+        let plain = self.choose_index(model, e);
+        self.counting_pick(model, e, plain).unwrap_or(plain)
+    }
+
+    /// [`Self::choose`] without the counting strategy.
+    fn choose_index(&self, model: &PlannerModel, e: usize) -> PlannedBehaviour {
         if let Some(st) = model.strategy() {
             if st.wins(self.committed, e) {
                 return slot_behaviour(st.mv(self.committed, e, self.running).slot);
@@ -402,6 +453,12 @@ impl PlannerState {
             },
             None => PlannedBehaviour::Hold,
         }
+    }
+
+    /// The bounded-synthesis strategy still guarantees this run (false: none
+    /// attached, or the run left its safe region).
+    pub fn counting_guaranteed(&self) -> bool {
+        self.count != NONE
     }
 
     /// The output of the last tick.
@@ -530,5 +587,13 @@ impl PlannerState {
         } else {
             PlannedBehaviour::Hold
         }
+    }
+}
+
+/// The counting node a run starts in (`NONE` without a counting strategy).
+fn start_node(model: &PlannerModel) -> u32 {
+    match model.counting_strategy() {
+        Some(_) => crate::game::counting_strategy::CountingStrategy::START,
+        None => NONE,
     }
 }

@@ -100,3 +100,68 @@ fn guided_ticks_allocate_nothing() {
     }
     assert!(tested >= 10, "only {tested} realizable specs");
 }
+
+/// The same with a bounded-synthesis strategy attached (issue 12: specs with
+/// liveness assumptions, decided by the counting game on the negation): the
+/// ticks allocate nothing, and in the Mealy loop every tick is guaranteed;
+/// after a σ_c the strategy did not pick (several behaviours at once), the run
+/// is outside guarantees, still without allocating.
+#[test]
+fn counting_ticks_allocate_nothing() {
+    use rtlplan_automaton::{TranslateOptions, translate};
+    use rtlplan_planner::{Method, PlannerModel, SolveOptions, guarantee};
+    for (text, unc, ctrl) in [
+        (
+            "(G F !hot) -> (G(hot -> stir) & G F press)",
+            &["hot"][..],
+            &["stir", "press"][..],
+        ),
+        (
+            "(G F (b & !a)) -> (G(a -> c) & G F d & G F e)",
+            &["a", "b"][..],
+            &["c", "d", "e"][..],
+        ),
+    ] {
+        let f = rtlplan_logic::parse(text).unwrap();
+        let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+        let opts = |det| TranslateOptions {
+            aps: Some(aps.clone()),
+            determinize: det,
+            ..TranslateOptions::default()
+        };
+        let mut m = PlannerModel::new(translate(&f, &opts(true)).unwrap(), unc, ctrl).unwrap();
+        let neg = || translate(&rtlplan_logic::Formula::not(f.clone()), &opts(false)).ok();
+        let (g, _) = guarantee(&mut m, &neg, &SolveOptions::default());
+        assert!(
+            matches!(g.method, Method::BoundedRobot { .. }),
+            "{text}: {g:?}"
+        );
+        assert!(m.counting_strategy().is_some(), "{text}");
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let letters: Vec<u64> = (0..5_000)
+            .map(|_| m.env_valuation(rng.random_range(0..m.num_envs())))
+            .collect();
+        let mut st = PlannerState::new(&m);
+        let (mut guaranteed, mut after) = (0usize, 0usize);
+        let info = allocation_counter::measure(|| {
+            for (i, &u) in letters.iter().enumerate() {
+                let u = if i % 7 < 4 { letters[i - i % 7] } else { u };
+                let b = st.choose(&m, u);
+                let out = st.step(&m, u, m.behaviour_letter(b));
+                guaranteed += out.guaranteed as usize;
+            }
+            // Two behaviours at once: not a move of the game.
+            st.step(&m, letters[0], m.controllable_mask());
+            for &u in &letters[..100] {
+                let b = st.choose(&m, u);
+                after += st.step(&m, u, m.behaviour_letter(b)).guaranteed as usize;
+            }
+        });
+        assert_eq!(info.count_total, 0, "{text}");
+        assert_eq!(guaranteed, letters.len(), "{text}");
+        assert_eq!(after, 0, "{text}: guaranteed after leaving the strategy");
+        assert!(!st.counting_guaranteed());
+        st.reset(&m);
+        assert!(st.counting_guaranteed());
+    }
+}

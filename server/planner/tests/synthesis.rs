@@ -80,7 +80,7 @@ fn letter_on(m: &PlannerModel, aut: &Automaton, e: usize, b: PlannedBehaviour) -
 
 /// Every play of the guided planner (choose, then step) against every σ_u
 /// sequence: does some play satisfy ¬φ (an accepting cycle of `neg`)? Also
-/// fails if the planner ever holds or leaves its guarantees.
+/// fails if the planner ever holds, deadlocks or leaves its guarantees.
 fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> {
     type Node = (PlannerState, StateId);
     let mut index: HashMap<Node, usize> = HashMap::new();
@@ -107,7 +107,7 @@ fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> 
             }
             let mut next = st.clone();
             let o = next.step(m, v, m.behaviour_letter(b));
-            if o.status == Status::Violation || !o.guaranteed {
+            if matches!(o.status, Status::Violation | Status::Deadlock) || !o.guaranteed {
                 return Err(format!(
                     "status {:?} guaranteed {} at {}",
                     o.status,
@@ -237,6 +237,25 @@ fn random_closed_loop(m: &PlannerModel, rng: &mut ChaCha8Rng) -> (Vec<Valuation>
     let period: Vec<usize> = (0..rng.random_range(1..5))
         .map(|_| rng.random_range(0..envs))
         .collect();
+    closed_loop(m, &prefix, &period, |t, b, _| {
+        assert_ne!(
+            b,
+            PlannedBehaviour::Hold,
+            "the guided planner held at tick {t}"
+        );
+    })
+}
+
+/// The guided planner (choose, then step) against the σ_u indices `prefix`
+/// then `period` forever, until (planner state, period position) repeats;
+/// `each(tick, chosen behaviour, step output)` sees every tick. Returns the
+/// closed lasso word (automaton AP bits).
+fn closed_loop(
+    m: &PlannerModel,
+    prefix: &[usize],
+    period: &[usize],
+    mut each: impl FnMut(usize, PlannedBehaviour, rtlplan_planner::StepOutput),
+) -> (Vec<Valuation>, Vec<Valuation>) {
     let mut st = PlannerState::new(m);
     let mut word = Vec::new();
     let mut seen: HashMap<(PlannerState, usize), usize> = HashMap::new();
@@ -257,12 +276,8 @@ fn random_closed_loop(m: &PlannerModel, rng: &mut ChaCha8Rng) -> (Vec<Valuation>
         };
         let v = m.env_valuation(e);
         let b = st.choose(m, v);
-        assert_ne!(
-            b,
-            PlannedBehaviour::Hold,
-            "the guided planner held at tick {t}"
-        );
-        st.step(m, v, m.behaviour_letter(b));
+        let out = st.step(m, v, m.behaviour_letter(b));
+        each(t, b, out);
         word.push(v | m.behaviour_letter(b));
     }
     panic!("no lasso within 100000 ticks");
@@ -545,4 +560,118 @@ fn open_loop_claims_agree_with_an_independent_product() {
     );
     println!("unrealizable random specs: counter-play open loop {open}, needs feedback {closed}");
     assert!(open > 50, "{open}");
+}
+
+/// A random environment assumption over `unc`: a conjunction of one or two
+/// fairness conditions `G F l` / `F G l`, `l` a literal or a conjunction of two.
+fn random_assumption(rng: &mut ChaCha8Rng, unc: &[&str]) -> Formula {
+    let lit = |rng: &mut ChaCha8Rng| {
+        let a = Formula::ap(unc[rng.random_range(0..unc.len())]);
+        if rng.random_bool(0.5) {
+            Formula::not(a)
+        } else {
+            a
+        }
+    };
+    let conj: Vec<Formula> = (0..rng.random_range(1..=2))
+        .map(|_| {
+            let l = if unc.len() > 1 && rng.random_bool(0.3) {
+                Formula::and2(lit(rng), lit(rng))
+            } else {
+                lit(rng)
+            };
+            if rng.random_bool(0.8) {
+                Formula::globally(Formula::finally(l))
+            } else {
+                Formula::finally(Formula::globally(l))
+            }
+        })
+        .collect();
+    Formula::and(conj)
+}
+
+/// Issue 12, strategies for bounded-synthesis verdicts: on random specs with
+/// environment assumptions `A -> G` that only the robot's counting game on the
+/// negation decides (no deterministic Büchi automaton), the planner carrying
+/// the counting strategy (attached by `guarantee`, as the runtime does)
+/// - in product with an NBA of ¬φ against every σ_u sequence, choose-then-step:
+///   no accepting cycle, never a hold, deadlock or violation, always `guaranteed`;
+/// - against random eventually periodic environments that satisfy `A` (by the
+///   independent lasso evaluator): every closed word satisfies `G` and φ.
+///
+/// Also counts how often Algorithm 1 alone (no strategy) fails against the same environments.
+#[test]
+fn counting_strategies_win_on_assumption_specs() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut bounded, mut algorithm1_fails, mut envs_checked) = (0, 0, 0);
+    for seed in 0..1500u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=2);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=3);
+        let g = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let a = random_assumption(&mut rng, &unc[..nu]);
+        let f = Formula::implies(a.clone(), g.clone());
+        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
+        let neg_f = Formula::not(f.clone());
+        let negation = || Some(tr(&neg_f, &aps, false));
+        let (rep, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
+        if !matches!(syn.method, rtlplan_planner::Method::BoundedRobot { .. }) {
+            continue;
+        }
+        bounded += 1;
+        assert_eq!(rep.strategy, "counting", "seed {seed}: {f}");
+        assert!(m.counting_strategy().is_some() && m.strategy().is_none());
+        let neg = tr(&neg_f, &aps, false);
+        planner_certificate(&m, &neg).unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
+        let mut plain = m.clone();
+        plain.set_counting_strategy(None);
+        let mut plain_fails = false;
+        // Random environments satisfying the assumption.
+        let a_aps: Vec<String> = unc.iter().map(|s| s.to_string()).collect();
+        let mut tried = 0;
+        for _ in 0..400 {
+            if tried == 8 {
+                break;
+            }
+            let (pw, cw) = rtlplan_logic::random::lasso_word(&mut rng, nu, 6, 4);
+            if !holds(&a, &a_aps, &pw, &cw) {
+                continue;
+            }
+            tried += 1;
+            let idx = |w: &[u64]| -> Vec<usize> {
+                w.iter()
+                    .map(|&b| m.env_index(m.env_from_declared_bits(b)))
+                    .collect()
+            };
+            let (prefix, cycle) = closed_loop(&m, &idx(&pw), &idx(&cw), |t, b, o| {
+                assert!(
+                    b != PlannedBehaviour::Hold
+                        && o.guaranteed
+                        && !matches!(o.status, Status::Deadlock | Status::Violation),
+                    "seed {seed} tick {t}: {f}: {b:?} {o:?}"
+                );
+            });
+            assert!(holds(&g, &aps, &prefix, &cycle), "seed {seed}: {f}");
+            assert!(holds(&f, &aps, &prefix, &cycle), "seed {seed}: {f}");
+            envs_checked += 1;
+            // Algorithm 1 alone on the same environment.
+            let mut bad = false;
+            let (prefix, cycle) = closed_loop(&plain, &idx(&pw), &idx(&cw), |_, b, o| {
+                bad |= b == PlannedBehaviour::Hold
+                    || matches!(o.status, Status::Deadlock | Status::Violation);
+            });
+            plain_fails |= bad || !holds(&f, &aps, &prefix, &cycle);
+        }
+        algorithm1_fails += plain_fails as usize;
+    }
+    println!(
+        "assumption specs decided by bounded synthesis on the negation: {bounded}; Algorithm 1 alone fails (hold, deadlock, violation or a violating word) on {algorithm1_fails} of them against the same environments; environments satisfying the assumptions checked: {envs_checked}"
+    );
+    assert!(
+        bounded >= 20,
+        "too few bounded-synthesis verdicts: {bounded}"
+    );
 }

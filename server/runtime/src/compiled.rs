@@ -197,9 +197,8 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
         assert_eq!(fair.guarantees.verdict, Verdict::Realizable);
         assert_eq!(fair.guarantees.depends_on_assumptions, Some(true));
         // `(G F !hot) -> …` has no deterministic Büchi automaton: bounded
-        // synthesis on the negation decides it. The planner's strategy tables
-        // come from the Büchi game only, so this run is "outside guarantees"
-        // (Algorithm 1) although the specification is realizable.
+        // synthesis on the negation decides it, and the planner carries that
+        // game's safety strategy (a counting node per run).
         assert!(
             matches!(
                 fair.guarantees.method,
@@ -208,6 +207,8 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
             "{:?}",
             fair.guarantees
         );
+        assert_eq!(fair.guarantees.strategy, "counting");
+        assert!(fair.planner.counting_strategy().is_some());
         // An assumption may not mention a behaviour.
         let src = ASSUMING.replace("ASSUMPTIONS", r#"["G F press"]"#);
         let err = Scenario::parse(&src, "assume.toml", Path::new(".")).unwrap_err();

@@ -42,6 +42,7 @@
 pub mod arena;
 pub mod buchi;
 pub mod counting;
+pub mod counting_strategy;
 pub mod report;
 pub mod strategy;
 pub mod witness;
@@ -138,6 +139,10 @@ pub struct Synthesis {
     /// The Büchi game on the arena (robot choosing runs when nondeterministic).
     pub game: BuchiSolution,
     pub env_strategy: Option<EnvStrategy>,
+    /// With [`Method::BoundedRobot`]: the robot's counting game on the
+    /// negation (its safety strategy is the planner's, see
+    /// [`counting_strategy`]).
+    pub robot_game: Option<Box<CountingGame>>,
     pub elapsed: Duration,
     pub(crate) arena: Arena,
 }
@@ -188,6 +193,7 @@ pub fn solve(model: &PlannerModel, negation: Option<&Automaton>, opts: &SolveOpt
         method: Method::None,
         deterministic_on_legal_letters: det,
         env_strategy: None,
+        robot_game: None,
         elapsed: Duration::ZERO,
         game,
         arena,
@@ -218,9 +224,10 @@ pub fn solve(model: &PlannerModel, negation: Option<&Automaton>, opts: &SolveOpt
             }
             if let Some(na) = &neg_arena {
                 match counting::solve(na, SafetyPlayer::Robot, k, opts.max_nodes, &cancelled) {
-                    Outcome::SafetyWins(_) => {
+                    Outcome::SafetyWins(game) => {
                         out.verdict = Verdict::Realizable;
                         out.method = Method::BoundedRobot { k };
+                        out.robot_game = Some(game);
                         break;
                     }
                     Outcome::SafetyLoses => {}
@@ -247,6 +254,7 @@ fn unknown(arena: Arena, det: bool, start: Instant) -> Synthesis {
             rounds: 0,
         },
         env_strategy: None,
+        robot_game: None,
         elapsed: start.elapsed(),
         arena,
     }

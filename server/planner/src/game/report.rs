@@ -9,6 +9,7 @@
 use rtlplan_automaton::Automaton;
 use serde::Serialize;
 
+use super::counting_strategy::CountingStrategy;
 use super::strategy::StrategyTable;
 use super::witness::{CounterPlay, counter_play};
 use super::{Method, SolveOptions, Synthesis, Verdict, solve};
@@ -33,6 +34,13 @@ pub struct Guarantees {
     pub losing_states: Vec<rtlplan_automaton::StateId>,
     /// Robot positions where the strategy's move differs from Algorithm 1's.
     pub strategy_deviations: usize,
+    /// The strategy the planner follows: `table` (Büchi game: per (state,
+    /// σ_u) pair, see `winning_pairs`), `counting` (bounded synthesis on the
+    /// negation: a counting node per run, winning from the initial state
+    /// whatever the winning pairs say) or `none`.
+    pub strategy: &'static str,
+    /// With the `counting` strategy: the counting functions it keeps safe.
+    pub counting_nodes: Option<usize>,
     pub solve_ms: f64,
     /// With environment assumptions: whether the verdict differs without them
     /// (set by the caller that knows the assumptions; `None`: there are none).
@@ -58,9 +66,23 @@ pub fn guarantee(
         syn = solve(model, Some(&neg), opts);
     }
     let (winning_pairs, pairs) = syn.winning_pairs(|q| model.is_reachable(q));
-    let table = StrategyTable::new(model, &syn);
-    let deviations = table.deviations;
-    model.set_strategy((winning_pairs > 0).then_some(table));
+    let counting = syn.robot_game.as_deref().and_then(CountingStrategy::new);
+    let counting_nodes = counting.as_ref().map(CountingStrategy::safe_nodes);
+    let (deviations, strategy) = match counting {
+        // Realizable only by bounded synthesis: the Büchi table, if any,
+        // does not win from the start; the counting strategy does.
+        Some(cs) => {
+            model.set_counting_strategy(Some(cs));
+            (0, "counting")
+        }
+        None => {
+            let table = StrategyTable::new(model, &syn);
+            let deviations = table.deviations;
+            model.set_counting_strategy(None);
+            model.set_strategy((winning_pairs > 0).then_some(table));
+            (deviations, if winning_pairs > 0 { "table" } else { "none" })
+        }
+    };
     let counter_strategy = counter_play(model, &syn);
     let g = Guarantees {
         verdict: syn.verdict,
@@ -73,6 +95,8 @@ pub fn guarantee(
             .filter(|&q| model.is_reachable(q) && !syn.wins_state(q))
             .collect(),
         strategy_deviations: deviations,
+        strategy,
+        counting_nodes,
         solve_ms: syn.elapsed.as_secs_f64() * 1e3,
         depends_on_assumptions: None,
         counter_strategy,
@@ -103,12 +127,17 @@ impl Guarantees {
             "winning region: {} of {} (reachable state, σ_u) pairs{}",
             self.winning_pairs,
             self.pairs,
-            if self.winning_pairs > 0 {
+            if self.strategy == "table" {
                 "; the planner follows the winning strategy there, Algorithm 1 (\"outside guarantees\") elsewhere"
             } else {
                 ""
             }
         ));
+        if let Some(n) = self.counting_nodes {
+            out.push(format!(
+                "strategy:       bounded synthesis, {n} safe counting functions; the planner keeps one per run and takes Algorithm 1's behaviour wherever it stays safe (\"outside guarantees\" once a letter leaves them)"
+            ));
+        }
         match self.depends_on_assumptions {
             Some(true) => out.push(
                 "assumptions:    the verdict holds only thanks to the environment assumptions"
