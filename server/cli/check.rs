@@ -138,6 +138,10 @@ pub fn run(args: Args) -> ExitCode {
     };
     let opts = CompileOptions {
         allow_ltl: args.allow_ltl,
+        // A scenario's exclusive groups are assumptions of its game, as in its runs.
+        exclusive_groups: scenario
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.exclusive_groups()),
         ..CompileOptions::default()
     };
     // A scenario's assumptions are part of its game, as in its runs.

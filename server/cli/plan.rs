@@ -58,7 +58,10 @@ fn load_scenario(
         formula_where(sc),
         &sig,
         &sc.assume,
-        &CompileOptions::default(),
+        &CompileOptions {
+            exclusive_groups: sc.exclusive_groups(),
+            ..CompileOptions::default()
+        },
     )
     .map_err(|e| e.to_string())?;
     match check.translation {

@@ -98,6 +98,9 @@ pub struct CounterTimelineReport {
     pub open_loop: bool,
     /// The timeline drives every proposition the word changes (no group clash).
     pub playable: bool,
+    /// The counter-strategy needs feedback: the timeline holds no events and turns the
+    /// session's live adversary on (`adversary = true`), which answers the robot's moves.
+    pub live: bool,
     pub notes: Vec<String>,
 }
 
@@ -112,6 +115,7 @@ impl CounterTimelineReport {
             period_s: ct.period_s,
             open_loop: ct.open_loop,
             playable: ct.playable,
+            live: ct.live,
             notes: ct.notes,
         })
     }
@@ -160,13 +164,15 @@ pub fn check(
         limits,
         path,
     )?;
-    let check = check_spec(
-        at,
-        &sig,
-        assume,
-        &compile_options(req.allow_ltl, limits, budget),
-    )
-    .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
+    let opts = CompileOptions {
+        // A scenario's exclusive groups are assumptions of its game, as in its runs.
+        exclusive_groups: scenario
+            .as_ref()
+            .map_or_else(Vec::new, |s| s.exclusive_groups()),
+        ..compile_options(req.allow_ltl, limits, budget)
+    };
+    let check = check_spec(at, &sig, assume, &opts)
+        .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
     let mut out = report(at.formula, path, &check);
     if let (Some(s), Some(g)) = (&scenario, &out.realizability) {
         out.counter_timeline = CounterTimelineReport::of(s, g);
@@ -182,6 +188,7 @@ pub fn compile_options(allow_ltl: bool, limits: &Limits, budget: &Budget) -> Com
         max_aps: limits.max_aps,
         translate_time: limits.translate_timeout,
         budget: budget.clone(),
+        exclusive_groups: Vec::new(),
     }
 }
 

@@ -100,6 +100,9 @@ pub struct PlannerModel {
     /// The robot's bounded-synthesis strategy, when attached
     /// ([`PlannerModel::set_counting_strategy`]).
     counting: Option<CountingStrategy>,
+    /// Groups of uncontrollables at most one of which is true at a time (AP
+    /// bit masks), an assumption of the game ([`PlannerModel::set_exclusive_groups`]).
+    exclusive: Vec<Valuation>,
 }
 
 fn index_of(aut: &Automaton, name: &str) -> Option<usize> {
@@ -173,6 +176,7 @@ impl PlannerModel {
             cycle_target: Vec::new(),
             strategy: None,
             counting: None,
+            exclusive: Vec::new(),
         };
         let mut any_edge = vec![Vec::new(); n];
         for (q, s) in m.aut.states.iter().enumerate() {
@@ -371,6 +375,42 @@ impl PlannerModel {
         self.counting = counting;
     }
 
+    /// Declare groups of uncontrollables of which the environment sets at most
+    /// one at a time (a scenario's exclusive groups: setting one member clears
+    /// the others). The game ([`crate::game::solve`]) then never lets the
+    /// environment play a σ_u with two members of a group: an assumption on
+    /// the environment, exact because the session cannot produce such a σ_u.
+    /// Names the model does not know are ignored (a group then constrains its
+    /// known members). Set it before solving; the plan tables do not change.
+    pub fn set_exclusive_groups(&mut self, groups: &[Vec<String>]) {
+        self.exclusive = groups
+            .iter()
+            .map(|g| {
+                g.iter()
+                    .filter_map(|name| self.uncontrollable.iter().position(|u| u == name))
+                    .fold(0, |m, i| m | self.u_bit[i])
+            })
+            .filter(|m: &Valuation| m.count_ones() > 1)
+            .collect();
+    }
+
+    /// Whether the environment can produce σ_u index `e` (no exclusive group
+    /// with two members true).
+    pub fn env_legal(&self, e: usize) -> bool {
+        let v = self.env_valuation(e);
+        self.exclusive.iter().all(|g| (v & g).count_ones() <= 1)
+    }
+
+    /// [`Self::env_legal`] for every σ_u index.
+    pub fn env_legality(&self) -> Vec<bool> {
+        (0..self.num_envs()).map(|e| self.env_legal(e)).collect()
+    }
+
+    /// Whether exclusive groups restrict the environment.
+    pub fn has_exclusive_groups(&self) -> bool {
+        !self.exclusive.is_empty()
+    }
+
     /// The attached bounded-synthesis strategy.
     #[inline]
     pub fn counting_strategy(&self) -> Option<&CountingStrategy> {
@@ -451,9 +491,10 @@ impl PlannerModel {
     }
 
     /// Slot of an observed controllable valuation when it is a robot move of
-    /// the game (none or exactly one controllable true); `None` otherwise.
+    /// the game (none or exactly one controllable true: 0 idle, `i + 1` for
+    /// controllable `i`); `None` otherwise.
     #[inline]
-    pub(crate) fn exact_slot_of(&self, sigma_c: Valuation) -> Option<u16> {
+    pub fn exact_slot_of(&self, sigma_c: Valuation) -> Option<u16> {
         let c = sigma_c & self.c_mask;
         match c.count_ones() {
             0 => Some(0),

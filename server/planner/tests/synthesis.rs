@@ -21,6 +21,7 @@ use rand_chacha::ChaCha8Rng;
 use rtlplan_automaton::translate::tgba::scc_ids;
 use rtlplan_automaton::{Automaton, StateId, TranslateOptions, Valuation, translate};
 use rtlplan_logic::{Formula, lasso::holds, parse, random::rtl_spec};
+use rtlplan_planner::game::adversary::EnvAdversary;
 use rtlplan_planner::game::counting::{self, Outcome, SafetyPlayer};
 use rtlplan_planner::game::{EnvStrategy, arena::Arena, negation_arena};
 use rtlplan_planner::{
@@ -79,7 +80,7 @@ fn letter_on(m: &PlannerModel, aut: &Automaton, e: usize, b: PlannedBehaviour) -
 }
 
 /// Every play of the guided planner (choose, then step) against every σ_u
-/// sequence: does some play satisfy ¬φ (an accepting cycle of `neg`)? Also
+/// sequence the environment can produce (exclusive groups respected): does some play satisfy ¬φ (an accepting cycle of `neg`)? Also
 /// fails if the planner ever holds, deadlocks or leaves its guarantees.
 fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> {
     type Node = (PlannerState, StateId);
@@ -96,7 +97,7 @@ fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> 
         }
         let (st, p) = nodes[i].clone();
         let mut out = Vec::new();
-        for e in 0..m.num_envs() {
+        for e in (0..m.num_envs()).filter(|&e| m.env_legal(e)) {
             let v = m.env_valuation(e);
             let b = st.choose(m, v);
             if b == PlannedBehaviour::Hold {
@@ -190,6 +191,57 @@ fn env_certificate(m: &PlannerModel, choice: &[u32], pos: &Automaton) -> Result<
         .collect();
     if accepting_cycle(&succ, &acc) {
         return Err("a play against the environment's strategy satisfies φ".into());
+    }
+    Ok(())
+}
+
+/// The live adversary's table (position from the observed letters, σ_u per position)
+/// against every robot move, in product with `pos` (an NBA of φ): does some play satisfy φ?
+/// A letter the table has no successor for ends the play (the run of the specification's
+/// automaton died: φ is violated on that prefix whatever follows).
+fn adversary_certificate(
+    m: &PlannerModel,
+    adv: &EnvAdversary,
+    pos: &Automaton,
+) -> Result<(), String> {
+    const DEAD: u32 = u32::MAX;
+    let mut index: HashMap<(u32, StateId), usize> = HashMap::new();
+    let mut nodes = vec![(adv.start(), pos.initial)];
+    index.insert(nodes[0], 0);
+    let mut succ: Vec<Vec<usize>> = Vec::new();
+    let mut i = 0;
+    while i < nodes.len() {
+        let (a, p) = nodes[i];
+        let mut out = Vec::new();
+        if a != DEAD {
+            let e = adv
+                .choice(a)
+                .ok_or_else(|| format!("no σ_u at adversary position {a}"))?;
+            for s in 0..=m.controllables().len() as u16 {
+                let b = if s == 0 {
+                    PlannedBehaviour::Idle
+                } else {
+                    PlannedBehaviour::Run(s as usize - 1)
+                };
+                let a2 = adv.next(a, e, s).unwrap_or(DEAD);
+                for d in pos.successors(p, letter_on(m, pos, e, b)) {
+                    let j = *index.entry((a2, d)).or_insert_with(|| {
+                        nodes.push((a2, d));
+                        nodes.len() - 1
+                    });
+                    out.push(j);
+                }
+            }
+        }
+        succ.push(out);
+        i += 1;
+    }
+    let acc: Vec<bool> = nodes
+        .iter()
+        .map(|&(_, p)| pos.states[p as usize].accepting)
+        .collect();
+    if accepting_cycle(&succ, &acc) {
+        return Err("a play against the adversary satisfies φ".into());
     }
     Ok(())
 }
@@ -397,7 +449,112 @@ fn authors_automata_verdicts() {
             assert!(play.violating, "{file}: {}", play.story);
             println!("  {}", play.story);
         }
+        // One GUI selection at a time (the authors' implicit assumption: w & x & y has no
+        // transition from the initial state): every uncontrollable in one exclusive group.
+        let mut one = m.clone();
+        one.set_exclusive_groups(&[m.uncontrollables().to_vec()]);
+        let (g, syn) = rtlplan_planner::guarantee(&mut one, &|| None, &SolveOptions::default());
+        println!(
+            "{file} with one selection at a time: {:?} by {:?}, winning pairs {}/{}, strategy {}",
+            g.verdict, g.method, g.winning_pairs, g.pairs, g.strategy
+        );
+        assert_eq!(
+            g.verdict,
+            Verdict::Realizable,
+            "{file} with one selection at a time"
+        );
+        assert_eq!(
+            g.winning_pairs, g.pairs,
+            "{file}: wins from every reachable pair"
+        );
+        assert!(syn.env_strategy.is_none());
+        // The guided planner against every σ_u sequence with one selection at a time: never
+        // a hold, deadlock or violation, always guaranteed, and no cycle of the closed loop
+        // avoids the accepting states (its committed run is accepting on every play).
+        let (bad, nodes) = closed_loop_certificate(&one, true);
+        assert_eq!(bad, Ok(()), "{file}");
+        let mut plain = one.clone();
+        plain.set_strategy(None);
+        let (plain_bad, plain_nodes) = closed_loop_certificate(&plain, false);
+        println!(
+            "  guided planner: {nodes} closed-loop configurations, certified; Algorithm 1 alone: {plain_nodes} configurations, {:?}",
+            plain_bad.err()
+        );
     }
+}
+
+/// Every play of `m`'s planner (choose, then step) against every legal σ_u sequence, as a
+/// graph of planner states: Err with the first problem (a hold, deadlock, violation, a step
+/// outside guarantees, or a cycle whose committed states avoid acceptance), plus how many
+/// configurations there are. Counts deadlocking steps for the Err message. `guaranteed`:
+/// also require every step to be guaranteed (false: judge Algorithm 1 alone).
+fn closed_loop_certificate(m: &PlannerModel, guaranteed: bool) -> (Result<(), String>, usize) {
+    let mut index: HashMap<PlannerState, usize> = HashMap::new();
+    let mut nodes = vec![PlannerState::new(m)];
+    index.insert(nodes[0].clone(), 0);
+    let mut succ: Vec<Vec<usize>> = Vec::new();
+    let (mut deadlocks, mut problem) = (0usize, None);
+    let mut i = 0;
+    while i < nodes.len() && nodes.len() < 200_000 {
+        let st = nodes[i].clone();
+        let mut out = Vec::new();
+        for e in (0..m.num_envs()).filter(|&e| m.env_legal(e)) {
+            let v = m.env_valuation(e);
+            let b = st.choose(m, v);
+            let mut next = st.clone();
+            let o = next.step(m, v, m.behaviour_letter(b));
+            if o.status == Status::Deadlock || b == PlannedBehaviour::Hold {
+                deadlocks += 1;
+            }
+            if problem.is_none()
+                && (b == PlannedBehaviour::Hold
+                    || matches!(o.status, Status::Deadlock | Status::Violation)
+                    || (guaranteed && !o.guaranteed))
+            {
+                problem = Some(format!(
+                    "{:?} guaranteed {} at state {}",
+                    o.status,
+                    o.guaranteed,
+                    st.state()
+                ));
+            }
+            let j = *index.entry(next.clone()).or_insert_with(|| {
+                nodes.push(next);
+                nodes.len() - 1
+            });
+            out.push(j);
+        }
+        succ.push(out);
+        i += 1;
+    }
+    if let Some(p) = problem {
+        return (
+            Err(format!("{p}; {deadlocks} deadlocking steps")),
+            nodes.len(),
+        );
+    }
+    let acc = |v: usize| m.automaton().states[nodes[v].state() as usize].accepting;
+    // Cycles among non-accepting configurations only.
+    let sub: Vec<Vec<usize>> = (0..succ.len())
+        .map(|v| {
+            if acc(v) {
+                Vec::new()
+            } else {
+                succ[v]
+                    .iter()
+                    .copied()
+                    .filter(|&w| w < succ.len() && !acc(w))
+                    .collect()
+            }
+        })
+        .collect();
+    if accepting_cycle(&sub, &vec![true; sub.len()]) {
+        return (
+            Err("a cycle avoids the accepting states".into()),
+            nodes.len(),
+        );
+    }
+    (Ok(()), nodes.len())
 }
 
 #[test]
@@ -445,6 +602,9 @@ fn differential_against_bounded_synthesis_and_certificates() {
                     env_certificate(&m, choice, &pos)
                         .unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
                 }
+                let adv = EnvAdversary::new(&syn).expect("a counter-strategy table");
+                adversary_certificate(&m, &adv, &pos)
+                    .unwrap_or_else(|e| panic!("seed {seed}: {f}: adversary: {e}"));
                 let play = counter_play(&m, &syn).unwrap();
                 assert!(play.violating, "seed {seed}: {f}: {}", play.story);
             }
@@ -674,4 +834,91 @@ fn counting_strategies_win_on_assumption_specs() {
         bounded >= 20,
         "too few bounded-synthesis verdicts: {bounded}"
     );
+}
+
+/// Issue 12, exclusive groups as an assumption of the game: a scenario's
+/// group (at most one member true, the session clears the others) restricts
+/// the environment's σ_u. Differential: the verdict with the group equals the
+/// verdict of `G !(pairwise conjunctions) -> φ` without it (an independent
+/// encoding through the translator); realizable ones are certified against
+/// every σ_u sequence the group allows, and every counter-play is violating
+/// and never sets two members of the group.
+#[test]
+fn exclusive_groups_are_environment_assumptions() {
+    let unc = ["u0", "u1", "u2"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut changed, mut same) = (0, 0);
+    for seed in 0..1000u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(2..=3);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=4);
+        let f = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let members: Vec<&str> = unc[..rng.random_range(2..=nu)].to_vec();
+        let group = vec![members.iter().map(|s| s.to_string()).collect::<Vec<_>>()];
+        let mut pairs = Vec::new();
+        for i in 0..members.len() {
+            for j in i + 1..members.len() {
+                pairs.push(Formula::and2(
+                    Formula::ap(members[i]),
+                    Formula::ap(members[j]),
+                ));
+            }
+        }
+        let assumed = Formula::implies(
+            Formula::globally(Formula::not(Formula::or(pairs))),
+            f.clone(),
+        );
+        let free = solve(
+            &PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap(),
+            None,
+            &SolveOptions::default(),
+        )
+        .verdict;
+        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
+        m.set_exclusive_groups(&group);
+        let neg = tr(&Formula::not(f.clone()), &aps, false);
+        let (_, syn) =
+            rtlplan_planner::guarantee(&mut m, &|| Some(neg.clone()), &SolveOptions::default());
+        let oracle = {
+            let am = PlannerModel::new(tr(&assumed, &aps, true), &unc, &ctrl).unwrap();
+            let aneg = tr(&Formula::not(assumed.clone()), &aps, false);
+            solve(&am, Some(&aneg), &SolveOptions::default()).verdict
+        };
+        assert_ne!(syn.verdict, Verdict::Unknown, "seed {seed}: {f}");
+        assert_eq!(
+            syn.verdict, oracle,
+            "seed {seed}: {f} with group {members:?}"
+        );
+        if syn.verdict != free {
+            changed += 1;
+            assert_eq!(
+                (free, syn.verdict),
+                (Verdict::Unrealizable, Verdict::Realizable),
+                "seed {seed}: an assumption can only help the robot"
+            );
+        } else {
+            same += 1;
+        }
+        match syn.verdict {
+            Verdict::Realizable => {
+                planner_certificate(&m, &neg).unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"))
+            }
+            Verdict::Unrealizable => {
+                let play = counter_play(&m, &syn).unwrap();
+                assert!(play.violating, "seed {seed}: {f}: {}", play.story);
+                for t in &play.ticks {
+                    let set = members.iter().filter(|u| t.env.iter().any(|e| e == *u));
+                    assert!(set.count() <= 1, "seed {seed}: {f}: {}", play.story);
+                }
+            }
+            Verdict::Unknown => {}
+        }
+    }
+    println!(
+        "exclusive group changes the verdict on {changed} of {} random specs (unrealizable -> realizable)",
+        changed + same
+    );
+    assert!(changed > 0, "no verdict depended on the group");
 }

@@ -50,6 +50,10 @@ pub struct CompileOptions {
     /// the stages, inside the analysis (`analyze_within`) and the game solve
     /// (`SolveOptions::budget`); the translations get the time left. Default: unlimited.
     pub budget: Budget,
+    /// Groups of uncontrollables the environment sets at most one of at a time (a
+    /// scenario's exclusive groups, [`Scenario::exclusive_groups`]): an assumption of the
+    /// game (`PlannerModel::set_exclusive_groups`). Default: none.
+    pub exclusive_groups: Vec<Vec<String>>,
 }
 
 impl Default for CompileOptions {
@@ -60,6 +64,7 @@ impl Default for CompileOptions {
             max_aps: t.max_aps,
             translate_time: t.time_budget,
             budget: Budget::unlimited(),
+            exclusive_groups: Vec::new(),
         }
     }
 }
@@ -260,8 +265,17 @@ fn plan_stage(
         budget: budget.clone(),
         ..SolveOptions::default()
     };
-    let (guarantees, _) = guarantee(&mut model, negation, &solve_opts);
+    model.set_exclusive_groups(&opts.exclusive_groups);
+    let free = model.has_exclusive_groups().then(|| model.clone());
+    let (mut guarantees, _) = guarantee(&mut model, negation, &solve_opts);
     budget.check()?;
+    if let Some(mut free) = free {
+        // Does the verdict hold only because a group's members are never set together?
+        free.set_exclusive_groups(&[]);
+        let (g, _) = guarantee(&mut free, negation, &solve_opts);
+        budget.check()?;
+        guarantees.depends_on_groups = Some(g.verdict != guarantees.verdict);
+    }
     Ok(Ok(Planned {
         model,
         analysis,
@@ -412,6 +426,7 @@ pub fn compile(
 ) -> Result<Arc<CompiledScenario>, Diagnostics> {
     let opts = CompileOptions {
         allow_ltl: false,
+        exclusive_groups: scenario.exclusive_groups(),
         ..opts.clone()
     };
     let check = check_spec(

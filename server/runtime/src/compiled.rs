@@ -128,6 +128,11 @@ impl CompiledScenario {
         (u, c)
     }
 
+    /// Automaton AP bit of each scenario uncontrollable (0: the automaton lacks it).
+    pub(crate) fn u_bits(&self) -> &[u64] {
+        &self.u_bits
+    }
+
     /// The oracle's letter: bit i = `ap_names[i]` (uncontrollables, then controllables).
     #[inline]
     pub fn oracle_letter(&self, sigma_u: u64, sigma_c: u64) -> u64 {

@@ -15,7 +15,10 @@
 //! Whether replaying the word defeats the runtime's planner, whose σ_c is the behaviours'
 //! measured truth and not the move the game's robot makes within the tick, is what
 //! [`CounterTimeline::open_loop`] answers: the σ_u word alone defeats every robot (checked on
-//! the automaton, `rtlplan_planner::game::witness::defeats_every_robot`).
+//! the automaton, `rtlplan_planner::game::witness::defeats_every_robot`). When it does not
+//! (the environment must answer the robot's moves), the timeline holds no events but asks
+//! for the live adversary ([`Timeline::adversary`], [`CounterTimeline::live`]): the session's
+//! adversary block plays the strategy against whatever the robot does.
 
 use serde::Serialize;
 
@@ -49,6 +52,9 @@ pub struct CounterTimeline {
     /// value varies is driven by the timeline (user, presence) and no exclusive group needs
     /// two members at once.
     pub playable: bool,
+    /// The counter-strategy needs feedback: the timeline has no events and turns the live
+    /// adversary on, which reads each planner tick's letter and answers it.
+    pub live: bool,
     /// What a reader must know: propositions left to their models, group clashes, a cut.
     pub notes: Vec<String>,
     /// The counter-strategy's story (from the planner).
@@ -59,14 +65,15 @@ impl CounterTimeline {
     /// The timeline file (TOML, the format `rtlplan run --events` reads), with a header.
     pub fn to_toml(&self, scenario: &Scenario) -> String {
         let mut s = format!(
-            "# Counter-strategy of `{}` (issue 12): σ_u per planner tick ({:.1} ms), {} tick(s) then a cycle of {} repeated to {:.3} s.\n# open_loop = {} (the σ_u word alone defeats every robot), playable = {}.\n",
+            "# Counter-strategy of `{}` (issue 12): σ_u per planner tick ({:.1} ms), {} tick(s) then a cycle of {} repeated to {:.3} s.\n# open_loop = {} (the σ_u word alone defeats every robot), playable = {}, live = {} (the session's adversary answers the robot's moves).\n",
             scenario.name,
             self.period_s * 1e3,
             self.prefix_ticks,
             self.cycle_ticks,
             self.horizon_s,
             self.open_loop,
-            self.playable
+            self.playable,
+            self.live
         );
         for line in self.story.lines() {
             s.push_str(&format!("# {line}\n"));
@@ -242,8 +249,19 @@ pub fn counter_timeline(
     } else {
         horizon_s
     };
+    // A play that needs feedback is answered live instead of replayed.
+    let live = !play.open_loop && guarantees.adversary.is_some();
+    let timeline = if live {
+        notes.push(
+            "the counter-strategy needs feedback (it answers the robot's moves): the timeline turns the session's live adversary on instead of replaying the play against the planner's model".to_string(),
+        );
+        Timeline::new(Vec::new()).with_adversary()
+    } else {
+        Timeline::new(events)
+    };
     Some(CounterTimeline {
-        timeline: Timeline::new(events),
+        timeline,
+        live,
         period_s,
         prefix_ticks: c,
         cycle_ticks: word.len() - c,

@@ -38,6 +38,7 @@
 use std::sync::Arc;
 
 use crate::TICK_S;
+use crate::blocks::adversary::Adversary;
 use crate::blocks::gripper::{GripperInput, GripperPolicy};
 use crate::blocks::monitor::Monitor;
 use crate::blocks::motion::{MotionBlock, MotionInput};
@@ -82,6 +83,10 @@ pub struct Session {
     // Timed inputs.
     schedule: Timeline,
     next_event: usize,
+    /// The live adversary ([`Timeline::adversary`]) and whether it moves before this tick
+    /// (at the start, then after each planner tick).
+    adversary: Option<Adversary>,
+    adversary_due: bool,
 }
 
 /// What [`Session::switch_model`] takes: the new model and the blocks it restarts, built off
@@ -191,14 +196,24 @@ impl Session {
             sigma_c: 0,
             schedule: Timeline::default(),
             next_event: 0,
+            adversary: None,
+            adversary_due: false,
             model,
         };
         session.fill_frame();
         Ok(session)
     }
 
-    /// Apply these events at their simulated times, in addition to live commands.
+    /// Apply these events at their simulated times, in addition to live commands; with
+    /// [`Timeline::adversary`], the environment also plays the counter-strategy live from
+    /// now on (when the specification has one).
     pub fn schedule(&mut self, timeline: Timeline) {
+        self.adversary = if timeline.adversary {
+            Adversary::new(&self.model)
+        } else {
+            None
+        };
+        self.adversary_due = self.adversary.is_some();
         self.schedule = timeline;
         self.next_event = self
             .schedule
@@ -279,10 +294,30 @@ impl Session {
         }
     }
 
+    /// The live adversary, if one plays ([`Session::schedule`]).
+    pub fn adversary(&self) -> Option<&Adversary> {
+        self.adversary.as_ref()
+    }
+
+    /// The adversary's move for the next planner tick: set / clear the propositions its
+    /// strategy picks (recorded like any event).
+    fn adversary_moves(&mut self) {
+        let Some(mut a) = self.adversary.take() else {
+            return;
+        };
+        let model = Arc::clone(&self.model);
+        a.play(&model, self.sigma_u, |ev| self.apply_now(ev));
+        self.adversary = Some(a);
+        self.adversary_due = false;
+    }
+
     /// One 1 ms tick of the whole diagram.
     pub fn step(&mut self) {
         let t = self.sim_time_s();
         self.apply_due_events(t);
+        if self.adversary_due {
+            self.adversary_moves();
+        }
         let model = &*self.model;
         let s = &model.scenario;
         let plant = *self.plant.output();
@@ -305,6 +340,10 @@ impl Session {
             tm.task(t, self.sigma_u, &out, self.task.state().plan());
             if out.switched_from.is_some() {
                 self.gripper.switched();
+            }
+            if let Some(a) = &mut self.adversary {
+                a.observe(model, self.sigma_u, self.sigma_c);
+                self.adversary_due = true;
             }
         }
         let executed = self.task.executed();
@@ -428,6 +467,9 @@ impl Session {
             self.teach.leave();
         }
         self.task.restart_at(self.tick, self.teach.on);
+        // The adversary played the old specification's strategy.
+        self.adversary = None;
+        self.adversary_due = false;
         self.motion.rebind(&mut switch.barriers);
         self.monitor = Monitor::default();
         self.gripper = GripperPolicy::default();

@@ -40,6 +40,11 @@ pub struct TimedEvent {
 #[derive(Clone, Debug, Default, PartialEq, Serialize)]
 pub struct Timeline {
     pub events: Vec<TimedEvent>,
+    /// The environment also plays the specification's counter-strategy live (issue 12): the
+    /// session's adversary block reads each planner tick's letter and sets the user and
+    /// presence propositions the strategy picks next (file key `adversary = true`). Nothing
+    /// happens when the specification has no counter-strategy.
+    pub adversary: bool,
 }
 
 #[derive(Deserialize)]
@@ -47,6 +52,8 @@ pub struct Timeline {
 struct RawTimeline {
     #[serde(default)]
     event: Vec<RawEvent>,
+    #[serde(default)]
+    adversary: bool,
 }
 
 #[derive(Deserialize)]
@@ -64,7 +71,16 @@ struct RawEvent {
 impl Timeline {
     pub fn new(mut events: Vec<TimedEvent>) -> Timeline {
         events.sort_by(|a, b| a.at_s.total_cmp(&b.at_s));
-        Timeline { events }
+        Timeline {
+            events,
+            adversary: false,
+        }
+    }
+
+    /// The same events with the live adversary on ([`Timeline::adversary`]).
+    pub fn with_adversary(mut self) -> Timeline {
+        self.adversary = true;
+        self
     }
 
     pub fn load(path: &std::path::Path, scenario: &Scenario) -> Result<Timeline, Error> {
@@ -91,7 +107,9 @@ impl Timeline {
             };
             events.push(timed(e, scenario, &err)?);
         }
-        Ok(Timeline::new(events))
+        let mut t = Timeline::new(events);
+        t.adversary = raw.adversary;
+        Ok(t)
     }
 
     /// Timeline text as a client brings it: a timeline file (TOML, recognised by an
@@ -234,6 +252,9 @@ impl Timeline {
     /// The timeline as TOML text (round-trips through [`Timeline::parse`]).
     pub fn to_toml(&self, scenario: &Scenario) -> String {
         let mut s = String::new();
+        if self.adversary {
+            s.push_str("adversary = true\n\n");
+        }
         for te in &self.events {
             s.push_str(&format!(
                 "[[event]]\nat_s = {:?}\nkind = \"{}\"\n",

@@ -12,7 +12,7 @@ use crate::scenarios::{check_formula_limits, resolve_scenario};
 use crate::specs::{Diagnostic, compile_options, report};
 use crate::state::{ApiJson, AppState};
 use crate::wire::{Command, SessionState, session_state};
-use rtlplan_runtime::compile::{Where, check_spec, compile, from_check, signature};
+use rtlplan_runtime::compile::{CompileOptions, Where, check_spec, compile, from_check, signature};
 
 #[derive(Serialize, ToSchema)]
 pub struct SessionView {
@@ -106,8 +106,11 @@ pub async fn load(
             let src = f.clone();
             app.jobs
                 .run(client, "spec check", time, bytes, move |budget| {
-                    let opts = compile_options(false, &limits, budget);
-                    // The live scenario's assumptions stay: they are part of its game.
+                    let opts = CompileOptions {
+                        exclusive_groups: s.exclusive_groups(),
+                        ..compile_options(false, &limits, budget)
+                    };
+                    // The live scenario's assumptions and groups stay: they are part of its game.
                     let check = check_spec(Where::text("formula", &src), &sig, &s.assume, &opts)
                         .map_err(|e| crate::jobs::exhausted("the spec check", &e))?;
                     if !check.ok() {
@@ -193,6 +196,9 @@ pub struct CounterPlayed {
     pub open_loop: bool,
     /// The timeline drives every proposition the counter-strategy changes.
     pub playable: bool,
+    /// The counter-strategy needs feedback: the session's live adversary plays it (no
+    /// events; it answers the robot's moves each planner tick).
+    pub live: bool,
     pub notes: Vec<String>,
     /// How the environment wins.
     pub story: String,
@@ -238,6 +244,7 @@ pub async fn counter_strategy(
         horizon_s: ct.horizon_s,
         open_loop: ct.open_loop,
         playable: ct.playable,
+        live: ct.live,
         notes: ct.notes,
         story: ct.story,
     }))

@@ -33,15 +33,36 @@ pub struct Arena {
     /// `moves[start[p]..start[p+1]]` are the moves of robot position `p = q*envs + e`.
     pub start: Vec<u32>,
     pub moves: Vec<GameMove>,
-    /// Some `(q, e, s)` has two different successors: the game on this arena,
-    /// where the robot also picks the run, is then only sound for the robot.
+    /// Some `(q, e, s)` with a legal `e` has two different successors: the
+    /// game on this arena, where the robot also picks the run, is then only
+    /// sound for the robot.
     pub deterministic: bool,
+    /// `legal[e]`: the environment can produce σ_u `e` (false for valuations
+    /// an assumption such as an exclusive group rules out; the solvers then
+    /// never let the environment play it).
+    pub legal: Vec<bool>,
 }
 
 impl Arena {
     /// The arena of `aut` with environment letters `env_letters[e]` and robot
-    /// letters `slot_letters[s]` (both over `aut`'s AP bits).
+    /// letters `slot_letters[s]` (both over `aut`'s AP bits), every σ_u legal.
     pub fn new(aut: &Automaton, env_letters: &[Valuation], slot_letters: &[Valuation]) -> Arena {
+        Arena::with_legal(
+            aut,
+            env_letters,
+            slot_letters,
+            vec![true; env_letters.len()],
+        )
+    }
+
+    /// [`Arena::new`] where the environment plays only σ_u `e` with `legal[e]`.
+    pub fn with_legal(
+        aut: &Automaton,
+        env_letters: &[Valuation],
+        slot_letters: &[Valuation],
+        legal: Vec<bool>,
+    ) -> Arena {
+        assert_eq!(legal.len(), env_letters.len(), "one legality flag per σ_u");
         let n = aut.num_states();
         let (envs, slots) = (env_letters.len(), slot_letters.len());
         let mut start = Vec::with_capacity(n * envs + 1);
@@ -50,7 +71,7 @@ impl Arena {
         let mut buf: Vec<GameMove> = Vec::new();
         start.push(0);
         for st in &aut.states {
-            for &base in env_letters {
+            for (e, &base) in env_letters.iter().enumerate() {
                 buf.clear();
                 for (s, &c) in slot_letters.iter().enumerate() {
                     let letter = base | c;
@@ -64,7 +85,7 @@ impl Arena {
                         }
                     }
                     // Edges have distinct destinations: two matches are two runs.
-                    if buf.len() > before + 1 {
+                    if buf.len() > before + 1 && legal[e] {
                         deterministic = false;
                     }
                 }
@@ -81,6 +102,7 @@ impl Arena {
             start,
             moves,
             deterministic,
+            legal,
         }
     }
 
@@ -92,7 +114,7 @@ impl Arena {
         let slots: Vec<Valuation> = (0..model.slots() as u16)
             .map(|s| model.slot_letter(s))
             .collect();
-        Arena::new(model.automaton(), &envs, &slots)
+        Arena::with_legal(model.automaton(), &envs, &slots, model.env_legality())
     }
 
     /// Moves of robot position `(q, e)`.

@@ -21,6 +21,10 @@
 //! - outside `W`, `env_choice[q]` is a σ_u keeping the play outside `W` or
 //!   moving it down an environment attractor, so the robot never wins there.
 //!
+//! The environment plays only the σ_u its arena marks legal (exclusive
+//! groups); robot positions under other σ_u are still solved (the planner may
+//! meet them if the assumption is broken) but never chosen by the environment.
+//!
 //! On a nondeterministic arena the robot also picks the run; a robot win is
 //! then still a real win (its run is a run of the automaton), an environment
 //! win is not (see [`super`] for what the solver does then).
@@ -60,6 +64,8 @@ struct Graph {
     /// Robot positions with a move to each state (CSR).
     pred_start: Vec<u32>,
     pred: Vec<u32>,
+    /// σ_u the environment may play.
+    legal: Vec<bool>,
 }
 
 impl Graph {
@@ -99,6 +105,7 @@ impl Graph {
             rs,
             pred_start: count,
             pred,
+            legal: a.legal.clone(),
         }
     }
 
@@ -133,7 +140,9 @@ impl Graph {
             }
             let owner = if v < n { Player::Env } else { Player::Robot };
             left[v] = if v < n {
-                (0..envs).filter(|&e| alive[n + v * envs + e]).count() as u32
+                (0..envs)
+                    .filter(|&e| self.legal[e] && alive[n + v * envs + e])
+                    .count() as u32
             } else {
                 self.succ_of_pair(v - n)
                     .iter()
@@ -175,8 +184,11 @@ impl Graph {
                     visit(n + p as usize, u as u32, &mut inside, &mut queue);
                 }
             } else {
+                // An environment position only counts the σ_u it can play.
                 let (q, e) = ((u - n) / envs, (u - n) % envs);
-                visit(q, e as u32, &mut inside, &mut queue);
+                if self.legal[e] {
+                    visit(q, e as u32, &mut inside, &mut queue);
+                }
             }
         }
         (inside, level, choice)
@@ -217,7 +229,7 @@ pub fn solve(arena: &Arena, cancelled: &dyn Fn() -> bool) -> Option<BuchiSolutio
         for q in 0..n {
             if trap[q] {
                 let e = (0..envs)
-                    .find(|&e| !reach[n + q * envs + e])
+                    .find(|&e| arena.legal[e] && !reach[n + q * envs + e])
                     .expect("a trap position has an escaping σ_u");
                 env_choice[q] = e as u32;
             }

@@ -56,6 +56,8 @@ pub struct CountingGame {
     pub safe: Vec<bool>,
     pub envs: usize,
     pub slots: usize,
+    /// σ_u the environment may play (the arena's).
+    pub legal: Vec<bool>,
 }
 
 /// Successor marker: some counter passed `k`.
@@ -65,7 +67,7 @@ impl CountingGame {
     /// The safety player's move at node `i` (environment: a σ_u; robot at
     /// `(i, e)`: a slot) keeping the play safe.
     pub fn safe_env_choice(&self, i: usize) -> Option<usize> {
-        (0..self.envs).find(|&e| self.pair_safe_for_env(i, e))
+        (0..self.envs).find(|&e| self.legal[e] && self.pair_safe_for_env(i, e))
     }
 
     fn pair_safe_for_env(&self, i: usize, e: usize) -> bool {
@@ -110,6 +112,11 @@ pub fn solve(
             return Outcome::Exhausted;
         }
         for e in 0..envs {
+            if !arena.legal[e] {
+                // The environment never plays it: no successors explored.
+                succ.extend(std::iter::repeat_n(OVER, slots));
+                continue;
+            }
             for s in 0..slots as u16 {
                 next.fill(ABSENT);
                 let mut over = false;
@@ -165,11 +172,16 @@ pub fn solve(
                 continue;
             }
             let pair = |e: usize, s: usize| ok(succ[(i * envs + e) * slots + s], &safe);
+            let legal = |e: &usize| arena.legal[*e];
             let keep = match who {
-                // Env picks σ_u, then every robot slot must stay safe.
-                SafetyPlayer::Env => (0..envs).any(|e| (0..slots).all(|s| pair(e, s))),
-                // Whatever σ_u, some robot slot stays safe.
-                SafetyPlayer::Robot => (0..envs).all(|e| (0..slots).any(|s| pair(e, s))),
+                // Env picks a legal σ_u, then every robot slot must stay safe.
+                SafetyPlayer::Env => (0..envs)
+                    .filter(legal)
+                    .any(|e| (0..slots).all(|s| pair(e, s))),
+                // Whatever legal σ_u, some robot slot stays safe.
+                SafetyPlayer::Robot => (0..envs)
+                    .filter(legal)
+                    .all(|e| (0..slots).any(|s| pair(e, s))),
             };
             if !keep {
                 safe[i] = false;
@@ -188,6 +200,7 @@ pub fn solve(
             safe,
             envs,
             slots,
+            legal: arena.legal.clone(),
         }))
     } else {
         Outcome::SafetyLoses

@@ -4,8 +4,11 @@
 //!
 //! Owns: the verdict `realizable` / `unrealizable` / `unknown` ([`Verdict`]),
 //! the winning region over (state, σ_u) pairs, the robot's strategy tables the
-//! planner follows ([`strategy`]) and the environment's counter-strategy
-//! ([`witness`]). Must not change the model's plan tables or step a run.
+//! planner follows ([`strategy`] from the Büchi game, [`counting_strategy`]
+//! from bounded synthesis), the environment's counter-strategy played against
+//! the planner ([`witness`]) and as a table a live adversary reads
+//! ([`adversary`]). The environment plays only the σ_u the model allows
+//! (exclusive groups, [`PlannerModel::set_exclusive_groups`]). Must not change the model's plan tables or step a run.
 //!
 //! # Semantics
 //! Mealy, environment first (Spot's `ltlsynt --ins=A_u --outs=A_c`, Strix):
@@ -39,6 +42,7 @@
 //! counting functions per game, a time budget and the caller's
 //! `rtlplan_budget::Budget` (deadline, cancellation) polled in every loop. Exhausting any of them gives [`Verdict::Unknown`].
 
+pub mod adversary;
 pub mod arena;
 pub mod buchi;
 pub mod counting;
@@ -159,7 +163,8 @@ impl Synthesis {
         self.game.win_state[q as usize]
     }
 
-    /// (state, σ_u) pairs the robot wins from, over the states `keep` accepts.
+    /// (state, σ_u) pairs the robot wins from, over the states `keep` accepts
+    /// and the σ_u the environment can produce.
     pub fn winning_pairs(&self, keep: impl Fn(StateId) -> bool) -> (usize, usize) {
         let (mut win, mut all) = (0, 0);
         for q in 0..self.arena.n as StateId {
@@ -167,6 +172,9 @@ impl Synthesis {
                 continue;
             }
             for e in 0..self.arena.envs {
+                if !self.arena.legal[e] {
+                    continue;
+                }
                 all += 1;
                 win += self.wins(q, e) as usize;
             }
@@ -283,5 +291,5 @@ pub fn negation_arena(model: &PlannerModel, neg: &Automaton) -> Arena {
     for name in model.controllables() {
         slots.push(neg.ap_index(name).map_or(0, |j| 1 << j));
     }
-    Arena::new(neg, &envs, &slots)
+    Arena::with_legal(neg, &envs, &slots, model.env_legality())
 }

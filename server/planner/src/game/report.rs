@@ -9,6 +9,7 @@
 use rtlplan_automaton::Automaton;
 use serde::Serialize;
 
+use super::adversary::EnvAdversary;
 use super::counting_strategy::CountingStrategy;
 use super::strategy::StrategyTable;
 use super::witness::{CounterPlay, counter_play};
@@ -45,9 +46,17 @@ pub struct Guarantees {
     /// With environment assumptions: whether the verdict differs without them
     /// (set by the caller that knows the assumptions; `None`: there are none).
     pub depends_on_assumptions: Option<bool>,
+    /// With exclusive groups on the model: whether the verdict differs when
+    /// the environment may set several members of a group at once (set by
+    /// the caller; `None`: no groups).
+    pub depends_on_groups: Option<bool>,
     /// For unrealizable specifications: the environment's strategy played
     /// against the planner (story and σ_u timeline).
     pub counter_strategy: Option<CounterPlay>,
+    /// The same counter-strategy as a table a live adversary plays against
+    /// any robot (not serialised).
+    #[serde(skip)]
+    pub adversary: Option<EnvAdversary>,
 }
 
 /// Solve `model`'s game, attach the strategy when the robot wins anywhere,
@@ -99,7 +108,9 @@ pub fn guarantee(
         counting_nodes,
         solve_ms: syn.elapsed.as_secs_f64() * 1e3,
         depends_on_assumptions: None,
+        depends_on_groups: None,
         counter_strategy,
+        adversary: EnvAdversary::new(&syn),
     };
     (g, syn)
 }
@@ -146,6 +157,17 @@ impl Guarantees {
             Some(false) => {
                 out.push("assumptions:    the verdict is the same without them".to_string())
             }
+            None => {}
+        }
+        match self.depends_on_groups {
+            Some(true) => out.push(
+                "exclusive groups: the verdict holds only because the environment sets at most one member of each group"
+                    .to_string(),
+            ),
+            Some(false) => out.push(
+                "exclusive groups: the verdict is the same when the environment may set several members at once"
+                    .to_string(),
+            ),
             None => {}
         }
         if let Some(play) = &self.counter_strategy {

@@ -12,12 +12,14 @@
 //! | monitor ([`monitor`]) | the open reach episode | behaviour, motion output, x | σ_c, closed reach episodes |
 //! | gripper policy ([`gripper`]) | "behaviour started" | behaviour, truth, gripper | gripper command |
 //! | controller + plant ([`plant`]) | the simulated Panda, its object | ẋ_ref, gripper command | q, x, holding |
+//! | adversary ([`adversary`], optional) | position in the counter-strategy | each planner tick's letter | events setting σ_u |
 //! | telemetry ([`telemetry`]) | frame, notifications, letter log, run statistics, trace | every block's outputs | frame, record |
 //!
 //! The session (`Session`) owns one of each and wires them in its `step`; this
 //! module must not wire them itself, nor plan, solve QPs or integrate dynamics (those are the
 //! planner, motion and robot crates'). Every `step` here allocates nothing.
 
+pub mod adversary;
 pub mod gripper;
 pub mod monitor;
 pub mod motion;

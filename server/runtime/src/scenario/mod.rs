@@ -104,6 +104,24 @@ impl Scenario {
     }
 
     /// The index of the first uncontrollable proposition with this source.
+    /// The exclusive groups of uncontrollables (members in declaration order; setting one
+    /// clears the others), groups with at least two members, in order of first appearance.
+    pub fn exclusive_groups(&self) -> Vec<Vec<String>> {
+        let mut groups: Vec<(&str, Vec<String>)> = Vec::new();
+        for u in &self.uncontrollable {
+            let Some(g) = &u.group else { continue };
+            match groups.iter_mut().find(|(n, _)| n == g) {
+                Some((_, m)) => m.push(u.name.clone()),
+                None => groups.push((g, vec![u.name.clone()])),
+            }
+        }
+        groups
+            .into_iter()
+            .map(|(_, m)| m)
+            .filter(|m| m.len() > 1)
+            .collect()
+    }
+
     pub fn source_id(&self, source: Source) -> Option<u16> {
         self.uncontrollable
             .iter()

@@ -1,0 +1,160 @@
+//! Issue 12, the live adversary: for unrealizable specifications whose counter-strategy needs
+//! feedback (`open_loop` false: the σ_u word alone does not defeat every robot, the
+//! environment must answer the robot's moves), the session with the adversary block on
+//! (`Timeline::adversary`, what `counter_timeline` exports for them) ends `violated` by the
+//! independent verifier (the LTL oracle on the run's letters), although the session's planner
+//! is Moore-ordered and reads measured σ_c rather than the game's Mealy move. For comparison
+//! the runs print how the same sessions end without the adversary and under the replayed
+//! (open-loop) play against the planner's model.
+
+use std::path::Path;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rtlplan_automaton::{TranslateOptions, translate};
+use rtlplan_planner::{PlannerModel, SolveOptions, Verdict as Realizability, counter_play, solve};
+use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::counter::counter_timeline;
+use rtlplan_runtime::{CompiledScenario, Scenario, Timeline, Verdict};
+
+fn scenario_toml(formula: &str, unc: &[&str], ctrl: &[&str]) -> String {
+    let mut s = format!("name = \"adversary\"\nformula = \"{formula}\"\n\n");
+    for u in unc {
+        s.push_str(&format!(
+            "[[uncontrollable]]\nname = \"{u}\"\nsource = \"user\"\n\n"
+        ));
+    }
+    for c in ctrl {
+        s.push_str(&format!(
+            "[[controllable]]\nname = \"{c}\"\nbehaviour = \"hold\"\n\n"
+        ));
+    }
+    s.push_str(
+        "[scene]\nname = \"adversary\"\nsolids = []\nobjects = []\nfloor_z_m = -0.9\n\n[robot]\nq0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n",
+    );
+    s
+}
+
+fn opts(duration_s: f64) -> RunOptions {
+    RunOptions {
+        duration_s,
+        seed: 1,
+        record_trace: false,
+        keep_notifications: false,
+    }
+}
+
+#[test]
+fn the_live_adversary_defeats_the_session_on_feedback_counter_strategies() {
+    let unc = ["u0", "u1", "u2"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut tested, mut control_violated) = (0, 0);
+    for seed in 0..1500u64 {
+        if tested == 8 {
+            break;
+        }
+        // The planner census's draw (planner/tests/synthesis.rs, open-loop test).
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=3);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=4);
+        let f = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let topts = TranslateOptions {
+            aps: Some(aps.clone()),
+            ..TranslateOptions::default()
+        };
+        let m = PlannerModel::new(translate(&f, &topts).unwrap(), &unc, &ctrl).unwrap();
+        let syn = solve(&m, None, &SolveOptions::default());
+        if syn.verdict != Realizability::Unrealizable
+            || counter_play(&m, &syn).is_none_or(|p| p.open_loop)
+        {
+            continue;
+        }
+        let src = scenario_toml(&f.to_string(), &unc[..nu], &ctrl[..nc]);
+        let sc = Scenario::parse(&src, "adversary.toml", Path::new("."))
+            .unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
+        let model = CompiledScenario::new(&sc).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
+        assert_eq!(model.guarantees.verdict, Realizability::Unrealizable, "{f}");
+        let ct = counter_timeline(&sc, &model.guarantees, 4.0).expect("a counter-strategy");
+        if ct.open_loop {
+            continue; // the scenario's compilation found an open-loop play after all
+        }
+        assert!(
+            ct.live && ct.timeline.adversary,
+            "seed {seed}: {f}: {:?}",
+            ct.notes
+        );
+        assert!(ct.timeline.events.is_empty());
+        let back = Timeline::parse(&ct.to_toml(&sc), "counter.toml", &sc).unwrap();
+        assert_eq!(back, ct.timeline, "the file round-trips");
+        let out = run(&model, &ct.timeline, &opts(4.0)).unwrap();
+        let s = &out.summary;
+        assert_eq!(
+            s.verdict,
+            Verdict::Violated,
+            "seed {seed}: {f}: {:?}; {}",
+            s.reasons,
+            ct.story
+        );
+        assert!(!s.ltl_holds, "seed {seed}: {f}: {:?}", s.reasons);
+        assert!(
+            out.stats.events > 0,
+            "seed {seed}: the adversary set nothing"
+        );
+        // For comparison: no events at all, and the play replayed open loop.
+        let quiet = run(&model, &Timeline::default(), &opts(4.0)).unwrap();
+        control_violated += (quiet.summary.verdict == Verdict::Violated) as usize;
+        tested += 1;
+        eprintln!(
+            "seed {seed}: {f}: live adversary {:?} ({} events); without events {:?}",
+            s.verdict, out.stats.events, quiet.summary.verdict
+        );
+    }
+    eprintln!(
+        "feedback counter-strategies played live: {tested} violated of {tested}; without the adversary {control_violated} violated"
+    );
+    assert!(tested >= 5, "too few feedback counter-strategies: {tested}");
+    // The sessions a slow (eventless) environment does not already defeat: the adversary's
+    // doing.
+    assert!(
+        tested - control_violated >= 2,
+        "{control_violated} of {tested} violated without the adversary"
+    );
+}
+
+/// A world model's immediate direction: on the mannequin, `back` (the gesture model) can be
+/// raised at once by a gesture event, and only the robot's wiping clears it. With the formula
+/// `G(back -> !w_back) & G F w_back` the environment wins by raising `back` and keeping it:
+/// the adversary does it with a `gesture` event, and the session ends violated (or in the
+/// deadlock the environment forced). The shipped
+/// mannequin spec itself is realizable (no adversary plays).
+#[test]
+fn the_adversary_raises_a_gesture_the_world_model_keeps() {
+    let mut s = Scenario::shipped("mannequin").unwrap();
+    let text = "G(back -> !w_back) & G F w_back";
+    s.formula_text = text.to_string();
+    s.formula = rtlplan_logic::parse(text).unwrap();
+    s.formula_at = (0, 1, 1);
+    let model = CompiledScenario::new(&s).unwrap();
+    assert_eq!(model.guarantees.verdict, Realizability::Unrealizable);
+    let adversary = Timeline::new(Vec::new()).with_adversary();
+    let out = run(&model, &adversary, &opts(6.0)).unwrap();
+    // With `back` kept true there is no accepting plan left: the planner reports the
+    // deadlock the environment forced, and the LTL oracle finds the word violating.
+    assert!(
+        matches!(out.summary.verdict, Verdict::Violated | Verdict::Deadlock),
+        "{:?}",
+        out.summary.reasons
+    );
+    assert!(!out.summary.ltl_holds, "{:?}", out.summary.reasons);
+    assert!(out.stats.events > 0, "the adversary raised no gesture");
+    // Without it, nobody gestures: w_back recurs and the run is satisfied.
+    let quiet = run(&model, &Timeline::default(), &opts(6.0)).unwrap();
+    assert_eq!(
+        quiet.summary.verdict,
+        Verdict::Satisfied,
+        "{:?}",
+        quiet.summary.reasons
+    );
+}
