@@ -142,41 +142,85 @@ fn planner_certificate(m: &PlannerModel, neg: &Automaton) -> Result<(), String> 
 /// state) against every robot move: does some play satisfy φ (an accepting
 /// cycle of `pos`, an NBA of φ)?
 fn env_certificate(m: &PlannerModel, choice: &[u32], pos: &Automaton) -> Result<(), String> {
-    const DEAD: StateId = StateId::MAX;
     let aut = m.automaton();
+    env_product(
+        m,
+        pos,
+        aut.initial,
+        |q| match choice[q as usize] {
+            u32::MAX => Err(format!("no environment move at state {q}")),
+            c => Ok(c as usize),
+        },
+        |q, e, b| {
+            let own = m.env_valuation(e) | m.behaviour_letter(b);
+            let qs: Vec<StateId> = aut.successors(q, own).collect();
+            match qs[..] {
+                [] => Ok(None),
+                [d] => Ok(Some(d)),
+                _ => Err("nondeterministic on a legal letter".into()),
+            }
+        },
+    )
+}
+
+/// The live adversary's table (position from the observed letters, σ_u per position)
+/// against every robot move, in product with `pos` (an NBA of φ): does some play satisfy φ?
+fn adversary_certificate(
+    m: &PlannerModel,
+    adv: &EnvAdversary,
+    pos: &Automaton,
+) -> Result<(), String> {
+    env_product(
+        m,
+        pos,
+        adv.start(),
+        |a| {
+            adv.choice(a)
+                .ok_or_else(|| format!("no σ_u at adversary position {a}"))
+        },
+        |a, e, b| {
+            let s = match b {
+                PlannedBehaviour::Run(i) => i as u16 + 1,
+                _ => 0,
+            };
+            Ok(adv.next(a, e, s))
+        },
+    )
+}
+
+/// An environment strategy — `choice` at its position, the position tracked by `next` from
+/// each (σ_u index, robot move); `None` once the specification's run died, after which it
+/// plays σ_u 0 — against every robot move (idle or one behaviour), in product with `pos`
+/// (an NBA of φ): Err when some play satisfies φ (an accepting cycle).
+fn env_product<P: Copy + Eq + std::hash::Hash>(
+    m: &PlannerModel,
+    pos: &Automaton,
+    start: P,
+    choice: impl Fn(P) -> Result<usize, String>,
+    next: impl Fn(P, usize, PlannedBehaviour) -> Result<Option<P>, String>,
+) -> Result<(), String> {
     let mut behaviours = vec![PlannedBehaviour::Idle];
     behaviours.extend((0..m.controllables().len()).map(PlannedBehaviour::Run));
-    let mut index: HashMap<(StateId, StateId), usize> = HashMap::new();
-    let mut nodes = vec![(aut.initial, pos.initial)];
+    let mut index: HashMap<(Option<P>, StateId), usize> = HashMap::new();
+    let mut nodes = vec![(Some(start), pos.initial)];
     index.insert(nodes[0], 0);
     let mut succ: Vec<Vec<usize>> = Vec::new();
     let mut i = 0;
     while i < nodes.len() {
-        let (q, p) = nodes[i];
-        let e = if q == DEAD {
-            0
-        } else {
-            let c = choice[q as usize];
-            if c == u32::MAX {
-                return Err(format!("no environment move at state {q}"));
-            }
-            c as usize
+        let (a, p) = nodes[i];
+        let e = match a {
+            Some(a) => choice(a)?,
+            None => 0,
         };
         let mut out = Vec::new();
         for &b in &behaviours {
-            let own = m.env_valuation(e) | m.behaviour_letter(b);
-            let qs: Vec<StateId> = if q == DEAD {
-                vec![]
-            } else {
-                aut.successors(q, own).collect()
+            let a2 = match a {
+                Some(a) => next(a, e, b)?,
+                None => None,
             };
-            if qs.len() > 1 {
-                return Err("nondeterministic on a legal letter".into());
-            }
-            let q2 = qs.first().copied().unwrap_or(DEAD);
             for d in pos.successors(p, letter_on(m, pos, e, b)) {
-                let j = *index.entry((q2, d)).or_insert_with(|| {
-                    nodes.push((q2, d));
+                let j = *index.entry((a2, d)).or_insert_with(|| {
+                    nodes.push((a2, d));
                     nodes.len() - 1
                 });
                 out.push(j);
@@ -191,57 +235,6 @@ fn env_certificate(m: &PlannerModel, choice: &[u32], pos: &Automaton) -> Result<
         .collect();
     if accepting_cycle(&succ, &acc) {
         return Err("a play against the environment's strategy satisfies φ".into());
-    }
-    Ok(())
-}
-
-/// The live adversary's table (position from the observed letters, σ_u per position)
-/// against every robot move, in product with `pos` (an NBA of φ): does some play satisfy φ?
-/// A letter the table has no successor for ends the play (the run of the specification's
-/// automaton died: φ is violated on that prefix whatever follows).
-fn adversary_certificate(
-    m: &PlannerModel,
-    adv: &EnvAdversary,
-    pos: &Automaton,
-) -> Result<(), String> {
-    const DEAD: u32 = u32::MAX;
-    let mut index: HashMap<(u32, StateId), usize> = HashMap::new();
-    let mut nodes = vec![(adv.start(), pos.initial)];
-    index.insert(nodes[0], 0);
-    let mut succ: Vec<Vec<usize>> = Vec::new();
-    let mut i = 0;
-    while i < nodes.len() {
-        let (a, p) = nodes[i];
-        let mut out = Vec::new();
-        if a != DEAD {
-            let e = adv
-                .choice(a)
-                .ok_or_else(|| format!("no σ_u at adversary position {a}"))?;
-            for s in 0..=m.controllables().len() as u16 {
-                let b = if s == 0 {
-                    PlannedBehaviour::Idle
-                } else {
-                    PlannedBehaviour::Run(s as usize - 1)
-                };
-                let a2 = adv.next(a, e, s).unwrap_or(DEAD);
-                for d in pos.successors(p, letter_on(m, pos, e, b)) {
-                    let j = *index.entry((a2, d)).or_insert_with(|| {
-                        nodes.push((a2, d));
-                        nodes.len() - 1
-                    });
-                    out.push(j);
-                }
-            }
-        }
-        succ.push(out);
-        i += 1;
-    }
-    let acc: Vec<bool> = nodes
-        .iter()
-        .map(|&(_, p)| pos.states[p as usize].accepting)
-        .collect();
-    if accepting_cycle(&succ, &acc) {
-        return Err("a play against the adversary satisfies φ".into());
     }
     Ok(())
 }

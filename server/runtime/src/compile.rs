@@ -489,14 +489,21 @@ mod tests {
             let sig = signature(&s);
             let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
             let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
-            let mut model = PlannerModel::new(direct, &u, &c).unwrap();
+            let mut model = PlannerModel::new(direct.clone(), &u, &c).unwrap();
             let a = rtlplan_planner::analyze(&model);
             assert_eq!(
                 serde_json::to_value(&m.analysis).unwrap(),
                 serde_json::to_value(&a).unwrap(),
                 "{name}"
             );
-            let (g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
+            // The scenario's exclusive groups are assumptions of its game.
+            model.set_exclusive_groups(&s.exclusive_groups());
+            let (mut g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
+            if model.has_exclusive_groups() {
+                let free = PlannerModel::new(direct, &u, &c).unwrap();
+                let alone = rtlplan_planner::solve(&free, None, &SolveOptions::default());
+                g.depends_on_groups = Some(alone.verdict != g.verdict);
+            }
             let without_time = |g: &Guarantees| {
                 let mut v = serde_json::to_value(g).unwrap();
                 v["solve_ms"] = 0.into();
