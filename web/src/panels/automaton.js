@@ -165,10 +165,9 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     try {
       const r = await actions.playCounterStrategy(60);
       st.counterPlays = (st.counterPlays ?? 0) + 1;
-      const how = r?.open_loop ? 'it defeats any robot' : r?.live ? 'it answers the robot\'s moves' : 'it may need feedback the timeline cannot give';
+      const how = r?.open_loop ? 'it defeats any robot' : 'it may need feedback the timeline cannot give';
       const notes = r?.notes?.length ? ` (${r.notes.join('; ')})` : '';
-      const what = r?.live ? 'the live adversary playing' : `${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s`;
-      notify(`counter-strategy: session restarted with ${what}; ${how}${notes}`, { level: 'info', key: 'counter' });
+      notify(`counter-strategy: session restarted with ${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s; ${how}${notes}`, { level: 'info', key: 'counter' });
     } catch (err) {
       notify(`counter-strategy not played: ${err.message}`, { key: 'counter' });
     } finally {
