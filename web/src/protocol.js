@@ -17,6 +17,12 @@ export const RATE_HZ = 30;
 
 const num = (v) => (typeof v === 'number' && Number.isFinite(v) ? v : undefined);
 const vec3 = (v) => (Array.isArray(v) && v.length >= 3 && v.slice(0, 3).every((x) => typeof x === 'number' && Number.isFinite(x)) ? v.slice(0, 3) : undefined);
+/** A unit quaternion [w, x, y, z] (normalised), or undefined when not four finite numbers of non-zero norm. */
+const quat = (v) => {
+  if (!Array.isArray(v) || v.length !== 4 || !v.every((x) => typeof x === 'number' && Number.isFinite(x))) return undefined;
+  const n = Math.hypot(v[0], v[1], v[2], v[3]);
+  return n > 1e-9 ? v.map((x) => x / n) : undefined;
+};
 
 /** Decoding context without a description: names stay as sent, indices become `#i`. */
 const NO_DECODING = Object.freeze({ uncontrollable: [], controllable: [], cbfNames: [], boardZ: 0 });
@@ -149,6 +155,9 @@ export function normSample(raw, dec = NO_DECODING) {
     q: Array.isArray(rt.q_rad) ? rt.q_rad : undefined,
     gripper_m: num(rt.gripper_width_m ?? rt.gripper?.width_m ?? rt.gripper_m),
     tcp,
+    // Tool orientation measured and the one the orientation DS tracks (a learned motion's q*(φ)).
+    tcp_quat: quat(rt.tcp_quat),
+    tcp_quat_desired: quat(rt.tcp_quat_desired),
     tcp_vel: v,
     speed_mps: v ? Math.hypot(v[0], v[1], v[2]) : undefined,
     ref_speed_mps: xr ? Math.hypot(xr[0], xr[1], xr[2]) : undefined,

@@ -259,6 +259,50 @@ test('a stain placed by clicking the board is approached and cleared', async ({ 
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 }, { timeoutMs: 150_000 });
 
+test('the 3D view draws the tool frame, the orientation the controller tracks, and where the tool pointed along the path', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  await waitFrame(page, () => Array.isArray(window.__dash.bus.get('frame')?.tcp_quat_desired), null, 10_000, 'a frame with tcp_quat_desired');
+  // Live (whiteboard, shipped motions: tool down). Frames keep arriving, so frame and drawing
+  // are read in one synchronous step.
+  const live = await page.evaluate(() => {
+    const f = window.__dash.bus.get('frame');
+    const m = window.__dash.scene.drawNow();
+    return { f: { q: f.tcp_quat, qd: f.tcp_quat_desired }, tool: m.tool };
+  });
+  const dot = (a, b) => Math.abs(a.reduce((s, x, i) => s + x * b[i], 0));
+  assert(live.tool.actual && dot(live.tool.actual, live.f.q) > 1 - 1e-6, `the measured tool frame is drawn as the frame says: ${JSON.stringify(live)}`);
+  assert(live.tool.desired && dot(live.tool.desired, live.f.qd) > 1 - 1e-6, `the desired tool frame is drawn as the frame says: ${JSON.stringify(live)}`);
+  assert(live.tool.desiredAxis[2] < -0.999, `a shipped motion's desired tool axis points down: ${JSON.stringify(live.tool.desiredAxis)}`);
+  await waitFrame(page, () => window.__dash.scene.markers().tool.ticks >= 3, null, 20_000, 'tool-axis ticks along the live path');
+  // A learned orientation (tilted 30° about base x from tool down), as a frame carries it: the
+  // desired frame and the ticks along the path follow it, the measured frame stays.
+  const tilted = await page.evaluate(() => {
+    const d = window.__dash;
+    const base = d.bus.get('frame');
+    const c = Math.cos(Math.PI / 12), s = Math.sin(Math.PI / 12);
+    // rot_x(30°) ⊗ (0, 1, 0, 0) = (−s, c, 0, 0)
+    const qd = [-s, c, 0, 0];
+    const before = d.scene.markers().tool.ticks;
+    let m;
+    for (let k = 1; k <= 5; k++) {
+      d.bus.emit('frame', { ...base, tcp: [base.tcp[0] + 0.03 * k, base.tcp[1], base.tcp[2]], tcp_quat_desired: qd });
+      m = d.scene.drawNow();
+    }
+    return { qd, m: m.tool, before, q: base.tcp_quat };
+  });
+  const axis = tilted.m.desiredAxis; // rot_x(30°)·(0, 0, −1) = (0, sin 30°, −cos 30°)
+  assert(Math.abs(axis[0]) < 1e-6 && Math.abs(axis[1] - 0.5) < 1e-6 && Math.abs(axis[2] + Math.sqrt(3) / 2) < 1e-6, `desired tool axis ${JSON.stringify(axis)}`);
+  assert(dot(tilted.m.actual, tilted.q) > 1 - 1e-6, 'the measured frame is unchanged');
+  assert(tilted.m.ticks >= Math.min(400, tilted.before + 4), `one tick per 2 cm of travel: ${tilted.before} → ${tilted.m.ticks}`);
+  const t = tilted.m.lastTick;
+  const seg = [t[3] - t[0], t[4] - t[1], t[5] - t[2]];
+  const len = Math.hypot(...seg);
+  assert(Math.abs(seg[1] / len - 0.5) < 1e-5 && Math.abs(seg[2] / len + Math.sqrt(3) / 2) < 1e-5, `the last tick points along the learned tool axis: ${JSON.stringify(seg)}`);
+  console.log(`    live: desired tool axis ${live.tool.desiredAxis.map((v) => v.toFixed(3)).join(' ')}; tilted: ${axis.map((v) => v.toFixed(3)).join(' ')}; ${tilted.m.ticks} ticks`);
+  await shot(page, 'tool-orientation');
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
 test('dragging the robot in 3D pushes it through the API', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const pushes = [];

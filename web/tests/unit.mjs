@@ -122,6 +122,15 @@ export const unitTests = [
     const odd = normSample({ sim_time_s: 1, tcp_pos_m: [NaN, 1, 2], target_m: 'x', cbf: 3, plan: 5 });
     assert(odd.tcp === undefined && odd.target === undefined && odd.cbf === undefined && odd.plan === undefined, 'malformed fields dropped');
   }],
+  ['protocol: tool orientations (measured and desired) normalise to unit quaternions, malformed ones are dropped', () => {
+    const s = normSample({ sim_time_s: 1, tcp_quat: [0, 2, 0, 0], tcp_quat_desired: [0.5, 0.5, 0.5, 0.5] });
+    assert(JSON.stringify(s.tcp_quat) === JSON.stringify([0, 1, 0, 0]), JSON.stringify(s.tcp_quat));
+    assert(JSON.stringify(s.tcp_quat_desired) === JSON.stringify([0.5, 0.5, 0.5, 0.5]), JSON.stringify(s.tcp_quat_desired));
+    for (const bad of [[0, 0, 0, 0], [1, 0, 0], [NaN, 1, 0, 0], 'q', null]) {
+      const b = normSample({ sim_time_s: 1, tcp_quat: bad, tcp_quat_desired: bad });
+      assert(b.tcp_quat === undefined && b.tcp_quat_desired === undefined, `rejects ${JSON.stringify(bad)}`);
+    }
+  }],
   ['protocol: the runtime stain fields become a box on the board, pending until detected', () => {
     const dec = normDescription({ scenario: 'w', propositions: [], scene: { board: { center_m: [0.5, 0], size_m: [0.5, 0.8], surface_z_m: 0.2 } } }).decoding;
     const none = normSample({ sim_time_s: 1, stain_present: false, stain_detected: false, stain_box_m: [0, 0, 0, 0] }, dec);

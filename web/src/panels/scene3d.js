@@ -1,5 +1,8 @@
 // 3D scene panel: the Panda from the server's URDF, the scenario's objects (board, table,
-// mannequin, bowl), stain, eraser, TCP trail, target x* and the shrinking STL reach ball.
+// mannequin, bowl), stain, eraser, TCP trail, target x* and the shrinking STL reach ball, and
+// the tool's orientation: the measured tool frame, the frame the orientation DS tracks (a
+// learned motion's q*(φ), tool down otherwise) and, along the trail, where that desired tool
+// axis pointed.
 // Owns the WebGL view and its pointer interactions (orbit, follow-TCP, click the board to place
 // a stain, drag the robot to push it). Sends commands only through `actions`; never touches
 // other panels or the socket. Z is up, as in ROS and the server's frames.
@@ -18,12 +21,20 @@ const PUSH_MAX_N = 60;
 /** In teach mode the arm is compliant: 20 N flings it about a metre (server measurement). */
 const PUSH_MAX_TEACH_N = 25;
 const PUSH_PERIOD_MS = 50;
+/** Tool frames drawn at the TCP: the measured one and the desired one (longer, faint). */
+const TOOL_AXIS_M = 0.07;
+const TOOL_DESIRED_AXIS_M = 0.1;
+/** Desired-orientation ticks along the trail: one per 2 cm of TCP travel, the last 400. */
+const TOOL_TICKS = 400;
+const TOOL_TICK_EVERY_M = 0.02;
+const TOOL_TICK_M = 0.035;
 
 export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }) {
   const followBtn = h('button', { title: 'keep the camera on the TCP (F)' }, 'follow TCP');
   const resetBtn = h('button', { title: 'reset the camera' }, 'view');
   const trailBtn = h('button', { class: 'on', title: 'show the TCP trail' }, 'trail');
-  const body = panel(root, '3D scene', [followBtn, trailBtn, resetBtn]);
+  const toolBtn = h('button', { class: 'on', title: 'show the tool frame, the orientation it tracks (faint; a learned motion\'s orientation) and, along the trail, where that tool axis pointed' }, 'tool');
+  const body = panel(root, '3D scene', [followBtn, trailBtn, toolBtn, resetBtn]);
   const overlay = h('div', { class: 'overlay' }, '');
   const hint = h('div', { class: 'overlay tr' }, 'click board: place stain · drag robot: push · right-drag: pan');
   body.append(overlay, hint);
@@ -82,6 +93,26 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   scene.add(eraser);
   const tcpMarker = new THREE.Mesh(new THREE.SphereGeometry(0.008, 12, 8), new THREE.MeshBasicMaterial({ color: 0x35d0e6 }));
   scene.add(tcpMarker);
+  // Tool frames: x red, y green, z (the tool axis) blue; the desired frame faint and longer.
+  const toolFrame = (len, opacity) => {
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.Float32BufferAttribute([0, 0, 0, len, 0, 0, 0, 0, 0, 0, len, 0, 0, 0, 0, 0, 0, len], 3));
+    g.setAttribute('color', new THREE.Float32BufferAttribute([1, 0.3, 0.3, 1, 0.3, 0.3, 0.3, 1, 0.4, 0.3, 1, 0.4, 0.35, 0.6, 1, 0.35, 0.6, 1], 3));
+    const l = new THREE.LineSegments(g, new THREE.LineBasicMaterial({ vertexColors: true, transparent: opacity < 1, opacity, depthTest: false }));
+    l.renderOrder = 2;
+    l.visible = false;
+    return l;
+  };
+  const toolActual = toolFrame(TOOL_AXIS_M, 1);
+  const toolDesired = toolFrame(TOOL_DESIRED_AXIS_M, 0.45);
+  scene.add(toolActual, toolDesired);
+  // Where the desired tool axis pointed along the path: a short segment from the TCP each 2 cm.
+  const { pos: tickPos, geom: tickGeom, line: toolTicks } = growingLine(THREE.LineSegments, TOOL_TICKS * 2, 0x7fb2ff, 0.7);
+  scene.add(toolTicks);
+  let tickLen = 0;
+  let lastTick = null;
+  const toolQ = new THREE.Quaternion();
+  const toolZ = new THREE.Vector3();
   const pushArrow = new THREE.ArrowHelper(new THREE.Vector3(1, 0, 0), new THREE.Vector3(), 0.1, 0xff5d5d, 0.04, 0.025);
   pushArrow.visible = false;
   scene.add(pushArrow);
@@ -102,12 +133,7 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     dirty = true;
   });
 
-  const trailPos = new Float32Array(TRAIL_POINTS * 3);
-  const trailGeom = new THREE.BufferGeometry();
-  trailGeom.setAttribute('position', new THREE.BufferAttribute(trailPos, 3));
-  trailGeom.setDrawRange(0, 0);
-  const trail = new THREE.Line(trailGeom, new THREE.LineBasicMaterial({ color: 0x35d0e6, transparent: true, opacity: 0.75 }));
-  trail.frustumCulled = false;
+  const { pos: trailPos, geom: trailGeom, line: trail } = growingLine(THREE.Line, TRAIL_POINTS, 0x35d0e6, 0.75);
   scene.add(trail);
   let trailLen = 0;
   let lastTrail = null;
@@ -280,6 +306,9 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     trailLen = 0;
     lastTrail = null;
     trailGeom.setDrawRange(0, 0);
+    tickLen = 0;
+    lastTick = null;
+    tickGeom.setDrawRange(0, 0);
   });
 
   const tcp = new THREE.Vector3();
@@ -296,6 +325,9 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
       tcpMarker.position.copy(tcp);
       pushTrail(f.tcp);
     }
+    placeTool(toolActual, f.tcp_quat, vec3(f.tcp));
+    placeTool(toolDesired, f.tcp_quat_desired, vec3(f.tcp));
+    if (vec3(f.tcp) && quat4(f.tcp_quat_desired)) pushToolTick(f.tcp, f.tcp_quat_desired);
     target.visible = vec3(f.target);
     if (target.visible) target.position.set(f.target[0], f.target[1], f.target[2]);
     const rb = f.reach;
@@ -344,6 +376,28 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     }
   }
 
+  /** A tool frame at the TCP with orientation q = [w, x, y, z] (hidden without one). */
+  function placeTool(frame, q, atTcp) {
+    frame.visible = showTool && atTcp && quat4(q);
+    if (!frame.visible) return;
+    frame.position.copy(tcp);
+    frame.quaternion.set(q[1], q[2], q[3], q[0]);
+  }
+
+  function pushToolTick(p, q) {
+    if (lastTick && Math.hypot(p[0] - lastTick[0], p[1] - lastTick[1], p[2] - lastTick[2]) < TOOL_TICK_EVERY_M) return;
+    lastTick = [p[0], p[1], p[2]];
+    if (tickLen === TOOL_TICKS) {
+      tickPos.copyWithin(0, 6);
+      tickLen--;
+    }
+    toolZ.set(0, 0, TOOL_TICK_M).applyQuaternion(toolQ.set(q[1], q[2], q[3], q[0]));
+    tickPos.set([p[0], p[1], p[2], p[0] + toolZ.x, p[1] + toolZ.y, p[2] + toolZ.z], tickLen * 6);
+    tickLen++;
+    tickGeom.setDrawRange(0, tickLen * 2);
+    tickGeom.attributes.position.needsUpdate = true;
+  }
+
   function pushTrail(p) {
     if (lastTrail && Math.hypot(p[0] - lastTrail[0], p[1] - lastTrail[1], p[2] - lastTrail[2]) < 0.002) return;
     lastTrail = [p[0], p[1], p[2]];
@@ -366,6 +420,13 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
   trailBtn.onclick = () => {
     trail.visible = !trail.visible;
     trailBtn.classList.toggle('on', trail.visible);
+  };
+  let showTool = true;
+  toolBtn.onclick = () => {
+    showTool = !showTool;
+    toolBtn.classList.toggle('on', showTool);
+    toolTicks.visible = showTool;
+    dirty = true;
   };
   resetBtn.onclick = () => {
     camera.position.copy(home.pos);
@@ -544,13 +605,43 @@ export function mountScene(root, { bus, actions, robotUrdfPath, getStainRadius }
     worldObjects: world.children.length,
     demoPaths: demoPaths.children.map((l) => ({ id: l.userData.demo, points: l.geometry.attributes.position.count })),
     safetySets: safety.children.length,
+    // Tool frames as drawn: [w, x, y, z] (null when hidden) and the tool-axis ticks so far.
+    tool: {
+      actual: toolActual.visible ? [toolActual.quaternion.w, toolActual.quaternion.x, toolActual.quaternion.y, toolActual.quaternion.z] : null,
+      desired: toolDesired.visible ? [toolDesired.quaternion.w, toolDesired.quaternion.x, toolDesired.quaternion.y, toolDesired.quaternion.z] : null,
+      desiredAxis: toolDesired.visible ? new THREE.Vector3(0, 0, 1).applyQuaternion(toolDesired.quaternion).toArray() : null,
+      ticks: tickLen,
+      lastTick: tickLen > 0 ? Array.from(tickPos.subarray((tickLen - 1) * 6, tickLen * 6)) : null,
+    },
   });
 
-  return { stats, markers, linkPosition, pickKind, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
+  /** Draw the latest frame now, not at the next animation frame, and say what is shown (tests). */
+  function drawNow() {
+    if (latest) applyFrame(latest);
+    dirty = true;
+    return markers();
+  }
+
+  return { stats, markers, drawNow, linkPosition, pickKind, get robot() { return robot; }, get jointNames() { return jointNames; }, camera, boards, renderer, project, get trailLength() { return trailLen; } };
+}
+
+/** A line (`Kind`: THREE.Line or THREE.LineSegments) over a preallocated buffer of `points`
+ * vertices, drawn up to its draw range (grown by the caller). */
+function growingLine(Kind, points, color, opacity) {
+  const pos = new Float32Array(points * 3);
+  const geom = new THREE.BufferGeometry();
+  geom.setAttribute('position', new THREE.BufferAttribute(pos, 3));
+  geom.setDrawRange(0, 0);
+  const line = new Kind(geom, new THREE.LineBasicMaterial({ color, transparent: true, opacity }));
+  line.frustumCulled = false;
+  return { pos, geom, line };
 }
 
 function vec3(v) {
   return Array.isArray(v) && v.length >= 3 && v.every((x) => Number.isFinite(x));
+}
+function quat4(q) {
+  return Array.isArray(q) && q.length === 4 && q.every((x) => Number.isFinite(x));
 }
 function fmtT(t) {
   return Number.isFinite(t) ? t.toFixed(2) : '—';
