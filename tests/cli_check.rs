@@ -344,3 +344,41 @@ fn the_counter_timeline_of_an_unrealizable_scenario_makes_rtlplan_run_violate_it
     assert!(!none.exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Issue 14: a scenario whose safety sets the motion planner cannot take fails the check with
+/// the finding located at the set in the file (as its compile would refuse it).
+#[test]
+fn motion_side_refusals_fail_the_check_located() {
+    let dir = std::env::temp_dir().join(format!("rtlplan-check-safety-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let src = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/whiteboard.toml"
+    ))
+    .unwrap();
+    let path = dir.join("planes.toml");
+    std::fs::write(
+        &path,
+        format!("{src}\n[[safety]]\nname = \"shelf\"\nkind = \"plane\"\npoint_m = [0.0, 0.0, 0.5]\nnormal = [0.0, 0.0, -1.0]\ndepth_m = 0.01\n"),
+    )
+    .unwrap();
+    let o = check(&[path.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    let line = src.lines().count();
+    assert!(
+        err.contains(": field `safety[2]`: error[safety]: at most one plane"),
+        "{err}"
+    );
+    let at: usize = err
+        .split(':')
+        .nth(1)
+        .and_then(|l| l.parse().ok())
+        .unwrap_or(0);
+    assert!(
+        at > line,
+        "located at the added set (after line {line}): {err}"
+    );
+    assert_eq!(check(&["specs/whiteboard.toml"]).status.code(), Some(0));
+    let _ = std::fs::remove_dir_all(dir);
+}

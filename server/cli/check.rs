@@ -195,7 +195,15 @@ pub fn run(args: Args) -> ExitCode {
         let width = if args.full { usize::MAX } else { SHORT_CHARS };
         print!("{}", to_text(src, file, &sig, &outcome, width));
     }
-    if outcome.valid() {
+    // A scenario's motions and safety sets too, as its compile builds them (on stderr, so a
+    // JSON report stays JSON).
+    let motion_side = scenario
+        .as_ref()
+        .map_or(Ok(()), rtlplan_runtime::compiled::check_motion_side);
+    if let Err(d) = &motion_side {
+        eprintln!("{d}");
+    }
+    if outcome.valid() && motion_side.is_ok() {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)

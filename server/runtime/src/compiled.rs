@@ -145,6 +145,13 @@ impl CompiledScenario {
     }
 }
 
+/// Whether `s`'s motions and safety sets are ones the motion planner takes (what a compile
+/// builds besides the specification), as located findings (codes `motion`, `safety`): for
+/// checks that stop before the compile (`rtlplan check <scenario>`).
+pub fn check_motion_side(s: &Scenario) -> Result<(), Diagnostics> {
+    motion_side(s).map(|_| ())
+}
+
 /// The scenario's motion model and safety sets; a refusal as a located finding.
 fn motion_side(s: &Scenario) -> Result<(MotionModel, SafetyModel), Diagnostics> {
     let motion = MotionModel::new(s).map_err(|e| e.into_diagnostics("motion", &s.file))?;
