@@ -613,6 +613,28 @@ async fn hoa_upload_and_scenario_detail() {
     let line = d["line"].as_u64().unwrap() as usize;
     assert!(line > src.lines().count(), "at the added set: {d}");
     assert_eq!(get(a, "/api/session").await.json()["generation"], before);
+    // The spec check of that text says so too (the formula alone is fine), at the same place.
+    let r = post(a, "/api/specs/check", &json!({"scenario_toml": two_planes})).await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let report = r.json();
+    assert_eq!(report["ok"], false, "{report}");
+    let d = report["diagnostics"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|d| d["code"] == "safety")
+        .cloned()
+        .expect("a safety finding");
+    assert_eq!(
+        (d["severity"].as_str(), d["path"].as_str()),
+        (Some("error"), Some("scenario_toml.safety[2]")),
+        "{d}"
+    );
+    assert!(
+        d["message"].as_str().unwrap().contains("at most one plane"),
+        "{d}"
+    );
+    assert_eq!(d["line"].as_u64().unwrap() as usize, line, "{d}");
     // The same text with the shipped motion runs.
     let ok = post(a, "/api/specs/check", &json!({"scenario_toml": src})).await;
     assert_eq!(ok.status, 200, "{}", ok.text());

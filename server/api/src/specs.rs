@@ -40,8 +40,9 @@ pub struct Diagnostic {
     pub severity: String,
     pub code: String,
     pub message: String,
-    /// The field the finding is about (`formula`, or `scenario_toml.formula`); span, line
-    /// and column are in the text of the request field (`formula`, or `scenario_toml`).
+    /// The field the finding is about (`formula`, `scenario_toml.formula`,
+    /// `scenario_toml.safety[2]`, ...); span, line and column are in the text of the request
+    /// field (`formula`, or `scenario_toml`).
     pub path: String,
     pub span: Option<Span>,
     pub line: Option<usize>,
@@ -176,6 +177,20 @@ pub fn check(
     let mut out = report(at.formula, path, &check);
     if let (Some(s), Some(g)) = (&scenario, &out.realizability) {
         out.counter_timeline = CounterTimelineReport::of(s, g);
+    }
+    // A scenario's motions and safety sets too, as its compile builds them (a load or run of
+    // this text would refuse them), each finding at its field of the file.
+    if let Some(s) = &scenario
+        && let Err(d) = rtlplan_runtime::compiled::check_motion_side(s)
+    {
+        out.ok = false;
+        let located = d.items.iter().zip(diagnostics_of(&d, "scenario_toml"));
+        out.diagnostics.extend(located.map(|(item, mut finding)| {
+            if let Some(field) = &item.field {
+                finding.path = format!("scenario_toml.{field}");
+            }
+            finding
+        }));
     }
     Ok(out)
 }
