@@ -934,6 +934,9 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   await page.selectOption('#teach-prop', prop);
   await page.click('#teach-bind');
   await page.waitForFunction(() => /now tracks/.test(document.getElementById('teach-bound').textContent), null, { timeout: 20_000 });
+  // The bind switches the session in place; its new description comes over the WebSocket, which
+  // may arrive after the REST reply: wait for it (a bounded wait, then the assertion below).
+  await page.waitForFunction((p) => JSON.stringify((window.__dash.bus.get('scenario')?.raw?.behaviours ?? []).find((b) => b.name === p) ?? {}).includes('taught'), prop, { timeout: 10_000 }).catch(() => {});
   const desc = await page.evaluate(() => window.__dash.bus.get('scenario').raw);
   const bound = (desc.behaviours ?? []).find((b) => b.name === prop);
   console.log(`    demos ${spans.map((d) => `${d.id}: ${d.samples} samples ${d.duration_s?.toFixed(1)} s, extent ${d.ext.map((v) => (v * 100).toFixed(1)).join('×')} cm`).join('; ')}; job ${job.motion} fit ${(job.fit_error * 1000).toFixed(1)} mm, progress seen ${[...new Set(progress.filter((x) => x != null).map((x) => x.toFixed(2)))].join(' ')}; ${prop} → ${JSON.stringify(bound?.kind ?? null).slice(0, 120)}`);
