@@ -640,6 +640,9 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
             job_timeout: Duration::from_secs_f64(job_s),
             ..Limits::default()
         },
+        // The figure under SCHED_FIFO (the binary's default when permitted) is measured with
+        // RTLPLAN_TEST_RT_PRIORITY=1; CI keeps the normal scheduler.
+        rt_priority: std::env::var("RTLPLAN_TEST_RT_PRIORITY").is_ok_and(|v| v == "1"),
         ..config("adversarial", "127.0.0.1:0")
     })
     .await
@@ -798,8 +801,9 @@ async fn adversarial_inputs_get_errors_within_the_budget_while_the_loop_runs() {
     let c1 = loop_counters(&app);
     assert!(c1.2 > c0.2, "the live loop kept ticking");
     eprintln!(
-        "adversarial inputs:\n{}\nlive loop, idle 2.5 s: worst window max lateness {:.0} µs, p99 {:.0} µs, real-time factor >= {:.3}\nlive loop under the inputs: worst window max lateness {:.0} µs, p99 {:.0} µs, real-time factor >= {:.3} ({} samples); overruns +{}, skipped ticks +{}, ticks +{}",
+        "adversarial inputs:\n{}\nreal-time thread priority {:?}\nlive loop, idle 2.5 s: worst window max lateness {:.0} µs, p99 {:.0} µs, real-time factor >= {:.3}\nlive loop under the inputs: worst window max lateness {:.0} µs, p99 {:.0} µs, real-time factor >= {:.3} ({} samples); overruns +{}, skipped ticks +{}, ticks +{}",
         lines.join("\n"),
+        app.live.counters.priority(),
         idle.0,
         idle.1,
         idle.2,
