@@ -17,8 +17,15 @@
 //! sphere is the held object's pad (centred on the object, radius its half height) while an
 //! object is held, and the fingertips (at the TCP) otherwise.
 //!
+//! A contact with a box keeps the face it began on ([`ContactMemory`]): its depth is measured
+//! along that face's normal for as long as it lasts. The nearest face alone flips to the far
+//! face once a sphere is driven deeper than half the box's thickness (1 cm into the 2 cm
+//! whiteboard, an impact above ~1.2 m/s), and the contact then pulled the tool through the
+//! board instead of pushing it out (whiteboard soak seed 283).
+//!
 //! Owns the contact geometry and force law; must not integrate (that is [`crate::sim`]) and
-//! must not know the task: it only sees poses, velocities and the scene. Allocates nothing.
+//! must not know the task: it only sees poses, velocities and the scene. Allocates nothing per
+//! step ([`ContactMemory`] is sized once per scene).
 
 use nalgebra::Vector3;
 use serde::{Deserialize, Serialize};
@@ -126,6 +133,44 @@ pub struct ContactReport {
     pub tool_normal_force_n: f64,
 }
 
+/// Per (robot sphere, solid) pair, the face normal a box contact began on (`None` while apart
+/// or for other shapes, whose nearest-point normal turns with the surface).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ContactMemory {
+    normals: Vec<Option<Vector3<f64>>>,
+    solids: usize,
+}
+
+impl ContactMemory {
+    /// Room for every pair of `scene` (allocated here, once).
+    pub fn new(scene: &Scene) -> ContactMemory {
+        ContactMemory {
+            normals: vec![None; (1 + LINK_SPHERES.len()) * scene.solids.len()],
+            solids: scene.solids.len(),
+        }
+    }
+
+    fn slot(&mut self, sphere: usize, solid: usize) -> Option<&mut Option<Vector3<f64>>> {
+        self.normals.get_mut(sphere * self.solids + solid)
+    }
+}
+
+/// Depth of a sphere (centre `c`, radius `r`) into a box along the box face normal `n`: the
+/// separating-axis distance, valid however deep the sphere is.
+fn box_depth_along(
+    center_m: [f64; 3],
+    half_m: [f64; 3],
+    n: &Vector3<f64>,
+    c: &Vector3<f64>,
+    r: f64,
+) -> f64 {
+    let reach = n.dot(&Vector3::from(center_m))
+        + n.x.abs() * half_m[0]
+        + n.y.abs() * half_m[1]
+        + n.z.abs() * half_m[2];
+    r - (n.dot(c) - reach)
+}
+
 /// Unit outward normal of `shape` at `p` (gradient of the signed distance, central differences).
 fn normal_at(shape: &Shape, p: [f64; 3]) -> Vector3<f64> {
     const H: f64 = 1e-6;
@@ -157,20 +202,43 @@ struct PairContact {
 }
 
 /// Contact force on one sphere (centre `c`, radius `r`, centre velocity `vel`) against one
-/// solid, or `None` when apart.
+/// solid, or `None` when apart. `face` is the pair's remembered box face (updated: set when a
+/// box contact begins, cleared when it ends).
 fn sphere_vs(
     cfg: &ContactConfig,
     shape: &Shape,
     c: &Vector3<f64>,
     r: f64,
     vel: &Vector3<f64>,
+    face: &mut Option<Vector3<f64>>,
 ) -> Option<PairContact> {
     let p = [c.x, c.y, c.z];
-    let depth = r - shape.signed_distance(p);
-    if depth.is_nan() || depth <= 0.0 {
+    let sd = shape.signed_distance(p);
+    if sd.is_nan() || sd >= r {
+        *face = None;
         return None;
     }
-    let n = normal_at(shape, p);
+    let kept = match (shape, *face) {
+        (
+            Shape::Box {
+                center_m,
+                half_extents_m,
+            },
+            Some(n),
+        ) => {
+            let d = box_depth_along(*center_m, *half_extents_m, &n, c, r);
+            (d > 0.0).then_some((d, n))
+        }
+        _ => None,
+    };
+    let (depth, n) = match kept {
+        Some(dn) => dn,
+        None => {
+            let n = normal_at(shape, p);
+            *face = matches!(shape, Shape::Box { .. }).then_some(n);
+            (r - sd, n)
+        }
+    };
     let point = c - n * r;
     let vn = n.dot(vel);
     let f_n = (cfg.stiffness_n_per_m * depth - cfg.damping_n_s_per_m * vn).max(0.0);
@@ -221,6 +289,7 @@ pub fn contact_torques(
     data: &Data,
     v: &Vector7,
     tool: (Vector3<f64>, f64),
+    memory: &mut ContactMemory,
     tau: &mut Vector7,
 ) -> ContactReport {
     let mut rep = ContactReport::default();
@@ -247,18 +316,21 @@ pub fn contact_torques(
         let (body, c, r) = sphere(k);
         // Velocity of the centre once per sphere, only if some solid is within reach.
         let mut vel: Option<Vector3<f64>> = None;
-        for solid in &scene.solids {
+        for (si, solid) in scene.solids.iter().enumerate() {
+            let mut none = None;
+            let face = memory.slot(k, si).unwrap_or(&mut none);
             if solid.role != SolidRole::Support && !cfg.obstacles {
                 continue;
             }
             let p = [c.x, c.y, c.z];
             if solid.shape.signed_distance(p) >= r {
+                *face = None;
                 continue;
             }
             let vc = *vel.get_or_insert_with(|| point_velocity(data, body, &c, v));
             // Velocity of the contact point ≈ the centre's (spheres are small; the angular
             // term r·ω is below the regularisation's resolution).
-            if let Some(pc) = sphere_vs(cfg, &solid.shape, &c, r, &vc) {
+            if let Some(pc) = sphere_vs(cfg, &solid.shape, &c, r, &vc, face) {
                 add_point_force(data, body, &pc.point, &pc.force, tau);
                 total += pc.force;
                 rep.normal_force_n += pc.normal_n;
@@ -290,7 +362,7 @@ mod tests {
     fn normal_force_is_a_spring_damper_that_never_pulls() {
         let cfg = ContactConfig::default();
         let c = Vector3::new(0.0, 0.0, 0.018);
-        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &Vector3::zeros()).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &Vector3::zeros(), &mut None).unwrap();
         let (f, p, f_n, f_t, d) = (pc.force, pc.point, pc.normal_n, pc.friction_n, pc.depth_m);
         assert!((d - 0.002).abs() < 1e-9);
         assert!((f_n - 60.0).abs() < 1e-4, "{f_n}");
@@ -299,9 +371,12 @@ mod tests {
         assert_eq!(f_t, 0.0);
         // Leaving fast: the damper would pull; the force is clamped at zero.
         let up = Vector3::new(0.0, 0.0, 1.0);
-        let f_n = sphere_vs(&cfg, &floor(), &c, 0.02, &up).unwrap().normal_n;
+        let f_n = sphere_vs(&cfg, &floor(), &c, 0.02, &up, &mut None)
+            .unwrap()
+            .normal_n;
         assert_eq!(f_n, 0.0);
-        assert!(sphere_vs(&cfg, &floor(), &Vector3::new(0.0, 0.0, 0.021), 0.02, &up).is_none());
+        let apart = Vector3::new(0.0, 0.0, 0.021);
+        assert!(sphere_vs(&cfg, &floor(), &apart, 0.02, &up, &mut None).is_none());
     }
 
     #[test]
@@ -309,13 +384,13 @@ mod tests {
         let cfg = ContactConfig::default();
         let c = Vector3::new(0.0, 0.0, 0.019);
         let fast = Vector3::new(0.3, -0.4, 0.0);
-        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &fast).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &fast, &mut None).unwrap();
         let (f, f_n, f_t) = (pc.force, pc.normal_n, pc.friction_n);
         assert!((f_t - cfg.friction_mu * f_n).abs() < 1e-9);
         let tangential = Vector3::new(f.x, f.y, 0.0);
         assert!(tangential.normalize().dot(&fast.normalize()) < -0.999999);
         let slow = Vector3::new(0.01, 0.0, 0.0);
-        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &slow).unwrap();
+        let pc = sphere_vs(&cfg, &floor(), &c, 0.02, &slow, &mut None).unwrap();
         let (f_n, f_t) = (pc.normal_n, pc.friction_n);
         assert!((f_t - cfg.friction_mu * f_n * 0.01 / cfg.slip_speed_m_per_s).abs() < 1e-9);
     }
@@ -332,6 +407,58 @@ mod tests {
         };
         let n = normal_at(&cap, [0.03, 0.2, 0.04]);
         assert!((n - Vector3::new(0.6, 0.0, 0.8)).norm() < 1e-6, "{n}");
+    }
+
+    /// A 2.5 kg fingertip sphere (r 1 cm) hitting the 2 cm whiteboard (on its table, as in
+    /// the whiteboard scene) at 6 m/s goes past the board's mid-plane (the soak's runaway arm
+    /// drove it 2.1 cm in). With the face it came
+    /// in by kept, it is pushed back out above the board; with the nearest face each step (the
+    /// old law) the board's bottom face takes over, pushes down against the table's top and
+    /// traps it inside the board.
+    #[test]
+    fn a_hard_impact_on_a_thin_board_bounces_back_instead_of_being_trapped() {
+        let cfg = ContactConfig::default();
+        let solids = [
+            Shape::Box {
+                center_m: [0.475, 0.0, -0.01],
+                half_extents_m: [0.225, 0.5, 0.01],
+            },
+            Shape::Box {
+                center_m: [0.475, 0.0, -0.04],
+                half_extents_m: [0.475, 0.8, 0.02],
+            },
+        ];
+        let drop = |keep: bool| {
+            let (m, r, dt) = (2.5, 0.01, 1e-4);
+            let (mut z, mut vz, mut deepest) = (0.012, -6.0, 0.0f64);
+            let mut faces = [None, None];
+            for _ in 0..3000 {
+                let c = Vector3::new(0.5, 0.0, z);
+                let mut f = 0.0;
+                for (shape, face) in solids.iter().zip(faces.iter_mut()) {
+                    if !keep {
+                        *face = None;
+                    }
+                    let v = Vector3::new(0.0, 0.0, vz);
+                    f += sphere_vs(&cfg, shape, &c, r, &v, face).map_or(0.0, |pc| pc.force.z);
+                }
+                vz += f / m * dt;
+                z += vz * dt;
+                deepest = deepest.max(r - z);
+            }
+            (z, deepest)
+        };
+        let (z_kept, deepest) = drop(true);
+        assert!(
+            z_kept > 0.01,
+            "pushed back out above the board: z = {z_kept}"
+        );
+        let (z_nearest, deepest_nearest) = drop(false);
+        assert!(
+            deepest_nearest > 0.01 && z_nearest < 0.0,
+            "the nearest face alone traps it in the board: z = {z_nearest}"
+        );
+        assert!(deepest < 0.03, "deepest {deepest}");
     }
 
     #[test]

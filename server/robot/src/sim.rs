@@ -20,7 +20,7 @@
 use nalgebra::{UnitQuaternion, Vector3, Vector6};
 use serde::{Deserialize, Serialize};
 
-use crate::contact::{ContactConfig, ContactReport, contact_torques};
+use crate::contact::{ContactConfig, ContactMemory, ContactReport, contact_torques};
 use crate::data::Data;
 use crate::dynamics::{
     SingularMassMatrix, body_inertias_from_kinematics, crba_from_kinematics,
@@ -163,6 +163,8 @@ pub struct Sim {
     scene: Scene,
     /// What the contacts did in the last step.
     contact: ContactReport,
+    /// The face each box contact began on.
+    contact_memory: ContactMemory,
     /// `data` also holds M, g and C q̇ of the dynamics model at the current (q, q̇)
     /// ([`Sim::prepare_step`]); cleared by every state change.
     prepared: bool,
@@ -239,6 +241,7 @@ impl Sim {
             tau_motor: Vector7::zeros(),
             wrench: None,
             objects: scene.objects.iter().map(ObjectState::from_spec).collect(),
+            contact_memory: ContactMemory::new(&scene),
             scene,
             contact: ContactReport::default(),
             prepared: false,
@@ -473,6 +476,7 @@ impl Sim {
             data,
             &self.v,
             tool,
+            &mut self.contact_memory,
             &mut tau,
         );
         let damping = Vector7::from_column_slice(&self.config.joint_damping_nm_s_per_rad);
