@@ -1,6 +1,8 @@
 //! Figures that compare two position sequences: dynamic-time-warping distance per aligned
 //! pair (as the authors' notebooks measure with dtaidistance / fastdtw), time-aligned RMS, and
-//! the bounded resampling both use.
+//! the bounded resampling both use; and, for full-pose sequences, the orientation RMS along
+//! the position DTW alignment (how far apart two demonstrations hold the tool where their
+//! paths correspond).
 //!
 //! DTW here is the sum of Euclidean distances along the optimal warping alignment of the two
 //! sequences (the path minimising that sum, steps (1,0), (0,1), (1,1), both ends anchored),
@@ -12,6 +14,9 @@
 //! Owns these figures only; roll-outs are `motion`'s, learning is `learn`'s.
 
 use nalgebra::Vector3;
+
+use crate::Demo;
+use crate::orientation::{angle_between, quat_from_wxyz};
 
 /// Longest sequence a DTW distance is computed on (longer ones are resampled to this).
 pub const DTW_MAX_SAMPLES: usize = 2000;
@@ -66,6 +71,70 @@ pub fn dtw_per_pair_m(a: &[Vector3<f64>], b: &[Vector3<f64>]) -> f64 {
     }
     let (sum, len) = prev[m - 1];
     sum / len.max(1) as f64
+}
+
+/// RMS angle (degrees) between the orientations of `a` and `b` over the pairs of the
+/// optimal position DTW alignment (the path [`dtw_per_pair_m`] measures: least sum of
+/// position distances); `None` unless both carry a valid orientation for every sample.
+/// Bounded like the DTW: at most [`DTW_MAX_SAMPLES`]² one-byte back-pointers (4 MB).
+pub fn dtw_orientation_rms_deg(a: &Demo, b: &Demo) -> Option<f64> {
+    let quats = |d: &Demo| -> Option<Vec<_>> {
+        if d.quat_wxyz.len() != d.pos_m.len() || d.pos_m.is_empty() {
+            return None;
+        }
+        d.quat_wxyz.iter().map(quat_from_wxyz).collect()
+    };
+    let (qa, qb) = (quats(a)?, quats(b)?);
+    let ia = subsample_indices(a.pos_m.len(), DTW_MAX_SAMPLES);
+    let ib = subsample_indices(b.pos_m.len(), DTW_MAX_SAMPLES);
+    let (n, m) = (ia.len(), ib.len());
+    // back-pointers: 1 from (i−1, j), 2 from (i−1, j−1), 3 from (i, j−1)
+    let mut back = vec![0u8; n * m];
+    let mut prev = vec![f64::INFINITY; m];
+    let mut cur = vec![f64::INFINITY; m];
+    for (i, &ai) in ia.iter().enumerate() {
+        for (j, &bj) in ib.iter().enumerate() {
+            let d = (a.pos_m[ai] - b.pos_m[bj]).norm();
+            let (c, k) = if i == 0 && j == 0 {
+                (0.0, 0)
+            } else {
+                let mut best = (f64::INFINITY, 0u8);
+                for (c, k) in [
+                    (if i > 0 { prev[j] } else { f64::INFINITY }, 1),
+                    (
+                        if i > 0 && j > 0 {
+                            prev[j - 1]
+                        } else {
+                            f64::INFINITY
+                        },
+                        2,
+                    ),
+                    (if j > 0 { cur[j - 1] } else { f64::INFINITY }, 3),
+                ] {
+                    if c < best.0 {
+                        best = (c, k);
+                    }
+                }
+                best
+            };
+            cur[j] = c + d;
+            back[i * m + j] = k;
+        }
+        std::mem::swap(&mut prev, &mut cur);
+    }
+    let (mut i, mut j) = (n - 1, m - 1);
+    let (mut sum2, mut pairs) = (0.0, 0usize);
+    loop {
+        sum2 += angle_between(&qa[ia[i]], &qb[ib[j]]).powi(2);
+        pairs += 1;
+        match back[i * m + j] {
+            1 => i -= 1,
+            2 => (i, j) = (i - 1, j - 1),
+            3 => j -= 1,
+            _ => break,
+        }
+    }
+    Some((sum2 / pairs as f64).sqrt().to_degrees())
 }
 
 /// Position RMS between two equally long sequences (m); 0 when empty.
@@ -156,6 +225,26 @@ mod tests {
             (d - best.0 / best.1 as f64).abs() < 1e-12,
             "{d} vs {best:?}"
         );
+    }
+
+    #[test]
+    fn orientation_along_the_alignment() {
+        use nalgebra::UnitQuaternion;
+        let demo = |n: usize, tilt_rad: f64| {
+            let q = UnitQuaternion::from_euler_angles(tilt_rad, 0.0, 0.0);
+            let t_s: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
+            let mut d = Demo::new(t_s, line(n, 0.0));
+            d.quat_wxyz = vec![[q.w, q.i, q.j, q.k]; n];
+            d
+        };
+        let a = demo(40, 0.0);
+        assert!(dtw_orientation_rms_deg(&a, &a).unwrap() < 1e-6);
+        // another sampling of the same path, held 10° tilted: 10° at every aligned pair
+        let b = demo(70, 10f64.to_radians());
+        let d = dtw_orientation_rms_deg(&a, &b).unwrap();
+        assert!((d - 10.0).abs() < 1e-6, "{d}");
+        let no_orientation = Demo::new(a.t_s.clone(), a.pos_m.clone());
+        assert_eq!(dtw_orientation_rms_deg(&a, &no_orientation), None);
     }
 
     #[test]

@@ -35,16 +35,18 @@ pub fn wxyz(q: &UnitQuaternion<f64>) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
-/// Angle between two orientations (rad, in [0, π]; q and −q are the same orientation).
+/// Angle of the rotation between two orientations (rad, in [0, π]; q and −q are the same
+/// orientation): 2·acos(|a·b|).
 pub fn angle_between(a: &UnitQuaternion<f64>, b: &UnitQuaternion<f64>) -> f64 {
-    // 2·atan2(‖a − s b‖, ‖a + s b‖) with s the sign of a·b: exact near 0 (acos is not)
+    // With s the sign of a·b and θ the rotation angle, ‖a − s b‖ = 2 sin(θ/4) and
+    // ‖a + s b‖ = 2 cos(θ/4), so θ = 4·atan2(‖a − s b‖, ‖a + s b‖): exact near 0 (acos is not).
     let s = if a.coords.dot(&b.coords) < 0.0 {
         -1.0
     } else {
         1.0
     };
     let (d, p) = (a.coords - b.coords * s, a.coords + b.coords * s);
-    2.0 * d.norm().atan2(p.norm())
+    4.0 * d.norm().atan2(p.norm())
 }
 
 /// The chordal mean of orientations (sign-aligned to the first, averaged, normalised): the
@@ -106,6 +108,30 @@ mod tests {
             },
         };
         assert!(angle_between(&path.at(0.37), &q) < 1e-9);
+    }
+
+    /// The rotation angle, against nalgebra's `angle_to` and rotations of known angle.
+    #[test]
+    fn angle_is_the_rotation_angle() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..2000 {
+            let mut e = || rng.random::<f64>() * 6.0 - 3.0;
+            let a = UnitQuaternion::from_euler_angles(e(), e(), e());
+            let b = UnitQuaternion::from_euler_angles(e(), e(), e());
+            let want = a.angle_to(&b);
+            assert!((angle_between(&a, &b) - want).abs() < 1e-9, "{want}");
+            let neg = UnitQuaternion::new_unchecked(-b.into_inner());
+            assert!((angle_between(&a, &neg) - want).abs() < 1e-9);
+        }
+        for deg in [0.001, 1.0, 10.0, 90.0, 179.0, 180.0] {
+            let a = UnitQuaternion::from_euler_angles(0.3, -0.2, 1.0);
+            let b = a * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), f64::to_radians(deg));
+            assert!(
+                (angle_between(&a, &b).to_degrees() - deg).abs() < 1e-9,
+                "{deg}°"
+            );
+        }
     }
 
     #[test]

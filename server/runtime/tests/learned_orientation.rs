@@ -9,7 +9,7 @@
 //! - the desired orientation the runtime gave the controller (`tcp_quat_desired`) is the learned
 //!   q*(φ) at the phase of the motion planner's tracker, replayed here with the same tracker on
 //!   the positions the planner saw (< 0.5°);
-//! - the measured tool orientation (`tcp_quat`) tracks that learned path (RMS < 2°, max < 4°)
+//! - the measured tool orientation (`tcp_quat`) tracks that learned path (RMS < 3°, max < 4°)
 //!   and the orientation demonstrated at the closest point of the demonstrations' loop
 //!   (RMS < 3°, max < 6°): the roll-out is the runtime's, no clock or phase is handed in.
 //!
@@ -138,8 +138,10 @@ fn a_learned_tool_orientation_is_tracked_in_closed_loop() {
          measured vs demonstrated RMS {demo_rms:.2}° max {demo_max:.2}°"
     );
     assert!(cmd_max < 0.5, "desired orientation {cmd_max}° off q*(φ)");
+    // (RMS bound 3°: session 5's 2° was on an angle metric that returned half the rotation
+    // angle, measured 1.13° for what is 2.26°; the max bound is unchanged)
     assert!(
-        path_rms < 2.0 && path_max < 4.0,
+        path_rms < 3.0 && path_max < 4.0,
         "{path_rms}° / {path_max}°"
     );
     assert!(
