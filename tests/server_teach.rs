@@ -120,6 +120,7 @@ async fn teach_record_learn_bind() {
     for p in [
         "/api/teach",
         "/api/teach/mode",
+        "/api/teach/tool",
         "/api/teach/demos/start",
         "/api/teach/demos/stop",
         "/api/teach/demos/{id}",
@@ -153,8 +154,31 @@ async fn teach_record_learn_bind() {
         "invalid_body",
     );
 
+    assert_error(
+        &post(a, "/api/teach/tool", json!({"tilt_deg": [10.0, 0.0]})).await,
+        409,
+        "not_in_teach_mode",
+    );
+
     let r = post(a, "/api/teach/mode", json!({"on": true})).await;
     assert_eq!((r.status, &r.body["teach_mode"]), (200, &json!(true)));
+    // The tool tilt: beyond ±45° refused (located), a malformed body refused, then set and
+    // back to tool down (held: the demos below are recorded tool down).
+    assert_field(
+        &post(a, "/api/teach/tool", json!({"tilt_deg": [50.0, 0.0]})).await,
+        422,
+        "invalid_tilt",
+        "tilt_deg",
+    );
+    assert_error(
+        &post(a, "/api/teach/tool", json!({"tilt_deg": [1.0]})).await,
+        422,
+        "invalid_body",
+    );
+    let r = post(a, "/api/teach/tool", json!({"tilt_deg": [10.0, -5.0]})).await;
+    assert_eq!((r.status, &r.body["tilt_deg"]), (200, &json!([10.0, -5.0])));
+    let r = post(a, "/api/teach/tool", json!({"tilt_deg": [0.0, 0.0]})).await;
+    assert_eq!(r.status, 200);
     step(a, 50).await;
     let s = get(a, "/api/session").await.body;
     assert!(s["behaviour"].is_null(), "the planner pauses: {s}");

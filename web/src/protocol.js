@@ -393,6 +393,8 @@ export function makeActions({ scenario = () => null } = {}) {
     teach: {
       state: () => get('/api/teach'),
       mode: (on) => post('/api/teach/mode', { on }),
+      // Hold the tool tilted from tool down (about base x, then y, degrees; teach mode only).
+      tool: (tiltDeg) => post('/api/teach/tool', { tilt_deg: tiltDeg }),
       startRecording: () => post('/api/teach/demos/start'),
       stopRecording: () => post('/api/teach/demos/stop'),
       deleteDemo: (id) => del(`/api/teach/demos/${encodeURIComponent(id)}`),

@@ -863,6 +863,19 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   await page.click('#teach-mode');
   await page.waitForFunction(() => window.__dash.teach.state.mode === true, null, { timeout: 10_000 });
   await waitFrame(page, () => (window.__dash.bus.get('frame')?.flags ?? []).includes('teach'), null, 10_000, 'frames flagged teach');
+  // Tilt the tool 20° about base x with the panel's slider (when the server has the endpoint):
+  // the robot turns the tool and holds it while dragged, so the demos, and the motion learned
+  // from them, carry the tilt. Tilt from tool down = angle of the tool z axis from −z.
+  const tilting = await hasPath(server, '/api/teach/tool');
+  const TILT_DEG = 20;
+  if (tilting) {
+    await page.evaluate((deg) => { const s = document.getElementById('teach-tilt-x'); s.value = String(deg); s.dispatchEvent(new Event('input')); }, TILT_DEG);
+    await page.waitForFunction((deg) => window.__dash.teach.state.tilt?.[0] === deg, TILT_DEG, { timeout: 10_000 });
+    await page.evaluate(() => {
+      window.__dash.__tiltDeg = (q) => (q ? (Math.acos(Math.max(-1, Math.min(1, -(1 - 2 * (q[1] * q[1] + q[2] * q[2]))))) * 180) / Math.PI : NaN);
+    });
+    await waitFrame(page, (deg) => Math.abs(window.__dash.__tiltDeg(window.__dash.bus.get('frame')?.tcp_quat) - deg) < 3, TILT_DEG, 10_000, 'the tool to turn to the tilt');
+  }
   // Guide the TCP: grab the hand and move the pointer around a loop above the grab point.
   const drag = async (radiusPx, steps, stepMs) => {
     const p = await page.evaluate(() => window.__dash.scene.linkPosition('panda_hand') ?? window.__dash.scene.linkPosition('panda_link7'));
@@ -956,7 +969,7 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   const paths = await page.evaluate(() => window.__dash.teach.state.demos.map((d) => d.path_m ?? window.__dash.teach.clientPaths.get(String(d.id))));
   await page.evaluate(() => {
     const w = (window.__dash.__teachWatch = { pts: [] });
-    window.__dash.bus.on('frame', (f) => { if (f.behaviour === 'w_left' && f.tcp) w.pts.push({ t: f.t_s, tcp: f.tcp }); });
+    window.__dash.bus.on('frame', (f) => { if (f.behaviour === 'w_left' && f.tcp) w.pts.push({ t: f.t_s, tcp: f.tcp, quat: f.tcp_quat, desired: f.tcp_quat_desired }); });
   });
   await page.waitForTimeout(5000);
   const pts = await page.evaluate(() => window.__dash.__teachWatch.pts);
@@ -976,6 +989,16 @@ test('teach: drag the robot to record 2 demos, learn with progress, bind, and th
   const loopLen = Math.PI * Math.max(...spans.map((x) => Math.max(...x.ext)));
   assert(travel > 0.25 * loopLen, `the TCP keeps going round the loop (${travel.toFixed(3)} m in 3 s, loop ≈ ${loopLen.toFixed(2)} m)`);
   assert(med < 0.03 && p90 < 0.05, `the TCP stays near the demonstrated path (median ${med.toFixed(3)} m, p90 ${p90.toFixed(3)} m)`);
+  if (tilting) {
+    // The taught motion commands the demonstrated tilt and the tool holds it.
+    const tilts = await page.evaluate((xs) => xs.map((x) => [window.__dash.__tiltDeg(x.desired), window.__dash.__tiltDeg(x.quat)]), settled);
+    const median = (v) => [...v].sort((a, b) => a - b)[Math.floor(v.length / 2)];
+    const [cmd, held] = [median(tilts.map((t) => t[0])), median(tilts.map((t) => t[1]))];
+    const spread = Math.max(...tilts.map((t) => Math.abs(t[0] - cmd)));
+    console.log(`    taught with the tool tilted ${TILT_DEG}°: the running motion commands a tilt of ${cmd.toFixed(1)}° (±${spread.toFixed(1)}°), the tool holds ${held.toFixed(1)}°`);
+    report.teach.tilt = { taught_deg: TILT_DEG, commanded_deg: cmd, held_deg: held };
+    assert(Math.abs(cmd - TILT_DEG) < 5 && Math.abs(held - TILT_DEG) < 6, `the taught motion runs with the tilt (commanded ${cmd.toFixed(1)}°, held ${held.toFixed(1)}°, taught ${TILT_DEG}°)`);
+  }
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 }, { timeoutMs: 150_000, needsPath: '/api/teach' });
 

@@ -32,6 +32,7 @@ use utoipa::OpenApi;
         crate::routes::sweeps::delete,
         crate::routes::teach::get,
         crate::routes::teach::mode,
+        crate::routes::teach::tool,
         crate::routes::teach::start,
         crate::routes::teach::stop,
         crate::routes::teach::get_demo,

@@ -91,6 +91,7 @@ pub fn router(state: AppState) -> Router {
         .route("/api/sweeps/{id}/runs", get(sweeps::runs))
         .route("/api/teach", get(teach::get))
         .route("/api/teach/mode", post(teach::mode))
+        .route("/api/teach/tool", post(teach::tool))
         .route("/api/teach/demos/start", post(teach::start))
         .route("/api/teach/demos/stop", post(teach::stop))
         .route(

@@ -185,6 +185,10 @@ pub enum Mode {
     Impedance,
     /// Gravity compensation (done by the robot) and light joint damping: hand guiding.
     Teach,
+    /// Hand guiding of the position as [`Mode::Teach`], the tool orientation held by the
+    /// orientation DS and the angular passive DS at the desired orientation (teach mode with a
+    /// tool orientation the teacher sets).
+    TeachOriented,
 }
 
 /// One tick's input from the motion planner.
@@ -215,6 +219,14 @@ impl Command {
             mode: Mode::Teach,
             xdot_ref_m_per_s: Vector3::zeros(),
             damping_override_n_s_per_m: None,
+        }
+    }
+
+    /// [`Mode::TeachOriented`]: hand guiding, the tool held at the desired orientation.
+    pub fn teach_oriented() -> Self {
+        Command {
+            mode: Mode::TeachOriented,
+            ..Command::teach()
         }
     }
 }
@@ -415,7 +427,7 @@ impl Controller {
         let ang_v = twist.fixed_rows::<3>(3).into_owned();
 
         let tau_raw = match cmd.mode {
-            Mode::Teach => {
+            Mode::Teach | Mode::TeachOriented => {
                 self.terms.force_n = Vector3::zeros();
                 self.terms.moment_nm = Vector3::zeros();
                 self.terms.omega_d_rad_per_s = Vector3::zeros();
@@ -423,6 +435,13 @@ impl Controller {
                 wrench
                     .fixed_rows_mut::<3>(0)
                     .copy_from(&(-lin_v * c.teach_linear_damping_n_s_per_m));
+                if cmd.mode == Mode::TeachOriented {
+                    let omega_d = self.orientation_ds(&data.tip_rot);
+                    let moment = (omega_d - ang_v) * c.angular_damping_nm_s_per_rad;
+                    wrench.fixed_rows_mut::<3>(3).copy_from(&moment);
+                    self.terms.moment_nm = moment;
+                    self.terms.omega_d_rad_per_s = omega_d;
+                }
                 coriolis
                     - Vector7::from_column_slice(&c.teach_joint_damping_nm_s_per_rad)
                         .component_mul(v)

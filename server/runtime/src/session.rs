@@ -381,8 +381,11 @@ impl Session {
             holding_object: plant.holding_object,
             release: self.env_out.release_object,
         });
-        let cmd = controller(m.out.xdot_ref_mps, self.teach.on);
-        let plant = self.plant.step(&cmd, grip, &m.orientation);
+        let teach_tool = self.teach.tool.filter(|_| self.teach.on);
+        let cmd = controller(m.out.xdot_ref_mps, self.teach.on, teach_tool.is_some());
+        let plant = self
+            .plant
+            .step(&cmd, grip, teach_tool.as_ref().unwrap_or(&m.orientation));
         tm.non_finite(plant.non_finite);
         let t_next = (self.tick + 1) as f64 * TICK_S;
         tm.stats.safety.step(
@@ -522,6 +525,26 @@ impl Session {
             self.teach.leave();
         }
         self.fill_frame();
+    }
+
+    /// Set the tool orientation teach mode holds: tilted from tool down by `tilt_deg` (about
+    /// base x, then base y, degrees; [`crate::teach::tool_tilt`]). The orientation DS turns
+    /// the tool there and holds it while the position stays compliant, so recordings carry
+    /// the orientation. Teach mode only (leaving it frees the orientation again). No
+    /// allocation on success.
+    pub fn set_teach_tool_tilt(&mut self, tilt_deg: [f64; 2]) -> Result<(), Error> {
+        if !self.teach.on {
+            return Err(Error::Block {
+                block: "teach",
+                message: "a tool tilt needs teach mode".into(),
+            });
+        }
+        let q = crate::teach::tool_tilt(tilt_deg).map_err(|message| Error::Block {
+            block: "teach",
+            message,
+        })?;
+        self.teach.tool = Some(q);
+        Ok(())
     }
 
     /// Start recording a demonstration (teach mode only), discarding an untaken one.

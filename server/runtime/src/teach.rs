@@ -5,12 +5,13 @@
 //! [`MAX_RECORD_SAMPLES`], then it stops filling and says so), [`RecordedDemo`] (a finished
 //! recording, convertible to `rtlplan-motion`'s [`Demo`]) and [`TeachState`] (what the host
 //! shows), and [`TeachMode`] (the session's teach-mode data: on or off, the recorder, the
-//! guiding push shown in frames). The compliant control law is the robot crate's teach mode;
+//! guiding push shown in frames, the tool orientation the teacher set). The compliant control
+//! law is the robot crate's teach mode (orientation held when the teacher set one);
 //! the session switches to it and feeds the recorder. Learning from recordings and binding
 //! the learned motion to a behaviour are the `learned` module's (which reads this one, not the
 //! other way round). Must not touch the planner or the motion planner.
 
-use nalgebra::Vector3;
+use nalgebra::{UnitQuaternion, Vector3};
 use rtlplan_motion::Demo;
 use serde::Serialize;
 
@@ -76,6 +77,9 @@ pub struct TeachState {
     pub truncated: bool,
 }
 
+/// Most tilt of the teach tool orientation from tool down, about each base axis (degrees).
+pub const MAX_TOOL_TILT_DEG: f64 = 45.0;
+
 /// Teach mode's data in a session: compliant robot, planner paused, pushes guide the TCP.
 #[derive(Debug, Default)]
 pub struct TeachMode {
@@ -84,6 +88,26 @@ pub struct TeachMode {
     /// The guiding push and until when it acts (s), for the frame.
     pub push_n: [f64; 3],
     pub push_until_s: f64,
+    /// The tool orientation the teacher set ([`tool_tilt`]): the orientation DS holds it
+    /// while the position stays compliant, so a recording carries it. `None`: the
+    /// orientation is free (gravity compensation only), as hand guiding leaves it.
+    pub tool: Option<UnitQuaternion<f64>>,
+}
+
+/// The tool orientation tilted from tool down by `tilt_deg[0]` about base x, then
+/// `tilt_deg[1]` about base y (degrees); `Err` with what is wrong when a tilt is not finite or
+/// beyond ±[`MAX_TOOL_TILT_DEG`].
+pub fn tool_tilt(tilt_deg: [f64; 2]) -> Result<UnitQuaternion<f64>, String> {
+    for (axis, v) in ["x", "y"].iter().zip(tilt_deg) {
+        if !(v.is_finite() && v.abs() <= MAX_TOOL_TILT_DEG) {
+            return Err(format!(
+                "tilt about {axis} is {v}°: it must be finite and within ±{MAX_TOOL_TILT_DEG}°"
+            ));
+        }
+    }
+    let rx = UnitQuaternion::from_axis_angle(&Vector3::x_axis(), tilt_deg[0].to_radians());
+    let ry = UnitQuaternion::from_axis_angle(&Vector3::y_axis(), tilt_deg[1].to_radians());
+    Ok(ry * rx * rtlplan_robot::controller::tool_down_orientation())
 }
 
 impl TeachMode {
@@ -104,6 +128,7 @@ impl TeachMode {
         self.on = false;
         self.recorder.stop();
         self.push_until_s = 0.0;
+        self.tool = None;
     }
 
     pub fn state(&self) -> TeachState {

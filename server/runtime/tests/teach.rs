@@ -409,3 +409,127 @@ fn a_long_recording_learns_or_stops_at_its_budget() {
         "stopped after {stopped_s:.3} s, the whole learn takes {full_s:.3} s"
     );
 }
+
+/// The rotation angle between two orientations given as (w, x, y, z) (degrees).
+fn angle_deg(a: [f64; 4], b: &nalgebra::UnitQuaternion<f64>) -> f64 {
+    let a = rtlplan_motion::orientation::quat_from_wxyz(&a).unwrap();
+    rtlplan_motion::orientation::angle_between(&a, b).to_degrees()
+}
+
+/// A tool tilt set in teach mode: the orientation DS turns the tool and holds it while the
+/// hand drags the compliant TCP around the circle; the recording carries the tilt, the motion
+/// learned from it learns it, and the bound behaviour commands and holds it (each within 4°
+/// RMS, 6° max of the tilt, a 23° turn from tool down; measured 2.7° / 4.2° recorded, 2.6° /
+/// 3.8° held by the bound motion). Bad tilts and tilts outside teach mode are refused.
+#[test]
+fn a_tool_tilt_set_in_teach_mode_is_recorded_learned_and_run() {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let model = CompiledScenario::new(&s).unwrap();
+    let mut session = Session::with_model(model.clone(), 1).unwrap();
+    let mut f = Frame::default();
+    for _ in 0..2000 {
+        session.step();
+    }
+    assert!(
+        session.set_teach_tool_tilt([20.0, 0.0]).is_err(),
+        "a tilt outside teach mode"
+    );
+    session.set_teach_mode(true);
+    for bad in [
+        [46.0, 0.0],
+        [0.0, -90.0],
+        [f64::NAN, 0.0],
+        [0.0, f64::INFINITY],
+    ] {
+        let e = session.set_teach_tool_tilt(bad).unwrap_err().to_string();
+        assert!(e.contains("tilt about"), "{e}");
+    }
+    let tilt = [20.0, -10.0];
+    let want = rtlplan_runtime::teach::tool_tilt(tilt).unwrap();
+    session.set_teach_tool_tilt(tilt).unwrap();
+    session.frame(&mut f);
+    let x0 = Vector3::from(f.tcp_pos_m);
+    let towards = Vector3::new(0.55 - x0.x, -x0.y, 0.0).normalize();
+    let hand = Hand {
+        centre: x0 + towards * R_M,
+        z: f.tcp_pos_m[2],
+        t0: session.sim_time_s(),
+        th0: (-towards.y).atan2(-towards.x),
+    };
+    // Half a loop for the tool to turn, then one recorded loop.
+    drive(&mut session, &hand, 0.5 * PERIOD_S, &mut f);
+    assert!(angle_deg(f.tcp_quat_desired, &want) < 1e-6, "commanded");
+    session.start_recording().unwrap();
+    drive(&mut session, &hand, PERIOD_S, &mut f);
+    let demo = session.stop_recording().unwrap();
+    let angles: Vec<f64> = demo
+        .quat_wxyz
+        .iter()
+        .map(|q| angle_deg(*q, &want))
+        .collect();
+    let rec_rms = (angles.iter().map(|a| a * a).sum::<f64>() / angles.len() as f64).sqrt();
+    let rec_max = angles.iter().copied().fold(0.0, f64::max);
+    let tilt_of_down = angle_deg(
+        demo.quat_wxyz[0],
+        &rtlplan_robot::controller::tool_down_orientation(),
+    );
+    // Dragged: the position still follows the hand.
+    let extent = (0..3)
+        .map(|k| {
+            let v = demo.pos_m.iter().map(|p| p[k]);
+            v.clone().fold(f64::NEG_INFINITY, f64::max) - v.fold(f64::INFINITY, f64::min)
+        })
+        .fold(0.0, f64::max);
+    assert!(extent > 1.5 * R_M, "the hand dragged the TCP ({extent} m)");
+
+    let learned = learn_from_recordings(
+        "tilted",
+        &[demo],
+        None,
+        &Budget::unlimited(),
+        &mut |_, _| {},
+    )
+    .unwrap();
+    let motion = learned.motion.clone();
+    let path_max = (0..100)
+        .map(|k| {
+            angle_deg(
+                rtlplan_motion::orientation::wxyz(
+                    &motion.orientation_at(k as f64 / 100.0).unwrap(),
+                ),
+                &want,
+            )
+        })
+        .fold(0.0, f64::max);
+    let bound = bind_learned(&model, "w_right", learned.motion.clone()).unwrap();
+    session.set_teach_mode(false);
+    let mut run = Session::with_model(bound, 1).unwrap();
+    let (mut cmd_max, mut sq, mut run_max, mut n) = (0.0f64, 0.0, 0.0f64, 0);
+    for k in 0..12_000 {
+        run.step();
+        if k >= 8000 && k % 10 == 0 {
+            run.frame(&mut f);
+            cmd_max = cmd_max.max(angle_deg(f.tcp_quat_desired, &want));
+            let e = angle_deg(f.tcp_quat, &want);
+            sq += e * e;
+            run_max = run_max.max(e);
+            n += 1;
+        }
+    }
+    let run_rms = (sq / n as f64).sqrt();
+    eprintln!(
+        "tool tilt {tilt:?}° (a {tilt_of_down:.1}° turn from tool down): recorded RMS {rec_rms:.2}° \
+         max {rec_max:.2}° off it; learned path max {path_max:.2}°; the bound motion commands \
+         max {cmd_max:.2}° off it, the tool holds RMS {run_rms:.2}° max {run_max:.2}°"
+    );
+    assert!(
+        tilt_of_down > 15.0,
+        "the recording is tilted ({tilt_of_down}°)"
+    );
+    // (the orientation DS holds the tool within a few degrees under the hand's pushes, as it
+    // tracks a learned orientation in closed loop: learned_orientation.rs)
+    assert!(rec_rms < 4.0 && rec_max < 6.0, "{rec_rms}° / {rec_max}°");
+    assert!(path_max < 6.0, "{path_max}°");
+    assert!(cmd_max < 6.0, "{cmd_max}°");
+    assert!(run_rms < 4.0 && run_max < 6.0, "{run_rms}° / {run_max}°");
+}

@@ -1,6 +1,7 @@
 // Teach panel: record demonstrations by guiding the TCP in teach mode (drag the robot in the
-// 3D view), learn a motion from 1-32 recorded demos with progress, and bind it to a controllable
-// proposition of the spec. Owns the teach workflow UI and the demo paths it hands to the 3D
+// 3D view; the tilt sliders turn the tool, which the robot then holds, so demos carry that
+// orientation), learn a motion from 1-32 recorded demos with progress, and bind it to a
+// controllable proposition of the spec. Owns the teach workflow UI and the demo paths it hands to the 3D
 // view ('teach-paths' on the bus); all calls go through `actions.teach`. When the server has
 // no teach endpoints, the panel says so and stays disabled.
 
@@ -15,10 +16,15 @@ const hex = (c) => `#${c.toString(16).padStart(6, '0')}`;
 
 export function mountTeach(root, { bus, actions }) {
   const body = panel(root, 'Teach');
-  const state = { available: null, mode: false, recording: false, demos: [], motions: [], job: null, bound: null, samples: 0 };
+  const state = { available: null, mode: false, recording: false, demos: [], motions: [], job: null, bound: null, samples: 0, tilt: null };
   const status = h('div', { id: 'teach-status', class: 'muted' }, 'checking the server…');
   const modeBtn = h('button', { id: 'teach-mode', title: 'soft impedance: drag the robot in the 3D view to guide the TCP' }, 'teach mode');
   const recBtn = h('button', { id: 'teach-record', disabled: true }, '● record');
+  // The tool tilt (degrees about base x and y, the server's ±45 °): sent as the slider moves
+  // (at most one request in flight, the latest value wins).
+  const tiltX = h('input', { type: 'range', id: 'teach-tilt-x', min: -45, max: 45, step: 1, value: 0, disabled: true, title: 'tilt the tool about base x (°)' });
+  const tiltY = h('input', { type: 'range', id: 'teach-tilt-y', min: -45, max: 45, step: 1, value: 0, disabled: true, title: 'tilt the tool about base y (°)' });
+  const tiltInfo = h('span', { class: 'muted mono', id: 'teach-tilt-info' }, 'tool down');
   const demoList = h('tbody', { id: 'teach-demos' });
   const motionName = h('input', { type: 'text', id: 'teach-name', value: 'learned_1', size: 12 });
   const learnBtn = h('button', { id: 'teach-learn', class: 'primary', disabled: true }, 'learn from selected');
@@ -31,6 +37,7 @@ export function mountTeach(root, { bus, actions }) {
   body.append(
     status,
     h('div', { class: 'row' }, modeBtn, recBtn, h('span', { class: 'muted', id: 'teach-rec-info' }, '')),
+    h('div', { class: 'row' }, h('label', { class: 'muted' }, 'tool tilt x'), tiltX, h('label', { class: 'muted' }, 'y'), tiltY, tiltInfo),
     h('table', { class: 'grid' }, h('thead', {}, h('tr', {}, h('th', {}, ''), h('th', {}, 'demo'), h('th', {}, 'samples'), h('th', {}, 'duration'), h('th', {}, ''))), demoList),
     h('div', { class: 'row' }, h('label', { class: 'muted' }, 'motion'), motionName, learnBtn),
     h('div', { class: 'row' }, h('span', { class: 'muted', id: 'teach-job' }, 'no learning job'), progress),
@@ -102,6 +109,13 @@ export function mountTeach(root, { bus, actions }) {
     modeBtn.disabled = false;
     modeBtn.classList.toggle('on', state.mode);
     recBtn.disabled = !state.mode;
+    tiltX.disabled = tiltY.disabled = !state.mode;
+    if (!state.mode) {
+      // leaving teach mode frees the tool: the sliders start from tool down next time
+      tiltX.value = tiltY.value = '0';
+      state.tilt = null;
+      tiltInfo.textContent = 'tool down';
+    }
     recBtn.textContent = state.recording ? '■ stop' : '● record';
     recBtn.classList.toggle('on', state.recording);
     recInfo.textContent = state.recording ? `${state.samples} samples` : '';
@@ -138,6 +152,28 @@ export function mountTeach(root, { bus, actions }) {
     const line = job.status === 'running' && job.last_line ? ` — ${String(job.last_line).slice(0, 60)}` : '';
     jobInfo.textContent = `${job.motion ?? ''}: ${job.status}${job.status === 'running' ? ` ${Math.round((job.progress ?? 0) * 100)} %` : ''}${line}${job.error ? ` — ${job.error}` : ''}${fit}`;
   }
+
+  let tiltBusy = false;
+  let tiltPending = false;
+  async function sendTilt() {
+    if (tiltBusy) { tiltPending = true; return; }
+    tiltBusy = true;
+    try {
+      do {
+        tiltPending = false;
+        const want = [Number(tiltX.value), Number(tiltY.value)];
+        const res = await guarded('tool tilt', () => actions.teach.tool(want));
+        if (res?.tilt_deg) {
+          state.tilt = res.tilt_deg;
+          tiltInfo.textContent = `${res.tilt_deg[0]}°, ${res.tilt_deg[1]}° (held)`;
+        }
+      } while (tiltPending);
+    } finally {
+      tiltBusy = false;
+    }
+  }
+  tiltX.oninput = sendTilt;
+  tiltY.oninput = sendTilt;
 
   modeBtn.onclick = () => guarded('teach mode', async () => { await actions.teach.mode(!state.mode); await refresh(); });
   recBtn.onclick = () => guarded('record demo', async () => {
@@ -186,5 +222,5 @@ export function mountTeach(root, { bus, actions }) {
   });
   refresh();
   const timer = setInterval(() => { if (state.available && (state.recording || state.mode || state.job?.status === 'running')) refresh(); }, 1000);
-  return { state, refresh, clientPaths, stop: () => clearInterval(timer) };
+  return { state, refresh, clientPaths, sendTilt, stop: () => clearInterval(timer) };
 }

@@ -1,5 +1,5 @@
 //! Teach mode (web/NEEDS.md §6, docs/protocol.md "Teach"): `GET /api/teach`, mode on/off,
-//! demo start/stop/get/delete, learn jobs, bind.
+//! the tool tilt, demo start/stop/get/delete, learn jobs, bind.
 //!
 //! Handlers only: the live session is changed through `Live::request` (between ticks on the
 //! real-time thread) and `Live::bind_model`; demos, motions and jobs are `crate::teach`'s;
@@ -74,6 +74,53 @@ pub async fn mode(
                 .set_mode(generation, teach_mode, recording && teach_mode);
             Ok(axum::Json(ModeReply { teach_mode }))
         }
+        other => Err(refused(other)),
+    }
+}
+
+#[derive(Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct ToolRequest {
+    /// Tilt of the tool from tool down: about base x, then about base y (degrees, each
+    /// within ±45).
+    pub tilt_deg: [f64; 2],
+}
+
+#[derive(Serialize, ToSchema)]
+pub struct ToolReply {
+    pub tilt_deg: [f64; 2],
+}
+
+/// Hold the tool tilted (teach mode): the orientation DS turns the tool to tool down tilted
+/// by `tilt_deg` and holds it there while the position stays compliant, so demonstrations
+/// recorded now carry that orientation and the motion learned from them commands it.
+/// Leaving teach mode frees the orientation again. 409 when not in teach mode, 422 for a
+/// tilt beyond ±45° or not finite.
+#[utoipa::path(post, path = "/api/teach/tool", request_body = ToolRequest, responses(
+    (status = 200, body = ToolReply),
+    (status = 400, description = "malformed JSON", body = crate::error::ErrorBody),
+    (status = 401, description = "token required", body = crate::error::ErrorBody),
+    (status = 409, description = "not in teach mode, or the session is faulted", body = crate::error::ErrorBody),
+    (status = 413, description = "body too large", body = crate::error::ErrorBody),
+    (status = 415, description = "not application/json", body = crate::error::ErrorBody),
+    (status = 422, body = crate::error::ErrorBody)))]
+pub async fn tool(
+    State(app): State<AppState>,
+    ApiJson(req): ApiJson<ToolRequest>,
+) -> Result<axum::Json<ToolReply>, ApiError> {
+    if let Err(message) = rtlplan_runtime::teach::tool_tilt(req.tilt_deg) {
+        return Err(ApiError::invalid("invalid_tilt", message.clone())
+            .with_details(vec![Detail::field("tilt_deg", message)]));
+    }
+    match app
+        .live
+        .request(TeachRequest::ToolTilt(req.tilt_deg))
+        .await?
+    {
+        TeachReply::Tilted => Ok(axum::Json(ToolReply {
+            tilt_deg: req.tilt_deg,
+        })),
+        TeachReply::Refused(e) => Err(ApiError::conflict("not_in_teach_mode", e.to_string())),
         other => Err(refused(other)),
     }
 }

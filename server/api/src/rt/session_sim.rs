@@ -9,11 +9,13 @@ use rtlplan_runtime::teach::RecordedDemo;
 use rtlplan_runtime::{Error, EventKind, Frame, Notification, Session, TICK_S};
 
 /// Teach-mode operations on the live session (web/NEEDS.md §6).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum TeachRequest {
     Mode(bool),
     StartRecording,
     StopRecording,
+    /// Hold the tool tilted from tool down (about base x, then y, degrees).
+    ToolTilt([f64; 2]),
 }
 
 /// Their answers. A stopped recording is moved out whole (its buffer was reserved when the
@@ -22,6 +24,7 @@ pub enum TeachRequest {
 pub enum TeachReply {
     Mode { teach_mode: bool },
     Started,
+    Tilted,
     Stopped(RecordedDemo),
     Refused(Error),
 }
@@ -57,6 +60,10 @@ impl LiveSim for Session {
             },
             TeachRequest::StopRecording => match self.stop_recording() {
                 Ok(d) => TeachReply::Stopped(d),
+                Err(e) => TeachReply::Refused(e),
+            },
+            TeachRequest::ToolTilt(tilt_deg) => match self.set_teach_tool_tilt(tilt_deg) {
+                Ok(()) => TeachReply::Tilted,
                 Err(e) => TeachReply::Refused(e),
             },
         }

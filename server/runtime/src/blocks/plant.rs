@@ -36,10 +36,16 @@ pub struct Plant {
     out: PlantOutput,
 }
 
-/// The controller's command: compliant in teach mode, else velocity tracking of ẋ_ref (a
-/// hold if it is not finite).
-pub fn controller(xdot_ref_mps: Vector3<f64>, teaching: bool) -> Command {
-    if teaching {
+/// The controller's command: compliant in teach mode (the orientation held when
+/// `holding_orientation`), else velocity tracking of ẋ_ref (a hold if it is not finite).
+pub fn controller(
+    xdot_ref_mps: Vector3<f64>,
+    teaching: bool,
+    holding_orientation: bool,
+) -> Command {
+    if teaching && holding_orientation {
+        Command::teach_oriented()
+    } else if teaching {
         Command::teach()
     } else if xdot_ref_mps.iter().all(|v| v.is_finite()) {
         Command::velocity(xdot_ref_mps)
