@@ -46,6 +46,21 @@ struct Hand {
 }
 
 impl Hand {
+    /// A circle that starts at the TCP of frame `f` and lies towards the workspace's middle
+    /// (inside the safe set: the person guides, the robot's CBFs are not active while
+    /// teaching), started now.
+    fn from_tcp(session: &Session, f: &Frame) -> Hand {
+        let x0 = Vector3::from(f.tcp_pos_m);
+        let towards = Vector3::new(0.55 - x0.x, -x0.y, 0.0).normalize();
+        assert!(towards.x.is_finite());
+        Hand {
+            centre: x0 + towards * R_M,
+            z: f.tcp_pos_m[2],
+            t0: session.sim_time_s(),
+            th0: (-towards.y).atan2(-towards.x),
+        }
+    }
+
     fn force(&self, t: f64, x: [f64; 3], v: [f64; 3]) -> [f64; 3] {
         let th = self.th0 + std::f64::consts::TAU * (t - self.t0) / PERIOD_S;
         let goal = self.centre + Vector3::new(R_M * th.cos(), R_M * th.sin(), 0.0);
@@ -60,6 +75,17 @@ impl Hand {
         };
         f.into()
     }
+}
+
+/// The whiteboard scenario, its model, and a session 2 s into it.
+fn whiteboard_session() -> (Scenario, std::sync::Arc<CompiledScenario>, Session) {
+    let s = Scenario::shipped("whiteboard").unwrap();
+    let model = CompiledScenario::new(&s).unwrap();
+    let mut session = Session::with_model(model.clone(), 1).unwrap();
+    for _ in 0..2000 {
+        session.step();
+    }
+    (s, model, session)
 }
 
 fn drive(session: &mut Session, hand: &Hand, seconds: f64, frame: &mut Frame) {
@@ -81,13 +107,8 @@ fn drive(session: &mut Session, hand: &Hand, seconds: f64, frame: &mut Frame) {
 
 #[test]
 fn teach_record_learn_bind_and_track_the_taught_circle() {
-    let s = Scenario::shipped("whiteboard").unwrap();
-    let model = CompiledScenario::new(&s).unwrap();
-    let mut session = Session::with_model(model.clone(), 1).unwrap();
+    let (s, model, mut session) = whiteboard_session();
     let mut f = Frame::default();
-    for _ in 0..2000 {
-        session.step();
-    }
     session.frame(&mut f);
     assert!(f.behaviour >= 0);
     assert!(
@@ -101,17 +122,7 @@ fn teach_record_learn_bind_and_track_the_taught_circle() {
     session.frame(&mut f);
     assert_eq!(f.behaviour, -1);
     assert!(session.teach_state().teach_mode);
-    // The circle starts at the TCP and lies towards the workspace's middle (inside the safe
-    // set: the person guides, the robot's CBFs are not active while teaching).
-    let x0 = Vector3::from(f.tcp_pos_m);
-    let towards = Vector3::new(0.55 - x0.x, -x0.y, 0.0).normalize();
-    assert!(towards.x.is_finite());
-    let hand = Hand {
-        centre: x0 + towards * R_M,
-        z: f.tcp_pos_m[2],
-        t0: session.sim_time_s(),
-        th0: (-towards.y).atan2(-towards.x),
-    };
+    let hand = Hand::from_tcp(&session, &f);
     // Half a loop to get going, then two recorded loops. A user proposition changes midway:
     // the planner is paused, so nothing switches.
     drive(&mut session, &hand, 0.5 * PERIOD_S, &mut f);
@@ -423,13 +434,8 @@ fn angle_deg(a: [f64; 4], b: &nalgebra::UnitQuaternion<f64>) -> f64 {
 /// 3.8° held by the bound motion). Bad tilts and tilts outside teach mode are refused.
 #[test]
 fn a_tool_tilt_set_in_teach_mode_is_recorded_learned_and_run() {
-    let s = Scenario::shipped("whiteboard").unwrap();
-    let model = CompiledScenario::new(&s).unwrap();
-    let mut session = Session::with_model(model.clone(), 1).unwrap();
+    let (_, model, mut session) = whiteboard_session();
     let mut f = Frame::default();
-    for _ in 0..2000 {
-        session.step();
-    }
     assert!(
         session.set_teach_tool_tilt([20.0, 0.0]).is_err(),
         "a tilt outside teach mode"
@@ -448,14 +454,7 @@ fn a_tool_tilt_set_in_teach_mode_is_recorded_learned_and_run() {
     let want = rtlplan_runtime::teach::tool_tilt(tilt).unwrap();
     session.set_teach_tool_tilt(tilt).unwrap();
     session.frame(&mut f);
-    let x0 = Vector3::from(f.tcp_pos_m);
-    let towards = Vector3::new(0.55 - x0.x, -x0.y, 0.0).normalize();
-    let hand = Hand {
-        centre: x0 + towards * R_M,
-        z: f.tcp_pos_m[2],
-        t0: session.sim_time_s(),
-        th0: (-towards.y).atan2(-towards.x),
-    };
+    let hand = Hand::from_tcp(&session, &f);
     // Half a loop for the tool to turn, then one recorded loop.
     drive(&mut session, &hand, 0.5 * PERIOD_S, &mut f);
     assert!(angle_deg(f.tcp_quat_desired, &want) < 1e-6, "commanded");
