@@ -217,11 +217,12 @@ fn random_timelines_all_verify() {
 /// every 3-12 s over 60 s): the CI's small version of the soak
 /// (`cargo run --release -p rtlplan-runtime --example soak`), verified by the strict checks
 /// (LTL on the run's own loop, reaction latency, deadlines, safety outside push windows).
-/// Ignored: the soak found seed 1 000 002 violating (the LTL oracle; the run ends in `b_p`
-/// after 69.6 s), not yet fixed (notes of issue 15). Run: `cargo test --test
-/// scenario_mannequin -- --ignored`.
+/// Seed 1 000 002 used to end violated: the run settled while `b_p` was still on its 6 s way
+/// to the squeeze pose (the letter held still for 3 s), and the settled lasso held the
+/// unanswered `!wet & human` forever. Fixed in the batch clock: a run settles once the executed
+/// behaviour's proposition is true in the recorded letters (not in the monitor's σ_c, which
+/// knows one planner tick earlier: settling on that tick kept the old letter as the cycle).
 #[test]
-#[ignore = "seed 1000002 violates the LTL oracle (not yet fixed, issue 15)"]
 fn dense_random_timelines_all_verify() {
     let (ok, violated, deadlock) = dense_runs("mannequin", 1_000_000..1_000_012, 60.0, 9.0, 60.0);
     assert_eq!((ok, violated, deadlock), (12, 0, 0));

@@ -124,6 +124,40 @@ fn simple_formulas_have_the_textbook_sizes() {
     assert_eq!((a.num_states(), a.num_edges()), (1, 0));
 }
 
+/// Recurrences `G F c` (the shipped responses `G(φ -> F(p | !φ))` normalise to them) are one
+/// tableau state each, not two: k of them give a deterministic automaton of about k + 1
+/// states (the whiteboard's four gave 918 nondeterministic states before), with the
+/// oracle's language.
+#[test]
+fn released_responses_stay_small_and_deterministic() {
+    for (src, max_states) in [
+        ("G(a -> F(p | !a))", 2),
+        ("G(a -> F(p | !a)) & G(b -> F(q | !b))", 3),
+        ("G F(p | !a) & G F(q | !b) & G F(r | !c)", 4),
+        (
+            "G(a & !b -> F(p | !(a & !b))) & G(b -> F(q | !b)) & G(c -> F(r | !c)) & G(!d -> F(s | d))",
+            5,
+        ),
+    ] {
+        let a = tr(src);
+        assert!(a.is_deterministic(), "{src}");
+        assert!(
+            a.num_states() <= max_states,
+            "{src}: {} states",
+            a.num_states()
+        );
+    }
+    let f = parse("G(a -> F(p | !a)) & G(b -> F(q | !b))").unwrap();
+    let a = translate(&f, &TranslateOptions::default()).unwrap();
+    for (u, v) in small_words(4) {
+        assert_eq!(
+            a.accepts_lasso(&u, &v),
+            lasso::holds(&f, &a.aps, &u, &v),
+            "{u:?} {v:?}"
+        );
+    }
+}
+
 #[test]
 fn given_ap_order_is_kept_and_checked() {
     let f = parse("a U b").unwrap();

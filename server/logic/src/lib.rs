@@ -13,6 +13,7 @@
 //!   (long formula text cut for display).
 //! - [`rtl::check`], [`rtl::check_spanned`], [`rtl::check_source`]: the RTL grammar.
 //! - [`lasso::holds`]: LTL on `prefix · cycle^ω`, the oracle.
+//! - [`response::released_response`]: the shape `G(φ → F(ψ ∨ ¬φ))` (ψ owed while φ holds).
 //! - [`random`]: seeded formulas, lasso words and RTL specifications.
 
 pub mod anchors;
@@ -22,6 +23,7 @@ mod nnf;
 pub mod parse;
 mod print;
 pub mod random;
+pub mod response;
 pub mod rtl;
 mod simplify;
 

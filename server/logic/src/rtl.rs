@@ -23,6 +23,10 @@
 //! - **E3 distributed G**: `G(Ψ1 ∧ Ψ2)` read as `G Ψ1 ∧ G Ψ2`.
 //! - **E4 disjunctive reaction**: `φ' ∨ Ψ` with `φ'` over A_u only, read as
 //!   `¬φ' ⇒ Ψ` (the NNF spelling of a reaction, e.g. `G(!h | s)`).
+//! - **E5 released response**: `φ ⇒ F(ψ ∨ ¬φ)` with `φ` over A_u, the paper's
+//!   `φ ⇒ ψ` with the time ψ needs to become true, owed only while φ holds
+//!   ([`crate::response::released_response`]; the `¬φ` may be spelled any
+//!   equivalent way, e.g. `G(hot -> F(stir | !hot))`). Checked as `φ ⇒ F ψ`.
 //!
 //! Anything else with an uncontrollable proposition outside an antecedent is
 //! an error naming the proposition and the reaction it sits in; with
@@ -81,6 +85,7 @@ pub enum Code {
     CurriedAntecedent,
     DistributedAlways,
     DisjunctiveReaction,
+    ReleasedResponse,
 }
 
 impl Code {
@@ -98,6 +103,7 @@ impl Code {
             Code::CurriedAntecedent => "ext-mixed-antecedent",
             Code::DistributedAlways => "ext-distributed-always",
             Code::DisjunctiveReaction => "ext-disjunctive-reaction",
+            Code::ReleasedResponse => "ext-released-response",
         }
     }
 }
@@ -519,6 +525,22 @@ impl Checker<'_> {
                 }
             }
         }
+        if matches!(self.class(ante), Class::Env)
+            && let Some(owed) = crate::response::released_response(ante, cons)
+        {
+            self.note(
+                Code::ReleasedResponse,
+                format!(
+                    "{} is read as the paper's `{} -> {}`, owed while the antecedent holds (extension E5)",
+                    quote(whole),
+                    ante,
+                    owed
+                ),
+                whole,
+            );
+            self.consequent(&Formula::finally(owed), whole);
+            return;
+        }
         self.consequent(cons, whole);
     }
 
@@ -768,6 +790,38 @@ mod tests {
         assert!(check(&simplify(&f), &s, &CheckOptions::default()).valid);
         let r = run("G((hot & !stir) -> X hot)", &s);
         assert_eq!(r.errors().count(), 1);
+    }
+
+    /// E5: the response owed while its trigger holds, `G(φ -> F(ψ | !φ))` (the shipped
+    /// specifications' spelling of the paper's `G(φ -> ψ)`), with `!φ` spelled any equivalent
+    /// way; an uncontrollable disjunct that is not `!φ` is still an error.
+    #[test]
+    fn released_responses_are_accepted_with_a_note() {
+        let s = sig(&["a", "b"], &["p", "q"]);
+        for src in [
+            "G(a -> F(p | !a))",
+            "G(a & !b -> F(p | !(a & !b)))",
+            "G(a & !b -> F(!a | p | b)) & G(b -> F(q | !b))",
+        ] {
+            let r = run(src, &s);
+            assert!(r.valid && !r.strict, "{src}: {:?}", r.diagnostics);
+            assert!(
+                codes(&r)
+                    .iter()
+                    .all(|c| *c == (Severity::Note, Code::ReleasedResponse)),
+                "{src}: {:?}",
+                r.diagnostics
+            );
+        }
+        let r = run("G(a -> F(p | !b))", &s);
+        assert_eq!(r.errors().count(), 1, "{:?}", r.diagnostics);
+        assert_eq!(
+            r.errors().next().unwrap().code,
+            Code::UncontrollableInConsequent
+        );
+        // The owed part is checked as a consequent: `F(b | !a)` owes nothing controllable.
+        let r = run("G(a -> F(G b | !a))", &s);
+        assert!(!r.valid, "{:?}", r.diagnostics);
     }
 
     /// A reference formula of `crate::anchors` by name.

@@ -10,12 +10,18 @@
 //!     --runs 1000 --duration 120 --max-push 60 [--scenario whiteboard] [--first-seed 0]
 //! ```
 //! `--budget-s S` stops starting new runs after S wall seconds and reports how many ran.
+//! `--settle S` runs each timeline S s longer than its events (as the CI tests do: events up to
+//! `--duration`, the run `--duration + S`); `--seeds 3,58,62` runs only those seeds.
+//! The recovery figures: a push is *breaching* when its window saw a safety margin below the
+//! tolerance; its recovery time runs from the push's end until safety was back (0 when it was
+//! back by then), binned by `safety::RECOVERY_BIN_EDGES_S` (the last bin: not back within 1 s).
 //! `--trace-dir D` re-runs each failing seed with its trace and writes `D/<scenario>-<seed>.csv`
 //! and the timeline `D/<scenario>-<seed>.timeline.json` (what a reproduction needs).
 
 use std::time::Instant;
 
 use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::safety::{RECOVERY_BIN_EDGES_S, RECOVERY_BINS};
 use rtlplan_runtime::summary::Verdict;
 use rtlplan_runtime::timeline::random_dense;
 use rtlplan_runtime::{CompiledScenario, Scenario};
@@ -28,6 +34,8 @@ struct Args {
     first_seed: u64,
     budget_s: f64,
     trace_dir: Option<std::path::PathBuf>,
+    settle_s: f64,
+    seeds: Option<Vec<u64>>,
 }
 
 fn args() -> Args {
@@ -39,6 +47,8 @@ fn args() -> Args {
         first_seed: 0,
         budget_s: f64::INFINITY,
         trace_dir: None,
+        settle_s: 0.0,
+        seeds: None,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -52,6 +62,10 @@ fn args() -> Args {
             "--first-seed" => a.first_seed = num(&v) as u64,
             "--budget-s" => a.budget_s = num(&v),
             "--trace-dir" => a.trace_dir = Some(v.into()),
+            "--settle" => a.settle_s = num(&v),
+            "--seeds" => {
+                a.seeds = Some(v.split(',').map(|x| num(x.trim()) as u64).collect());
+            }
             _ => panic!("unknown option {k}"),
         }
     }
@@ -95,10 +109,17 @@ fn main() {
         let (mut misses, mut unrecovered, mut pushes) = (0u32, 0u32, 0u32);
         let (mut worst_margin, mut worst_unperturbed) = (f64::INFINITY, f64::INFINITY);
         let (mut worst_recovery, mut worst_latency, mut worst_exec) = (0.0f64, 0.0f64, 0.0f64);
+        let (mut breaching, mut hist, mut worst_in_window) =
+            (0u32, [0u32; RECOVERY_BINS], f64::INFINITY);
         let mut failing = Vec::new();
         let t0 = Instant::now();
         let budget = a.budget_s / a.scenarios.len() as f64;
-        for seed in a.first_seed..a.first_seed + a.runs {
+        let seeds: Vec<u64> = match &a.seeds {
+            Some(v) => v.clone(),
+            None => (a.first_seed..a.first_seed + a.runs).collect(),
+        };
+        let run_s = a.duration_s + a.settle_s;
+        for seed in seeds {
             if t0.elapsed().as_secs_f64() > budget {
                 break;
             }
@@ -107,7 +128,7 @@ fn main() {
                 &m,
                 &t,
                 &RunOptions {
-                    duration_s: a.duration_s,
+                    duration_s: run_s,
                     seed,
                     record_trace: false,
                     keep_notifications: false,
@@ -127,20 +148,36 @@ fn main() {
             worst_margin = worst_margin.min(sm.min_safety_margin);
             worst_unperturbed = worst_unperturbed.min(sm.min_safety_margin_unperturbed);
             worst_recovery = worst_recovery.max(sm.recovery_max_s);
+            breaching += sm.pushes_breaching;
+            for (h, n) in hist.iter_mut().zip(sm.recovery_hist) {
+                *h += n;
+            }
+            worst_in_window = worst_in_window.min(sm.min_safety_margin_in_push_windows);
             worst_latency = worst_latency.max(sm.reaction_latency_max_s);
             worst_exec = worst_exec.max(sm.execution_latency_max_s);
             if sm.verdict != Verdict::Satisfied {
                 println!("{name} seed {seed}: {}", sm.to_json_line());
                 failing.push(seed);
                 if let Some(dir) = &a.trace_dir {
-                    write_failure(dir, &m, &t, name, seed, a.duration_s);
+                    write_failure(dir, &m, &t, name, seed, run_s);
                 }
             }
         }
+        let bins: Vec<String> = RECOVERY_BIN_EDGES_S
+            .iter()
+            .zip(hist)
+            .map(|(e, n)| format!("<= {e} s: {n}"))
+            .chain(std::iter::once(format!(
+                "not back within 1 s: {}",
+                hist[RECOVERY_BINS - 1]
+            )))
+            .collect();
         println!(
-            "SOAK {name}: {done} runs of {} s (max push {} N): satisfied {ok}, violated {violated}, deadlock {deadlock}; deadline misses {misses}; pushes {pushes}, not recovered within 1 s {unrecovered}; worst margin {worst_margin:.4} m (outside push windows {worst_unperturbed:.4} m); worst recovery {worst_recovery:.3} s; worst reaction latency: behaviour executed after {worst_exec:.3} s, proposition true after {worst_latency:.3} s; failing seeds {failing:?}; {:.0} s wall",
+            "SOAK {name}: {done} runs of {} s (+{} s settle; max push {} N): satisfied {ok}, violated {violated}, deadlock {deadlock}; deadline misses {misses}; pushes {pushes}, breaching safety {breaching} (deepest margin in push windows {worst_in_window:.4} m), recovery after the push's end [{}], worst recovery {worst_recovery:.3} s, not recovered within 1 s {unrecovered}; worst margin {worst_margin:.4} m (outside push windows {worst_unperturbed:.4} m); worst reaction latency: behaviour executed after {worst_exec:.3} s, proposition true after {worst_latency:.3} s; failing seeds {failing:?}; {:.0} s wall",
             a.duration_s,
+            a.settle_s,
             a.max_push_n,
+            bins.join(", "),
             t0.elapsed().as_secs_f64()
         );
     }

@@ -1,9 +1,10 @@
 //! The batch clock: run a session as fast as the CPU allows.
 //!
 //! Owns [`run`] and [`run_with`]: schedule a timeline, step the very same [`Session`] the
-//! real-time server steps, for a simulated duration (extended until the (σ_u, σ_c) letter has
-//! been stable for [`SETTLED_S`], at most [`MAX_SETTLE_S`], so the final segment the verifier
-//! loops on is a settled one), then verify. Deterministic for (scenario, timeline, seed):
+//! real-time server steps, for a simulated duration (extended until the recorded (σ_u, σ_c)
+//! letter has been stable for [`SETTLED_S`] with the executed behaviour's proposition true in
+//! it, at most [`MAX_SETTLE_S`], so the final segment the verifier loops on is a settled one),
+//! then verify. Deterministic for (scenario, timeline, seed):
 //! nothing here reads the wall clock except to report the real-time factor, and the progress
 //! hook only observes (it can stop a run, never change one), so `rtlplan run` and the server's
 //! REST runs produce the same summary and trace. Must not touch the blocks or the verifier.
@@ -149,18 +150,24 @@ pub fn run_with(
         }
     }
     // Settle: the verifier takes the final letter run as the lasso's cycle, so end in a settled
-    // state — keep stepping (no new events) until the letter has been stable SETTLED_S, at
-    // most MAX_SETTLE_S more.
+    // state — keep stepping (no new events) until the letter has been stable SETTLED_S and the
+    // executed behaviour's proposition is true in it, at most MAX_SETTLE_S more. A letter can
+    // stay the same for seconds while the robot is mid-action (a 6 s reach to the squeeze
+    // pose): ending there would hold the unanswered trigger forever in the settled lasso
+    // (mannequin dense seed 1 000 002). Both conditions read the recorded letters: the monitor
+    // knows a reach is done one planner tick before the log does, and ending on that tick left
+    // the old letter as the lasso's cycle (the same seed, with the check on the monitor).
     let hz = f64::from(model.scenario.rates.planner_hz);
     let need = (SETTLED_S * hz).ceil() as u64;
     let extra_max = (MAX_SETTLE_S * 1000.0) as u64;
     let mut extra = 0;
     while extra < extra_max
-        && session
-            .letters()
-            .runs()
-            .last()
-            .is_none_or(|&(_, n)| n < need)
+        && (session.behaviour_pending()
+            || session
+                .letters()
+                .runs()
+                .last()
+                .is_none_or(|&(_, n)| n < need))
     {
         if (ticks + extra).is_multiple_of(PROGRESS_PERIOD_TICKS)
             && report(&session, true) == Control::Cancel

@@ -320,21 +320,64 @@ impl BarrierScene {
     }
 }
 
-/// Perturbation windows for the safety check: a window opens when a push starts and closes
-/// once the margins are back (≥ −[`SAFETY_TOLERANCE_M`]) after the push ended, or at the latest
-/// [`RECOVERY_S`] after it ended (then the push is counted as not recovered). Margins inside a
-/// window are exempt; outside they must hold. Allocation-free, one call per tick.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// Upper edges (s) of the recovery-time bins of [`Perturbation::recovery_hist`]: a push whose
+/// window saw a margin below the tolerance lands in the first bin whose edge its recovery time
+/// does not exceed, and in the last bin when safety was not back when its window closed.
+pub const RECOVERY_BIN_EDGES_S: [f64; 5] = [0.0, 0.1, 0.25, 0.5, RECOVERY_S];
+
+/// Bins of [`Perturbation::recovery_hist`]: one per edge, then "not recovered".
+pub const RECOVERY_BINS: usize = RECOVERY_BIN_EDGES_S.len() + 1;
+
+/// Perturbation windows for the safety check (issue 15: "safety is required outside
+/// perturbation windows and restored within 1 s after a push ends"): a window opens when a
+/// push starts and closes [`RECOVERY_S`] after it ended (a new push before then extends it).
+/// Margins inside a window are exempt, so a rebound of the arm after the push is part of the
+/// perturbation; on the first tick after the window the margins must be back (≥
+/// −[`SAFETY_TOLERANCE_M`]), else the push counts as not recovered, and from then on they are
+/// checked again. A push's recovery time is the time from its end to the last tick of its
+/// window with a margin below the tolerance (0 when there is none after the end): when safety
+/// was back for good. Records the pushes whose window saw such a margin
+/// ([`Perturbation::breaching`]), their recovery times ([`Perturbation::recovery_hist`]) and
+/// the deepest margin inside the windows. Allocation-free, one call per tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Perturbation {
-    /// End of the last push (s), while its recovery is open.
-    recovering_since_s: Option<f64>,
+    /// End of the last push (s), while its window is open.
+    ended_s: Option<f64>,
     pushing: bool,
-    /// Longest time from a push's end until safety was back (s).
+    /// The open window has seen a margin below the tolerance.
+    breached: bool,
+    /// The last tick of the open window after its push ended with a margin below the
+    /// tolerance (s).
+    last_unsafe_s: Option<f64>,
+    /// Longest recovery time of a push (s).
     pub recovery_max_s: f64,
-    /// Pushes after which safety was not back within [`RECOVERY_S`].
+    /// Pushes after which safety was not back when their window closed.
     pub unrecovered: u32,
     /// Pushes seen.
     pub pushes: u32,
+    /// Pushes whose window saw a margin below the tolerance (during the push or after it).
+    pub breaching: u32,
+    /// The breaching pushes by recovery time ([`RECOVERY_BIN_EDGES_S`]).
+    pub recovery_hist: [u32; RECOVERY_BINS],
+    /// Smallest margin inside the windows (m; +inf without pushes).
+    pub window_min_m: f64,
+}
+
+impl Default for Perturbation {
+    fn default() -> Perturbation {
+        Perturbation {
+            ended_s: None,
+            pushing: false,
+            breached: false,
+            last_unsafe_s: None,
+            recovery_max_s: 0.0,
+            unrecovered: 0,
+            pushes: 0,
+            breaching: 0,
+            recovery_hist: [0; RECOVERY_BINS],
+            window_min_m: f64::INFINITY,
+        }
+    }
 }
 
 impl Perturbation {
@@ -347,29 +390,59 @@ impl Perturbation {
                 self.pushes += 1;
             }
             self.pushing = true;
-            self.recovering_since_s = None;
+            self.ended_s = None;
+            self.last_unsafe_s = None;
+            self.note(safe, margin_m);
             return true;
         }
         if self.pushing {
             self.pushing = false;
-            self.recovering_since_s = Some(t_s);
+            self.ended_s = Some(t_s);
         }
-        let Some(t0) = self.recovering_since_s else {
+        let Some(t0) = self.ended_s else {
             return false;
         };
-        let dt = t_s - t0;
-        if safe {
-            self.recovery_max_s = self.recovery_max_s.max(dt);
-            self.recovering_since_s = None;
-            false
-        } else if dt > RECOVERY_S {
-            self.recovery_max_s = self.recovery_max_s.max(dt);
-            self.unrecovered += 1;
-            self.recovering_since_s = None;
-            false
-        } else {
-            true
+        if t_s - t0 <= RECOVERY_S + 1e-9 {
+            self.note(safe, margin_m);
+            if !safe {
+                self.last_unsafe_s = Some(t_s);
+            }
+            return true;
         }
+        self.close(t0, t_s, safe);
+        false
+    }
+
+    fn note(&mut self, safe: bool, margin_m: f64) {
+        self.breached |= !safe;
+        self.window_min_m = self.window_min_m.min(margin_m);
+    }
+
+    /// The window of the push that ended at `t0` closes at `t_s`, the first tick after it,
+    /// with safety back on that tick or not.
+    fn close(&mut self, t0: f64, t_s: f64, safe: bool) {
+        let recovery = if safe {
+            self.last_unsafe_s.map_or(0.0, |u| u - t0)
+        } else {
+            self.unrecovered += 1;
+            t_s - t0
+        };
+        self.recovery_max_s = self.recovery_max_s.max(recovery);
+        if self.breached || !safe {
+            self.breaching += 1;
+            let bin = if safe {
+                RECOVERY_BIN_EDGES_S
+                    .iter()
+                    .position(|&e| recovery <= e + 1e-9)
+                    .unwrap_or(RECOVERY_BINS - 1)
+            } else {
+                RECOVERY_BINS - 1
+            };
+            self.recovery_hist[bin] += 1;
+        }
+        self.breached = false;
+        self.ended_s = None;
+        self.last_unsafe_s = None;
     }
 }
 
@@ -552,23 +625,55 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
         assert_eq!(m, f64::NEG_INFINITY, "NaN positions count as unsafe");
     }
 
-    /// A push opens a window; it closes when the margin is back, or after RECOVERY_S with the
-    /// push counted as not recovered.
+    /// A push opens a window that lasts until 1 s after the push ends; margins inside it are
+    /// exempt (also a rebound after a first recovery), and on the first tick after it safety
+    /// must be back, else the push counts as not recovered. (Before, the window closed on the
+    /// first safe tick after the push, so a rebound within the second was a violation.)
     #[test]
-    fn perturbation_windows_close_on_recovery_or_after_a_second() {
+    fn perturbation_windows_last_a_second_after_the_push() {
         let mut p = Perturbation::default();
         assert!(!p.step(0.0, false, -0.1), "no push: not exempt");
         assert!(p.step(1.0, true, -0.1));
         assert!(p.step(1.2, false, -0.1), "recovering");
-        assert!(!p.step(1.5, false, 0.01), "back: window closed");
-        assert!(!p.step(1.6, false, -0.1), "after recovery: not exempt");
-        assert!((p.recovery_max_s - 0.3).abs() < 1e-12);
-        assert_eq!((p.pushes, p.unrecovered), (1, 0));
-        assert!(p.step(2.0, true, 0.0));
-        assert!(p.step(2.1, false, -0.1));
-        assert!(p.step(3.05, false, -0.1));
-        assert!(!p.step(3.2, false, -0.1), "1 s passed: not exempt any more");
-        assert_eq!((p.pushes, p.unrecovered), (2, 1));
+        assert!(p.step(1.5, false, 0.01), "back, still in the window");
+        assert!(p.step(1.6, false, -0.1), "a rebound in the window: exempt");
+        assert!(p.step(2.1, false, 0.01));
+        assert!(
+            !p.step(2.25, false, 0.01),
+            "1 s after the push: window closed"
+        );
+        assert!(!p.step(2.3, false, -0.1), "after the window: not exempt");
+        assert!(
+            (p.recovery_max_s - 0.4).abs() < 1e-12,
+            "back for good after 1.6 s"
+        );
+        assert_eq!((p.pushes, p.unrecovered, p.breaching), (1, 0, 1));
+        assert_eq!(p.recovery_hist, [0, 0, 0, 1, 0, 0]);
+        assert!(p.step(3.0, true, 0.0));
+        assert!(p.step(3.1, false, -0.1));
+        assert!(p.step(4.05, false, -0.1));
+        assert!(!p.step(4.2, false, -0.1), "1 s passed: not exempt any more");
+        assert_eq!((p.pushes, p.unrecovered, p.breaching), (2, 1, 2));
+        assert_eq!(p.recovery_hist, [0, 0, 0, 1, 0, 1]);
+        assert!((p.window_min_m + 0.1).abs() < 1e-12);
+    }
+
+    /// A push that keeps the margins within the tolerance recovers in 0 s and is not a
+    /// breaching push; one that breaks them only while it pushes lands in the 0 s bin.
+    #[test]
+    fn pushes_that_keep_safety_are_not_counted_as_breaching() {
+        let mut p = Perturbation::default();
+        assert!(p.step(1.0, true, 0.02));
+        assert!(p.step(1.1, true, -0.002));
+        assert!(p.step(1.2, false, 0.01));
+        assert!(!p.step(2.3, false, 0.01));
+        assert_eq!((p.pushes, p.breaching, p.recovery_max_s), (1, 0, 0.0));
+        assert!(p.step(3.0, true, -0.03));
+        assert!(p.step(3.2, false, 0.0));
+        assert!(!p.step(4.3, false, 0.0));
+        assert_eq!(p.breaching, 1);
+        assert_eq!(p.recovery_hist, [1, 0, 0, 0, 0, 0]);
+        assert!((p.window_min_m + 0.03).abs() < 1e-12);
     }
 
     /// The hand sphere follows the person and is parked while nobody is there; the static

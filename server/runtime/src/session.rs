@@ -603,6 +603,22 @@ impl Session {
         &self.telemetry.letters
     }
 
+    /// The executed behaviour's proposition is not yet true in the last *recorded* letter (a
+    /// reach on its way, a motion in transit to its tube, a coverage still wiping): the robot
+    /// is mid-action. The letter log, which the verifier's lasso is built from, lags the
+    /// monitor by one planner tick, so this reads the log, not the monitor's σ_c.
+    pub fn behaviour_pending(&self) -> bool {
+        let Some(b) = self.task.executed() else {
+            return false;
+        };
+        let bit = self.model().scenario.uncontrollable.len() + usize::from(b);
+        self.telemetry
+            .letters
+            .runs()
+            .last()
+            .is_none_or(|&(letter, _)| letter >> bit & 1 == 0)
+    }
+
     pub fn stats(&self) -> &RunStats {
         &self.telemetry.stats
     }

@@ -31,16 +31,24 @@ pub struct Summary {
     /// Smallest safety CBF value over the run (metres for planes and boxes, metres of
     /// clearance for spheres); +inf when the scenario has no safety set.
     pub min_safety_margin: f64,
-    /// The same outside perturbation windows (a push and the recovery after it, at most
-    /// `verify::RECOVERY_S`): the one the verdict requires ≥ −tolerance.
+    /// The same outside perturbation windows (a push and the `safety::RECOVERY_S` after it):
+    /// the one the verdict requires ≥ −tolerance.
     pub min_safety_margin_unperturbed: f64,
-    /// Pushes applied, the longest time from a push's end until safety was back (s), and the
-    /// pushes after which it was not back within `verify::RECOVERY_S`.
+    /// Pushes applied, the longest time from a push's end until safety was back for good (s),
+    /// and the pushes after which it was not back when their window closed.
     pub pushes: u32,
     pub recovery_max_s: f64,
     pub unrecovered_pushes: u32,
-    /// Longest time a tracked motion's proposition lagged its trigger (`G(φ → F p)`, s): the
-    /// switch, the mixing and the transit to the motion (reported, not bounded).
+    /// Pushes whose window saw a safety margin below the tolerance (during the push or after
+    /// it), and those pushes by recovery time (bins `safety::RECOVERY_BIN_EDGES_S`, the last
+    /// one "not back within 1 s").
+    pub pushes_breaching: u32,
+    pub recovery_hist: [u32; crate::safety::RECOVERY_BINS],
+    /// Smallest safety margin inside the perturbation windows (m; +inf without pushes).
+    pub min_safety_margin_in_push_windows: f64,
+    /// Longest time a tracked motion's proposition lagged its trigger (the paper's
+    /// `G(φ → p)`, s): the switch, the mixing and the transit to the motion (reported, not
+    /// bounded).
     pub reaction_latency_max_s: f64,
     /// Longest time the trigger of such a response held while its behaviour was not the one
     /// executed (s); above `verify::LATENCY_SLACK_S` a note is added to `reasons` (not yet

@@ -9,25 +9,28 @@
 //!    [`lasso_of`]), so neither a pending response nor a loop that cannot repeat passes.
 //!    For formulas without `X`, repeated letters are merged first (such
 //!    formulas are stutter-invariant, and merging keeps the evaluator fast);
-//! 2. reaction latency (measured and reported with a note, not yet part of the verdict, see
-//!    `summarize`): every response `G(φ → F p)` of the shipped formula whose `p` is a
-//!    tracked motion (the paper writes these `G(φ → p)`) should have `p`'s behaviour executed
-//!    within [`LATENCY_SLACK_S`] of φ becoming true and as long as φ holds, so that it is fully
-//!    mixed in within the mixing time ([`reaction_obligations`], [`execution_latency_s`]). The time
-//!    until `p` itself is measured true (tracked within tolerance) includes the transit to the
-//!    motion and is reported ([`reaction_latency_s`]), not bounded. Responses with a reach or
-//!    a coverage have their own bound, the reach deadline (check 3);
+//!    A failing verdict names the conjuncts that fail and on which lasso;
+//! 2. reaction latency: every response of the shipped formula whose `p` is a tracked motion,
+//!    `G(φ → F(p ∨ ¬φ))` (the shipped spelling), `G(φ → F p)` or `G(φ → p)` (the paper
+//!    writes these `G(φ → p)`), must have `p`'s behaviour executing within the scenario's
+//!    mixing time of φ becoming true and as long as φ holds ([`reaction_obligations`],
+//!    [`execution_latency_s`]); measured and reported with a note above [`LATENCY_SLACK_S`] (a
+//!    few planner ticks), not yet part of the verdict (see `summarize`). The time until `p` itself is
+//!    measured true (tracked within tolerance) includes the transit to the motion and is
+//!    reported ([`reaction_latency_s`]), not bounded. Responses with a reach or a coverage
+//!    have their own bound, the reach deadline (check 3);
 //! 3. every reach met its deadline t* (+ [`crate::blocks::monitor::DEADLINE_TOLERANCE_S`]),
 //!    measured by the monitor block from the TCP position, not from the motion planner's flag;
 //! 4. every safety set's margin, computed by [`crate::safety`] from the TCP position and the
-//!    scenario's geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows, and
-//!    after each push safety came back within [`RECOVERY_S`] of its end
-//!    ([`crate::safety::Perturbation`]);
+//!    scenario's geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows (a
+//!    push and the [`RECOVERY_S`] after it), and safety was back when each window closed
+//!    ([`crate::safety::Perturbation`], which also measures each push's recovery time);
 //! 5. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
 //!
 //! Reads a [`RunRecord`] (what a run left), never a running session. Must not consult the
 //! automaton or the planner's notion of acceptance.
 
+use rtlplan_logic::response::released_response;
 use rtlplan_logic::{Formula, Kind, lasso};
 
 use crate::record::RunRecord;
@@ -59,33 +62,13 @@ pub struct Obligation {
 /// Truth of a propositional formula on an oracle letter (`None` if `f` is temporal or names
 /// an AP outside `aps`).
 pub fn eval_letter(f: &Formula, aps: &[String], letter: u64) -> Option<bool> {
-    let all = |fs: &[Formula], and: bool| -> Option<bool> {
-        let mut acc = and;
-        for g in fs {
-            let v = eval_letter(g, aps, letter)?;
-            acc = if and { acc && v } else { acc || v };
-        }
-        Some(acc)
-    };
-    Some(match f.kind() {
-        Kind::True => true,
-        Kind::False => false,
-        Kind::Ap(name) => {
-            let i = aps.iter().position(|a| a.as_str() == &**name)?;
-            letter >> i & 1 == 1
-        }
-        Kind::Not(a) => !eval_letter(a, aps, letter)?,
-        Kind::And(ops) => all(ops, true)?,
-        Kind::Or(ops) => all(ops, false)?,
-        Kind::Xor(a, b) => eval_letter(a, aps, letter)? != eval_letter(b, aps, letter)?,
-        Kind::Implies(a, b) => !eval_letter(a, aps, letter)? || eval_letter(b, aps, letter)?,
-        Kind::Equiv(a, b) => eval_letter(a, aps, letter)? == eval_letter(b, aps, letter)?,
-        _ => return None,
-    })
+    rtlplan_logic::response::eval_propositional(f, aps, letter)
 }
 
-/// The conjuncts `G(φ → F p)` (or `G(φ → p)`) of `scenario`'s formula with φ propositional and
-/// `p` a controllable proposition of a tracked motion ([`BehaviourKind::Track`]).
+/// The conjuncts `G(φ → F(p ∨ ¬φ))` (the shipped spelling, owed while φ holds,
+/// [`rtlplan_logic::response::released_response`]), `G(φ → F p)` or `G(φ → p)` of `scenario`'s
+/// formula with φ propositional and `p` a controllable proposition of a tracked motion
+/// ([`BehaviourKind::Track`]).
 pub fn reaction_obligations(scenario: &Scenario, aps: &[String]) -> Vec<Obligation> {
     fn conjuncts<'a>(f: &'a Formula, out: &mut Vec<&'a Formula>) {
         match f.kind() {
@@ -103,9 +86,11 @@ pub fn reaction_obligations(scenario: &Scenario, aps: &[String]) -> Vec<Obligati
         let Kind::Implies(phi, rhs) = body.kind() else {
             continue;
         };
-        let p = match rhs.kind() {
-            Kind::Finally(p) => p,
-            _ => rhs,
+        let released = released_response(phi, rhs);
+        let p = match (&released, rhs.kind()) {
+            (Some(p), _) => p,
+            (None, Kind::Finally(p)) => p,
+            (None, _) => rhs,
         };
         let Some(name) = p.as_ap() else { continue };
         let Some(behaviour) = scenario
@@ -245,6 +230,38 @@ pub fn repetition_lasso(
     (prefix, cycle)
 }
 
+/// A lasso word by reference: (prefix, cycle).
+type Lasso<'a> = (&'a Vec<u64>, &'a Vec<u64>);
+
+/// Which top-level conjuncts of `formula` fail on which of the named lassos, one reason each
+/// (what a failing LTL verdict is about; the oracle alone decides it).
+fn failing_conjuncts(
+    formula: &Formula,
+    aps: &[String],
+    lassos: &[(&str, Lasso<'_>)],
+) -> Vec<String> {
+    let conjuncts: Vec<&Formula> = match formula.kind() {
+        Kind::And(ops) => ops.iter().collect(),
+        _ => vec![formula],
+    };
+    let mut out = Vec::new();
+    for c in conjuncts {
+        let fails: Vec<&str> = lassos
+            .iter()
+            .filter(|(_, (p, cy))| !lasso::holds(c, aps, p, cy))
+            .map(|(name, _)| *name)
+            .collect();
+        if !fails.is_empty() {
+            out.push(format!(
+                "`{}` fails {}",
+                rtlplan_logic::shorten(&c.to_string(), 160),
+                fails.join(" and ")
+            ));
+        }
+    }
+    out
+}
+
 /// Verify the run so far and summarise it; `wall_s` is the wall-clock time it took.
 pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
     let model = record.model;
@@ -265,13 +282,22 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         reasons.push(
             "the sampled (σ_u, σ_c) word violates the specification (LTL oracle)".to_string(),
         );
+        let lassos = [
+            ("on the run's own loop", (&prefix, &cycle)),
+            (
+                "with the final letter held",
+                (&settled_prefix, &settled_cycle),
+            ),
+        ];
+        reasons.extend(failing_conjuncts(&s.formula, &model.ap_names, &lassos));
     }
     let hz = f64::from(s.rates.planner_hz);
     let mut reaction_latency_max_s = 0.0f64;
-    // Measured and reported with a note, not yet part of the verdict: on the whiteboard the
-    // shipped formula keeps other obligations (a started wipe of a stain, the eraser pick)
-    // ahead of `w_left` / `w_right` for up to ~1.7 s (the soak, examples/soak.rs), which the
-    // paper's G(φ → p) would not allow; deciding the verdict on it needs that resolved first.
+    // Measured and reported with a note, not yet part of the verdict: the shipped responses
+    // `G(φ → F p)` keep a response owed after its trigger is gone, and the planner honours
+    // such a stale response before the next one (whiteboard soak seed 58: w_left 0.69 s late);
+    // the verdict needs the paper's G(φ → p) in the formulas first (responses owed while φ
+    // holds, `G(φ → F(p ∨ ¬φ))`, which this check already reads).
     let mut execution_latency_max_s = 0.0f64;
     for ob in reaction_obligations(s, &model.ap_names) {
         let truth = reaction_latency_s(runs, 1.0 / hz, &model.ap_names, &ob);
@@ -285,7 +311,12 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
             &st.behaviour_start_s,
         );
         execution_latency_max_s = execution_latency_max_s.max(exec);
-        if exec > LATENCY_SLACK_S {
+        if exec > s.motion.mixing_s {
+            reasons.push(format!(
+                "note: `{}`: the behaviour ran {exec:.3} s after its trigger, beyond the mixing time {:.2} s (the paper's G(φ → p); not yet in the verdict)",
+                ob.text, s.motion.mixing_s
+            ));
+        } else if exec > LATENCY_SLACK_S {
             reasons.push(format!(
                 "note: `{}`: the behaviour ran {exec:.3} s after its trigger (the paper's G(φ → p) allows {LATENCY_SLACK_S} s, then the mixing time {:.2} s)",
                 ob.text, s.motion.mixing_s
@@ -389,6 +420,9 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         pushes: pert.pushes,
         recovery_max_s: pert.recovery_max_s,
         unrecovered_pushes: pert.unrecovered,
+        pushes_breaching: pert.breaching,
+        recovery_hist: pert.recovery_hist,
+        min_safety_margin_in_push_windows: pert.window_min_m,
         reaction_latency_max_s,
         execution_latency_max_s,
         switches: st.switches,
@@ -520,6 +554,69 @@ mod tests {
             Some(true)
         );
         assert_eq!(eval_letter(&obs[0].trigger, &aps, 1 << l), Some(false));
+    }
+
+    /// Issue 15's "safety ... restored within 1 s after a push ends", end to end through the
+    /// run's safety record: a TCP pushed 2 cm under the board's safe plane that is back 0.5 s
+    /// after the push ends is satisfied (recovery 0.5 s, one breaching push); back after 1.5 s
+    /// it is violated (not recovered); a rebound under the plane 0.1-0.25 s after a push that
+    /// left it safe is part of the perturbation (recovery 0.25 s), and the same dip 2 s after
+    /// the push is a violation outside the windows.
+    #[test]
+    fn a_slow_recovery_after_a_push_violates_the_run() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let m = crate::CompiledScenario::new(&s).unwrap();
+        let bit = |n: &str| 1u64 << m.ap_names.iter().position(|a| a == n).unwrap();
+        let (right, eraser, w_right) = (bit("right"), bit("eraser"), bit("w_right"));
+        let hz = f64::from(s.rates.planner_hz);
+        // The TCP is under the board's plane (margin -0.02 m) while `under(t)`.
+        let verdict = |under: &dyn Fn(f64) -> bool| {
+            let mut letters = crate::record::LetterLog::new();
+            for i in 0..(6.0 * hz) as u64 {
+                let c = if i as f64 / hz >= 0.3 { w_right } else { 0 };
+                letters.push(right | eraser | c, 0);
+            }
+            let mut stats = crate::record::RunStats::new(&m.safety);
+            stats.behaviours = vec![Some(s.controllable_id("w_right").unwrap())];
+            stats.behaviour_start_s = vec![0.0];
+            for k in 1..=6000u32 {
+                let t = f64::from(k) / 1000.0;
+                let z = if under(t) { -0.03 } else { 0.02 };
+                let pushing = (1.0..1.2).contains(&t);
+                stats
+                    .safety
+                    .step(&m.safety, t, [0.45, 0.0, z], None, pushing);
+            }
+            let record = RunRecord {
+                model: &m,
+                seed: 0,
+                sim_time_s: 6.0,
+                letters: &letters,
+                stats: &stats,
+                open_reach: None,
+            };
+            summarize(&record, 1.0)
+        };
+        let quick = verdict(&|t| (1.05..1.7).contains(&t));
+        assert_eq!(quick.verdict, Verdict::Satisfied, "{quick:?}");
+        assert_eq!((quick.pushes, quick.pushes_breaching), (1, 1));
+        assert!((quick.recovery_max_s - 0.5).abs() < 0.01, "{quick:?}");
+        assert_eq!(quick.recovery_hist, [0, 0, 0, 1, 0, 0]);
+        let slow = verdict(&|t| (1.05..2.7).contains(&t));
+        assert_eq!(slow.verdict, Verdict::Violated, "{slow:?}");
+        assert_eq!(slow.unrecovered_pushes, 1);
+        assert_eq!(slow.recovery_hist, [0, 0, 0, 0, 0, 1]);
+        assert!(
+            slow.reasons
+                .iter()
+                .any(|r| r.contains("not restored within 1 s"))
+        );
+        let rebound = verdict(&|t| (1.3..1.45).contains(&t));
+        assert_eq!(rebound.verdict, Verdict::Satisfied, "{rebound:?}");
+        assert!((rebound.recovery_max_s - 0.25).abs() < 0.01, "{rebound:?}");
+        let later = verdict(&|t| (3.2..3.3).contains(&t));
+        assert_eq!(later.verdict, Verdict::Violated, "{later:?}");
+        assert_eq!((later.pushes_breaching, later.unrecovered_pushes), (0, 0));
     }
 
     #[test]

@@ -151,3 +151,45 @@ fn bad_durations_are_refused() {
         assert!(e.to_string().contains("duration"), "{e}");
     }
 }
+
+/// A run whose duration ends while the robot is still wiping a stain settles only once the
+/// wipe's proposition is true in the *recorded* letters: the wiping letter holds still for
+/// more than 3 s (the raster takes ~5 s), and ending there held `eraser & stain & !w_stain`
+/// forever in the verifier's settled lasso (whiteboard soak seeds 62 and 236 ended violated
+/// this way; so did mannequin dense seed 1 000 002 mid-reach, also when the settle read the
+/// monitor's σ_c, which knows one planner tick before the letter log does).
+#[test]
+fn a_run_that_ends_mid_wipe_settles_after_the_wipe() {
+    let s = Scenario::shipped("whiteboard").expect("whiteboard");
+    let m = CompiledScenario::new(&s).expect("compile");
+    let t = Timeline::parse(
+        "[[event]]\nat_s = 0.5\nkind = \"stain\"\ncenter_m = [0.45, -0.25]\nsize_m = [0.10, 0.12]\n",
+        "test",
+        &s,
+    )
+    .expect("timeline");
+    let opts = RunOptions {
+        duration_s: 3.0,
+        seed: 1,
+        record_trace: false,
+        keep_notifications: false,
+    };
+    let out = run(&m, &t, &opts).unwrap();
+    let sm = &out.summary;
+    assert_eq!(
+        sm.verdict,
+        rtlplan_runtime::Verdict::Satisfied,
+        "{}",
+        sm.to_json_line()
+    );
+    assert!(
+        sm.behaviours.iter().any(|b| b == "w_stain"),
+        "{:?}",
+        sm.behaviours
+    );
+    assert!(
+        sm.sim_seconds > 6.0,
+        "settled mid-wipe at {} s",
+        sm.sim_seconds
+    );
+}

@@ -234,11 +234,37 @@ impl<'a> Tableau<'a> {
                 }
                 acc
             }
-            Kind::Globally(b) => {
-                let e = self.expand(b)?;
-                let later = self.postpone(f, false)?;
-                self.product(&e, &later)?
-            }
+            Kind::Globally(b) => match recurrence(b) {
+                // G F c: c now, or postpone c with G F c alone as the next obligation (the
+                // generic rule would also carry F c, a second state per recurrence: 2^k
+                // states for k of them, which the shipped responses G(φ -> F(p | !φ)) are).
+                Some(c) => {
+                    let e = self.expand(&c)?;
+                    let again = vec![f.clone()];
+                    let mut acc: Vec<Term> = e
+                        .iter()
+                        .map(|t| Term {
+                            next: union(&t.next, &again),
+                            ..t.clone()
+                        })
+                        .collect();
+                    let prom = self.promise(f)?;
+                    insert_pruned(
+                        &mut acc,
+                        Term {
+                            cube: Cube::TRUE,
+                            next: again,
+                            prom,
+                        },
+                    );
+                    acc
+                }
+                None => {
+                    let e = self.expand(b)?;
+                    let later = self.postpone(f, false)?;
+                    self.product(&e, &later)?
+                }
+            },
             Kind::Until(a, b) | Kind::WeakUntil(a, b) => {
                 let strong = matches!(f.kind(), Kind::Until(..));
                 let mut acc = (*self.expand(b)?).clone();
@@ -374,6 +400,25 @@ impl<'a> Tableau<'a> {
             }
         }
         Ok(TableauResult { tgba, sets })
+    }
+}
+
+/// `F c` or `F c1 | … | F cn` (= `F(c1 | … | cn)`): the `c` under `G` that makes `G b` a
+/// recurrence `G F c`.
+fn recurrence(b: &Formula) -> Option<Formula> {
+    match b.kind() {
+        Kind::Finally(c) => Some(c.clone()),
+        Kind::Or(ops) => {
+            let cs: Option<Vec<Formula>> = ops
+                .iter()
+                .map(|o| match o.kind() {
+                    Kind::Finally(c) => Some(c.clone()),
+                    _ => None,
+                })
+                .collect();
+            cs.map(Formula::or)
+        }
+        _ => None,
     }
 }
 
