@@ -13,6 +13,11 @@
 //! one-hot graph has an accepting cycle reachable from the state. When it holds,
 //! the planner never deadlocks whatever the environment does (each step keeps
 //! the run in such a state), and the word is accepted once σ_u stops changing.
+//!
+//! With exclusive groups on the model ([`PlannerModel::set_exclusive_groups`]) every part
+//! of the analysis ranges over the σ_u the environment can produce only (at most one member
+//! of each group true): reachability, the (state, σ_u) pairs, the one-hot emptiness check
+//! and the closed loop; [`Analysis::legal_env_only`] says so.
 
 use std::collections::{HashMap, VecDeque};
 
@@ -32,8 +37,12 @@ pub struct Analysis {
     pub states: usize,
     /// States reachable with letters of at most one controllable true.
     pub reachable_states: usize,
-    /// σ_u valuations distinguished (over the uncontrollables the automaton mentions).
+    /// σ_u valuations distinguished (over the uncontrollables the automaton mentions; with
+    /// exclusive groups, only those with at most one member of each group true).
     pub env_valuations: usize,
+    /// The model's exclusive groups restrict σ_u: every count here ranges over the σ_u the
+    /// environment can produce only (reachable states included).
+    pub legal_env_only: bool,
     /// (reachable state, σ_u) pairs with a plan.
     pub pairs_plan: usize,
     /// (reachable state, σ_u) pairs without (deadlocks).
@@ -100,6 +109,7 @@ pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis,
     let envs = model.num_envs();
     let slots = model.slots();
     let env_names = |e: usize| model.env_names(e);
+    let legal = model.env_legality();
 
     // Shortest one-hot letter paths from the initial state (witness tree).
     let mut parent: Vec<Option<(StateId, usize, u16)>> = vec![None; n];
@@ -111,7 +121,7 @@ pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis,
             if seen[edge.dst as usize] {
                 continue;
             }
-            if let Some((e, s)) = (0..envs).find_map(|e| {
+            if let Some((e, s)) = (0..envs).filter(|&e| legal[e]).find_map(|e| {
                 let m = model.slot_mask(q as usize, k, model.env_valuation(e));
                 (m != 0).then(|| (e, m.trailing_zeros() as u16))
             }) {
@@ -140,12 +150,14 @@ pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis,
     let (mut pairs_plan, mut pairs_deadlock) = (0, 0);
     let mut chosen = vec![false; slots];
     let mut buf = PlanBuf::new(n);
+    // `seen`: reachable with legal letters (without groups exactly `model.is_reachable`).
+    let reachable = |q: StateId| seen[q as usize];
     for q in 0..n as StateId {
         budget.check()?;
-        if !model.is_reachable(q) {
+        if !reachable(q) {
             continue;
         }
-        for e in 0..envs {
+        for e in (0..envs).filter(|&e| legal[e]) {
             if model.plan_distance(e, q).is_none() {
                 pairs_deadlock += 1;
                 violations.push(Violation {
@@ -172,8 +184,9 @@ pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis,
 
     // Emptiness: an accepting state reachable from the initial state and on a cycle.
     let any_letter = |_q: usize, _k: usize| true;
-    let one_hot =
-        |q: usize, k: usize| (0..envs).any(|e| model.slot_mask(q, k, model.env_valuation(e)) != 0);
+    let one_hot = |q: usize, k: usize| {
+        (0..envs).any(|e| legal[e] && model.slot_mask(q, k, model.env_valuation(e)) != 0)
+    };
     let unsatisfiable = !has_accepting_lasso(model, &any_letter);
     let unsatisfiable_one_hot = !has_accepting_lasso(model, &one_hot);
 
@@ -214,8 +227,9 @@ pub fn analyze_within(model: &PlannerModel, budget: &Budget) -> Result<Analysis,
 
     Ok(Analysis {
         states: n,
-        reachable_states: (0..n as StateId).filter(|&q| model.is_reachable(q)).count(),
-        env_valuations: envs,
+        reachable_states: (0..n as StateId).filter(|&q| reachable(q)).count(),
+        env_valuations: legal.iter().filter(|&&l| l).count(),
+        legal_env_only: model.has_exclusive_groups(),
         pairs_plan,
         pairs_deadlock,
         assumption1: violations.is_empty(),
@@ -238,13 +252,14 @@ struct ClosedLoop {
 }
 
 /// Breadth-first search over the planner's own configurations: at each tick
-/// the environment picks any σ_u, the planner chooses and steps. A
-/// configuration where `choose` holds is a deadlock the environment can force.
+/// the environment picks any σ_u it can produce, the planner chooses and steps.
+/// A configuration where `choose` holds is a deadlock the environment can force.
 fn closed_loop(model: &PlannerModel, budget: &Budget) -> Result<ClosedLoop, Exhausted> {
     // One configuration in `nodes` and `index` (two copies of the state, its
     // heap part, the hash slot).
     let node_bytes = 2 * std::mem::size_of::<PlannerState>() + 64;
     let envs = model.num_envs();
+    let legal = model.env_legality();
     let mut index: HashMap<PlannerState, usize> = HashMap::new();
     let mut nodes: Vec<(PlannerState, Option<(usize, usize)>)> = Vec::new();
     let start = PlannerState::new(model);
@@ -255,7 +270,7 @@ fn closed_loop(model: &PlannerModel, budget: &Budget) -> Result<ClosedLoop, Exha
     let mut i = 0;
     while i < nodes.len() {
         budget.check()?;
-        for e in 0..envs {
+        for e in (0..envs).filter(|&e| legal[e]) {
             let v = model.env_valuation(e);
             let st = &nodes[i].0;
             let b = st.choose(model, v);
@@ -293,6 +308,81 @@ fn closed_loop(model: &PlannerModel, budget: &Budget) -> Result<ClosedLoop, Exha
         exhaustive,
         deadlocks,
     })
+}
+
+/// The (state, σ_u) pairs the attached strategy wins from, for reports (`rtlplan plan
+/// --all`'s `winning`).
+#[derive(Clone, Debug)]
+pub struct StrategyPairs {
+    /// `[q * num_envs + e]`.
+    pub wins: Vec<bool>,
+    /// The search of a counting strategy's plays covered every configuration (always true
+    /// for the other strategies).
+    pub exhaustive: bool,
+}
+
+impl StrategyPairs {
+    pub fn wins(&self, envs: usize, q: StateId, e: usize) -> bool {
+        self.wins[q as usize * envs + e]
+    }
+}
+
+/// Which (state, σ_u index) pairs the model's attached strategy wins from. With a Büchi
+/// [`crate::StrategyTable`]: its winning pairs. With a counting strategy (bounded synthesis
+/// on the negation, which wins from histories, not from automaton states): the pairs its
+/// guaranteed plays meet, i.e. some configuration of a Mealy run from the initial state
+/// (the environment playing any σ_u it can produce, the planner choosing, then stepping)
+/// whose counting node is safe is committed to `q` (the state its plan runs from), with
+/// `e` the σ_u played next; from there the strategy wins. A pair it never meets reads
+/// false even where another history would win. The search is bounded like
+/// the closed loop's ([`MAX_CLOSED_LOOP_CONFIGS`]). Without a strategy: none.
+pub fn strategy_pairs(model: &PlannerModel) -> StrategyPairs {
+    let (n, envs) = (model.num_states(), model.num_envs());
+    let mut wins = vec![false; n * envs];
+    if let Some(st) = model.strategy() {
+        for q in 0..n as StateId {
+            for e in 0..envs {
+                wins[q as usize * envs + e] = model.env_legal(e) && st.wins(q, e);
+            }
+        }
+        return StrategyPairs {
+            wins,
+            exhaustive: true,
+        };
+    }
+    if model.counting_strategy().is_none() {
+        return StrategyPairs {
+            wins,
+            exhaustive: true,
+        };
+    }
+    let legal = model.env_legality();
+    let start = PlannerState::new(model);
+    let mut index: std::collections::HashSet<PlannerState> = [start.clone()].into();
+    let mut queue = VecDeque::from([start]);
+    let mut exhaustive = true;
+    while let Some(st) = queue.pop_front() {
+        if !st.counting_guaranteed() {
+            continue;
+        }
+        for e in (0..envs).filter(|&e| legal[e]) {
+            wins[st.state() as usize * envs + e] = true;
+            let v = model.env_valuation(e);
+            let b = st.choose(model, v);
+            let mut next = st.clone();
+            next.step(model, v, model.behaviour_letter(b));
+            if index.contains(&next) {
+                continue;
+            }
+            if index.len() >= MAX_CLOSED_LOOP_CONFIGS {
+                exhaustive = false;
+                continue;
+            }
+            index.insert(next.clone());
+            queue.push_back(next);
+        }
+    }
+    StrategyPairs { wins, exhaustive }
 }
 
 /// Is there an accepting state reachable from the initial state that reaches

@@ -60,7 +60,10 @@ pub mod game;
 pub mod model;
 pub mod state;
 
-pub use analysis::{Analysis, Violation, WitnessStep, analyze, analyze_within, behaviour_names};
+pub use analysis::{
+    Analysis, StrategyPairs, Violation, WitnessStep, analyze, analyze_within, behaviour_names,
+    strategy_pairs,
+};
 pub use error::PlannerError;
 pub use game::report::{Guarantees, guarantee};
 pub use game::strategy::StrategyTable;

@@ -186,19 +186,24 @@ impl PlannerModel {
             m.build_env(e, &mut any_edge)?;
         }
         // One-hot reachability over the union of the filtered graphs.
-        let mut reach = vec![false; n];
-        let mut stack = vec![m.aut.initial];
-        reach[m.aut.initial as usize] = true;
+        m.reachable = m.reach(&|q, k| any_edge[q][k]);
+        Ok(m)
+    }
+
+    /// States reachable from the initial state over the edges `usable(state, edge index)`.
+    fn reach(&self, usable: &dyn Fn(usize, usize) -> bool) -> Vec<bool> {
+        let mut reach = vec![false; self.n];
+        let mut stack = vec![self.aut.initial];
+        reach[self.aut.initial as usize] = true;
         while let Some(q) = stack.pop() {
-            for (k, edge) in m.aut.states[q as usize].edges.iter().enumerate() {
-                if any_edge[q as usize][k] && !reach[edge.dst as usize] {
+            for (k, edge) in self.aut.states[q as usize].edges.iter().enumerate() {
+                if usable(q as usize, k) && !reach[edge.dst as usize] {
                     reach[edge.dst as usize] = true;
                     stack.push(edge.dst);
                 }
             }
         }
-        m.reachable = reach;
-        Ok(m)
+        reach
     }
 
     /// Slot mask of edge `k` of `q` under env valuation `base`: bit s when slot s enables it.
@@ -313,7 +318,8 @@ impl PlannerModel {
         1 << self.u_aps.len()
     }
 
-    /// Is `q` reachable from the initial state by letters with at most one controllable true?
+    /// Is `q` reachable from the initial state by letters with at most one controllable true
+    /// (and, with exclusive groups, σ_u the environment can produce)?
     pub fn is_reachable(&self, q: StateId) -> bool {
         self.reachable[q as usize]
     }
@@ -381,7 +387,8 @@ impl PlannerModel {
     /// environment play a σ_u with two members of a group: an assumption on
     /// the environment, exact because the session cannot produce such a σ_u.
     /// Names the model does not know are ignored (a group then constrains its
-    /// known members). Set it before solving; the plan tables do not change.
+    /// known members). Set it before solving; the plan tables do not change, reachability
+    /// ([`Self::is_reachable`]) does.
     pub fn set_exclusive_groups(&mut self, groups: &[Vec<String>]) {
         self.exclusive = groups
             .iter()
@@ -392,6 +399,13 @@ impl PlannerModel {
             })
             .filter(|m: &Valuation| m.count_ones() > 1)
             .collect();
+        // Reachable with the letters the environment can produce (one-hot σ_c as always).
+        let legal = self.env_legality();
+        let usable = |q: usize, k: usize| {
+            (0..self.num_envs())
+                .any(|e| legal[e] && self.slot_mask(q, k, self.env_valuation(e)) != 0)
+        };
+        self.reachable = self.reach(&usable);
     }
 
     /// Whether the environment can produce σ_u index `e` (no exclusive group

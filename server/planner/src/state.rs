@@ -58,8 +58,11 @@
 //! the behaviour [`PlannerState::step`] returns are Algorithm 1's when that
 //! slot keeps the node safe (σ_u assumed unchanged for `step`), else the first
 //! safe slot in the tie-break order, and the output is `guaranteed`. The
-//! automaton states, plan and status are tracked as without a strategy (the
-//! plan may then differ from the behaviour). A letter that leaves the safe
+//! automaton states, plan and status are tracked as without a strategy: the
+//! plan stays Algorithm 1's (a counting strategy has no walk over this
+//! automaton's states: its memory is the negation's counting function), and
+//! [`StepOutput::off_plan`] marks the ticks where the strategy's behaviour is
+//! not the plan's next edge. A letter that leaves the safe
 //! region (a σ_c the strategy did not pick, or several behaviours at once)
 //! ends the guarantee for the rest of the run ("outside guarantees",
 //! Algorithm 1 from then on) until [`PlannerState::reset`].
@@ -94,6 +97,9 @@ pub struct StepOutput {
     pub progress: usize,
     /// The plan is the winning strategy's (false: outside guarantees, or no strategy).
     pub guaranteed: bool,
+    /// The behaviour is a counting strategy's choice and differs from the plan's next
+    /// edge (the plan shown is Algorithm 1's; the strategy deviates from it here).
+    pub off_plan: bool,
 }
 
 /// The current plan, borrowed from a [`PlannerState`].
@@ -107,6 +113,9 @@ pub struct PlanView<'a> {
     cycle_slots: &'a [u16],
     /// Edges already taken: `< prefix edges` in the prefix, then inside the cycle.
     pub progress: usize,
+    /// The plan is the Büchi strategy's walk under constant σ_u (false: Algorithm 1's
+    /// plan, also under a counting strategy, see [`StepOutput::off_plan`]).
+    pub strategy_walk: bool,
 }
 
 impl PlanView<'_> {
@@ -204,6 +213,7 @@ impl PlannerState {
                 status: Status::Replanned,
                 progress: 0,
                 guaranteed: false,
+                off_plan: false,
             },
         };
         s.set[q0 as usize / 64] = 1 << (q0 % 64);
@@ -229,6 +239,7 @@ impl PlannerState {
             status: Status::Replanned,
             progress: 0,
             guaranteed: false,
+            off_plan: false,
         };
     }
 
@@ -310,9 +321,10 @@ impl PlannerState {
                 Status::Deadlock
             }
         };
-        let (behaviour, guaranteed) = match self.counting_pick(model, e, self.next_behaviour()) {
+        let planned = self.next_behaviour();
+        let (behaviour, guaranteed) = match self.counting_pick(model, e, planned) {
             Some(b) => (b, true),
-            None => (self.next_behaviour(), self.has_plan && self.guided),
+            None => (planned, self.has_plan && self.guided),
         };
         self.last = StepOutput {
             behaviour,
@@ -320,6 +332,7 @@ impl PlannerState {
             status,
             progress: self.pos,
             guaranteed,
+            off_plan: behaviour != planned,
         };
         self.last
     }
@@ -488,6 +501,7 @@ impl PlannerState {
             prefix_slots: &self.plan.prefix_slots,
             cycle_slots: &self.plan.cycle_slots,
             progress: self.pos,
+            strategy_walk: self.guided,
         })
     }
 

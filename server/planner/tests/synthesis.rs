@@ -915,3 +915,93 @@ fn exclusive_groups_are_environment_assumptions() {
     );
     assert!(changed > 0, "no verdict depended on the group");
 }
+
+/// The next behaviour of the plan a run shows (its next edge), from its `PlanView`.
+fn plan_next(st: &PlannerState) -> Option<PlannedBehaviour> {
+    let p = st.plan()?;
+    let prefix_edges = p.prefix.len() - 1;
+    if p.progress < prefix_edges {
+        p.prefix_behaviours().nth(p.progress)
+    } else {
+        p.cycle_behaviours().nth(p.progress - prefix_edges)
+    }
+}
+
+/// Issue 12, the plan view under a counting strategy: the plan a run shows stays
+/// Algorithm 1's (`strategy_walk` false) and `StepOutput::off_plan` is exactly "the
+/// behaviour returned is not the shown plan's next edge". Without a strategy it never is;
+/// on bounded-synthesis specs where Algorithm 1 alone fails, the strategy deviates at some
+/// tick of the closed loop (else it would be Algorithm 1).
+#[test]
+fn counting_strategies_mark_where_they_leave_the_shown_plan() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let (mut bounded, mut deviating, mut ticks_off) = (0, 0, 0usize);
+    for seed in 0..1500u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=2);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=3);
+        let g = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let a = random_assumption(&mut rng, &unc[..nu]);
+        let f = Formula::implies(a, g);
+        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
+        let neg_f = Formula::not(f.clone());
+        let negation = || Some(tr(&neg_f, &aps, false));
+        let (_, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
+        if !matches!(syn.method, rtlplan_planner::Method::BoundedRobot { .. }) {
+            continue;
+        }
+        bounded += 1;
+        let mut plain = m.clone();
+        plain.set_counting_strategy(None);
+        let mut any_off = false;
+        for _ in 0..8 {
+            let envs = m.num_envs();
+            let word: Vec<usize> = (0..40).map(|_| rng.random_range(0..envs)).collect();
+            for (model, counting) in [(&m, true), (&plain, false)] {
+                let mut st = PlannerState::new(model);
+                for (t, &e) in word.iter().enumerate() {
+                    let v = model.env_valuation(e);
+                    let b = st.choose(model, v);
+                    let out = st.step(model, v, model.behaviour_letter(b));
+                    let shown = plan_next(&st);
+                    assert!(
+                        st.plan().is_none_or(|p| !p.strategy_walk),
+                        "seed {seed} tick {t}: a run under a counting strategy shows a strategy walk"
+                    );
+                    let expected = shown != Some(out.behaviour)
+                        && !(shown.is_none() && out.behaviour == PlannedBehaviour::Hold);
+                    assert_eq!(
+                        out.off_plan, expected,
+                        "seed {seed} tick {t}: {f}: off_plan {} but behaviour {:?}, plan's next {shown:?}",
+                        out.off_plan, out.behaviour
+                    );
+                    if !counting {
+                        assert!(
+                            !out.off_plan,
+                            "seed {seed} tick {t}: off plan without a strategy"
+                        );
+                    }
+                    if out.off_plan {
+                        ticks_off += 1;
+                        any_off = true;
+                    }
+                }
+            }
+        }
+        deviating += any_off as usize;
+    }
+    println!(
+        "bounded-synthesis specs: {bounded}; specs whose strategy leaves the shown plan on some random tick: {deviating}; off-plan ticks: {ticks_off}"
+    );
+    assert!(
+        bounded >= 20,
+        "too few bounded-synthesis verdicts: {bounded}"
+    );
+    assert!(
+        deviating > 0,
+        "the counting strategy never left Algorithm 1's plan"
+    );
+}
