@@ -1147,3 +1147,97 @@ async fn counter_strategy_in_the_spec_check_and_the_live_session() {
     );
     server.stop().await;
 }
+
+/// Issue 12: exclusive groups for a bare formula (`exclusive` in `POST /api/specs/check`) and
+/// for an uploaded automaton (`?exclusive=` on `POST /api/automata/hoa`): the game and the
+/// analysis range over the σ_u they allow, bad groups are 422 `invalid_exclusive` at their
+/// field. `G(a -> s) & G(b -> t)` needs two behaviours at once when `a` and `b` come
+/// together: unrealizable, realizable when at most one of them is set.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn exclusive_groups_in_the_spec_check_and_the_hoa_upload() {
+    let server = rtlplan_api::start(ServerConfig {
+        start_paused: true,
+        ..config("exclusive")
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    let f = "G(a -> s) & G(b -> t)";
+    let req = |groups: Value| json!({"formula": f, "uncontrollable": ["a", "b"], "controllable": ["s", "t"], "exclusive": groups});
+    let free = post(a, "/api/specs/check", &req(json!([]))).await;
+    assert_eq!(free.status, 200, "{}", free.text());
+    let free = free.json();
+    assert_eq!(free["realizability"]["verdict"], "unrealizable", "{free}");
+    assert_eq!(free["assumption1"]["legal_env_only"], false);
+    let one = post(a, "/api/specs/check", &req(json!([["a", "b"]])))
+        .await
+        .json();
+    assert_eq!(one["realizability"]["verdict"], "realizable", "{one}");
+    assert_eq!(one["realizability"]["depends_on_groups"], true);
+    assert_eq!(one["assumption1"]["legal_env_only"], true);
+    assert_eq!(one["assumption1"]["env_valuations"], 3);
+    for (bad, path) in [
+        (json!([["a", "s"]]), "exclusive[0]"),
+        (json!([["a", "b"], ["b"]]), "exclusive[1]"),
+        (json!([["a", "nope"]]), "exclusive[0]"),
+    ] {
+        let r = post(a, "/api/specs/check", &req(bad.clone())).await;
+        assert_error(&r, 422, "invalid_exclusive");
+        assert_eq!(r.json()["details"][0]["path"], path, "{bad}");
+    }
+    let toml = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/whiteboard.toml"
+    ))
+    .unwrap();
+    let r = post(
+        a,
+        "/api/specs/check",
+        &json!({"scenario_toml": toml, "exclusive": [["left", "right"]]}),
+    )
+    .await;
+    assert_error(&r, 422, "invalid_exclusive");
+
+    // The same specification as an automaton upload.
+    let aps: Vec<String> = ["a", "b", "s", "t"].map(String::from).to_vec();
+    let aut = rtlplan_automaton::translate(
+        &rtlplan_logic::parse(f).unwrap(),
+        &rtlplan_automaton::TranslateOptions {
+            aps: Some(aps),
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    let text = rtlplan_automaton::to_hoa(&aut, None);
+    let upload = |q: &str| {
+        let path = format!("/api/automata/hoa?{q}");
+        let body = text.clone().into_bytes();
+        async move { http_typed(a, "POST", &path, Some(&body), "text/plain", "").await }
+    };
+    let r = upload("uncontrollable=a,b&controllable=s,t").await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    assert_eq!(r.json()["realizability"]["verdict"], "unrealizable");
+    let r = upload("uncontrollable=a,b&controllable=s,t&exclusive=a,b").await;
+    assert_eq!(r.status, 200, "{}", r.text());
+    let j = r.json();
+    assert_eq!(j["realizability"]["verdict"], "realizable", "{j}");
+    assert_eq!(j["assumption1"]["legal_env_only"], true);
+    assert_error(
+        &upload("uncontrollable=a,b&controllable=s,t&exclusive=a,t").await,
+        422,
+        "invalid_exclusive",
+    );
+    assert_error(&upload("exclusive=a,b").await, 422, "invalid_exclusive");
+    // The authors' two_DS automaton with one selection at a time (skipped without the data):
+    // realizable, and no deadlock the environment can drive Algorithm 1 into.
+    if let Some(hoa) = rtlplan_testdata::read_to_string("automata/two_DS.hoa") {
+        let path =
+            "/api/automata/hoa?uncontrollable=w,x,y,z&controllable=a,b,c,d,e&exclusive=w,x,y,z";
+        let r = http_typed(a, "POST", path, Some(hoa.as_bytes()), "text/plain", "").await;
+        assert_eq!(r.status, 200, "{}", r.text());
+        let j = r.json();
+        assert_eq!(j["realizability"]["verdict"], "realizable");
+        assert_eq!(j["assumption1"]["closed_loop_deadlocks"], 0);
+        assert_eq!(j["assumption1"]["assumption1"], true);
+    }
+}

@@ -36,6 +36,7 @@ fn bench(c: &mut Criterion) {
     let plan = Plan {
         prefix: vec![1, 2, 3],
         cycle: vec![3, 4],
+        strategy_walk: false,
     };
     c.bench_function("bridge_frame_json_60hz", |b| {
         b.iter(|| frame_json(&p, 7, &names, &plan).to_string())

@@ -531,10 +531,17 @@ async fn bridge_task(
                 }
                 Report::Note { generation, note } => {
                     let cur = live.current_for(generation);
-                    if let Notification::PlanChanged { prefix, cycle, .. } = &note {
+                    if let Notification::PlanChanged {
+                        prefix,
+                        cycle,
+                        strategy_walk,
+                        ..
+                    } = &note
+                    {
                         plan = Plan {
                             prefix: prefix.clone(),
                             cycle: cycle.clone(),
+                            strategy_walk: *strategy_walk,
                         };
                         plan_generation = generation;
                     }

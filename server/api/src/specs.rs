@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use crate::config::Limits;
-use crate::error::{ApiError, Span};
+use crate::error::{ApiError, Detail, Span};
 use crate::scenarios::{check_formula_limits, inline};
 
 /// `POST /api/specs/check`: a formula with its partition, or a whole scenario file.
@@ -32,6 +32,12 @@ pub struct CheckRequest {
     /// Accept general LTL (with warnings) instead of requiring the RTL grammar.
     #[serde(default)]
     pub allow_ltl: bool,
+    /// With `formula`: groups of uncontrollables of which the environment sets at most one
+    /// at a time (e.g. `[["w", "x", "y", "z"]]`), an assumption of the game and of the
+    /// Assumption-1 analysis (`assumption1.legal_env_only`), as a scenario's exclusive groups
+    /// are. Not with `scenario_toml` (its uncontrollables' `group` declares them).
+    #[serde(default)]
+    pub exclusive: Vec<Vec<String>>,
 }
 
 #[derive(Clone, Debug, Serialize, ToSchema)]
@@ -165,11 +171,10 @@ pub fn check(
         limits,
         path,
     )?;
+    let groups = exclusive_groups(&req.exclusive, scenario.is_some(), &sig)?;
     let opts = CompileOptions {
         // A scenario's exclusive groups are assumptions of its game, as in its runs.
-        exclusive_groups: scenario
-            .as_ref()
-            .map_or_else(Vec::new, |s| s.exclusive_groups()),
+        exclusive_groups: scenario.as_ref().map_or(groups, |s| s.exclusive_groups()),
         ..compile_options(req.allow_ltl, limits, budget)
     };
     let check = check_spec(at, &sig, assume, &opts)
@@ -193,6 +198,33 @@ pub fn check(
         }));
     }
     Ok(out)
+}
+
+/// A request's exclusive groups over `sig` (`rtlplan_runtime::compile::check_exclusive_groups`),
+/// or a 422 `invalid_exclusive` at `exclusive[i]`; none allowed beside a scenario (`scenario`),
+/// which declares its own.
+pub fn exclusive_groups(
+    groups: &[Vec<String>],
+    scenario: bool,
+    sig: &Signature,
+) -> Result<Vec<Vec<String>>, ApiError> {
+    if groups.is_empty() {
+        return Ok(Vec::new());
+    }
+    if scenario {
+        let msg = "a scenario declares its exclusive groups (its uncontrollables' `group`); drop `exclusive`";
+        return Err(ApiError::invalid("invalid_exclusive", msg)
+            .with_details(vec![Detail::field("exclusive", msg)]));
+    }
+    let groups: Vec<Vec<String>> = groups
+        .iter()
+        .map(|g| g.iter().map(|n| n.trim().to_string()).collect())
+        .collect();
+    rtlplan_runtime::compile::check_exclusive_groups(&groups, sig).map_err(|(i, msg)| {
+        ApiError::invalid("invalid_exclusive", msg.clone())
+            .with_details(vec![Detail::field(format!("exclusive[{i}]"), msg)])
+    })?;
+    Ok(groups)
 }
 
 /// The server's compile options: its AP and translation-time limits and a job's `budget`

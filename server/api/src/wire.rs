@@ -77,13 +77,16 @@ const STATUS_NAMES: &[(u32, &str)] = &[
     (status::PERSON_PRESENT, "person_present"),
     (status::TEACH, "teach"),
     (status::RECORDING, "recording"),
+    (status::OFF_PLAN, "off_plan"),
 ];
 
-/// The latest plan from `PlanChanged` notifications (prefix, cycle of automaton states).
+/// The latest plan from `PlanChanged` notifications (prefix, cycle of automaton states;
+/// `strategy_walk`: the Büchi strategy's walk, else Algorithm 1's plan).
 #[derive(Clone, Debug, Default, Serialize)]
 pub struct Plan {
     pub prefix: Vec<u32>,
     pub cycle: Vec<u32>,
+    pub strategy_walk: bool,
 }
 
 /// The `frame` message: the runtime frame verbatim plus names, plan, pacing and loop stats.

@@ -227,7 +227,10 @@ pub fn check_spec(
         let alone = translate(f, &opts.translate(&aps, true))
             .ok()
             .and_then(|aut| PlannerModel::new(aut, &u, &c).ok())
-            .map(|m| solve(&m, None, &solve_opts).verdict);
+            .map(|mut m| {
+                m.set_exclusive_groups(&opts.exclusive_groups);
+                solve(&m, None, &solve_opts).verdict
+            });
         budget.check()?;
         planned.guarantees.depends_on_assumptions = alone.map(|v| v != planned.guarantees.verdict);
     }
@@ -260,12 +263,13 @@ fn plan_stage(
         }
     };
     budget.check()?;
+    // Groups first: the analysis, like the game, ranges over the σ_u they allow.
+    model.set_exclusive_groups(&opts.exclusive_groups);
     let analysis = analyze_within(&model, budget)?;
     let solve_opts = SolveOptions {
         budget: budget.clone(),
         ..SolveOptions::default()
     };
-    model.set_exclusive_groups(&opts.exclusive_groups);
     let free = model.has_exclusive_groups().then(|| model.clone());
     let (mut guarantees, _) = guarantee(&mut model, negation, &solve_opts);
     budget.check()?;
@@ -394,6 +398,57 @@ fn offset_of(src: &str, line: usize, column: usize) -> usize {
         off += l.len();
     }
     src.len()
+}
+
+/// Check exclusive groups given with a bare formula or an automaton (a scenario's come from
+/// its uncontrollables' `group`): every member an uncontrollable of `sig`, at least two
+/// members, none twice. `Err((group index, message))`.
+pub fn check_exclusive_groups(
+    groups: &[Vec<String>],
+    sig: &Signature,
+) -> Result<(), (usize, String)> {
+    for (i, g) in groups.iter().enumerate() {
+        if g.len() < 2 {
+            return Err((
+                i,
+                format!(
+                    "exclusive group {:?} needs at least two uncontrollables",
+                    g.join(",")
+                ),
+            ));
+        }
+        for (j, name) in g.iter().enumerate() {
+            if !sig.uncontrollable.contains(name) {
+                let what = if sig.controllable.contains(name) {
+                    "is controllable (only the environment's propositions form groups)"
+                } else {
+                    "is not a declared uncontrollable"
+                };
+                return Err((i, format!("exclusive group member `{name}` {what}")));
+            }
+            if g[..j].contains(name) {
+                return Err((i, format!("exclusive group lists `{name}` twice")));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Exclusive groups as written on a command line or in a query: groups separated by `;`,
+/// members by `,` (blanks trimmed, empty entries dropped).
+pub fn parse_exclusive_groups<'a>(groups: impl IntoIterator<Item = &'a str>) -> Vec<Vec<String>> {
+    groups
+        .into_iter()
+        .flat_map(|g| g.split(';'))
+        .map(|g| {
+            g.split(',')
+                .map(str::trim)
+                .filter(|x| !x.is_empty())
+                .map(String::from)
+                .collect::<Vec<_>>()
+        })
+        .filter(|g| !g.is_empty())
+        .collect()
 }
 
 /// The scenario's partition as an RTL signature (declaration order).

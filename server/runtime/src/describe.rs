@@ -57,6 +57,16 @@ pub struct RealizabilityInfo {
     pub initial_winning: bool,
     pub losing_states: Vec<rtlplan_automaton::StateId>,
     pub depends_on_assumptions: Option<bool>,
+    /// The strategy the planner follows: `table` (Büchi game, per (state, σ_u) pair),
+    /// `counting` (bounded synthesis on the negation: a counting node per run; the plan
+    /// shown stays Algorithm 1's, frames flag `off_plan` where the strategy deviates) or
+    /// `none`.
+    pub strategy: &'static str,
+    /// With the `counting` strategy: the counting functions it keeps safe.
+    pub counting_nodes: Option<usize>,
+    /// With exclusive groups: whether the verdict holds only because the environment sets at
+    /// most one member of each group (`None`: no groups).
+    pub depends_on_groups: Option<bool>,
     pub counter_strategy: Option<CounterPlay>,
 }
 
@@ -70,6 +80,9 @@ impl RealizabilityInfo {
             initial_winning: g.initial_winning,
             losing_states: g.losing_states.clone(),
             depends_on_assumptions: g.depends_on_assumptions,
+            strategy: g.strategy,
+            counting_nodes: g.counting_nodes,
+            depends_on_groups: g.depends_on_groups,
             counter_strategy: g.counter_strategy.clone(),
         }
     }

@@ -38,6 +38,9 @@ pub mod status {
     pub const TEACH: u32 = 1 << 10;
     /// A demonstration is being recorded.
     pub const RECORDING: u32 = 1 << 11;
+    /// The planner's counting strategy (bounded synthesis) runs a behaviour other than the
+    /// shown plan's next edge: the plan is Algorithm 1's, the strategy deviates from it.
+    pub const OFF_PLAN: u32 = 1 << 12;
 }
 
 /// State of the scenario's object (eraser / towel).

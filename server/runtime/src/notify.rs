@@ -20,6 +20,9 @@ pub enum Notification {
         prefix: Vec<u32>,
         cycle: Vec<u32>,
         behaviour: Option<u16>,
+        /// The plan is the Büchi strategy's walk (false: Algorithm 1's plan, also under a
+        /// counting strategy, whose deviations frames flag as `off_plan`).
+        strategy_walk: bool,
     },
     /// The executed behaviour changed.
     BehaviourSwitched {

@@ -15,7 +15,9 @@ use axum::http::{HeaderMap, header};
 use rtlplan_automaton::{AutomatonJson, HoaError, parse_hoa, to_json};
 use rtlplan_logic::rtl::Signature;
 use rtlplan_planner::{Analysis, Guarantees};
-use rtlplan_runtime::compile::{Where, check_automaton};
+use rtlplan_runtime::compile::{
+    CompileOptions, Where, check_automaton, check_exclusive_groups, parse_exclusive_groups,
+};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{ApiError, Detail, Span};
@@ -150,12 +152,15 @@ fn read_hoa(src: &str, max_states: usize) -> Result<rtlplan_automaton::Automaton
     Ok(aut)
 }
 
-/// `?uncontrollable=a,b&controllable=c,d`: the partition to analyse the automaton over.
+/// `?uncontrollable=a,b&controllable=c,d&exclusive=a,b;c,d`: the partition to analyse the
+/// automaton over, and groups of uncontrollables the environment sets at most one of at a
+/// time (groups separated by `;`, members by `,`).
 #[derive(Clone, Debug, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct HoaQuery {
     pub uncontrollable: Option<String>,
     pub controllable: Option<String>,
+    pub exclusive: Option<String>,
 }
 
 /// The upload's report: the automaton as the GUI draws it and, over a partition, the
@@ -214,6 +219,38 @@ fn partition(
     })
 }
 
+/// The exclusive groups of an upload: the query's (checked over the partition; 422
+/// `invalid_exclusive` at `exclusive` without a partition or with a bad member), else with
+/// the live scenario's partition its groups (restricted to the automaton's propositions by
+/// the model), else none.
+fn upload_groups(
+    q: &HoaQuery,
+    sig: Option<&Signature>,
+    live: &rtlplan_runtime::Scenario,
+) -> Result<Vec<Vec<String>>, ApiError> {
+    let given = parse_exclusive_groups(q.exclusive.as_deref());
+    let queried = q.uncontrollable.is_some() || q.controllable.is_some();
+    match sig {
+        _ if given.is_empty() => Ok(if sig.is_some() && !queried {
+            live.exclusive_groups()
+        } else {
+            Vec::new()
+        }),
+        None => {
+            let msg = "`exclusive` needs a partition (`uncontrollable` and `controllable`)";
+            Err(ApiError::invalid("invalid_exclusive", msg)
+                .with_details(vec![Detail::field("exclusive", msg)]))
+        }
+        Some(sig) => {
+            check_exclusive_groups(&given, sig).map_err(|(i, msg)| {
+                ApiError::invalid("invalid_exclusive", msg.clone())
+                    .with_details(vec![Detail::field(format!("exclusive[{i}]"), msg)])
+            })?;
+            Ok(given)
+        }
+    }
+}
+
 /// HOA v1 text (state-based Büchi, explicit labels) → `AutomatonJson`, plus over a partition
 /// (`?uncontrollable=&controllable=`, or the live scenario's when it declares every AP) the
 /// planner's `diagnostics`, `assumption1` and `realizability`; 422 `invalid_hoa` with the line,
@@ -223,7 +260,8 @@ fn partition(
     request_body(content = String, content_type = "text/plain", description = "HOA v1 text"),
     params(
         ("uncontrollable" = Option<String>, Query, description = "comma-separated uncontrollable propositions (with `controllable`: the partition the planner analyses the automaton over)"),
-        ("controllable" = Option<String>, Query, description = "comma-separated controllable propositions")),
+        ("controllable" = Option<String>, Query, description = "comma-separated controllable propositions"),
+        ("exclusive" = Option<String>, Query, description = "groups of uncontrollables the environment sets at most one of at a time: members comma-separated, groups separated by `;` (an assumption of the game and the analysis; needs the partition)")),
     responses(
         (status = 200, description = "the automaton as the GUI draws it, with the planner's report over a partition", body = Object),
         (status = 400, description = "body is not UTF-8, or a malformed query", body = crate::error::ErrorBody),
@@ -279,7 +317,11 @@ pub async fn from_hoa(
             move |budget| {
                 let aut = read_hoa(&text, limits.max_hoa_states)?;
                 let sig = partition(&q, &aut, &live);
-                let opts = compile_options(false, &limits, budget);
+                let groups = upload_groups(&q, sig.as_ref(), &live)?;
+                let opts = CompileOptions {
+                    exclusive_groups: groups,
+                    ..compile_options(false, &limits, budget)
+                };
                 let check = check_automaton(Where::text("body", &text), sig.as_ref(), &opts)
                     .map_err(|e| crate::jobs::exhausted("the automaton check", &e))?;
                 if let Some(d) = check.diagnostics.errors().find(|d| d.code == "limit") {

@@ -40,6 +40,8 @@ pub struct Telemetry {
     /// Largest QP time since the last `take_frame` (µs).
     qp_max_us: f64,
     replanned: bool,
+    /// The last planner tick's behaviour is off the shown plan (`StepOutput::off_plan`).
+    off_plan: bool,
 }
 
 /// What the frame shows of the blocks at the end of a tick.
@@ -68,6 +70,7 @@ impl Telemetry {
             trace_every_ticks,
             qp_max_us: 0.0,
             replanned: false,
+            off_plan: false,
         }
     }
 
@@ -122,6 +125,7 @@ impl Telemetry {
                         prefix: plan.prefix.to_vec(),
                         cycle: plan.cycle.to_vec(),
                         behaviour: out.executed,
+                        strategy_walk: plan.strategy_walk,
                     });
                 }
             }
@@ -139,6 +143,7 @@ impl Telemetry {
             Status::Following => {}
         }
         self.stats.in_deadlock = p.status == Status::Deadlock;
+        self.off_plan = p.off_plan;
         if !p.guaranteed {
             self.stats.planner_ticks_outside_guarantees += 1;
         }
@@ -299,6 +304,9 @@ impl Telemetry {
         let s = &self.stats;
         if s.in_deadlock {
             st |= status::DEADLOCK;
+        }
+        if self.off_plan {
+            st |= status::OFF_PLAN;
         }
         if v.env_out.force_n != [0.0; 3] {
             st |= status::PUSHING;

@@ -1,0 +1,170 @@
+//! Issue 12, what the session shows of the planner's strategy: under a counting strategy
+//! (bounded synthesis on the negation, e.g. a liveness assumption) the plan a session
+//! publishes stays Algorithm 1's (`PlanChanged::strategy_walk` false) and the frames flag
+//! `status::OFF_PLAN` on the ticks where the strategy runs another behaviour than the plan's
+//! next edge (counted and printed: in sessions the strategy's guarantee usually ends at the
+//! first letter it did not pick, see below); under a Büchi strategy table (the shipped
+//! whiteboard) plans are the strategy's walks and no frame is off plan.
+
+use std::path::Path;
+
+use rand::{RngExt, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::timeline::TimedEvent;
+use rtlplan_runtime::{CompiledScenario, EventKind, Notification, Scenario, Timeline, status};
+
+const HOT: &str = r#"name = "hot"
+formula = "G(hot -> stir) & G F press"
+assume = ["G F !hot"]
+[[uncontrollable]]
+name = "hot"
+source = "user"
+[[controllable]]
+name = "stir"
+behaviour = "hold"
+[[controllable]]
+name = "press"
+behaviour = "hold"
+[scene]
+name = "hot"
+solids = []
+objects = []
+floor_z_m = -0.9
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#;
+
+fn opts(duration_s: f64) -> RunOptions {
+    RunOptions {
+        duration_s,
+        seed: 1,
+        record_trace: true,
+        keep_notifications: true,
+    }
+}
+
+/// (off-plan trace rows, trace rows, plans published, plans that are strategy walks).
+fn census(out: &rtlplan_runtime::batch::RunOutput) -> (usize, usize, usize, usize) {
+    let rows = &out.trace.as_ref().unwrap().rows;
+    let off = rows
+        .iter()
+        .filter(|r| r.status & status::OFF_PLAN != 0)
+        .count();
+    let plans: Vec<bool> = out
+        .notifications
+        .iter()
+        .filter_map(|n| match n {
+            Notification::PlanChanged { strategy_walk, .. } => Some(*strategy_walk),
+            _ => None,
+        })
+        .collect();
+    let walks = plans.iter().filter(|w| **w).count();
+    (off, rows.len(), plans.len(), walks)
+}
+
+fn scenario_toml(formula: &str, assume: &str, unc: &[&str], ctrl: &[&str]) -> String {
+    let mut s =
+        format!("name = \"counting\"\nformula = \"{formula}\"\nassume = [\"{assume}\"]\n\n");
+    for u in unc {
+        s.push_str(&format!(
+            "[[uncontrollable]]\nname = \"{u}\"\nsource = \"user\"\n\n"
+        ));
+    }
+    for c in ctrl {
+        s.push_str(&format!(
+            "[[controllable]]\nname = \"{c}\"\nbehaviour = \"hold\"\n\n"
+        ));
+    }
+    s.push_str(
+        "[scene]\nname = \"counting\"\nsolids = []\nobjects = []\nfloor_z_m = -0.9\n\n[robot]\nq0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n",
+    );
+    s
+}
+
+#[test]
+fn sessions_flag_where_a_counting_strategy_leaves_the_shown_plan() {
+    let sc = Scenario::parse(HOT, "hot.toml", Path::new(".")).unwrap();
+    let model = CompiledScenario::new(&sc).unwrap();
+    assert_eq!(model.guarantees.strategy, "counting");
+    let d = rtlplan_runtime::describe::describe(&model);
+    assert_eq!(d.realizability.strategy, "counting");
+    assert_eq!(
+        d.realizability.counting_nodes,
+        model.guarantees.counting_nodes
+    );
+    // Random specifications under a liveness assumption decided by bounded synthesis on the
+    // negation (the planner census's draw), each run with its first uncontrollable switched
+    // every 0.3 s.
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let (mut specs, mut flagged, mut off_rows) = (0, 0, 0);
+    for seed in 0..1500u64 {
+        if specs == 12 {
+            break;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let nu = rng.random_range(1..=2);
+        let nc = rng.random_range(2..=3);
+        let size = rng.random_range(1..=3);
+        let g = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let u = unc[rng.random_range(0..nu)];
+        let a = if rng.random_bool(0.5) {
+            format!("G F {u}")
+        } else {
+            format!("G F !{u}")
+        };
+        let src = scenario_toml(&g.to_string(), &a, &unc[..nu], &ctrl[..nc]);
+        let Ok(sc) = Scenario::parse(&src, "counting.toml", Path::new(".")) else {
+            continue;
+        };
+        let Ok(model) = CompiledScenario::new(&sc) else {
+            continue;
+        };
+        if model.guarantees.strategy != "counting" {
+            continue;
+        }
+        specs += 1;
+        let events: Vec<TimedEvent> = (1..14)
+            .map(|k| TimedEvent {
+                at_s: 0.3 * k as f64,
+                event: EventKind::Set {
+                    prop: 0,
+                    value: k % 2 == 1,
+                },
+            })
+            .collect();
+        let out = run(&model, &Timeline::new(events), &opts(4.0)).unwrap();
+        let (off, rows, plans, walks) = census(&out);
+        eprintln!(
+            "seed {seed}: assume {a}: {g}: {off} of {rows} trace rows off plan; {plans} plans, {walks} strategy walks; {} planner ticks outside guarantees",
+            out.stats.planner_ticks_outside_guarantees
+        );
+        assert_eq!(
+            walks, 0,
+            "seed {seed}: a counting run publishes Algorithm 1's plans"
+        );
+        flagged += (off > 0) as usize;
+        off_rows += off;
+    }
+    eprintln!(
+        "counting strategies in sessions: {specs}; {flagged} flag off-plan frames ({off_rows} trace rows)"
+    );
+    assert!(specs >= 6, "too few counting strategies: {specs}");
+    // Sessions are Moore-ordered and read measured σ_c (a behaviour's proposition turns true
+    // a few ticks after the planner picks it): the first letter the strategy did not pick
+    // ends its guarantee ("outside guarantees", Algorithm 1 from then on), so off-plan frames
+    // are rare here; the planner's own Mealy loop is where they show
+    // (planner/tests/synthesis.rs, `counting_strategies_mark_where_they_leave_the_shown_plan`).
+
+    let wb = CompiledScenario::new(&Scenario::shipped("whiteboard").unwrap()).unwrap();
+    assert_eq!(wb.guarantees.strategy, "table");
+    let out = run(&wb, &Timeline::default(), &opts(3.0)).unwrap();
+    let (off, rows, plans, walks) = census(&out);
+    eprintln!(
+        "whiteboard (strategy table): {off} of {rows} rows off plan; {plans} plans, {walks} strategy walks"
+    );
+    assert_eq!(off, 0);
+    assert!(walks > 0, "the whiteboard's plans are the strategy's walks");
+}
