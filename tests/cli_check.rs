@@ -382,3 +382,43 @@ fn motion_side_refusals_fail_the_check_located() {
     assert_eq!(check(&["specs/whiteboard.toml"]).status.code(), Some(0));
     let _ = std::fs::remove_dir_all(dir);
 }
+
+/// Issue 12: `--exclusive` on a bare formula. `G(a -> s) & G(b -> t)` needs two behaviours at
+/// once when the environment sets `a` and `b` together (unrealizable under the one-hot
+/// rule); when it sets at most one of them the robot wins. The text report says the verdict
+/// rests on the group and that the analysis ranges over legal σ_u only.
+#[test]
+fn exclusive_groups_on_a_formula() {
+    let f = "G(a -> s) & G(b -> t)";
+    let o = check(&[f, "-u", "a,b", "-c", "s,t", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["realizability"]["verdict"], "unrealizable");
+    assert_eq!(v["planner"]["legal_env_only"], false);
+    let o = check(&[f, "-u", "a,b", "-c", "s,t", "--exclusive", "a,b", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["realizability"]["verdict"], "realizable");
+    assert_eq!(v["realizability"]["depends_on_groups"], true);
+    assert_eq!(v["planner"]["legal_env_only"], true);
+    assert_eq!(v["planner"]["env_valuations"], 3);
+    assert_eq!(v["planner"]["assumption1"], true);
+    let o = check(&[f, "-u", "a,b", "-c", "s,t", "--exclusive", "a,b"]);
+    let text = stdout(&o);
+    assert!(text.contains("realizability:  REALIZABLE"), "{text}");
+    assert!(
+        text.contains("only because the environment sets at most one member"),
+        "{text}"
+    );
+    assert!(
+        text.contains("at most one member of each exclusive group"),
+        "{text}"
+    );
+    // Bad groups are usage errors.
+    for bad in ["a,s", "a", "a,zz"] {
+        let o = check(&[f, "-u", "a,b", "-c", "s,t", "--exclusive", bad]);
+        assert_eq!(o.status.code(), Some(2), "--exclusive {bad}");
+    }
+    let o = check(&["whiteboard", "--exclusive", "left,right"]);
+    assert_eq!(o.status.code(), Some(2));
+}

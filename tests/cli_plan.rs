@@ -270,3 +270,153 @@ fn a_reader_that_leaves_early_ends_the_listing_quietly() {
         out.status
     );
 }
+
+/// Issue 12: `--exclusive` states the authors' implicit assumption (one GUI selection at a
+/// time) for a HOA input. With it all three automata are realizable and the environment can
+/// drive neither Algorithm 1 nor the strategy-guided planner into a deadlock; the analysis
+/// says it ranges over legal σ_u only. Without it they stay unrealizable with the deadlocks
+/// measured before (two_DS 16, mannequin 7, cooking 8).
+#[test]
+fn exclusive_groups_on_the_authors_automata() {
+    for (name, before) in [("two_DS", 16), ("mannequin", 7), ("cooking", 8)] {
+        let Some(path) = rtlplan_testdata::path(&format!("automata/{name}.hoa")) else {
+            continue;
+        };
+        let p = path.to_str().unwrap();
+        let base = [p, "-u", "w,x,y,z", "-c", "a,b,c,d,e"];
+        let o = plan(&[&base[..], &["--exclusive", "w,x,y,z"]].concat());
+        assert!(
+            o.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+        let r = &a["realizability"];
+        eprintln!(
+            "{name} with the group: {} ({}), {}/{} winning pairs, deadlocks {} / {}; analysis {} pairs with a plan of {} states x {} σ_u",
+            r["verdict"],
+            r["method"]["kind"],
+            r["winning_pairs"],
+            r["pairs"],
+            r["deadlocks_algorithm1"],
+            r["deadlocks_guided"],
+            a["pairs_plan"],
+            a["reachable_states"],
+            a["env_valuations"]
+        );
+        assert_eq!(r["verdict"], "realizable", "{name}");
+        assert_eq!(
+            r["winning_pairs"], r["pairs"],
+            "{name}: every legal pair wins"
+        );
+        assert_eq!(r["depends_on_groups"], true, "{name}");
+        assert_eq!(a["legal_env_only"], true, "{name}");
+        // None or one of the uncontrollables the automaton has (cooking lacks `w`).
+        let aut = parse_hoa(&std::fs::read_to_string(&path).unwrap()).unwrap();
+        let k = ["w", "x", "y", "z"]
+            .iter()
+            .filter(|u| aut.ap_index(u).is_some())
+            .count();
+        assert_eq!(
+            a["env_valuations"],
+            k + 1,
+            "{name}: none or one of w, x, y, z"
+        );
+        assert_eq!(a["closed_loop_deadlocks"], 0, "{name}");
+        assert_eq!(r["deadlocks_guided"], 0, "{name}");
+        assert_eq!(a["closed_loop_exhaustive"], true, "{name}");
+        // --all: every legal line is winning; the others are marked illegal.
+        let o = plan(&[&base[..], &["--exclusive", "w,x,y,z", "--all"]].concat());
+        assert!(o.status.success(), "{name}");
+        let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
+            .lines()
+            .map(|l| serde_json::from_str(l).unwrap())
+            .collect();
+        for v in &lines {
+            let set = v["env"]
+                .as_object()
+                .unwrap()
+                .values()
+                .filter(|x| **x == true)
+                .count();
+            assert_eq!(v["legal"], set <= 1, "{name}: {v}");
+            if set <= 1 {
+                assert_eq!(v["winning"], true, "{name}: {v}");
+            }
+        }
+        // Without the group: as before.
+        let o = plan(&base);
+        let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(a["realizability"]["verdict"], "unrealizable", "{name}");
+        assert_eq!(a["legal_env_only"], false, "{name}");
+        assert_eq!(a["closed_loop_deadlocks"], before, "{name}");
+    }
+    // Usage errors: a controllable or unknown member, a one-member group, a scenario.
+    if let Some(path) = mannequin_path() {
+        let p = path.to_str().unwrap();
+        for bad in ["w,a", "w,q", "w"] {
+            let o = plan(&[p, "-u", "w,x,y,z", "-c", "a,b,c,d,e", "--exclusive", bad]);
+            assert_eq!(o.status.code(), Some(2), "--exclusive {bad}");
+            assert!(String::from_utf8_lossy(&o.stderr).contains("exclusive"));
+        }
+    }
+    let o = plan(&["whiteboard", "--exclusive", "a,b"]);
+    assert_eq!(o.status.code(), Some(2));
+}
+
+/// A scenario whose verdict comes from bounded synthesis on the negation (a liveness
+/// assumption: no deterministic Büchi automaton): `rtlplan plan --all` must read the
+/// counting strategy's pairs as winning. From the initial state the strategy wins whatever
+/// σ_u comes first (realizable), so both initial lines are winning (they read false when
+/// `--all` solved without the negation).
+#[test]
+fn plan_all_on_an_assumption_spec_reads_the_counting_strategy() {
+    let dir = std::env::temp_dir().join(format!("rtlplan-cli-plan-assume-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = dir.join("hot.toml");
+    std::fs::write(
+        &file,
+        r#"name = "hot"
+formula = "G(hot -> stir) & G F press"
+assume = ["G F !hot"]
+[[uncontrollable]]
+name = "hot"
+source = "user"
+[[controllable]]
+name = "stir"
+behaviour = "hold"
+[[controllable]]
+name = "press"
+behaviour = "hold"
+[scene]
+name = "hot"
+solids = []
+objects = []
+floor_z_m = -0.9
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+"#,
+    )
+    .unwrap();
+    let p = file.to_str().unwrap();
+    let o = plan(&[p]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &a["realizability"];
+    assert_eq!(r["verdict"], "realizable");
+    assert_eq!(r["method"]["kind"], "bounded_robot");
+    assert_eq!(r["strategy"], "counting");
+    assert_eq!(r["deadlocks_guided"], 0);
+    let o = plan(&[p, "--all"]);
+    assert!(o.status.success());
+    let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let initial: Vec<&Value> = lines.iter().filter(|v| v["state"] == 0).collect();
+    assert_eq!(initial.len(), 2);
+    assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
+    let winning = lines.iter().filter(|v| v["winning"] == true).count();
+    eprintln!("hot: {winning} of {} lines winning", lines.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}

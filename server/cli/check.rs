@@ -1,4 +1,5 @@
-//! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--allow-ltl] [--json]`,
+//! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--exclusive a,b]...
+//! [--allow-ltl] [--json]`,
 //! or `rtlplan check <scenario.toml | shipped name> [--counter-timeline FILE [--horizon S]]`
 //! (the scenario's formula and partition; for an unrealizable one, the environment's
 //! counter-strategy written as a timeline that `rtlplan run --events FILE` plays,
@@ -24,8 +25,8 @@ use rtlplan_automaton::TranslateStats;
 use rtlplan_logic::rtl::{RtlReport, Signature};
 use rtlplan_logic::{Formula, ParseError, simplify};
 use rtlplan_runtime::compile::{
-    CompileOptions, Diagnostics, SpecCheck, SpecDiagnostic, Where, check_spec, formula_where,
-    signature,
+    CompileOptions, Diagnostics, SpecCheck, SpecDiagnostic, Where, check_exclusive_groups,
+    check_spec, formula_where, parse_exclusive_groups, signature,
 };
 use serde_json::{Value, json};
 
@@ -42,6 +43,12 @@ pub struct Args {
     /// Accept formulas outside the RTL grammar, reporting warnings.
     #[arg(long)]
     pub allow_ltl: bool,
+    /// Uncontrollables of which the environment sets at most one at a time, comma-separated
+    /// (repeatable, or groups separated by `;`): an assumption of the game and of the
+    /// Assumption-1 analysis, as a scenario's exclusive groups are (formulas only: a scenario
+    /// declares its own).
+    #[arg(long, value_name = "U1,U2,...")]
+    pub exclusive: Vec<String>,
     /// Print one JSON object instead of text.
     #[arg(long)]
     pub json: bool,
@@ -109,6 +116,19 @@ pub fn run(args: Args) -> ExitCode {
         controllable: names(&args.controllable),
     };
     let given = !(flags.uncontrollable.is_empty() && flags.controllable.is_empty());
+    let groups = parse_exclusive_groups(args.exclusive.iter().map(String::as_str));
+    if scenario.is_some() && !groups.is_empty() {
+        eprintln!(
+            "rtlplan check: a scenario declares its exclusive groups (its uncontrollables' `group`); drop --exclusive"
+        );
+        return ExitCode::from(2);
+    }
+    if scenario.is_none()
+        && let Err((i, e)) = check_exclusive_groups(&groups, &flags)
+    {
+        eprintln!("rtlplan check: --exclusive (group {}): {e}", i + 1);
+        return ExitCode::from(2);
+    }
     let (src, sig, at) = match &scenario {
         Some(_) if given => {
             eprintln!(
@@ -139,9 +159,7 @@ pub fn run(args: Args) -> ExitCode {
     let opts = CompileOptions {
         allow_ltl: args.allow_ltl,
         // A scenario's exclusive groups are assumptions of its game, as in its runs.
-        exclusive_groups: scenario
-            .as_ref()
-            .map_or_else(Vec::new, |s| s.exclusive_groups()),
+        exclusive_groups: scenario.as_ref().map_or(groups, |s| s.exclusive_groups()),
         ..CompileOptions::default()
     };
     // A scenario's assumptions are part of its game, as in its runs.
@@ -375,10 +393,7 @@ fn to_json(src: &str, file: Option<&str>, sig: &Signature, o: &Outcome) -> Value
     }
     if let Some(Ok(r)) = &o.analysis {
         v["planner"] = serde_json::to_value(&r.analysis).unwrap_or(Value::Null);
-        let mut g = serde_json::to_value(&r.guarantees).unwrap_or(Value::Null);
-        g["deadlocks_algorithm1"] = json!(r.analysis.closed_loop_deadlocks);
-        g["deadlocks_guided"] = json!(r.deadlocks_guided);
-        v["realizability"] = g;
+        v["realizability"] = crate::plan::realizability_json(r);
     }
     v
 }
