@@ -164,7 +164,7 @@ export function normSample(raw, dec = NO_DECODING) {
     target,
     behaviour: behaviour ?? undefined,
     state: num(rt.automaton_state),
-    plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [] } : undefined,
+    plan: rt.plan && typeof rt.plan === 'object' ? { prefix: rt.plan.prefix ?? [], cycle: rt.plan.cycle ?? [], strategyWalk: rt.plan.strategy_walk === true } : undefined,
     sigma_u: setOf(rt.sigma_u_names ?? rt.sigma_u, dec.uncontrollable),
     sigma_c: setOf(rt.sigma_c_names ?? rt.sigma_c, dec.controllable),
     flags: normFlags(rt),
@@ -186,7 +186,7 @@ export function normSample(raw, dec = NO_DECODING) {
 }
 
 /** Bits of the runtime's `status` (server/runtime/src/frame.rs `status`), for names the server does not send. */
-const STATUS_BITS = ['deadlock', 'replanned', 'mixing', 'deadline_missed', 'qp_fallback', 'non_finite', 'unsafe', 'pushing', 'gripper_closed', 'person_present', 'teach', 'recording'];
+const STATUS_BITS = ['deadlock', 'replanned', 'mixing', 'deadline_missed', 'qp_fallback', 'non_finite', 'unsafe', 'pushing', 'gripper_closed', 'person_present', 'teach', 'recording', 'off_plan'];
 
 /** Status flag names: the server's `status_flags` plus any bit of `status` it did not name. */
 function normFlags(rt) {
@@ -431,8 +431,10 @@ export function normAnalysis(a) {
 
 /**
  * Realizability (issue 12), from the planner's Guarantees ({verdict, method, winning_pairs,
- * pairs, losing_states, depends_on_assumptions, counter_strategy: {story, ...}}): the verdict,
- * the losing states (the automaton view colours them) and the counter-strategy's story.
+ * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, counting_nodes,
+ * counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
+ * them), the strategy the planner follows (table | counting | none) and the
+ * counter-strategy's story.
  */
 export function normRealizability(g) {
   if (!g || typeof g !== 'object' || typeof g.verdict !== 'string') return undefined;
@@ -444,6 +446,9 @@ export function normRealizability(g) {
     pairs,
     losingStates: Array.isArray(g.losing_states) ? g.losing_states.filter(Number.isInteger) : [],
     dependsOnAssumptions: g.depends_on_assumptions ?? null,
+    dependsOnGroups: g.depends_on_groups ?? null,
+    strategy: ['table', 'counting', 'none'].includes(g.strategy) ? g.strategy : null,
+    countingNodes: Number.isFinite(g.counting_nodes) ? g.counting_nodes : null,
     story: typeof g.counter_strategy?.story === 'string' ? g.counter_strategy.story : '',
     counter: !!g.counter_strategy,
   };

@@ -471,6 +471,104 @@ test('"play counter-strategy" restarts the live session playing the environment\
   assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
 }, { needsPath: '/api/session/counter-strategy' });
 
+// Issue 12: a liveness assumption (`G F !hot`) makes the game's automaton nondeterministic;
+// bounded synthesis on the negation decides it and the planner follows a counting strategy.
+const HOT_TOML = `name = "hot"
+formula = "G(hot -> stir) & G F press"
+assume = ["G F !hot"]
+[[uncontrollable]]
+name = "hot"
+source = "user"
+[[controllable]]
+name = "stir"
+behaviour = "hold"
+[[controllable]]
+name = "press"
+behaviour = "hold"
+[scene]
+name = "hot"
+solids = []
+objects = []
+floor_z_m = -0.9
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+`;
+
+test('the spec panel says which strategy the planner follows (table, counting) and what the groups do', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const strategy = () => page.evaluate(() => {
+    const el = document.querySelector('#a1-strategy');
+    return el ? { kind: el.dataset.strategy, text: el.textContent } : null;
+  });
+  try {
+    // The shipped whiteboard: a Büchi strategy table; its side group is assumed, the verdict
+    // the same without it.
+    const wb = (await fetch(`${server.base}/api/session`).then((r) => r.json())).description.realizability;
+    assert(wb.strategy === 'table' && wb.depends_on_groups === false, `whiteboard: ${JSON.stringify({ s: wb.strategy, g: wb.depends_on_groups })}`);
+    await page.waitForFunction(() => document.querySelector('#a1-strategy')?.dataset.strategy === 'table', null, { timeout: 20_000 });
+    const t = await strategy();
+    assert(/winning strategy/.test(t.text) && /exclusive groups assumed/.test(t.text), `whiteboard strategy line: ${t.text}`);
+    const d = await loadLive(page, server, { scenario_toml: HOT_TOML }, 'hot');
+    const g = d.realizability;
+    assert(g.strategy === 'counting' && Number.isInteger(g.counting_nodes) && g.counting_nodes > 0, `hot: counting strategy in the description: ${JSON.stringify(g)}`);
+    await page.waitForFunction(() => document.querySelector('#a1-strategy')?.dataset.strategy === 'counting', null, { timeout: 20_000 });
+    const c = await strategy();
+    const verdict = await page.evaluate(() => document.querySelector('#a1-realizability')?.textContent ?? '');
+    console.log(`    whiteboard: ${t.text.slice(0, 70)}…\n    hot: ${verdict.slice(0, 80)} | ${c.text.slice(0, 110)}…`);
+    assert(/^realizable/.test(verdict) && /only thanks to the assumptions/.test(verdict), `hot verdict: ${verdict}`);
+    assert(c.text.includes(`${g.counting_nodes} safe counting functions`) && /Algorithm 1's/.test(c.text), `hot strategy line: ${c.text}`);
+    assert(await page.locator('#a1-verdict').isVisible(), 'the Assumption-1 result beside it');
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+// Issue 12: an unrealizable spec whose counter-strategy needs feedback (the runtime's
+// adversary test, seed 299): the button turns the live adversary on instead of a timeline.
+const FEEDBACK_TOML = `name = "feedback"
+formula = "G(u1 & !u0 -> c1) & G(!u1 & !u0 -> XFc1) & G(!u1 & u0 -> Fc0) & G(u1 & u0 -> c2)"
+[[uncontrollable]]
+name = "u0"
+source = "user"
+[[uncontrollable]]
+name = "u1"
+source = "user"
+[[controllable]]
+name = "c0"
+behaviour = "hold"
+[[controllable]]
+name = "c1"
+behaviour = "hold"
+[[controllable]]
+name = "c2"
+behaviour = "hold"
+[scene]
+name = "feedback"
+solids = []
+objects = []
+floor_z_m = -0.9
+[robot]
+q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
+`;
+
+test('"play counter-strategy" on a feedback counter-strategy says the live adversary plays it', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  try {
+    await loadLive(page, server, { scenario_toml: FEEDBACK_TOML }, 'feedback');
+    await page.waitForSelector('#aut-counter', { state: 'visible', timeout: 10_000 });
+    await page.click('#aut-counter');
+    await page.waitForFunction(() => window.__dash.automaton.st.counterPlays === 1, null, { timeout: 20_000 });
+    const notice = await page.evaluate(() => document.body.textContent.match(/counter-strategy: session restarted[^\n]*/)?.[0] ?? '');
+    console.log(`    ${notice.slice(0, 170)}`);
+    assert(/live adversary/.test(notice) && /needs feedback/.test(notice), `the notice names the live adversary: ${notice}`);
+    assert(!/events over/.test(notice), `no event count for a live play: ${notice}`);
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+}, { needsPath: '/api/session/counter-strategy' });
+
 test('a spec with a syntax error shows the diagnostic in place and the session keeps running', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
   const running = await page.evaluate(() => window.__dash.spec.state.running);

@@ -26,6 +26,18 @@ function rng(seed) {
 }
 
 export const unitTests = [
+  ['protocol: the planner strategy, counting nodes, groups and the off-plan flag are read (issue 12)', () => {
+    const d = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'bounded_robot', k: 0 }, winning_pairs: 0, pairs: 10, losing_states: [], depends_on_assumptions: true, depends_on_groups: false, strategy: 'counting', counting_nodes: 3 } });
+    const g = d.realizability;
+    assert(g.strategy === 'counting' && g.countingNodes === 3 && g.dependsOnGroups === false && g.dependsOnAssumptions === true, JSON.stringify(g));
+    const bad = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', strategy: 'magic', counting_nodes: 'x' } }).realizability;
+    assert(bad.strategy === null && bad.countingNodes === null && bad.dependsOnGroups === null, JSON.stringify(bad));
+    // Bit 12 of `status` is off_plan when the server did not name it; the plan's source is kept.
+    const f = normSample({ sim_time_s: 1, status: 1 << 12, plan: { prefix: [0], cycle: [1, 1], strategy_walk: false } });
+    assert(f.flags.includes('off_plan'), JSON.stringify(f.flags));
+    assert(f.plan.strategyWalk === false, JSON.stringify(f.plan));
+    assert(normSample({ sim_time_s: 1, status_flags: ['off_plan'], plan: { prefix: [0], cycle: [0], strategy_walk: true } }).plan.strategyWalk === true, 'a strategy walk');
+  }],
   ['ui: long formulas are shortened within the limit, saying how much was left out', () => {
     assert(shorten('G(a -> F b)') === 'G(a -> F b)', 'short text kept');
     const long = Array.from({ length: 200 }, (_, i) => `p${i}`).join(' xor ');

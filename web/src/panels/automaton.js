@@ -34,10 +34,12 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     h('span', {}, h('i', { style: { background: 'var(--cycle)' } }), 'accepting cycle'),
     h('span', {}, '◎ accepting'),
     h('span', { id: 'aut-losing-legend', title: 'the robot cannot win from these states under every σ_u (realizability game)' }, h('i', { style: { background: 'var(--bad)' } }), 'losing'),
+    h('span', { id: 'aut-offplan', class: 'mono', style: { display: 'none', color: 'var(--warn)' }, title: 'the planner follows a bounded-synthesis (counting) strategy: the plan drawn is Algorithm 1\'s, and on this tick the strategy runs another behaviour than its next edge' }, ''),
     h('span', { id: 'aut-now', class: 'mono', style: { marginLeft: 'auto', color: 'var(--text)' } }, ''));
   const strip = h('canvas', { class: 'strip', id: 'aut-strip' });
   body.append(graph, legend, strip);
   const nowEl = legend.querySelector('#aut-now');
+  const offPlanEl = legend.querySelector('#aut-offplan');
 
   const worker = new Worker(new URL('../layout-worker.js', import.meta.url), { type: 'module' });
   let jobId = 0;
@@ -165,9 +167,13 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     try {
       const r = await actions.playCounterStrategy(60);
       st.counterPlays = (st.counterPlays ?? 0) + 1;
-      const how = r?.open_loop ? 'it defeats any robot' : 'it may need feedback the timeline cannot give';
       const notes = r?.notes?.length ? ` (${r.notes.join('; ')})` : '';
-      notify(`counter-strategy: session restarted with ${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s; ${how}${notes}`, { level: 'info', key: 'counter' });
+      // A feedback counter-strategy (live) has no events: the session's adversary answers
+      // the robot's moves every planner tick.
+      const what = r?.live
+        ? `session restarted with the live adversary over ${r?.horizon_s ?? '?'} s; it reads the robot's moves every planner tick and answers them (the counter-strategy needs feedback)`
+        : `session restarted with ${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s; ${r?.open_loop ? 'it defeats any robot' : 'it may need feedback the timeline cannot give'}`;
+      notify(`counter-strategy: ${what}${notes}`, { level: 'info', key: 'counter' });
     } catch (err) {
       notify(`counter-strategy not played: ${err.message}`, { key: 'counter' });
     } finally {
@@ -442,6 +448,13 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
     if (!st.file) highlight(f.state, f.plan);
     const txt = `q${f.state ?? '—'} · ${f.behaviour ?? '—'}`;
     if (nowEl.textContent !== txt) nowEl.textContent = txt;
+    const off = !st.file && (f.flags ?? []).includes('off_plan');
+    const offTxt = off ? `off plan: the strategy runs ${f.behaviour ?? 'idle'}` : '';
+    if (offPlanEl.textContent !== offTxt) {
+      offPlanEl.textContent = offTxt;
+      offPlanEl.style.display = off ? '' : 'none';
+      st.offPlanTicks = (st.offPlanTicks ?? 0) + (off ? 1 : 0);
+    }
   });
   bus.on('reset', () => {
     segs.length = 0;

@@ -112,8 +112,21 @@ export function mountSpec(root, { bus, actions }) {
     const region = g.pairs !== undefined ? ` · robot wins from ${g.winning}/${g.pairs} (state, σ_u) pairs` : '';
     const dep = g.dependsOnAssumptions === true ? ' · only thanks to the assumptions' : '';
     const cls = g.verdict === 'realizable' ? 'ok' : g.verdict === 'unrealizable' ? 'error' : 'warn';
+    const groups = g.dependsOnGroups === true ? ' · only because each exclusive group has at most one member set' : '';
     return h('div', { class: `diag ${cls}`, id: 'a1-realizability', title: g.story || g.method },
-      `${g.verdict}${region}${dep}${g.verdict === 'realizable' ? '' : g.story ? ` — ${g.story}` : ''}`);
+      `${g.verdict}${region}${dep}${groups}${g.verdict === 'realizable' ? '' : g.story ? ` — ${g.story}` : ''}`);
+  }
+
+  // What the planner does with the verdict: the strategy it follows.
+  function strategyLine(g) {
+    if (!g?.strategy) return '';
+    const text = {
+      table: 'planner: follows the winning strategy (Büchi game) from every winning (state, σ_u) pair; Algorithm 1 elsewhere ("outside guarantees")',
+      counting: `planner: bounded-synthesis strategy${g.countingNodes != null ? ` (${g.countingNodes} safe counting functions)` : ''}: it takes Algorithm 1's behaviour wherever that stays safe, another one where not; the plan the automaton view shows is Algorithm 1's ("off plan" marks where the strategy deviates)`,
+      none: 'planner: no winning strategy; Algorithm 1 alone (outside guarantees)',
+    }[g.strategy];
+    const groups = g.dependsOnGroups === false ? ' · exclusive groups assumed (the verdict is the same without them)' : '';
+    return h('div', { class: 'muted', id: 'a1-strategy', dataset: { strategy: g.strategy } }, `${text}${groups}`);
   }
 
   function renderA1(rep, ofRunning = false, real = undefined) {
@@ -130,6 +143,7 @@ export function mountSpec(root, { bus, actions }) {
     a1.replaceChildren(
       h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}`, id: 'a1-verdict' }, rep.ok ? 'holds: from every reachable state, every constant σ_u has an accepting plan' : `violated: ${items.length} deadlocking (state, σ_u) pair${items.length === 1 ? '' : 's'}`),
       realizabilityLine(real),
+      strategyLine(real),
       rep.summary ? h('div', { class: 'muted mono', style: { fontSize: '10.5px' } }, rep.summary) : '',
       ...items.slice(0, 6).map((v) => h('div', { class: 'diag warn mono' }, v)),
       items.length > 6 ? h('div', { class: 'muted' }, `… ${items.length - 6} more`) : '',
