@@ -333,11 +333,12 @@ fn exclusive_groups_on_the_authors_automata() {
             .map(|l| serde_json::from_str(l).unwrap())
             .collect();
         for v in &lines {
+            // Members the automaton lacks (cooking: `w`) never matter.
             let set = v["env"]
                 .as_object()
                 .unwrap()
-                .values()
-                .filter(|x| **x == true)
+                .iter()
+                .filter(|(u, x)| **x == true && aut.ap_index(u).is_some())
                 .count();
             assert_eq!(v["legal"], set <= 1, "{name}: {v}");
             if set <= 1 {
@@ -371,34 +372,10 @@ fn exclusive_groups_on_the_authors_automata() {
 /// `--all` solved without the negation).
 #[test]
 fn plan_all_on_an_assumption_spec_reads_the_counting_strategy() {
-    let dir = std::env::temp_dir().join(format!("rtlplan-cli-plan-assume-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let file = dir.join("hot.toml");
-    std::fs::write(
-        &file,
-        r#"name = "hot"
-formula = "G(hot -> stir) & G F press"
-assume = ["G F !hot"]
-[[uncontrollable]]
-name = "hot"
-source = "user"
-[[controllable]]
-name = "stir"
-behaviour = "hold"
-[[controllable]]
-name = "press"
-behaviour = "hold"
-[scene]
-name = "hot"
-solids = []
-objects = []
-floor_z_m = -0.9
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#,
-    )
-    .unwrap();
-    let p = file.to_str().unwrap();
+    let p = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/examples/assume_hot.toml"
+    );
     let o = plan(&[p]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let a: Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -417,6 +394,5 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
     assert_eq!(initial.len(), 2);
     assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
     let winning = lines.iter().filter(|v| v["winning"] == true).count();
-    eprintln!("hot: {winning} of {} lines winning", lines.len());
-    let _ = std::fs::remove_dir_all(&dir);
+    eprintln!("assume_hot: {winning} of {} lines winning", lines.len());
 }

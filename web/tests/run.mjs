@@ -473,26 +473,7 @@ test('"play counter-strategy" restarts the live session playing the environment\
 
 // Issue 12: a liveness assumption (`G F !hot`) makes the game's automaton nondeterministic;
 // bounded synthesis on the negation decides it and the planner follows a counting strategy.
-const HOT_TOML = `name = "hot"
-formula = "G(hot -> stir) & G F press"
-assume = ["G F !hot"]
-[[uncontrollable]]
-name = "hot"
-source = "user"
-[[controllable]]
-name = "stir"
-behaviour = "hold"
-[[controllable]]
-name = "press"
-behaviour = "hold"
-[scene]
-name = "hot"
-solids = []
-objects = []
-floor_z_m = -0.9
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-`;
+const HOT_TOML = readFileSync(join(repo, 'specs/examples/assume_hot.toml'), 'utf8');
 
 test('the spec panel says which strategy the planner follows (table, counting) and what the groups do', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);
@@ -508,7 +489,7 @@ test('the spec panel says which strategy the planner follows (table, counting) a
     await page.waitForFunction(() => document.querySelector('#a1-strategy')?.dataset.strategy === 'table', null, { timeout: 20_000 });
     const t = await strategy();
     assert(/winning strategy/.test(t.text) && /exclusive groups assumed/.test(t.text), `whiteboard strategy line: ${t.text}`);
-    const d = await loadLive(page, server, { scenario_toml: HOT_TOML }, 'hot');
+    const d = await loadLive(page, server, { scenario_toml: HOT_TOML }, 'assume_hot');
     const g = d.realizability;
     assert(g.strategy === 'counting' && Number.isInteger(g.counting_nodes) && g.counting_nodes > 0, `hot: counting strategy in the description: ${JSON.stringify(g)}`);
     await page.waitForFunction(() => document.querySelector('#a1-strategy')?.dataset.strategy === 'counting', null, { timeout: 20_000 });
@@ -525,32 +506,9 @@ test('the spec panel says which strategy the planner follows (table, counting) a
 });
 
 // Issue 12: an unrealizable spec whose counter-strategy needs feedback (the runtime's
-// adversary test, seed 299): the button turns the live adversary on instead of a timeline.
-const FEEDBACK_TOML = `name = "feedback"
-formula = "G(u1 & !u0 -> c1) & G(!u1 & !u0 -> XFc1) & G(!u1 & u0 -> Fc0) & G(u1 & u0 -> c2)"
-[[uncontrollable]]
-name = "u0"
-source = "user"
-[[uncontrollable]]
-name = "u1"
-source = "user"
-[[controllable]]
-name = "c0"
-behaviour = "hold"
-[[controllable]]
-name = "c1"
-behaviour = "hold"
-[[controllable]]
-name = "c2"
-behaviour = "hold"
-[scene]
-name = "feedback"
-solids = []
-objects = []
-floor_z_m = -0.9
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-`;
+// adversary test, seed 299; specs/examples/feedback.toml): the button turns the live
+// adversary on instead of a timeline.
+const FEEDBACK_TOML = readFileSync(join(repo, 'specs/examples/feedback.toml'), 'utf8');
 
 test('"play counter-strategy" on a feedback counter-strategy says the live adversary plays it', async ({ ctx, server }) => {
   const { page, errors } = await openDash(ctx, server);

@@ -753,6 +753,46 @@ fn random_assumption(rng: &mut ChaCha8Rng, unc: &[&str]) -> Formula {
 ///   independent lasso evaluator): every closed word satisfies `G` and φ.
 ///
 /// Also counts how often Algorithm 1 alone (no strategy) fails against the same environments.
+/// A random assumption spec `A -> G` of the planner census's draw and its model with the
+/// strategy `guarantee` attached (bounded synthesis on the negation given).
+struct AssumptionSpec {
+    a: Formula,
+    g: Formula,
+    f: Formula,
+    m: PlannerModel,
+    report: rtlplan_planner::Guarantees,
+    /// The seed's generator after the draw.
+    rng: ChaCha8Rng,
+    /// Uncontrollables drawn (the first `nu` of the list).
+    nu: usize,
+}
+
+/// Seed `seed`'s spec (1-2 uncontrollables, 2-3 controllables, 1-3 clauses, 1-2 fairness
+/// assumptions) when bounded synthesis on the negation decides it, else `None`.
+fn bounded_robot_spec(seed: u64, unc: &[&str], ctrl: &[&str]) -> Option<AssumptionSpec> {
+    let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let nu = rng.random_range(1..=2);
+    let nc = rng.random_range(2..=3);
+    let size = rng.random_range(1..=3);
+    let g = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+    let a = random_assumption(&mut rng, &unc[..nu]);
+    let f = Formula::implies(a.clone(), g.clone());
+    let mut m = PlannerModel::new(tr(&f, &aps, true), unc, ctrl).unwrap();
+    let neg_f = Formula::not(f.clone());
+    let negation = || Some(tr(&neg_f, &aps, false));
+    let (report, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
+    matches!(syn.method, rtlplan_planner::Method::BoundedRobot { .. }).then_some(AssumptionSpec {
+        a,
+        g,
+        f,
+        m,
+        report,
+        rng,
+        nu,
+    })
+}
+
 #[test]
 fn counting_strategies_win_on_assumption_specs() {
     let unc = ["u0", "u1"];
@@ -760,20 +800,19 @@ fn counting_strategies_win_on_assumption_specs() {
     let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
     let (mut bounded, mut algorithm1_fails, mut envs_checked) = (0, 0, 0);
     for seed in 0..1500u64 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=2);
-        let nc = rng.random_range(2..=3);
-        let size = rng.random_range(1..=3);
-        let g = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
-        let a = random_assumption(&mut rng, &unc[..nu]);
-        let f = Formula::implies(a.clone(), g.clone());
-        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
-        let neg_f = Formula::not(f.clone());
-        let negation = || Some(tr(&neg_f, &aps, false));
-        let (rep, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
-        if !matches!(syn.method, rtlplan_planner::Method::BoundedRobot { .. }) {
+        let Some(AssumptionSpec {
+            a,
+            g,
+            f,
+            m,
+            report: rep,
+            mut rng,
+            nu,
+        }) = bounded_robot_spec(seed, &unc, &ctrl)
+        else {
             continue;
-        }
+        };
+        let neg_f = Formula::not(f.clone());
         bounded += 1;
         assert_eq!(rep.strategy, "counting", "seed {seed}: {f}");
         assert!(m.counting_strategy().is_some() && m.strategy().is_none());
@@ -936,23 +975,12 @@ fn plan_next(st: &PlannerState) -> Option<PlannedBehaviour> {
 fn counting_strategies_mark_where_they_leave_the_shown_plan() {
     let unc = ["u0", "u1"];
     let ctrl = ["c0", "c1", "c2"];
-    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
     let (mut bounded, mut deviating, mut ticks_off) = (0, 0, 0usize);
     for seed in 0..1500u64 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=2);
-        let nc = rng.random_range(2..=3);
-        let size = rng.random_range(1..=3);
-        let g = rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
-        let a = random_assumption(&mut rng, &unc[..nu]);
-        let f = Formula::implies(a, g);
-        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
-        let neg_f = Formula::not(f.clone());
-        let negation = || Some(tr(&neg_f, &aps, false));
-        let (_, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
-        if !matches!(syn.method, rtlplan_planner::Method::BoundedRobot { .. }) {
+        let Some(AssumptionSpec { f, m, mut rng, .. }) = bounded_robot_spec(seed, &unc, &ctrl)
+        else {
             continue;
-        }
+        };
         bounded += 1;
         let mut plain = m.clone();
         plain.set_counting_strategy(None);

@@ -545,14 +545,14 @@ mod tests {
             let u: Vec<&str> = sig.uncontrollable.iter().map(String::as_str).collect();
             let c: Vec<&str> = sig.controllable.iter().map(String::as_str).collect();
             let mut model = PlannerModel::new(direct.clone(), &u, &c).unwrap();
+            // The scenario's exclusive groups are assumptions of its game and its analysis.
+            model.set_exclusive_groups(&s.exclusive_groups());
             let a = rtlplan_planner::analyze(&model);
             assert_eq!(
                 serde_json::to_value(&m.analysis).unwrap(),
                 serde_json::to_value(&a).unwrap(),
                 "{name}"
             );
-            // The scenario's exclusive groups are assumptions of its game.
-            model.set_exclusive_groups(&s.exclusive_groups());
             let (mut g, _) = guarantee(&mut model, &|| None, &SolveOptions::default());
             if model.has_exclusive_groups() {
                 let free = PlannerModel::new(direct, &u, &c).unwrap();
@@ -677,12 +677,13 @@ mod tests {
             let s = Scenario::shipped(name).unwrap();
             let m = compile(&s, &CompileOptions::default()).unwrap();
             let hoa = rtlplan_automaton::to_hoa(&m.automaton, Some(name));
-            let c = check_automaton(
-                Where::text("body", &hoa),
-                Some(&signature(&s)),
-                &CompileOptions::default(),
-            )
-            .unwrap();
+            // With the scenario's exclusive groups, as its compile applies them.
+            let opts = CompileOptions {
+                exclusive_groups: s.exclusive_groups(),
+                ..CompileOptions::default()
+            };
+            let c =
+                check_automaton(Where::text("body", &hoa), Some(&signature(&s)), &opts).unwrap();
             let p = c.planner.as_ref().unwrap().as_ref().unwrap();
             assert_eq!(
                 serde_json::to_value(&p.analysis).unwrap(),

@@ -19,23 +19,8 @@ use rtlplan_runtime::event::EventKind;
 use rtlplan_runtime::notify::Notification;
 use rtlplan_runtime::{CompiledScenario, Scenario, Timeline, Verdict};
 
-fn scenario_toml(formula: &str, unc: &[&str], ctrl: &[&str]) -> String {
-    let mut s = format!("name = \"adversary\"\nformula = \"{formula}\"\n\n");
-    for u in unc {
-        s.push_str(&format!(
-            "[[uncontrollable]]\nname = \"{u}\"\nsource = \"user\"\n\n"
-        ));
-    }
-    for c in ctrl {
-        s.push_str(&format!(
-            "[[controllable]]\nname = \"{c}\"\nbehaviour = \"hold\"\n\n"
-        ));
-    }
-    s.push_str(
-        "[scene]\nname = \"adversary\"\nsolids = []\nobjects = []\nfloor_z_m = -0.9\n\n[robot]\nq0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n",
-    );
-    s
-}
+mod support;
+use support::scenario_toml;
 
 fn opts(duration_s: f64) -> RunOptions {
     RunOptions {
@@ -73,7 +58,7 @@ fn the_live_adversary_defeats_the_session_on_feedback_counter_strategies() {
         {
             continue;
         }
-        let src = scenario_toml(&f.to_string(), &unc[..nu], &ctrl[..nc]);
+        let src = scenario_toml(&f.to_string(), &[], &unc[..nu], &ctrl[..nc]);
         let sc = Scenario::parse(&src, "adversary.toml", Path::new("."))
             .unwrap_or_else(|e| panic!("seed {seed}: {f}: {e}"));
         let model = CompiledScenario::new(&sc).unwrap_or_else(|e| panic!("seed {seed}: {e}"));
@@ -198,11 +183,7 @@ fn counting_game_adversaries_defeat_the_session() {
         let size = rng.random_range(1..=3);
         let g = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
         let a = random_assumption(&mut rng, &unc[..nu]);
-        let src = scenario_toml(&g.to_string(), &unc[..nu], &ctrl[..nc]).replacen(
-            "\n\n",
-            &format!("\nassume = [\"{a}\"]\n\n"),
-            1,
-        );
+        let src = scenario_toml(&g.to_string(), &[&a], &unc[..nu], &ctrl[..nc]);
         let sc = Scenario::parse(&src, "adversary.toml", Path::new("."))
             .unwrap_or_else(|e| panic!("seed {seed}: {g}: {e}"));
         let Ok(model) = CompiledScenario::new(&sc) else {

@@ -15,26 +15,10 @@ use rtlplan_runtime::batch::{RunOptions, run};
 use rtlplan_runtime::timeline::TimedEvent;
 use rtlplan_runtime::{CompiledScenario, EventKind, Notification, Scenario, Timeline, status};
 
-const HOT: &str = r#"name = "hot"
-formula = "G(hot -> stir) & G F press"
-assume = ["G F !hot"]
-[[uncontrollable]]
-name = "hot"
-source = "user"
-[[controllable]]
-name = "stir"
-behaviour = "hold"
-[[controllable]]
-name = "press"
-behaviour = "hold"
-[scene]
-name = "hot"
-solids = []
-objects = []
-floor_z_m = -0.9
-[robot]
-q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
-"#;
+mod support;
+use support::scenario_toml;
+
+const HOT: &str = include_str!("../../../specs/examples/assume_hot.toml");
 
 fn opts(duration_s: f64) -> RunOptions {
     RunOptions {
@@ -62,25 +46,6 @@ fn census(out: &rtlplan_runtime::batch::RunOutput) -> (usize, usize, usize, usiz
         .collect();
     let walks = plans.iter().filter(|w| **w).count();
     (off, rows.len(), plans.len(), walks)
-}
-
-fn scenario_toml(formula: &str, assume: &str, unc: &[&str], ctrl: &[&str]) -> String {
-    let mut s =
-        format!("name = \"counting\"\nformula = \"{formula}\"\nassume = [\"{assume}\"]\n\n");
-    for u in unc {
-        s.push_str(&format!(
-            "[[uncontrollable]]\nname = \"{u}\"\nsource = \"user\"\n\n"
-        ));
-    }
-    for c in ctrl {
-        s.push_str(&format!(
-            "[[controllable]]\nname = \"{c}\"\nbehaviour = \"hold\"\n\n"
-        ));
-    }
-    s.push_str(
-        "[scene]\nname = \"counting\"\nsolids = []\nobjects = []\nfloor_z_m = -0.9\n\n[robot]\nq0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]\n",
-    );
-    s
 }
 
 #[test]
@@ -115,7 +80,7 @@ fn sessions_flag_where_a_counting_strategy_leaves_the_shown_plan() {
         } else {
             format!("G F !{u}")
         };
-        let src = scenario_toml(&g.to_string(), &a, &unc[..nu], &ctrl[..nc]);
+        let src = scenario_toml(&g.to_string(), &[&a], &unc[..nu], &ctrl[..nc]);
         let Ok(sc) = Scenario::parse(&src, "counting.toml", Path::new(".")) else {
             continue;
         };
