@@ -171,7 +171,7 @@ export function mountAutomaton(root, { bus, timebase, actions }) {
       // A feedback counter-strategy (live) has no events: the session's adversary answers
       // the robot's moves every planner tick.
       const what = r?.live
-        ? `session restarted with the live adversary over ${r?.horizon_s ?? '?'} s; it reads the robot's moves every planner tick and answers them (the counter-strategy needs feedback)`
+        ? `session restarted; it needs feedback: the live adversary answers the robot's moves every planner tick (${r?.horizon_s ?? '?'} s)`
         : `session restarted with ${r?.events ?? '?'} events over ${r?.horizon_s ?? '?'} s; ${r?.open_loop ? 'it defeats any robot' : 'it may need feedback the timeline cannot give'}`;
       notify(`counter-strategy: ${what}${notes}`, { level: 'info', key: 'counter' });
     } catch (err) {

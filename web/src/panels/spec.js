@@ -100,8 +100,11 @@ export function mountSpec(root, { bus, actions }) {
       row.append(longText(d.text ?? d.message));
       return row;
     }));
-    // An edit that does not compile has no report of its own: keep the running spec's.
-    renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length,
+    // An edit that does not compile has no report of its own: keep the running spec's. The
+    // running spec itself shows the session's report: its assumptions are part of its game,
+    // which a formula check does not know.
+    if (text === state.running && state.runningAnalysis && !errs.length) renderA1(state.runningAnalysis, false, state.runningRealizability);
+    else renderA1(res.assumption1 ?? (errs.length ? state.runningAnalysis : undefined), !res.assumption1 && errs.length,
       res.assumption1 ? res.realizability : state.runningRealizability);
   }
 
