@@ -180,3 +180,16 @@ fn dense_random_timelines_all_verify() {
     let (ok, violated, deadlock) = dense_runs("whiteboard", 1_000_000..1_000_012, 60.0, 9.0, 60.0);
     assert_eq!((ok, violated, deadlock), (12, 0, 0));
 }
+
+/// Soak seed 135 (`cargo run --release -p rtlplan-runtime --example soak -- --scenario
+/// whiteboard --first-seed 135 --runs 1 --duration 120`): a push knocked the eraser out at
+/// 90 s and the re-grasp took it 1.3 cm below the TCP; on the solid board the coverage's
+/// contact band (at the TCP height of a centred eraser) then never counted a cell, the stain
+/// was wiped off regardless and `w_stain` went on for 13 s with `w_right` owed. Fixed: the
+/// cover height follows the held tool's offset, and a stain behaviour with no stain left is
+/// done at once.
+#[test]
+fn soak_seed_135_a_regrasped_eraser_still_wipes_and_the_wipe_ends_with_the_stain() {
+    let (ok, violated, deadlock) = dense_runs("whiteboard", 135..136, 120.0, 0.0, 60.0);
+    assert_eq!((ok, violated, deadlock), (1, 0, 0));
+}

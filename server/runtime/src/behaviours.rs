@@ -121,6 +121,12 @@ pub struct World<'a> {
     pub stain_box_m: Option<[f64; 4]>,
     /// The object the gripper should hold, where it is now.
     pub object_m: Option<[f64; 3]>,
+    /// How far the TCP sits above the held object's centre (m): the cover height
+    /// (`MotionModel::cover_z_m`, for a tool centred on the TCP) is raised by it, so that the
+    /// pad, not the TCP, is at the surface. Without it, a tool grasped 1.3 cm low rests on the
+    /// solid board with the TCP 1.3 cm above the cover's contact band, and the coverage never
+    /// counts a cell (whiteboard soak seed 135: w_stain owed for 13 s).
+    pub tool_lift_m: f64,
     pub scenario: &'a Scenario,
 }
 
@@ -161,7 +167,7 @@ pub fn resolve(
                     [
                         bx[0] - m,
                         (bx[1] - m + 0.5 * stripe).min(bx[3] + m),
-                        model.cover_z_m,
+                        model.cover_z_m + w.tool_lift_m,
                     ]
                 }),
                 // The object lies where it fell; the reach goes to the nearest point of the
@@ -193,7 +199,7 @@ pub fn resolve(
                     x_max_m: bx[2] + m,
                     y_min_m: bx[1] - m,
                     y_max_m: bx[3] + m,
-                    z_m: model.cover_z_m,
+                    z_m: model.cover_z_m + w.tool_lift_m,
                 })
             }
             None => MotionBehaviour::Done,
@@ -220,6 +226,7 @@ mod tests {
         let w = World {
             stain_box_m: None,
             object_m: Some([0.4, 0.1, -0.5]),
+            tool_lift_m: 0.0,
             scenario: &s,
         };
         assert_eq!(

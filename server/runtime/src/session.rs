@@ -357,6 +357,7 @@ impl Session {
                 x_m: plant.tcp_m,
                 stain_detected_m: self.env.stain.as_ref().and_then(|st| st.detected()),
                 object_m: self.plant.object_m(),
+                tool_lift_m: self.plant.tool_lift_m(),
                 hand_m: self.env.hand_m(),
             },
         );

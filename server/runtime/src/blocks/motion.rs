@@ -3,7 +3,7 @@
 //! Owns the motion crate's planner state ([`rtlplan_motion::MotionPlanner`], the Data of the
 //! compiled [`crate::behaviours::MotionModel`]), the per-tick barrier scene
 //! ([`crate::safety::BarrierScene`]) and the last stain box the camera reported (kept while a
-//! stain behaviour finishes). Each tick it resolves the behaviour's targets from the world
+//! stain behaviour is executing). Each tick it resolves the behaviour's targets from the world
 //! ([`crate::behaviours::resolve`]) and runs one CLF-CBF QP step. It also owns the tool
 //! orientation the controller's orientation DS is given: a tracked motion's learned q*(φ)
 //! when it has one, else the controller's default (tool down), blended over the planner's
@@ -31,6 +31,8 @@ pub struct MotionInput {
     pub stain_detected_m: Option<[f64; 4]>,
     /// Where the scenario's object is now.
     pub object_m: Option<[f64; 3]>,
+    /// How far the TCP sits above the held object's centre (m; 0 holding nothing).
+    pub tool_lift_m: f64,
     /// The person's hand while present.
     pub hand_m: Option<[f64; 3]>,
 }
@@ -52,7 +54,7 @@ pub struct MotionTick {
 pub struct MotionBlock {
     planner: MotionPlanner,
     barriers: BarrierScene,
-    /// Last stain box the camera reported (kept while a stain behaviour finishes).
+    /// Last stain box the camera reported (kept while a stain behaviour is executing).
     stain_box_m: Option<[f64; 4]>,
     /// The orientation commanded when the running mix started (slerped to the new one by β).
     orientation_from: UnitQuaternion<f64>,
@@ -87,13 +89,20 @@ impl MotionBlock {
             // between the reach and the wipe, which still need the box): forget its box.
             self.stain_box_m = None;
         }
+        // The behaviours resolve on the stain the camera reports now: once it is gone (wiped
+        // off or cleared by hand) a stain behaviour has nothing left to do and is `Done`
+        // (true) at once. Resolving on the kept box made a wipe go on after the stain was
+        // gone until its own, stricter coverage monitor agreed: 0.6-1.3 s with `w_left` /
+        // `w_right` owed meanwhile, and for good when that monitor could not count (soak
+        // seed 135).
         let mb = resolve(
             &model.motion,
             &model.safety,
             input.executed,
             &World {
-                stain_box_m: self.stain_box_m,
+                stain_box_m: input.stain_detected_m,
                 object_m: input.object_m,
+                tool_lift_m: input.tool_lift_m,
                 scenario: &model.scenario,
             },
         );
@@ -149,7 +158,8 @@ impl MotionBlock {
         &self.last
     }
 
-    /// The stain box the stain behaviours use (the last the camera reported).
+    /// The last stain box the camera reported, kept while a stain behaviour is executing (the
+    /// behaviours themselves resolve on the current report).
     pub fn stain_box_m(&self) -> Option<[f64; 4]> {
         self.stain_box_m
     }

@@ -124,6 +124,18 @@ impl Plant {
         self.object_index
     }
 
+    /// How far the TCP sits above the centre of the object it holds (m; 0 when it holds
+    /// none): a re-grasp after a drop takes the object wherever it lies between the fingers,
+    /// so the held eraser's pad is not always where the TCP-centred grasp put it.
+    pub fn tool_lift_m(&self) -> f64 {
+        match self.object_index {
+            Some(i) if self.robot.gripper().held_object == Some(i) => {
+                self.robot.tcp_position().z - self.robot.objects()[i].position_m.z
+            }
+            _ => 0.0,
+        }
+    }
+
     /// Where the scenario's object is now.
     pub fn object_m(&self) -> Option<[f64; 3]> {
         self.object_index
