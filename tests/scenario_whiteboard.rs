@@ -193,3 +193,15 @@ fn soak_seed_135_a_regrasped_eraser_still_wipes_and_the_wipe_ends_with_the_stain
     let (ok, violated, deadlock) = dense_runs("whiteboard", 135..136, 120.0, 0.0, 60.0);
     assert_eq!((ok, violated, deadlock), (1, 0, 0));
 }
+
+/// Soak seed 283 (`cargo run --release -p rtlplan-runtime --example soak -- --scenario
+/// whiteboard --first-seed 283 --runs 1 --duration 120`): a 53 N push at 2.7 s knocked the
+/// eraser out, and during the re-grasp the arm swung at its joints' speed limits for 8 s,
+/// through the board (−0.059 m) and out of the workspace (−0.14 m): the lag of the torque path
+/// fed a limit cycle. Fixed in the controller (the torque path saturates the command sent, and
+/// the dynamical systems are suspended while it lags the law; robot tests/push_recovery.rs).
+#[test]
+fn soak_seed_283_the_arm_does_not_run_away_after_a_push_knocks_the_eraser_out() {
+    let (ok, violated, deadlock) = dense_runs("whiteboard", 283..284, 120.0, 0.0, 60.0);
+    assert_eq!((ok, violated, deadlock), (1, 0, 0));
+}

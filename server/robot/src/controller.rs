@@ -4,9 +4,11 @@
 //! Per tick: EE twist from J q̇; linear passive DS F = −D(ẋ_d)(ẋ − ẋ_d) with
 //! D = λ2 I + (λ1 − λ2) e1 e1ᵀ; orientation DS towards a settable desired orientation and the
 //! angular passive DS; τ_task = Jᵀ[F; M]; null-space posture term through a damped
-//! pseudo-inverse projector; Coriolis compensation; then torque-rate saturation, libfranka's
-//! low-pass and rate limiter and the τ_max clamp. Output is the commanded torque *without*
-//! gravity: the robot (here [`crate::Sim`]) adds g(q) itself, as the FCI does.
+//! pseudo-inverse projector; Coriolis compensation; then libfranka's low-pass, the torque-rate
+//! saturation of the command sent, libfranka's rate limiter and the τ_max clamp (see
+//! [`Controller`] for the order and for when the dynamical systems are suspended). Output is
+//! the commanded torque *without* gravity: the robot (here [`crate::Sim`]) adds g(q) itself, as
+//! the FCI does.
 //! Owns the control law and its filter state; must not integrate dynamics.
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, SMatrix, UnitQuaternion, Vector3, Vector6};
@@ -49,14 +51,24 @@ pub struct ControllerConfig {
     pub pseudo_inverse_damping: f64,
     /// Add C(q, q̇) q̇ to the command.
     pub coriolis_compensation: bool,
-    /// Controller-side saturation of the torque change per tick (N·m).
+    /// Controller-side saturation of the change per tick of the torque sent (N·m).
     pub torque_rate_limit_nm_per_tick: f64,
+    /// Apply that saturation after libfranka's low-pass, to the command sent (default), or
+    /// before it, as franka_ros does (see [`Controller`]).
+    pub saturate_after_lowpass: bool,
     /// libfranka low-pass cutoff (Hz); ≤ 0 disables the filter.
     pub lowpass_cutoff_hz: f64,
     /// libfranka `limitRate` bound (N·m/s).
     pub max_torque_rate_nm_per_s: f64,
     /// Per-joint torque limit (N·m).
     pub torque_limit_nm: [f64; NJ],
+    /// When the torque path lags the law by more than this on any joint (N·m: the rate
+    /// limits cannot follow), the law suspends its dynamical systems (linear and angular) and
+    /// only damps, until the path has caught up; ≤ 0 never suspends. See [`Controller`].
+    pub suspend_lag_nm: f64,
+    /// How fast the dynamical systems are suspended (s from full to none) and resumed (s).
+    pub suspend_s: f64,
+    pub resume_s: f64,
     /// Teach mode: joint damping (N·m·s/rad), gravity compensation only otherwise.
     pub teach_joint_damping_nm_s_per_rad: [f64; NJ],
     /// Teach mode: light TCP damping (N·s/m) so a released arm stops within about a second.
@@ -80,9 +92,13 @@ impl Default for ControllerConfig {
             pseudo_inverse_damping: 0.2,
             coriolis_compensation: true,
             torque_rate_limit_nm_per_tick: 1.0,
+            saturate_after_lowpass: true,
             lowpass_cutoff_hz: 100.0,
             max_torque_rate_nm_per_s: 1000.0 - 1e-3,
             torque_limit_nm: [87.0, 87.0, 87.0, 87.0, 12.0, 12.0, 12.0],
+            suspend_lag_nm: 5.0,
+            suspend_s: 0.02,
+            resume_s: 0.1,
             teach_joint_damping_nm_s_per_rad: [3.0, 3.0, 3.0, 3.0, 1.0, 1.0, 1.0],
             teach_linear_damping_n_s_per_m: 15.0,
         }
@@ -144,6 +160,22 @@ impl ControllerConfig {
             self.torque_rate_limit_nm_per_tick,
         )?;
         non_neg("max_torque_rate_nm_per_s", self.max_torque_rate_nm_per_s)?;
+        for (field, value) in [("suspend_s", self.suspend_s), ("resume_s", self.resume_s)] {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(ConfigError {
+                    field,
+                    value,
+                    expected: "a positive duration",
+                });
+            }
+        }
+        if !self.suspend_lag_nm.is_finite() {
+            return Err(ConfigError {
+                field: "suspend_lag_nm",
+                value: self.suspend_lag_nm,
+                expected: "a finite value",
+            });
+        }
         non_neg(
             "teach_linear_damping_n_s_per_m",
             self.teach_linear_damping_n_s_per_m,
@@ -250,6 +282,9 @@ pub struct ControllerTerms {
     pub omega_d_rad_per_s: Vector3<f64>,
     /// Command before the rate limits and filter (N·m).
     pub tau_raw_nm: Vector7,
+    /// Share of the dynamical systems (ẋ_d, ω_d) in the law: 1 normally, down to 0 while the
+    /// torque path lags the law ([`ControllerConfig::suspend_lag_nm`]).
+    pub ds_share: f64,
 }
 
 /// The TCP pointing straight down (tool z = −z base), x along base x: the wiping pose.
@@ -259,7 +294,33 @@ pub fn tool_down_orientation() -> UnitQuaternion<f64> {
     )))
 }
 
-/// Controller state: desired orientation, posture target, last commanded torque.
+/// Controller state: desired orientation, posture target, last commanded torque, and the
+/// share of the dynamical systems in the law.
+///
+/// **The torque path, and where it departs from the authors' code.** franka_ros saturates
+/// the law's torque change at 1 N·m per tick against the last command (CONTROLLER.md §2.9),
+/// and libfranka then low-passes at 100 Hz and applies `limitRate` (§2.10). In that order the
+/// low-pass scales every saturated step by g = 0.386, so the command moves at most 386 N·m/s,
+/// 2.6 times below the Panda's dτ_max (1000 N·m/s) the saturation is there to respect. Here
+/// the saturation bounds the change of the command sent, after the low-pass: it moves at up
+/// to 1 N·m per tick ([`ControllerConfig::saturate_after_lowpass`]; false is franka_ros's
+/// order). The difference matters after a hard push: the torque that resisted the
+/// push must unwind when it ends, and at 386 N·m/s it took about 85 ms, long enough to throw
+/// the released arm the other way into the board (whiteboard dense seed 1 000 001: 2.2 m/s,
+/// 4 cm into the board after a 42 N push; now 0.25 m/s, no contact).
+///
+/// **Why the dynamical systems are suspended while the torque path lags.** After a hard push
+/// the law asks for torque changes far beyond what the path can deliver, and the path then
+/// acts as a delay that grows with the amplitude. Damping alone stays stable behind such a
+/// delay (the command slides onto the law's), but the position feedback of the dynamical
+/// systems (ẋ_d(x), ω_d(R), and the safety barriers in ẋ_d) turns it into a limit cycle that
+/// feeds itself: on whiteboard soak seed 283 the arm swung at the joints' speed limits for
+/// 8 s after a 53 N push, the law dissipating 300-430 J/s and the lagging path putting the
+/// same back (`tests/push_recovery.rs` keeps that energy ledger). So while any joint's sent
+/// torque lags the law's by more than [`ControllerConfig::suspend_lag_nm`], the law only
+/// damps (the reference velocity and ω_d are scaled down to 0 within `suspend_s`); once the
+/// path has caught up they come back within `resume_s`. In tracking the lag stays below the
+/// threshold and the law is the authors' exactly.
 #[derive(Clone, Debug)]
 pub struct Controller {
     config: ControllerConfig,
@@ -268,6 +329,8 @@ pub struct Controller {
     nullspace_posture: Vector7,
     tau_prev: Vector7,
     terms: ControllerTerms,
+    /// Share of the dynamical systems in the law (1 = the authors' law).
+    ds_share: f64,
 }
 
 impl Controller {
@@ -284,7 +347,11 @@ impl Controller {
             desired_orientation: tool_down_orientation(),
             nullspace_posture: posture,
             tau_prev: Vector7::zeros(),
-            terms: ControllerTerms::default(),
+            terms: ControllerTerms {
+                ds_share: 1.0,
+                ..ControllerTerms::default()
+            },
+            ds_share: 1.0,
         })
     }
 
@@ -308,7 +375,11 @@ impl Controller {
     /// requires).
     pub fn reset(&mut self) {
         self.tau_prev = Vector7::zeros();
-        self.terms = ControllerTerms::default();
+        self.ds_share = 1.0;
+        self.terms = ControllerTerms {
+            ds_share: 1.0,
+            ..ControllerTerms::default()
+        };
     }
 
     /// The last commanded torque (N·m, without gravity).
@@ -449,6 +520,7 @@ impl Controller {
             }
             Mode::Impedance => {
                 let xd = cmd.xdot_ref_m_per_s;
+                let share = self.ds_share;
                 let speed = xd.norm();
                 let force = if speed < c.zero_velocity_threshold_m_per_s {
                     -lin_v * c.hold_damping_n_s_per_m
@@ -461,11 +533,11 @@ impl Controller {
                         ),
                     };
                     let e1 = xd / speed;
-                    let err = lin_v - xd;
+                    let err = lin_v - xd * share;
                     // D (ẋ − ẋ_d) with D = λ2 I + (λ1 − λ2) e1 e1ᵀ.
                     -(err * l2 + e1 * ((l1 - l2) * e1.dot(&err)))
                 };
-                let omega_d = self.orientation_ds(&data.tip_rot);
+                let omega_d = self.orientation_ds(&data.tip_rot) * share;
                 let la = c.angular_damping_nm_s_per_rad;
                 let moment = (omega_d - ang_v) * la;
                 let mut wrench = Vector6::zeros();
@@ -491,9 +563,26 @@ impl Controller {
             }
         };
         self.terms.tau_raw_nm = tau_raw;
+        self.terms.ds_share = self.ds_share;
+        // The lag of the path behind the law decides the next tick's share ([`Controller`]).
+        if c.suspend_lag_nm > 0.0 {
+            let lag = (tau_raw - self.tau_prev).amax();
+            self.ds_share = if lag > c.suspend_lag_nm {
+                (self.ds_share - c.dt_s / c.suspend_s).max(0.0)
+            } else {
+                (self.ds_share + c.dt_s / c.resume_s).min(1.0)
+            };
+        }
         let limit = Vector7::from_column_slice(&c.torque_limit_nm);
-        let mut tau = limit_step(&self.tau_prev, &tau_raw, c.torque_rate_limit_nm_per_tick);
-        tau = lowpass(&self.tau_prev, &tau, self.lowpass_gain);
+        // libfranka's low-pass and the saturation of the change sent (or the other way round,
+        // as franka_ros), then `limitRate` ([`Controller`]).
+        let mut tau = if c.saturate_after_lowpass {
+            let t = lowpass(&self.tau_prev, &tau_raw, self.lowpass_gain);
+            limit_step(&self.tau_prev, &t, c.torque_rate_limit_nm_per_tick)
+        } else {
+            let t = limit_step(&self.tau_prev, &tau_raw, c.torque_rate_limit_nm_per_tick);
+            lowpass(&self.tau_prev, &t, self.lowpass_gain)
+        };
         tau = limit_step(&self.tau_prev, &tau, c.max_torque_rate_nm_per_s * c.dt_s);
         tau = clamp_abs(&tau, &limit);
         self.tau_prev = tau;
@@ -573,8 +662,8 @@ mod tests {
 
     #[test]
     fn torque_path_limits_rate_and_magnitude() {
-        // A huge demanded torque: the output ramps by at most 1 N·m per tick (after the
-        // low-pass: g·1 N·m) and never exceeds τ_max.
+        // A huge demanded torque: the output ramps by at most 1 N·m per tick and never
+        // exceeds τ_max.
         let model = Model::panda().unwrap();
         let mut data = Data::new();
         let q = Model::home_configuration();

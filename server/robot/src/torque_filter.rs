@@ -1,6 +1,7 @@
 //! The torque-command conditioning between the controller and the motors, as on the real
-//! robot: the controller's own per-tick rate saturation (CONTROLLER.md §2.9), then libfranka's
-//! first-order low-pass and `limitRate` (§2.10), then the ±τ_max clamp the robot enforces.
+//! robot: libfranka's first-order low-pass and `limitRate` (CONTROLLER.md §2.10), the
+//! controller's own per-tick rate saturation (§2.9, applied to the command sent: see
+//! [`crate::Controller`]), then the ±τ_max clamp the robot enforces.
 //! Owns only these pure functions; must not know about the control law.
 
 use crate::Vector7;

@@ -1,10 +1,14 @@
 //! Pins the closed-loop state after 10 s (controller + RK4 plant at 1 kHz, with a push, a
 //! planner damping override and a teach phase) to values recorded before the per-step
 //! speed-ups, so an optimisation may only reassociate floating point (|Δ| ≤ 1e-9), never
-//! change the physics or the control law.
+//! change the physics or the control law. It pins the authors' controller as recorded then:
+//! franka_ros's order of the torque path (rate saturation before the low-pass) and no
+//! suspension of the dynamical systems while the path lags
+//! ([`rtlplan_robot::ControllerConfig::saturate_after_lowpass`] and `suspend_lag_nm`, the
+//! defaults since, are tested in tests/push_recovery.rs).
 
 use nalgebra::Vector3;
-use rtlplan_robot::{Command, Robot, RobotConfig, Scene};
+use rtlplan_robot::{Command, ControllerConfig, Robot, RobotConfig, Scene};
 
 /// q (rad) and q̇ (rad/s) after the 10 s run, recorded on commit 8574052.
 const Q_PINNED: [f64; 7] = [
@@ -49,8 +53,16 @@ fn circle(x: &Vector3<f64>) -> Vector3<f64> {
 
 #[test]
 fn state_after_10s_of_closed_loop_matches_the_recorded_values() {
+    let authors_law = RobotConfig {
+        controller: ControllerConfig {
+            saturate_after_lowpass: false,
+            suspend_lag_nm: 0.0,
+            ..ControllerConfig::default()
+        },
+        ..RobotConfig::default()
+    };
     let mut r = Robot::at_tcp_position(
-        RobotConfig::default(),
+        authors_law,
         Scene::whiteboard(),
         &Vector3::new(0.55, 0.0, 0.15),
     )

@@ -1,0 +1,134 @@
+//! A hard push on a reaching arm (the whiteboard's re-grasp after a push knocked the eraser
+//! out, soak seed 283): once the push has ended, the arm must come back to the reach's
+//! speeds. The energy the push put in must drain, not feed a limit cycle through the lag of
+//! the torque path (rate saturation + low-pass, [`rtlplan_robot::Controller`]).
+
+use nalgebra::Vector3;
+use rtlplan_robot::{Command, ControllerConfig, Robot, RobotConfig, Scene, Vector7};
+
+const DT: f64 = 1e-3;
+
+/// The reach's reference: towards `target` with `gain_per_s`, at most 0.4 m/s (the
+/// planner's speed cap).
+fn reach(x: &Vector3<f64>, target: &Vector3<f64>, gain_per_s: f64) -> Vector3<f64> {
+    let v = (target - x) * gain_per_s;
+    let n = v.norm();
+    if n > 0.4 { v * (0.4 / n) } else { v }
+}
+
+#[derive(Debug, Default)]
+struct Outcome {
+    /// Fastest TCP speed from 0.5 s after the push ended to the end (m/s).
+    max_speed_after_mps: f64,
+    /// From the push's end on: energy the law's torque did on the arm (J) and what the torque
+    /// path (rate limits, low-pass) added to it, ∫ q̇ᵀ(τ_sent − τ_law) dt (J).
+    law_work_j: f64,
+    path_work_j: f64,
+}
+
+/// Seed 283's arm pose when the push hit (tool down, 2 cm above the board), no payload (the
+/// push knocked it out), the whiteboard's start pose as posture target; reach to `offset_m`
+/// from there with `gain_per_s`; push `force_n` for `push_s` at 0.3 s; run 4 s.
+fn pushed_reach(
+    controller: &ControllerConfig,
+    gain_per_s: f64,
+    force_n: [f64; 3],
+    push_s: f64,
+    offset_m: [f64; 3],
+) -> Outcome {
+    let q0 = Vector7::from_column_slice(&[0.67, 0.63, 0.23, -2.10, -0.33, 2.70, 1.94]);
+    let config = RobotConfig {
+        controller: controller.clone(),
+        ..RobotConfig::default()
+    };
+    let mut r = Robot::new(config, Scene::whiteboard(), &q0).unwrap();
+    r.controller_mut()
+        .set_nullspace_posture(&Vector7::from_column_slice(&[
+            0.2229, 0.4315, 0.2696, -2.3098, -0.2717, 2.7136, 1.5024,
+        ]));
+    let target = r.tcp_position() + Vector3::from(offset_m);
+    let (push_at, push_end) = (0.3, 0.3 + push_s);
+    let mut out = Outcome::default();
+    for k in 0..4000 {
+        let t = k as f64 * DT;
+        if (t - push_at).abs() < 0.5 * DT {
+            r.apply_wrench(Vector3::from(force_n), Vector3::zeros(), push_s)
+                .unwrap();
+        }
+        let x = r.tcp_position();
+        let v = *r.v();
+        r.step(&Command::velocity(reach(&x, &target, gain_per_s)))
+            .unwrap();
+        let c = r.controller();
+        if t >= push_end {
+            out.law_work_j += v.dot(&c.terms().tau_raw_nm) * DT;
+            out.path_work_j += v.dot(&(c.last_torque_nm() - c.terms().tau_raw_nm)) * DT;
+        }
+        if t + DT > push_end + 0.5 {
+            out.max_speed_after_mps = out.max_speed_after_mps.max(r.tcp_velocity().norm());
+        }
+    }
+    out
+}
+
+const PUSHES: [([f64; 3], f64); 3] = [
+    ([-0.46, 53.05, 10.9], 0.16),
+    ([42.6, -37.0, 14.2], 0.12),
+    ([-60.0, 0.0, 0.0], 0.1),
+];
+
+/// The authors' controller: franka_ros's torque path (rate saturation before the low-pass)
+/// and no suspension of the dynamical systems.
+fn authors_law() -> ControllerConfig {
+    ControllerConfig {
+        saturate_after_lowpass: false,
+        suspend_lag_nm: 0.0,
+        ..ControllerConfig::default()
+    }
+}
+
+/// The reach as stiff as a safety barrier near its boundary (20 /s): after the seed-283 push
+/// the authors' law swings at up to 2 m/s, the law dissipating hundreds of joules and the
+/// lagging torque path putting them back; with the dynamical systems suspended while the path
+/// lags, every push drains within half a second.
+#[test]
+fn a_hard_push_on_a_reaching_arm_drains_instead_of_feeding_a_limit_cycle() {
+    let o = pushed_reach(&authors_law(), 20.0, PUSHES[0].0, PUSHES[0].1, [0.0; 3]);
+    eprintln!("authors' law, seed-283 push: {o:?}");
+    assert!(
+        o.max_speed_after_mps > 1.0 && o.path_work_j > 100.0,
+        "the limit cycle this guards against did not appear: {o:?}"
+    );
+    for (f, s) in PUSHES {
+        let o = pushed_reach(&ControllerConfig::default(), 20.0, f, s, [0.0; 3]);
+        eprintln!("push {f:?} N for {s} s: {o:?}");
+        assert!(o.max_speed_after_mps < 0.1, "push {f:?} N for {s} s: {o:?}");
+        assert!(
+            o.law_work_j + o.path_work_j < 0.5,
+            "the controller fed the arm energy after the push: {o:?}"
+        );
+    }
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(24))]
+    /// Passivity after a push: holding still (ẋ_ref = 0) or reaching stiffly, a push of up to
+    /// 60 N in any direction for 0.05-0.3 s; once it has ended, the controller (law and torque
+    /// path together) gives the arm no net energy (at most 0.5 J, what the orientation spring
+    /// and the reach store), and the arm is back below 0.1 m/s half a second later.
+    #[test]
+    fn after_a_push_the_controller_gives_the_arm_no_net_energy(
+        dir in proptest::array::uniform3(-1.0f64..1.0),
+        magnitude in 10.0f64..60.0,
+        push_s in 0.05f64..0.3,
+        reaching in proptest::bool::ANY,
+    ) {
+        let d = Vector3::from(dir);
+        proptest::prop_assume!(d.norm() > 0.2);
+        let f = d * (magnitude / d.norm());
+        let gain = if reaching { 20.0 } else { 0.0 };
+        let o = pushed_reach(&ControllerConfig::default(), gain, f.into(), push_s, [0.0; 3]);
+        proptest::prop_assert!(o.law_work_j + o.path_work_j < 0.5, "{:?}", o);
+        proptest::prop_assert!(o.max_speed_after_mps < 0.1, "{:?}", o);
+    }
+}
