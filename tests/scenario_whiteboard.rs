@@ -205,3 +205,13 @@ fn soak_seed_283_the_arm_does_not_run_away_after_a_push_knocks_the_eraser_out() 
     let (ok, violated, deadlock) = dense_runs("whiteboard", 283..284, 120.0, 0.0, 60.0);
     assert_eq!((ok, violated, deadlock), (1, 0, 0));
 }
+
+/// Soak seed 268 (`... --example soak -- --scenario whiteboard --first-seed 268 --runs 1
+/// --duration 120`): at 16.05 s a push knocked the eraser out and the re-grasp began while the
+/// push still acted, owing arrival within t* = 0.12 s; the deadline was missed. A reach's
+/// deadline now runs from the end of a push that hits the arm during it.
+#[test]
+fn soak_seed_268_a_reach_that_starts_under_a_push_is_timed_from_the_push_end() {
+    let (ok, violated, deadlock) = dense_runs("whiteboard", 268..269, 120.0, 0.0, 60.0);
+    assert_eq!((ok, violated, deadlock), (1, 0, 0));
+}

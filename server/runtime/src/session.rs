@@ -364,9 +364,15 @@ impl Session {
         tm.motion(t, executed, &m);
 
         // Monitor → σ_c (and the reach deadlines, measured from x).
-        let mon = self
-            .monitor
-            .step(s, t, executed, m.behaviour, &m.out, plant.tcp_m);
+        let mon = self.monitor.step(
+            s,
+            t,
+            executed,
+            m.behaviour,
+            &m.out,
+            plant.tcp_m,
+            plant.pushing,
+        );
         self.sigma_c = mon.sigma_c;
         tm.reach(mon.closed);
 
