@@ -236,8 +236,20 @@ fn a_reader_that_leaves_early_ends_the_listing_quietly() {
     use std::os::unix::process::ExitStatusExt;
     use std::process::Stdio;
 
-    let spec = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/mannequin.toml");
-    let full = plan(&[spec, "--all"]);
+    // The mannequin's responses as plain `G(φ -> F p)` (the shipped file's released
+    // responses translate to 6 states, 192 lines): 96 states x 32 valuations.
+    let spec = "G(!(w_leg & w_hand) & !(w_leg & w_back) & !(w_leg & d_p) & !(w_leg & b_p) \
+        & !(w_hand & w_back) & !(w_hand & d_p) & !(w_hand & b_p) & !(w_back & d_p) \
+        & !(w_back & b_p) & !(d_p & b_p)) & G(wet & leg & !back -> F w_leg) \
+        & G(wet & hand & !back -> F w_hand) & G(wet & back -> F w_back) \
+        & G(!wet & !human -> F d_p) & G(!wet & human -> F b_p)";
+    let props = [
+        "-u",
+        "leg,hand,back,wet,human",
+        "-c",
+        "w_leg,w_hand,w_back,d_p,b_p",
+    ];
+    let full = plan(&[&[spec, "--all"][..], &props[..]].concat());
     assert!(
         full.status.success(),
         "{}",
@@ -251,6 +263,7 @@ fn a_reader_that_leaves_early_ends_the_listing_quietly() {
 
     let mut child = Command::new(env!("CARGO_BIN_EXE_rtlplan"))
         .args(["plan", spec, "--all"])
+        .args(props)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()

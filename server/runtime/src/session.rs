@@ -689,27 +689,24 @@ mod tests {
             "the camera never saw the stain"
         );
         session.apply(EventKind::ClearStain).unwrap();
-        // The owed wipe may still finish on the kept box; once it is done the box goes.
-        let mut ran_after_clear = false;
+        // A stain behaviour still running works on the kept box; once another behaviour runs
+        // the box goes. (With the responses owed only while their trigger holds, the wipe of
+        // a cleared stain is no longer owed, so it need not run at all after the clear.)
+        let mut off_stain = false;
         for _ in 0..30_000 {
             session.step();
-            ran_after_clear |= session.runs_stain_behaviour();
-            if session.task.executed().is_some()
-                && !session.runs_stain_behaviour()
-                && ran_after_clear
-            {
-                break;
-            }
             if session.runs_stain_behaviour() {
                 assert!(
                     session.motion.stain_box_m().is_some(),
                     "the box went while wiping"
                 );
+            } else if session.task.executed().is_some() {
+                off_stain = true;
+                break;
             }
         }
-        assert!(ran_after_clear, "the owed wipe never ran");
         assert!(
-            !session.runs_stain_behaviour(),
+            off_stain,
             "still on the stain at {} s",
             session.sim_time_s()
         );

@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 #[serde(rename_all = "snake_case")]
 pub enum Verdict {
     /// The trace satisfies the specification (LTL oracle on the run's own repetition), tracked
-    /// every reach met its deadline, every safety CBF
+    /// responses executed within the mixing time of their trigger, every reach met its deadline, every safety CBF
     /// stayed ≥ −tolerance outside perturbation windows and came back within 1 s after each
     /// push, no NaN, no QP failure.
     Satisfied,
@@ -51,8 +51,8 @@ pub struct Summary {
     /// bounded).
     pub reaction_latency_max_s: f64,
     /// Longest time the trigger of such a response held while its behaviour was not the one
-    /// executed (s); above `verify::LATENCY_SLACK_S` a note is added to `reasons` (not yet
-    /// part of the verdict).
+    /// executed (s); beyond the scenario's mixing time the run is violated, above
+    /// `verify::LATENCY_SLACK_S` a note is added to `reasons`.
     pub execution_latency_max_s: f64,
     /// Number of changes of the executed behaviour.
     pub switches: u32,

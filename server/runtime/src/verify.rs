@@ -14,8 +14,8 @@
 //!    `G(φ → F(p ∨ ¬φ))` (the shipped spelling), `G(φ → F p)` or `G(φ → p)` (the paper
 //!    writes these `G(φ → p)`), must have `p`'s behaviour executing within the scenario's
 //!    mixing time of φ becoming true and as long as φ holds ([`reaction_obligations`],
-//!    [`execution_latency_s`]); measured and reported with a note above [`LATENCY_SLACK_S`] (a
-//!    few planner ticks), not yet part of the verdict (see `summarize`). The time until `p` itself is
+//!    [`execution_latency_s`]); a run that takes longer is violated, one that takes more than
+//!    [`LATENCY_SLACK_S`] (a few planner ticks) gets a note. The time until `p` itself is
 //!    measured true (tracked within tolerance) includes the transit to the motion and is
 //!    reported ([`reaction_latency_s`]), not bounded. Responses with a reach or a coverage
 //!    have their own bound, the reach deadline (check 3);
@@ -293,12 +293,12 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
     }
     let hz = f64::from(s.rates.planner_hz);
     let mut reaction_latency_max_s = 0.0f64;
-    // Measured and reported with a note, not yet part of the verdict: the shipped responses
-    // `G(φ → F p)` keep a response owed after its trigger is gone, and the planner honours
-    // such a stale response before the next one (whiteboard soak seed 58: w_left 0.69 s late);
-    // the verdict needs the paper's G(φ → p) in the formulas first (responses owed while φ
-    // holds, `G(φ → F(p ∨ ¬φ))`, which this check already reads).
+    // The paper's G(φ → p): p's behaviour must be executing within the mixing time of φ (it is
+    // mixed in over that time). The whiteboard used to run 0.6-1.3 s late: the stain's wipe
+    // went on after the stain was gone, until its own coverage monitor agreed (fixed in the
+    // motion block: a stain behaviour with no stain left is done at once).
     let mut execution_latency_max_s = 0.0f64;
+    let mut late = false;
     for ob in reaction_obligations(s, &model.ap_names) {
         let truth = reaction_latency_s(runs, 1.0 / hz, &model.ap_names, &ob);
         reaction_latency_max_s = reaction_latency_max_s.max(truth);
@@ -312,8 +312,9 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         );
         execution_latency_max_s = execution_latency_max_s.max(exec);
         if exec > s.motion.mixing_s {
+            late = true;
             reasons.push(format!(
-                "note: `{}`: the behaviour ran {exec:.3} s after its trigger, beyond the mixing time {:.2} s (the paper's G(φ → p); not yet in the verdict)",
+                "`{}`: the behaviour ran {exec:.3} s after its trigger, beyond the mixing time {:.2} s (the paper's G(φ → p))",
                 ob.text, s.motion.mixing_s
             ));
         } else if exec > LATENCY_SLACK_S {
@@ -375,6 +376,7 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         ));
     }
     let failed = !ltl_holds
+        || late
         || st.deadline_misses > 0
         || min_unperturbed < -SAFETY_TOLERANCE_M
         || pert.unrecovered > 0
@@ -554,6 +556,53 @@ mod tests {
             Some(true)
         );
         assert_eq!(eval_letter(&obs[0].trigger, &aps, 1 << l), Some(false));
+    }
+
+    /// The paper's G(φ → p) is in the verdict: the same satisfied word is violated when the
+    /// tracked wipe starts later than the mixing time after its trigger, satisfied when it
+    /// starts at once (before, a late start only added a note).
+    #[test]
+    fn a_wipe_that_starts_after_the_mixing_time_violates_the_run() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let m = crate::CompiledScenario::new(&s).unwrap();
+        let bit = |n: &str| 1u64 << m.ap_names.iter().position(|a| a == n).unwrap();
+        let (right, eraser, w_right) = (bit("right"), bit("eraser"), bit("w_right"));
+        let id = |n: &str| s.controllable_id(n).unwrap();
+        let hz = f64::from(s.rates.planner_hz);
+        let verdict = |start_s: f64| {
+            let mut letters = crate::record::LetterLog::new();
+            // right and eraser from t = 0; w_right true from 1.2 s on, for 3 s.
+            for i in 0..(4.2 * hz) as u64 {
+                let t = i as f64 / hz;
+                let c = if t >= 1.2 { w_right } else { 0 };
+                letters.push(right | eraser | c, 0);
+            }
+            let mut stats = crate::record::RunStats::new(&m.safety);
+            stats.behaviours = vec![Some(id("e_p")), Some(id("w_right"))];
+            stats.behaviour_start_s = vec![0.0, start_s];
+            let record = RunRecord {
+                model: &m,
+                seed: 0,
+                sim_time_s: 4.2,
+                letters: &letters,
+                stats: &stats,
+                open_reach: None,
+            };
+            summarize(&record, 1.0)
+        };
+        let late = verdict(1.0);
+        assert_eq!(late.verdict, Verdict::Violated, "{late:?}");
+        assert!(
+            (late.execution_latency_max_s - 1.0).abs() < 0.01,
+            "{late:?}"
+        );
+        assert!(
+            late.reasons
+                .iter()
+                .any(|r| r.contains("beyond the mixing time"))
+        );
+        let prompt = verdict(0.004);
+        assert_eq!(prompt.verdict, Verdict::Satisfied, "{prompt:?}");
     }
 
     /// Issue 15's "safety ... restored within 1 s after a push ends", end to end through the
