@@ -389,6 +389,9 @@ impl Session {
             release: self.env_out.release_object,
         });
         let teach_tool = self.teach.tool.filter(|_| self.teach.on);
+        if let Some(q) = teach_tool {
+            self.motion.commanded_orientation(q);
+        }
         let cmd = controller(m.out.xdot_ref_mps, self.teach.on, teach_tool.is_some());
         let plant = self
             .plant

@@ -501,7 +501,35 @@ fn a_tool_tilt_set_in_teach_mode_is_recorded_learned_and_run() {
         })
         .fold(0.0, f64::max);
     let bound = bind_learned(&model, "w_right", learned.motion.clone()).unwrap();
+    // Leaving teach mode, the next behaviour's orientation is reached from the held tilt along
+    // the mixing ramp: no jump of the commanded orientation.
+    session.frame(&mut f);
+    let mut last = f.tcp_quat_desired;
+    let mut step_max = 0.0f64;
     session.set_teach_mode(false);
+    for _ in 0..1500 {
+        session.step();
+        session.frame(&mut f);
+        let q = rtlplan_motion::orientation::quat_from_wxyz(&f.tcp_quat_desired).unwrap();
+        step_max = step_max.max(angle_deg(last, &q));
+        last = f.tcp_quat_desired;
+    }
+    let back = angle_deg(
+        f.tcp_quat_desired,
+        &rtlplan_robot::controller::tool_down_orientation(),
+    );
+    eprintln!(
+        "leaving teach mode: the commanded orientation turns by at most {step_max:.3}° per tick, \
+         {back:.2}° from tool down after 1.5 s"
+    );
+    assert!(
+        step_max < 1.0,
+        "the commanded orientation jumped {step_max}°"
+    );
+    assert!(
+        back < 0.5,
+        "the shipped motion's tool down after the mix ({back}°)"
+    );
     let mut run = Session::with_model(bound, 1).unwrap();
     let (mut cmd_max, mut sq, mut run_max, mut n) = (0.0f64, 0.0, 0.0f64, 0);
     for k in 0..12_000 {

@@ -153,6 +153,14 @@ impl MotionBlock {
         self.planner.restart();
     }
 
+    /// The tool orientation is commanded from outside this tick (teach mode's held tilt):
+    /// the next mix starts from it, so leaving teach mode slerps from the teach orientation
+    /// instead of jumping back to the last motion's. No allocation.
+    pub fn commanded_orientation(&mut self, orientation: UnitQuaternion<f64>) {
+        self.last.orientation = orientation;
+        self.orientation_from = orientation;
+    }
+
     /// The last tick's output (default before the first).
     pub fn last(&self) -> &MotionTick {
         &self.last
