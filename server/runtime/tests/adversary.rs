@@ -20,7 +20,7 @@ use rtlplan_runtime::notify::Notification;
 use rtlplan_runtime::{CompiledScenario, Scenario, Timeline, Verdict};
 
 mod support;
-use support::scenario_toml;
+use support::{random_spec, scenario_toml};
 
 fn opts(duration_s: f64) -> RunOptions {
     RunOptions {
@@ -43,10 +43,7 @@ fn the_live_adversary_defeats_the_session_on_feedback_counter_strategies() {
         }
         // The planner census's draw (planner/tests/synthesis.rs, open-loop test).
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=3);
-        let nc = rng.random_range(2..=3);
-        let size = rng.random_range(1..=4);
-        let f = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let (f, nu, nc) = random_spec(&mut rng, &unc, &ctrl, 4);
         let topts = TranslateOptions {
             aps: Some(aps.clone()),
             ..TranslateOptions::default()
@@ -178,10 +175,7 @@ fn counting_game_adversaries_defeat_the_session() {
             break;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=2);
-        let nc = rng.random_range(2..=3);
-        let size = rng.random_range(1..=3);
-        let g = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let (g, nu, nc) = random_spec(&mut rng, &unc, &ctrl, 3);
         let a = random_assumption(&mut rng, &unc[..nu]);
         let src = scenario_toml(&g.to_string(), &[&a], &unc[..nu], &ctrl[..nc]);
         let sc = Scenario::parse(&src, "adversary.toml", Path::new("."))

@@ -16,7 +16,7 @@ use rtlplan_runtime::timeline::TimedEvent;
 use rtlplan_runtime::{CompiledScenario, EventKind, Notification, Scenario, Timeline, status};
 
 mod support;
-use support::scenario_toml;
+use support::{random_spec, scenario_toml};
 
 const HOT: &str = include_str!("../../../specs/examples/assume_hot.toml");
 
@@ -70,10 +70,7 @@ fn sessions_flag_where_a_counting_strategy_leaves_the_shown_plan() {
             break;
         }
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=2);
-        let nc = rng.random_range(2..=3);
-        let size = rng.random_range(1..=3);
-        let g = rtlplan_logic::random::rtl_spec(&mut rng, &unc[..nu], &ctrl[..nc], size);
+        let (g, nu, nc) = random_spec(&mut rng, &unc, &ctrl, 3);
         let u = unc[rng.random_range(0..nu)];
         let a = if rng.random_bool(0.5) {
             format!("G F {u}")
