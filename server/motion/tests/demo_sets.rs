@@ -7,7 +7,10 @@
 //! rotation angle between two demonstrations along their position DTW alignment). The issue's
 //! absolute "under 5°" is printed, not asserted: it is not met on fullpose_openbox (mean 6.6°
 //! own, 7.7° leave-one-out), whose demonstrations differ from each other by 9.9° on average
-//! (session 5 asserted it on an angle metric that returned half the rotation angle).
+//! (session 5 asserted it on an angle metric that returned half the rotation angle). For the
+//! discrete sets the test also prints how far the demos' final orientations are, at their shared
+//! goal position, from the one orientation closest to all of them: where a goal attractor's
+//! error starts from (openbox: 7°). It bounds the final sample only, not the trajectory's RMS.
 //! The mean pairwise DTW is checked against the figures README lists (within 10 %).
 //!
 //! The goal is read per set, as the issue words it (the set's mean leave-one-out DTW against
@@ -19,6 +22,7 @@ mod common;
 
 use rtlplan_motion::learn::{DemoFigures, detect_kind};
 use rtlplan_motion::metrics::{dtw_orientation_rms_deg, dtw_per_pair_m, mean_pairwise_dtw_m};
+use rtlplan_motion::orientation::{angle_between, log_at, mean_orientation, quat_from_wxyz};
 use rtlplan_motion::{LearnOptions, learn, read_demos_csv};
 
 /// (file, mean pairwise DTW README lists, mm)
@@ -159,6 +163,15 @@ fn check(file: &str, readme_mm: f64) {
                 .collect::<Vec<_>>()
                 .join(" ")
         );
+        if kind == rtlplan_motion::MotionKind::Open {
+            let (floor, end_spread) = goal_orientation_floor_deg(&demos);
+            eprintln!(
+                "{file}: the demos end {end_spread:.3} mm apart (max distance to their mean end); \
+                 their final orientations are {floor:.2}° on average from the single orientation \
+                 closest to all of them: a field with one goal orientation ends at least that far \
+                 from them on average"
+            );
+        }
         eprintln!(
             "{file}: the issue's orientation goal (under 5°): own mean {}, leave-one-out mean {}",
             if own < 5.0 { "met" } else { "NOT met" },
@@ -170,6 +183,40 @@ fn check(file: &str, readme_mm: f64) {
              spread {pairs:.2}°"
         );
     }
+}
+
+/// The orientation a goal attractor must settle to is one orientation, so at the demos' shared
+/// goal position its error against demo i's final orientation is at least that demo's angle to
+/// it. Returns (min over q of the mean angle to the final orientations, in degrees: the
+/// geodesic median by Weiszfeld iterations in the log chart, convex here because the final
+/// orientations lie well within 90° of each other; the demos' end-position spread, mm).
+fn goal_orientation_floor_deg(demos: &[rtlplan_motion::Demo]) -> (f64, f64) {
+    let ends: Vec<_> = demos
+        .iter()
+        .map(|d| quat_from_wxyz(d.quat_wxyz.last().expect("full pose")).expect("unit quaternion"))
+        .collect();
+    let mut q = mean_orientation(&ends).expect("demos");
+    for _ in 0..500 {
+        let (mut step, mut weights) = (nalgebra::Vector3::zeros(), 0.0);
+        for e in &ends {
+            let v = log_at(&q, e);
+            let w = 1.0 / v.norm().max(1e-9);
+            step += v * w;
+            weights += w;
+        }
+        q *= nalgebra::UnitQuaternion::from_scaled_axis(step / weights);
+    }
+    let floor = ends.iter().map(|e| angle_between(&q, e)).sum::<f64>() / ends.len() as f64;
+    let mean_end = demos
+        .iter()
+        .map(|d| d.pos_m[d.pos_m.len() - 1])
+        .sum::<nalgebra::Vector3<f64>>()
+        / demos.len() as f64;
+    let end_spread = demos
+        .iter()
+        .map(|d| (d.pos_m[d.pos_m.len() - 1] - mean_end).norm())
+        .fold(0.0, f64::max);
+    (floor.to_degrees(), end_spread * 1e3)
 }
 
 #[test]
