@@ -18,6 +18,7 @@ pub use dot::{DotOptions, to_dot, to_dot_with};
 pub use hoa::{HoaError, parse_hoa, to_hoa};
 pub use json::{AutomatonJson, to_json};
 pub use label::{Cube, Label, MAX_APS, Valuation};
+pub use translate::parity::{Dpa, DpaError, DpaLimits, ParityEdge, determinize_parity};
 pub use translate::{
     TranslateError, TranslateOptions, TranslateStats, translate, translate_with_stats,
 };

@@ -52,31 +52,7 @@ pub fn determinize(
             return None;
         }
         let (s, b) = keys[i].clone();
-        // Letter regions: the atoms of the labels of the members' edges.
-        let mut regions = vec![Label::tt()];
-        for &q in &s {
-            for e in &nba.states[q as usize].edges {
-                let mut next = Vec::with_capacity(regions.len() * 2);
-                for r in &regions {
-                    let inside = r.and(&e.label);
-                    if inside.is_false() {
-                        next.push(r.clone());
-                        continue;
-                    }
-                    let outside = r.minus(&e.label);
-                    let mut inside = inside;
-                    inside.compact();
-                    next.push(inside);
-                    if !outside.is_false() {
-                        next.push(outside);
-                    }
-                }
-                regions = next;
-                if regions.len() > 4096 {
-                    return None;
-                }
-            }
-        }
+        let regions = letter_regions(nba, &s, 4096)?;
         for r in regions {
             let v = r.witness().expect("regions are non-empty");
             let mut succ: Vec<(u32, bool)> = Vec::new();
@@ -125,6 +101,37 @@ pub fn determinize(
         i += 1;
     }
     Some(out)
+}
+
+/// Letter regions of the macro-state `members`: the atoms of the labels of
+/// their out-edges (a partition of all letters; every letter of one region
+/// enables the same edges). `None` beyond `max` regions.
+pub(super) fn letter_regions(nba: &Automaton, members: &[u32], max: usize) -> Option<Vec<Label>> {
+    let mut regions = vec![Label::tt()];
+    for &q in members {
+        for e in &nba.states[q as usize].edges {
+            let mut next = Vec::with_capacity(regions.len() * 2);
+            for r in &regions {
+                let inside = r.and(&e.label);
+                if inside.is_false() {
+                    next.push(r.clone());
+                    continue;
+                }
+                let outside = r.minus(&e.label);
+                let mut inside = inside;
+                inside.compact();
+                next.push(inside);
+                if !outside.is_false() {
+                    next.push(outside);
+                }
+            }
+            regions = next;
+            if regions.len() > max {
+                return None;
+            }
+        }
+    }
+    Some(regions)
 }
 
 /// Is `L(nba) ⊆ L(dba)`? `dba` must be deterministic with one acceptance set.

@@ -28,6 +28,7 @@ pub mod degeneralize;
 pub mod determinize;
 mod fxhash;
 pub mod normal;
+pub mod parity;
 pub mod progression;
 pub mod tableau;
 pub mod tgba;
