@@ -47,11 +47,13 @@
 //! atoms of their edge labels), so the DPA is complete over all `2^|AP|`
 //! letters.
 //!
-//! Budget: at most `max_states` trees and `max_regions` letter regions per
-//! tree, and the caller's [`Budget`] (deadline, cancellation) polled once per
-//! tree; exhausting any gives [`DpaError`] with the limit that was hit.
+//! Budget ([`DpaLimits`]): at most `max_states` trees, `max_regions` letter
+//! regions per tree and an optional deadline, and the caller's [`Budget`]
+//! (deadline, cancellation), both polled once per tree; exhausting any gives
+//! [`DpaError`] with the limit that was hit.
 
 use std::collections::HashMap;
+use std::time::Instant;
 
 use rtlplan_budget::{Budget, Exhausted};
 
@@ -77,6 +79,9 @@ pub struct Dpa {
     pub initial: u32,
     /// Largest priority any edge can carry (`2n+1`, odd: "nothing happened").
     pub max_priority: u32,
+    /// The NBA states each DPA state's Safra tree holds (its root's label),
+    /// ascending; empty for the rejecting sink.
+    pub holds: Vec<Vec<u32>>,
 }
 
 impl Dpa {
@@ -130,6 +135,8 @@ pub enum DpaError {
     States { limit: usize },
     #[error("a Safra tree has more than {limit} letter regions")]
     Regions { limit: usize },
+    #[error("the parity automaton's time budget ran out")]
+    Deadline,
     #[error("determinization: {0}")]
     Budget(#[from] Exhausted),
 }
@@ -141,6 +148,8 @@ pub struct DpaLimits {
     pub max_states: usize,
     /// Most letter regions per tree (default 4096).
     pub max_regions: usize,
+    /// Stop when this instant passes (default none).
+    pub deadline: Option<Instant>,
 }
 
 impl Default for DpaLimits {
@@ -148,6 +157,7 @@ impl Default for DpaLimits {
         DpaLimits {
             max_states: 20_000,
             max_regions: 4096,
+            deadline: None,
         }
     }
 }
@@ -166,11 +176,16 @@ pub fn determinize_parity(
     let mut trees: Vec<Vec<u64>> = vec![root.clone()];
     index.insert(root, 0);
     let mut states: Vec<Vec<ParityEdge>> = Vec::new();
+    let mut holds: Vec<Vec<u32>> = Vec::new();
     let mut i = 0;
     while i < trees.len() {
         budget.check()?;
+        if limits.deadline.is_some_and(|d| Instant::now() > d) {
+            return Err(DpaError::Deadline);
+        }
         let tree = trees[i].clone();
         let members = safra.members(&tree);
+        holds.push(members.clone());
         let regions =
             letter_regions(nba, &members, limits.max_regions).ok_or(DpaError::Regions {
                 limit: limits.max_regions,
@@ -216,6 +231,7 @@ pub fn determinize_parity(
         states,
         initial: 0,
         max_priority: 2 * n as u32 + 1,
+        holds,
     })
 }
 

@@ -63,6 +63,17 @@ impl EnvAdversary {
                     choice: choice.clone(),
                 })
             }
+            EnvStrategy::Parity => {
+                let g = syn.parity.as_ref()?;
+                let (next, choice) = g.env_tables();
+                Some(EnvAdversary {
+                    envs: g.envs,
+                    slots: g.slots,
+                    start: g.dpa.initial,
+                    next,
+                    choice,
+                })
+            }
             EnvStrategy::Counting { game } => Some(EnvAdversary {
                 envs,
                 slots,

@@ -34,12 +34,23 @@
 //!    same k, and a robot win proves realizability ([`Method::BoundedRobot`]).
 //!    Both are complete as k grows (a winner has a finite-memory strategy, and
 //!    the runs of the losing side's automaton are then bounded), so with a
-//!    formula only the budget can end in `unknown`; without one (HOA input
-//!    whose runs the robot cannot resolve), `unknown` also covers a
-//!    realizable specification that only a determinization would show.
+//!    formula only the budget can end in `unknown`.
+//! 4. What is still `unknown` after 1-3 — in particular every HOA input whose
+//!    runs the robot cannot resolve, which has no negation for step 3 — goes
+//!    to the parity game ([`parity`], [`decide_by_parity`], called last by
+//!    [`report::guarantee`]): the automaton is determinized to a parity
+//!    automaton (Safra–Piterman) and the game on (DPA state, σ_u) → slot is
+//!    solved exactly by Zielonka's algorithm, [`Method::ParityGame`]. This is
+//!    complete for every automaton, so `unknown` now means only that a budget
+//!    below ran out, and [`Synthesis::unknown_reason`] says which. Its winning
+//!    region is over (reachable DPA state, legal σ_u) pairs, not automaton
+//!    states (the report says so); the planner does not follow the parity
+//!    strategy yet (it keeps the Büchi table where that wins, Algorithm 1
+//!    "outside guarantees" elsewhere), the counter-strategy plays it.
 //!
 //! Budget ([`SolveOptions`]): bound `k ≤ max_k`, at most `max_nodes`
-//! counting functions per game, a time budget and the caller's
+//! counting functions per game, at most `max_dpa_states` parity-automaton
+//! states, a time budget (per method) and the caller's
 //! `rtlplan_budget::Budget` (deadline, cancellation) polled in every loop. Exhausting any of them gives [`Verdict::Unknown`].
 
 pub mod adversary;
@@ -47,6 +58,7 @@ pub mod arena;
 pub mod buchi;
 pub mod counting;
 pub mod counting_strategy;
+pub mod parity;
 pub mod report;
 pub mod strategy;
 pub mod witness;
@@ -72,6 +84,8 @@ pub struct SolveOptions {
     pub max_nodes: usize,
     /// Wall-clock budget (default 2 s).
     pub time_budget: Duration,
+    /// Most states of the parity automaton of [`Method::ParityGame`] (default 20 000).
+    pub max_dpa_states: usize,
     /// The caller's budget (deadline, cancellation), polled in every loop
     /// besides `time_budget` (default unlimited).
     pub budget: Budget,
@@ -83,6 +97,7 @@ impl Default for SolveOptions {
             max_k: 8,
             max_nodes: 50_000,
             time_budget: Duration::from_secs(2),
+            max_dpa_states: 20_000,
             budget: Budget::unlimited(),
         }
     }
@@ -120,6 +135,9 @@ pub enum Method {
     BoundedEnv { k: u8 },
     /// Robot wins the counting game with bound `k` on the negation's automaton.
     BoundedRobot { k: u8 },
+    /// Exact parity game on the product with a deterministic parity automaton
+    /// of `dpa_states` states (Safra–Piterman; any automaton).
+    ParityGame { dpa_states: usize },
     /// Nothing decided within the budget.
     None,
 }
@@ -131,6 +149,9 @@ pub enum EnvStrategy {
     PerState(Vec<u32>),
     /// Counting game: σ_u per counting function, tracked along the play.
     Counting { game: Box<CountingGame> },
+    /// Parity game: σ_u per DPA state, the DPA state tracked along the play
+    /// ([`Synthesis::parity`]).
+    Parity,
 }
 
 /// Everything a solve found.
@@ -147,6 +168,11 @@ pub struct Synthesis {
     /// negation (its safety strategy is the planner's, see
     /// [`counting_strategy`]).
     pub robot_game: Option<Box<CountingGame>>,
+    /// With [`Method::ParityGame`]: the solved parity game (winning region
+    /// over DPA states, both players' positional strategies).
+    pub parity: Option<Box<parity::ParityGame>>,
+    /// Why the verdict is [`Verdict::Unknown`] (the budget that ran out), when known.
+    pub unknown_reason: Option<String>,
     pub elapsed: Duration,
     pub(crate) arena: Arena,
 }
@@ -202,6 +228,8 @@ pub fn solve(model: &PlannerModel, negation: Option<&Automaton>, opts: &SolveOpt
         deterministic_on_legal_letters: det,
         env_strategy: None,
         robot_game: None,
+        parity: None,
+        unknown_reason: None,
         elapsed: Duration::ZERO,
         game,
         arena,
@@ -243,9 +271,63 @@ pub fn solve(model: &PlannerModel, negation: Option<&Automaton>, opts: &SolveOpt
                 }
             }
         }
+        if out.verdict == Verdict::Unknown {
+            out.unknown_reason = Some(format!(
+                "bounded synthesis found no winner within k ≤ {}, {} counting functions and {} ms",
+                opts.max_k,
+                opts.max_nodes,
+                opts.time_budget.as_millis()
+            ));
+        }
     }
     out.elapsed = start.elapsed();
     out
+}
+
+/// Decide `syn` (a solve of `model` that ended [`Verdict::Unknown`]) by the
+/// parity game ([`parity`]): complete for every automaton, under
+/// `opts.max_dpa_states`, a fresh `opts.time_budget` and `opts.budget`. On
+/// success sets the verdict, [`Method::ParityGame`], [`Synthesis::parity`]
+/// and, when the environment wins, [`EnvStrategy::Parity`]; otherwise sets
+/// [`Synthesis::unknown_reason`]. Usable on any model (formula inputs too);
+/// a decided `syn` is left alone.
+pub fn decide_by_parity(model: &PlannerModel, syn: &mut Synthesis, opts: &SolveOptions) {
+    if syn.verdict != Verdict::Unknown {
+        return;
+    }
+    let start = Instant::now();
+    let deadline = start + opts.time_budget;
+    let cancelled = || opts.budget.check().is_err() || Instant::now() > deadline;
+    let limits = rtlplan_automaton::DpaLimits {
+        max_states: opts.max_dpa_states,
+        deadline: Some(deadline),
+        ..Default::default()
+    };
+    match parity::ParityGame::solve(model, limits, &opts.budget, &cancelled) {
+        Ok(game) => {
+            let realizable = game.realizable();
+            syn.verdict = if realizable {
+                Verdict::Realizable
+            } else {
+                Verdict::Unrealizable
+            };
+            syn.method = Method::ParityGame {
+                dpa_states: game.dpa.num_states(),
+            };
+            syn.env_strategy = (!realizable).then_some(EnvStrategy::Parity);
+            syn.robot_game = None;
+            syn.parity = Some(Box::new(game));
+            syn.unknown_reason = None;
+        }
+        Err(e) => {
+            let before = syn.unknown_reason.take();
+            syn.unknown_reason = Some(match before {
+                Some(b) => format!("{b}; parity game: {e}"),
+                None => format!("parity game: {e}"),
+            });
+        }
+    }
+    syn.elapsed += start.elapsed();
 }
 
 fn unknown(arena: Arena, det: bool, start: Instant) -> Synthesis {
@@ -263,6 +345,8 @@ fn unknown(arena: Arena, det: bool, start: Instant) -> Synthesis {
         },
         env_strategy: None,
         robot_game: None,
+        parity: None,
+        unknown_reason: Some("the Büchi game's time budget ran out".to_string()),
         elapsed: start.elapsed(),
         arena,
     }

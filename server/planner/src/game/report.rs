@@ -13,7 +13,7 @@ use super::adversary::EnvAdversary;
 use super::counting_strategy::CountingStrategy;
 use super::strategy::StrategyTable;
 use super::witness::{CounterPlay, counter_play};
-use super::{Method, SolveOptions, Synthesis, Verdict, solve};
+use super::{Method, SolveOptions, Synthesis, Verdict, decide_by_parity, solve};
 use crate::model::PlannerModel;
 
 /// The realizability part of a specification report.
@@ -24,14 +24,24 @@ pub struct Guarantees {
     /// The automaton is deterministic on the letters the game can produce
     /// (else the robot's strategy also resolves the run).
     pub deterministic_on_legal_letters: bool,
-    /// (reachable state, σ_u) pairs the robot wins from with the planner's strategy.
+    /// (reachable state, σ_u) pairs the robot wins from with the planner's
+    /// strategy; with [`Method::ParityGame`], (reachable parity-automaton
+    /// state, legal σ_u) pairs the robot wins from (see `region_over`).
     pub winning_pairs: usize,
-    /// All (reachable state, σ_u) pairs.
+    /// All (reachable state, σ_u) pairs (of the same kind as `winning_pairs`).
     pub pairs: usize,
+    /// What the pairs range over: `automaton` (the specification's
+    /// automaton states) or `parity_automaton` (the states of its
+    /// determinization, [`Method::ParityGame`]).
+    pub region_over: &'static str,
+    /// Why the verdict is `unknown`: the budget that ran out.
+    pub unknown_reason: Option<String>,
     /// The robot wins from the initial state whatever σ_u comes first.
     pub initial_winning: bool,
     /// Reachable states the robot does not win from under every σ_u (the
-    /// dashboard colours them).
+    /// dashboard colours them). With [`Method::ParityGame`]: reachable
+    /// automaton states that no winning parity-automaton state (Safra tree)
+    /// reached in the game holds.
     pub losing_states: Vec<rtlplan_automaton::StateId>,
     /// Robot positions where the strategy's move differs from Algorithm 1's.
     pub strategy_deviations: usize,
@@ -74,6 +84,12 @@ pub fn guarantee(
     {
         syn = solve(model, Some(&neg), opts);
     }
+    // Complete: what bounded synthesis left open (always so for a HOA input
+    // whose runs the robot cannot resolve and the environment does not win).
+    if syn.verdict == Verdict::Unknown && !syn.deterministic_on_legal_letters {
+        decide_by_parity(model, &mut syn, opts);
+    }
+    // The planner's table comes from the Büchi game (robot resolving runs).
     let (winning_pairs, pairs) = syn.winning_pairs(|q| model.is_reachable(q));
     let counting = syn.robot_game.as_deref().and_then(CountingStrategy::new);
     let counting_nodes = counting.as_ref().map(CountingStrategy::safe_nodes);
@@ -93,16 +109,38 @@ pub fn guarantee(
         }
     };
     let counter_strategy = counter_play(model, &syn);
+    let reachable =
+        (0..model.num_states() as rtlplan_automaton::StateId).filter(|&q| model.is_reachable(q));
+    let (winning_pairs, pairs, region_over, initial_winning, losing_states) = match &syn.parity {
+        Some(pg) => {
+            let (w, all) = pg.winning_pairs();
+            let held = pg.automaton_states_held_winning(model.num_states());
+            (
+                w,
+                all,
+                "parity_automaton",
+                pg.realizable(),
+                reachable.filter(|&q| !held[q as usize]).collect(),
+            )
+        }
+        None => (
+            winning_pairs,
+            pairs,
+            "automaton",
+            syn.wins_state(model.automaton().initial),
+            reachable.filter(|&q| !syn.wins_state(q)).collect(),
+        ),
+    };
     let g = Guarantees {
         verdict: syn.verdict,
         method: syn.method,
         deterministic_on_legal_letters: syn.deterministic_on_legal_letters,
         winning_pairs,
         pairs,
-        initial_winning: syn.wins_state(model.automaton().initial),
-        losing_states: (0..model.num_states() as rtlplan_automaton::StateId)
-            .filter(|&q| model.is_reachable(q) && !syn.wins_state(q))
-            .collect(),
+        region_over,
+        unknown_reason: syn.unknown_reason.clone(),
+        initial_winning,
+        losing_states,
         strategy_deviations: deviations,
         strategy,
         counting_nodes,
@@ -127,7 +165,13 @@ impl Guarantees {
             Method::BoundedRobot { k } => {
                 format!("bounded synthesis on the negation, robot wins with k = {k}")
             }
-            Method::None => "budget exhausted".to_string(),
+            Method::ParityGame { dpa_states } => format!(
+                "parity game on a {dpa_states}-state deterministic parity automaton (Safra–Piterman), exact"
+            ),
+            Method::None => match &self.unknown_reason {
+                Some(r) => format!("budget exhausted: {r}"),
+                None => "budget exhausted".to_string(),
+            },
         };
         let mut out = vec![format!(
             "realizability:  {} ({how}; Mealy, environment first, one behaviour at a time), solved in {:.3} ms",
@@ -135,10 +179,17 @@ impl Guarantees {
             self.solve_ms
         )];
         out.push(format!(
-            "winning region: {} of {} (reachable state, σ_u) pairs{}",
+            "winning region: {} of {} (reachable {}, σ_u) pairs{}",
             self.winning_pairs,
             self.pairs,
-            if self.strategy == "table" {
+            if self.region_over == "parity_automaton" {
+                "parity-automaton state"
+            } else {
+                "state"
+            },
+            if self.region_over == "parity_automaton" {
+                "; the planner does not follow the parity strategy yet: the Büchi table where that wins, Algorithm 1 (\"outside guarantees\") elsewhere"
+            } else if self.strategy == "table" {
                 "; the planner follows the winning strategy there, Algorithm 1 (\"outside guarantees\") elsewhere"
             } else {
                 ""

@@ -95,7 +95,11 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
     let strat = syn.env_strategy.as_ref()?;
     let names = |e: usize| model.env_names(e);
     let mut run = PlannerState::new(model);
-    let mut memory: usize = 0; // counting node (Counting) — unused for PerState
+    // Counting node (Counting), DPA state (Parity); unused for PerState.
+    let mut memory: usize = match strat {
+        EnvStrategy::Parity => syn.parity.as_ref()?.dpa.initial as usize,
+        _ => 0,
+    };
     let mut seen: HashMap<(PlannerState, usize), usize> = HashMap::new();
     let mut ticks = Vec::new();
     let mut letters: Vec<Valuation> = Vec::new();
@@ -119,6 +123,11 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
                 }
             }
             EnvStrategy::Counting { game } => game.safe_env_choice(memory).unwrap_or(0),
+            EnvStrategy::Parity => syn
+                .parity
+                .as_ref()
+                .and_then(|g| g.env_choice(memory as u32))
+                .unwrap_or(0),
         };
         let v = model.env_valuation(e);
         let b = run.choose(model, v);
@@ -133,6 +142,13 @@ pub fn counter_play(model: &PlannerModel, syn: &Synthesis) -> Option<CounterPlay
             state: out.state,
             violation,
         });
+        if let (EnvStrategy::Parity, Some(g)) = (strat, syn.parity.as_ref()) {
+            let s = match b {
+                PlannedBehaviour::Run(i) => i as u16 + 1,
+                _ => 0,
+            };
+            memory = g.next(memory as u32, e, s) as usize;
+        }
         if let EnvStrategy::Counting { game } = strat {
             let s = match b {
                 PlannedBehaviour::Run(i) => i + 1,
