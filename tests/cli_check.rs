@@ -422,3 +422,65 @@ fn exclusive_groups_on_a_formula() {
     let o = check(&["whiteboard", "--exclusive", "left,right"]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// Issue 12, the parity method through the CLI: `specs/examples/guess.hoa` (`F G u | G F !u`,
+/// an automaton that guesses when `u` stays true forever) is nondeterministic on legal
+/// letters and has no formula, so neither the Büchi game (the robot cannot make the guess)
+/// nor bounded synthesis for the environment (it cannot win) decides it: `rtlplan plan`
+/// reported `unknown` before the parity game. `rtlplan check` now takes the HOA file and
+/// says realizable, by the parity game, with its region over the parity automaton.
+#[test]
+fn a_nondeterministic_hoa_file_is_decided_by_the_parity_game() {
+    let hoa = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/examples/guess.hoa");
+    let o = check(&[hoa, "-u", "u", "-c", "c", "--json"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["automaton"]["deterministic"], false);
+    let r = &v["realizability"];
+    assert_eq!(r["verdict"], "realizable", "{r}");
+    assert_eq!(r["method"]["kind"], "parity_game", "{r}");
+    assert!(r["method"]["dpa_states"].as_u64().unwrap() >= 2, "{r}");
+    assert_eq!(r["region_over"], "parity_automaton");
+    assert_eq!(r["initial_winning"], true);
+    assert!(r["winning_pairs"].as_u64().unwrap() > 0);
+    assert_eq!(r["counter_strategy"], serde_json::Value::Null);
+    let text = stdout(&check(&[hoa, "-u", "u", "-c", "c"]));
+    assert!(
+        text.contains("realizability:  REALIZABLE (parity game on a"),
+        "{text}"
+    );
+    assert!(
+        text.contains("parity-automaton state, σ_u) pairs"),
+        "{text}"
+    );
+    // The authors' two_DS (shared data): unrealizable, with a counter-strategy; with the
+    // authors' one-selection-at-a-time group, realizable.
+    let Some(two) = rtlplan_testdata::path("automata/two_DS.hoa") else {
+        return;
+    };
+    let two = two.to_str().unwrap();
+    let o = check(&[two, "-u", "w,x,y,z", "-c", "a,b,c,d,e", "--json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["realizability"]["verdict"], "unrealizable");
+    assert!(v["realizability"]["counter_strategy"]["story"].is_string());
+    let o = check(&[
+        two,
+        "-u",
+        "w,x,y,z",
+        "-c",
+        "a,b,c,d,e",
+        "--exclusive",
+        "w,x,y,z",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["realizability"]["verdict"], "realizable");
+    // Usage errors.
+    assert_eq!(check(&[hoa, "-u", "u"]).status.code(), Some(2));
+    assert_eq!(
+        check(&[hoa, "-u", "u", "-c", "c", "--allow-ltl"])
+            .status
+            .code(),
+        Some(2)
+    );
+}

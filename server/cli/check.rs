@@ -1,5 +1,8 @@
 //! `rtlplan check '<formula>' --uncontrollable a,b --controllable c,d [--exclusive a,b]...
 //! [--allow-ltl] [--json]`,
+//! or `rtlplan check <automaton.hoa> --uncontrollable a,b --controllable c,d [--exclusive a,b]...
+//! [--json]` (a HOA file, as `rtlplan plan` reads it: no formula, so the verdict of a
+//! nondeterministic automaton comes from the parity game, `rtlplan_planner::game::parity`),
 //! or `rtlplan check <scenario.toml | shipped name> [--counter-timeline FILE [--horizon S]]`
 //! (the scenario's formula and partition; for an unrealizable one, the environment's
 //! counter-strategy written as a timeline that `rtlplan run --events FILE` plays,
@@ -32,7 +35,8 @@ use serde_json::{Value, json};
 
 #[derive(clap::Args)]
 pub struct Args {
-    /// A scenario file (.toml), a shipped scenario's name, or a formula in Spot's LTL syntax.
+    /// A scenario file (.toml), a shipped scenario's name, a HOA file (.hoa, state-based
+    /// Büchi, explicit labels) or a formula in Spot's LTL syntax.
     pub spec: String,
     /// Uncontrollable (environment) propositions A_u, comma-separated.
     #[arg(long, short = 'u', value_delimiter = ',')]
@@ -104,6 +108,9 @@ fn names(list: &[String]) -> Vec<String> {
 }
 
 pub fn run(args: Args) -> ExitCode {
+    if args.spec.ends_with(".hoa") {
+        return run_hoa(&args);
+    }
     let scenario = match crate::spec_arg::scenario(&args.spec) {
         Ok(s) => s,
         Err(e) => {
@@ -226,6 +233,80 @@ pub fn run(args: Args) -> ExitCode {
     } else {
         ExitCode::from(1)
     }
+}
+
+/// `rtlplan check <automaton.hoa> -u .. -c ..`: the planner stage of the HOA file through
+/// the one pipeline (`rtlplan plan`'s `planned`: `check_automaton`), then the verdict, the
+/// winning region and the counter-strategy, as text or `--json`. Exit 1 when the file is
+/// unreadable or refused, 2 on usage errors.
+fn run_hoa(args: &Args) -> ExitCode {
+    if args.allow_ltl || args.counter_timeline.is_some() {
+        eprintln!(
+            "rtlplan check: --allow-ltl and --counter-timeline are for formulas and scenarios, not HOA files"
+        );
+        return ExitCode::from(2);
+    }
+    let sig = Signature {
+        uncontrollable: names(&args.uncontrollable),
+        controllable: names(&args.controllable),
+    };
+    if sig.controllable.is_empty() {
+        eprintln!(
+            "rtlplan check: {}: give the propositions with --uncontrollable w,x --controllable a,b",
+            args.spec
+        );
+        return ExitCode::from(2);
+    }
+    let groups = parse_exclusive_groups(args.exclusive.iter().map(String::as_str));
+    let (p, sig) = match crate::plan::planned(&args.spec, None, sig, groups) {
+        Ok(x) => x,
+        Err((code, e)) => {
+            eprintln!("rtlplan check: {e}");
+            return ExitCode::from(code);
+        }
+    };
+    let aut = p.model.automaton();
+    let automaton = json!({
+        "states": aut.num_states(),
+        "edges": aut.num_edges(),
+        "accepting": aut.num_accepting(),
+        "deterministic": aut.is_deterministic(),
+    });
+    let report = crate::plan::spec_report(p);
+    if args.json {
+        let v = json!({
+            "spec": args.spec,
+            "uncontrollable": sig.uncontrollable,
+            "controllable": sig.controllable,
+            "valid": true,
+            "automaton": automaton,
+            "planner": serde_json::to_value(&report.analysis).unwrap_or(Value::Null),
+            "realizability": crate::plan::realizability_json(&report),
+        });
+        println!("{v}");
+        return ExitCode::SUCCESS;
+    }
+    println!("automaton file: {}", args.spec);
+    println!("uncontrollable: {}", sig.uncontrollable.join(", "));
+    println!("controllable:   {}", sig.controllable.join(", "));
+    println!(
+        "automaton:      {} states, {} edges, {} accepting, {}",
+        automaton["states"],
+        automaton["edges"],
+        automaton["accepting"],
+        if automaton["deterministic"] == json!(true) {
+            "deterministic"
+        } else {
+            "NONDETERMINISTIC"
+        }
+    );
+    for l in crate::plan::analysis_lines(&report.analysis)
+        .into_iter()
+        .chain(crate::plan::guarantee_lines(&report))
+    {
+        println!("{l}");
+    }
+    ExitCode::SUCCESS
 }
 
 /// The report's view of the one pipeline's stages (`rtlplan_runtime::compile::check_spec`).

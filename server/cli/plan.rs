@@ -72,7 +72,7 @@ type Failure = (u8, String);
 /// a HOA file through `check_automaton`, a formula through `check_spec` (general LTL
 /// accepted: `plan` is the planner's black box) with bounded synthesis on its negation; both
 /// under `groups`. Also the proposition lists.
-fn planned(
+pub(crate) fn planned(
     spec: &str,
     scenario: Option<&rtlplan_runtime::Scenario>,
     sig: Signature,
