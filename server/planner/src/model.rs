@@ -33,6 +33,7 @@ use rtlplan_automaton::{Automaton, StateId, Valuation};
 
 use crate::error::PlannerError;
 use crate::game::counting_strategy::CountingStrategy;
+use crate::game::lag::LagStrategy;
 use crate::game::strategy::StrategyTable;
 
 /// Largest number of uncontrollables the automaton may mention (2^16 tables).
@@ -100,6 +101,9 @@ pub struct PlannerModel {
     /// The robot's bounded-synthesis strategy, when attached
     /// ([`PlannerModel::set_counting_strategy`]).
     counting: Option<CountingStrategy>,
+    /// The robot's strategy in the measurement-lag game, when attached
+    /// ([`PlannerModel::set_lag_strategy`]); only runs in measured mode use it.
+    lag: Option<LagStrategy>,
     /// Groups of uncontrollables at most one of which is true at a time (AP
     /// bit masks), an assumption of the game ([`PlannerModel::set_exclusive_groups`]).
     exclusive: Vec<Valuation>,
@@ -176,6 +180,7 @@ impl PlannerModel {
             cycle_target: Vec::new(),
             strategy: None,
             counting: None,
+            lag: None,
             exclusive: Vec::new(),
         };
         let mut any_edge = vec![Vec::new(); n];
@@ -379,6 +384,21 @@ impl PlannerModel {
             self.strategy = None;
         }
         self.counting = counting;
+    }
+
+    /// Attach (or drop) the robot's strategy in the measurement-lag game
+    /// ([`crate::game::lag`]): runs in measured mode
+    /// ([`crate::PlannerState::set_measured`], the runtime's sessions) then
+    /// command its behaviours and report `guaranteed` while they follow it.
+    /// Independent of the Mealy strategies above.
+    pub fn set_lag_strategy(&mut self, lag: Option<LagStrategy>) {
+        self.lag = lag;
+    }
+
+    /// The attached measurement-lag strategy.
+    #[inline]
+    pub fn lag_strategy(&self) -> Option<&LagStrategy> {
+        self.lag.as_ref()
     }
 
     /// Declare groups of uncontrollables of which the environment sets at most

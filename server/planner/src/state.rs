@@ -46,7 +46,22 @@
 //! the environment does; [`StepOutput::guaranteed`] says whether the current
 //! plan is the strategy's (false: "outside guarantees", Algorithm 1 as before).
 //! With [`PlannerState::step`] alone the behaviour is decided one tick before
-//! the σ_u it meets (Moore order), which the game does not cover.
+//! the σ_u it meets (Moore order), which the Mealy game does not cover: that is
+//! measured mode's job (below).
+//!
+//! # Measured mode: sessions (beyond the paper)
+//! A session reads measured σ_c: the proposition of the behaviour returned on the
+//! previous tick, once that behaviour is done, else none. With
+//! [`PlannerState::set_measured`] on, [`PlannerState::step`] follows the
+//! measurement-lag strategy the model carries ([`crate::game::lag`]): it keeps
+//! that game's memory (the position (state, command) or a counting function),
+//! updated by the letter actually read, returns the behaviour computed as
+//! above whenever it is a good move of the lag game and the lag strategy's
+//! otherwise, and reports `guaranteed` exactly while the run is within the
+//! lag game's winning region (so "outside guarantees" in a session means
+//! that). The exact method's positions are memoryless, so a run that left
+//! them is back within guarantees at the first winning position it reaches,
+//! unless a letter without transition was read since the reset.
 //!
 //! # With a bounded-synthesis strategy (beyond the paper)
 //! When the model carries a [`crate::game::counting_strategy::CountingStrategy`]
@@ -69,6 +84,7 @@
 
 use rtlplan_automaton::{StateId, Valuation};
 
+use crate::game::lag::LagMemory;
 use crate::game::strategy::StrategyTable;
 use crate::model::{NONE, PlanBuf, PlannedBehaviour, PlannerModel, behaviour_slot, slot_behaviour};
 
@@ -150,6 +166,13 @@ pub struct PlannerState {
     walk_seen: Vec<u32>,
     /// The bounded-synthesis strategy's node (`NONE`: none attached, or left).
     count: u32,
+    /// Measured mode (sessions): σ_c is the last command's measured proposition.
+    measured: bool,
+    /// The measurement-lag strategy's memory (node `NONE`: none attached, or left).
+    lag: LagMemory,
+    /// A letter without transition was read since the reset: the word has no run,
+    /// so no position can carry the lag guarantee again.
+    lag_void: bool,
     last: StepOutput,
 }
 
@@ -165,6 +188,9 @@ impl PlannerState {
             self.pos,
             self.guided,
             self.count,
+            self.measured,
+            self.lag,
+            self.lag_void,
         )
     }
 }
@@ -207,6 +233,9 @@ impl PlannerState {
             guided: false,
             walk_seen: vec![0; if model.strategy().is_some() { cap } else { 0 }],
             count: start_node(model),
+            measured: false,
+            lag: lag_start(model),
+            lag_void: false,
             last: StepOutput {
                 behaviour: PlannedBehaviour::Hold,
                 state: q0,
@@ -232,6 +261,8 @@ impl PlannerState {
         self.pos = 0;
         self.guided = false;
         self.count = start_node(model);
+        self.lag = lag_start(model);
+        self.lag_void = false;
         self.plan.clear();
         self.last = StepOutput {
             behaviour: PlannedBehaviour::Hold,
@@ -322,10 +353,17 @@ impl PlannerState {
             }
         };
         let planned = self.next_behaviour();
-        let (behaviour, guaranteed) = match self.counting_pick(model, e, planned) {
+        let (mut behaviour, mut guaranteed) = match self.counting_pick(model, e, planned) {
             Some(b) => (b, true),
             None => (planned, self.has_plan && self.guided),
         };
+        if self.measured {
+            if status == Status::Violation {
+                self.lag.node = NONE;
+                self.lag_void = true;
+            }
+            (behaviour, guaranteed) = self.lag_pick(model, e, sigma_c, prev_committed, behaviour);
+        }
         self.last = StepOutput {
             behaviour,
             state: self.committed,
@@ -335,6 +373,52 @@ impl PlannerState {
             off_plan: behaviour != planned,
         };
         self.last
+    }
+
+    /// Measured mode: the measurement-lag strategy's command for the letter just
+    /// read (`preferred` when it keeps the guarantee) and whether the run is
+    /// within its guarantee. `prev`: the committed state before the letter.
+    #[inline]
+    fn lag_pick(
+        &mut self,
+        model: &PlannerModel,
+        e: usize,
+        sigma_c: Valuation,
+        prev: StateId,
+        preferred: PlannedBehaviour,
+    ) -> (PlannedBehaviour, bool) {
+        let Some(ls) = model.lag_strategy() else {
+            return (preferred, false);
+        };
+        if self.lag.node == NONE
+            && !self.lag_void
+            && let Some(mem) = ls.reenter(prev, self.lag.command)
+        {
+            self.lag = mem;
+        }
+        let measured = if model.env_legal(e) {
+            model.exact_slot_of(sigma_c)
+        } else {
+            None
+        };
+        let slot = behaviour_slot(preferred);
+        match ls.step(&mut self.lag, e, measured, slot) {
+            Some(b) if b == slot => (preferred, true),
+            Some(b) => (slot_behaviour(b), true),
+            None => (preferred, false),
+        }
+    }
+
+    /// Measured mode, for the runtime's sessions (default off): each letter's σ_c
+    /// is the *measured* proposition of the behaviour this run returned on the
+    /// previous tick (or none while it is not done), not a letter the robot picks
+    /// within the tick. [`Self::step`] then commands the measurement-lag strategy's
+    /// behaviour ([`crate::game::lag`]; Algorithm 1's or the Mealy strategy's
+    /// whenever it keeps the guarantee) and [`StepOutput::guaranteed`] says
+    /// whether the run is within the lag game's guarantee (false without a lag
+    /// strategy). [`Self::choose`] and the Mealy loop are unchanged.
+    pub fn set_measured(&mut self, on: bool) {
+        self.measured = on;
     }
 
     /// With a counting strategy and a safe node: `algorithm1` when its slot
@@ -601,6 +685,17 @@ impl PlannerState {
         } else {
             PlannedBehaviour::Hold
         }
+    }
+}
+
+/// The lag memory a run starts with (node `NONE` without a lag strategy).
+fn lag_start(model: &PlannerModel) -> LagMemory {
+    match model.lag_strategy() {
+        Some(ls) => ls.start(),
+        None => LagMemory {
+            node: NONE,
+            command: 0,
+        },
     }
 }
 

@@ -165,3 +165,79 @@ fn counting_ticks_allocate_nothing() {
         assert!(st.counting_guaranteed());
     }
 }
+
+/// Measured mode (sessions: σ_c is the last command's measured proposition, issue 12's
+/// measurement-lag game): ticks allocate nothing with an exact (parity) lag strategy and
+/// with a counting one, every tick of a fair lagged loop is within guarantees, and a letter
+/// outside the lag game (two behaviours at once) leaves it, still without allocating.
+#[test]
+fn measured_ticks_allocate_nothing() {
+    use rtlplan_automaton::{TranslateOptions, translate};
+    use rtlplan_planner::game::lag::LagMethod;
+    use rtlplan_planner::{PlannedBehaviour, PlannerModel, SolveOptions, guarantee};
+    for (text, unc, ctrl, counting) in [
+        (
+            "G(hot -> F(stir | !hot)) & G(!hot -> F(press | hot))",
+            &["hot"][..],
+            &["stir", "press"][..],
+            false,
+        ),
+        (
+            "(G F !hot) -> (G(hot -> F(stir | !hot)) & G F press)",
+            &["hot"][..],
+            &["stir", "press"][..],
+            true,
+        ),
+    ] {
+        let f = rtlplan_logic::parse(text).unwrap();
+        let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+        let opts = |det| TranslateOptions {
+            aps: Some(aps.clone()),
+            determinize: det,
+            ..TranslateOptions::default()
+        };
+        let mut m = PlannerModel::new(translate(&f, &opts(true)).unwrap(), unc, ctrl).unwrap();
+        let neg = || translate(&rtlplan_logic::Formula::not(f.clone()), &opts(false)).ok();
+        let (g, _) = guarantee(&mut m, &neg, &SolveOptions::default());
+        assert_eq!(
+            matches!(g.lag.method, LagMethod::Counting { .. }),
+            counting,
+            "{text}: {:?}",
+            g.lag
+        );
+        assert!(m.lag_strategy().is_some(), "{text}");
+        let mut rng = ChaCha8Rng::seed_from_u64(6);
+        let letters: Vec<(u64, bool)> = (0..5_000)
+            .map(|_| {
+                let u = m.env_valuation(rng.random_range(0..m.num_envs()));
+                (u, rng.random_bool(0.3))
+            })
+            .collect();
+        let mut st = PlannerState::new(&m);
+        st.set_measured(true);
+        let (mut guaranteed, mut after) = (0usize, 0usize);
+        let mut last = PlannedBehaviour::Idle;
+        let info = allocation_counter::measure(|| {
+            for (i, &(u, measured)) in letters.iter().enumerate() {
+                let u = if i % 9 < 6 { letters[i - i % 9].0 } else { u };
+                let c = if measured {
+                    m.behaviour_letter(last)
+                } else {
+                    0
+                };
+                let out = st.step(&m, u, c);
+                guaranteed += out.guaranteed as usize;
+                last = out.behaviour;
+            }
+            st.step(&m, letters[0].0, m.controllable_mask());
+            for &(u, _) in &letters[..50] {
+                after += st.step(&m, u, 0).guaranteed as usize;
+            }
+        });
+        assert_eq!(info.count_total, 0, "{text}");
+        assert_eq!(guaranteed, letters.len(), "{text}");
+        if counting {
+            assert_eq!(after, 0, "{text}: guaranteed after leaving the strategy");
+        }
+    }
+}

@@ -1033,3 +1033,283 @@ fn counting_strategies_mark_where_they_leave_the_shown_plan() {
         "the counting strategy never left Algorithm 1's plan"
     );
 }
+
+/// A session's loop (Moore order, measured σ_c) against the environment's lasso word of
+/// (σ_u index, measured) pairs: each tick the letter is σ_u with the last returned
+/// behaviour's proposition if measured (else none), then the run steps. Until (run, period
+/// position) repeats; `each` sees every output. Returns the closed lasso word.
+fn session_loop(
+    m: &PlannerModel,
+    measured_mode: bool,
+    prefix: &[(usize, bool)],
+    period: &[(usize, bool)],
+    mut each: impl FnMut(rtlplan_planner::StepOutput),
+) -> (Vec<Valuation>, Vec<Valuation>) {
+    let mut st = PlannerState::new(m);
+    st.set_measured(measured_mode);
+    let mut last = PlannedBehaviour::Idle;
+    let mut word = Vec::new();
+    let mut seen: HashMap<(PlannerState, PlannedBehaviour, usize), usize> = HashMap::new();
+    for t in 0..100_000 {
+        if t >= prefix.len() {
+            let k = (t - prefix.len()) % period.len();
+            let key = (st.clone(), last, k);
+            if let Some(&t0) = seen.get(&key) {
+                let cycle = word[t0..].to_vec();
+                word.truncate(t0);
+                return (word, cycle);
+            }
+            seen.insert(key, t);
+        }
+        let (e, measured) = if t < prefix.len() {
+            prefix[t]
+        } else {
+            period[(t - prefix.len()) % period.len()]
+        };
+        let v = m.env_valuation(e);
+        let c = if measured {
+            m.behaviour_letter(last)
+        } else {
+            0
+        };
+        let out = st.step(m, v, c);
+        each(out);
+        word.push(v | c);
+        last = out.behaviour;
+    }
+    panic!("no lasso within 100000 ticks");
+}
+
+/// A random fair lag schedule: σ_u lasso, and per tick whether the running command is
+/// measured (long lags; the period measures at least once, so a held command is measured
+/// infinitely often).
+/// Ticks of a lag schedule: (σ_u index, the running command measured).
+type LagTicks = Vec<(usize, bool)>;
+
+fn lag_word(m: &PlannerModel, rng: &mut ChaCha8Rng) -> (LagTicks, LagTicks) {
+    let legal: Vec<usize> = (0..m.num_envs()).filter(|&e| m.env_legal(e)).collect();
+    let (np, nq) = (rng.random_range(0..16), rng.random_range(1..7));
+    let mut tick = |p: f64| (legal[rng.random_range(0..legal.len())], rng.random_bool(p));
+    let prefix: Vec<(usize, bool)> = (0..np).map(|_| tick(0.3)).collect();
+    let mut period: Vec<(usize, bool)> = (0..nq).map(|_| tick(0.3)).collect();
+    let k = rng.random_range(0..period.len());
+    period[k].1 = true;
+    (prefix, period)
+}
+
+/// Issue 12, the guarantee in live sessions: sessions are Moore-ordered and read measured
+/// σ_c (a behaviour's proposition turns true ticks after it is commanded, or never while it
+/// is switched away). On random realizable specs (deterministic ones: the exact lag game;
+/// assumption specs decided by bounded synthesis: the lagged negation) the planner in
+/// measured mode, against random fair lag schedules:
+/// - stays within guarantees on every tick (the lag strategy never leaves its region),
+///   never reads a letter without transition;
+/// - and every closed word satisfies φ (the independent lasso evaluator).
+///
+/// Also measures the fraction of ticks "within guarantees" before (the Mealy strategies'
+/// flag in the same loop, measured mode off) and after, and how often the words violate φ
+/// without the lag strategy.
+/// A random specification of responses a session can meet (and, one time in eight, an
+/// immediate reaction it cannot): clauses `G(u -> F(c | !u))`, `G(u -> F c)`, `G F c`,
+/// `G(u -> c)` over literals of 1-2 uncontrollables and 2-3 controllables; with
+/// `assume`, a fairness assumption `G F u` / `G F !u` in front (no deterministic automaton).
+fn response_spec(rng: &mut ChaCha8Rng, unc: &[&str], ctrl: &[&str], assume: bool) -> String {
+    let lit = |rng: &mut ChaCha8Rng, u: &str| {
+        if rng.random_bool(0.5) {
+            u.to_string()
+        } else {
+            format!("!{u}")
+        }
+    };
+    let clauses: Vec<String> = (0..rng.random_range(1..=3))
+        .map(|_| {
+            let i = rng.random_range(0..unc.len());
+            let u = lit(rng, unc[i]);
+            let c = ctrl[rng.random_range(0..ctrl.len())];
+            match rng.random_range(0..8) {
+                0..=2 => format!("G({u} -> F({c} | !{u}))"),
+                3..=4 => format!("G({u} -> F {c})"),
+                5..=6 => format!("G F {c}"),
+                _ => format!("G({u} -> {c})"),
+            }
+        })
+        .collect();
+    let g = clauses.join(" & ");
+    if assume {
+        let i = rng.random_range(0..unc.len());
+        let a = lit(rng, unc[i]);
+        format!("(G F {a}) -> ({g})")
+    } else {
+        g
+    }
+}
+
+#[test]
+fn lag_strategies_keep_sessions_within_guarantees() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+    let mut cases: Vec<(
+        &str,
+        Formula,
+        PlannerModel,
+        rtlplan_planner::Guarantees,
+        ChaCha8Rng,
+    )> = Vec::new();
+    let (mut counting_cases, mut drawn) = (0, 0);
+    for seed in 0..600u64 {
+        if cases.len() >= 60 {
+            break;
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (nu, nc) = (rng.random_range(1..=2), rng.random_range(2..=3));
+        let assume = seed % 2 == 1;
+        let f = parse(&response_spec(&mut rng, &unc[..nu], &ctrl[..nc], assume)).unwrap();
+        let mut m = PlannerModel::new(tr(&f, &aps, true), &unc, &ctrl).unwrap();
+        let neg_f = Formula::not(f.clone());
+        let negation = || Some(tr(&neg_f, &aps, false));
+        let (g, syn) = rtlplan_planner::guarantee(&mut m, &negation, &SolveOptions::default());
+        drawn += 1;
+        if syn.verdict != Verdict::Realizable {
+            continue;
+        }
+        let kind = if syn.deterministic_on_legal_letters {
+            "deterministic"
+        } else {
+            counting_cases += 1;
+            "counting"
+        };
+        cases.push((kind, f, m, g, rng));
+    }
+    let (mut realizable, mut lag_unrealizable, mut unknown) = (0, 0, 0);
+    let (mut ticks, mut before_ok, mut after_ok, mut words, mut before_violating) = (0, 0, 0, 0, 0);
+    let mut before_ticks = 0;
+    for (kind, f, m, g, mut rng) in cases {
+        match g.lag.verdict {
+            Verdict::Realizable => realizable += 1,
+            Verdict::Unrealizable => {
+                assert_eq!(kind, "deterministic", "{f}: only the exact method refutes");
+                lag_unrealizable += 1;
+                continue;
+            }
+            Verdict::Unknown => {
+                unknown += 1;
+                continue;
+            }
+        }
+        assert!(m.lag_strategy().is_some(), "{kind} {f}");
+        for _ in 0..12 {
+            let (prefix, period) = lag_word(&m, &mut rng);
+            let (p, c) = session_loop(&m, true, &prefix, &period, |o| {
+                assert!(
+                    o.guaranteed,
+                    "{kind} {f}: a measured run left its guarantee: {o:?}"
+                );
+                assert_ne!(o.status, Status::Violation, "{kind} {f}");
+                after_ok += 1;
+                ticks += 1;
+            });
+            assert!(
+                holds(&f, &aps, &p, &c),
+                "{kind} {f}: a fair session violates it"
+            );
+            words += 1;
+            let (p, c) = session_loop(&m, false, &prefix, &period, |o| {
+                before_ok += o.guaranteed as usize;
+                before_ticks += 1;
+            });
+            before_violating += !holds(&f, &aps, &p, &c) as usize;
+        }
+    }
+    println!(
+        "{drawn} response specs drawn; lag game on {} realizable ones ({counting_cases} nondeterministic: bounded synthesis): realizable in sessions {realizable}, unrealizable {lag_unrealizable}, unknown {unknown}; \
+         {words} fair lag schedules, {ticks} measured ticks: within guarantees {after_ok} ({:.1} %) with the lag strategy; \
+         without it (measured mode off: the Mealy strategies' flag, same loop) {before_ok} of {before_ticks}; words violating φ without it: {before_violating}",
+        realizable + lag_unrealizable + unknown,
+        100.0 * after_ok as f64 / ticks.max(1) as f64
+    );
+    assert!(realizable >= 20, "too few lag strategies: {realizable}");
+    assert!(lag_unrealizable > 0, "no immediate reaction refuted");
+}
+
+/// Issue 12, fixed cases of the lag game (the guarantee in sessions): a measured behaviour
+/// can answer a request only ticks later, so immediate reactions `G(u -> c)` are
+/// unrealizable in sessions although realizable in the Mealy game, while responses owed
+/// while their trigger holds are realizable; with a liveness assumption (no deterministic
+/// automaton) bounded synthesis on the lagged negation decides.
+#[test]
+fn lag_game_fixed_cases() {
+    type Case<'a> = (&'a str, &'a [&'a str], &'a [&'a str], Verdict, &'a str);
+    let cases: [Case; 7] = [
+        (
+            "G F c0",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Realizable,
+            "parity",
+        ),
+        (
+            "G(u0 -> c0)",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Unrealizable,
+            "parity",
+        ),
+        (
+            "G(u0 -> F c0)",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Realizable,
+            "parity",
+        ),
+        (
+            "G(u0 -> F(c0 | !u0)) & G(!u0 -> F(c1 | u0))",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Realizable,
+            "parity",
+        ),
+        (
+            "G F c0 & G F c1",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Realizable,
+            "parity",
+        ),
+        (
+            "G F u0 -> G F (u0 & c0)",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Unknown,
+            "",
+        ),
+        (
+            "(G F !u0) -> (G(u0 -> F(c0 | !u0)) & G F c1)",
+            &["u0"],
+            &["c0", "c1"],
+            Verdict::Realizable,
+            "",
+        ),
+    ];
+    for (text, unc, ctrl, want, method) in cases {
+        let f = parse(text).unwrap();
+        let aps: Vec<String> = unc.iter().chain(ctrl).map(|s| s.to_string()).collect();
+        let mut m = PlannerModel::new(tr(&f, &aps, true), unc, ctrl).unwrap();
+        let neg = tr(&Formula::not(f.clone()), &aps, false);
+        let (g, syn) =
+            rtlplan_planner::guarantee(&mut m, &|| Some(neg.clone()), &SolveOptions::default());
+        println!(
+            "{text}: mealy {:?} {:?}; lag {:?}",
+            syn.verdict, syn.method, g.lag
+        );
+        assert_eq!(syn.verdict, Verdict::Realizable, "{text}");
+        assert_eq!(g.lag.verdict, want, "{text}: {:?}", g.lag);
+        if !method.is_empty() {
+            assert_eq!(
+                format!("{:?}", g.lag.method).to_lowercase(),
+                method,
+                "{text}"
+            );
+        }
+    }
+}

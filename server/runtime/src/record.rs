@@ -94,8 +94,11 @@ pub struct RunStats {
     #[serde(skip)]
     pub in_deadlock: bool,
     pub planner_violations: u32,
-    /// Planner ticks whose plan was not the winning strategy's ("outside
-    /// guarantees": unrealizable from there, or no strategy; issue 12).
+    /// Planner ticks.
+    pub planner_ticks: u32,
+    /// Planner ticks outside the measurement-lag strategy's guarantee ("outside
+    /// guarantees": the session's letters left it, the spec is not realizable with
+    /// measured behaviours, or no strategy; issue 12, `rtlplan_planner::game::lag`).
     pub planner_ticks_outside_guarantees: u32,
     pub events: u32,
     pub reaches: u32,
@@ -127,6 +130,7 @@ impl RunStats {
             deadlocks: 0,
             in_deadlock: false,
             planner_violations: 0,
+            planner_ticks: 0,
             planner_ticks_outside_guarantees: 0,
             events: 0,
             reaches: 0,

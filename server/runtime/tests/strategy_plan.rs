@@ -115,10 +115,14 @@ fn sessions_flag_where_a_counting_strategy_leaves_the_shown_plan() {
     );
     assert!(specs >= 6, "too few counting strategies: {specs}");
     // Sessions are Moore-ordered and read measured σ_c (a behaviour's proposition turns true
-    // a few ticks after the planner picks it): the first letter the strategy did not pick
-    // ends its guarantee ("outside guarantees", Algorithm 1 from then on), so off-plan frames
-    // are rare here; the planner's own Mealy loop is where they show
-    // (planner/tests/synthesis.rs, `counting_strategies_mark_where_they_leave_the_shown_plan`).
+    // a few ticks after the planner picks it): the planner follows the measurement-lag
+    // strategy (`rtlplan_planner::game::lag`), and these draws' immediate reactions
+    // `G(u -> c)` have none (unrealizable or unknown with measured behaviours), so their
+    // ticks are outside guarantees; the planner's own Mealy loop is where counting
+    // strategies' off-plan ticks show (planner/tests/synthesis.rs,
+    // `counting_strategies_mark_where_they_leave_the_shown_plan`), and
+    // `sessions_stay_within_guarantees_through_the_measurement_lag` below is where sessions
+    // stay within guarantees.
 
     let wb = CompiledScenario::new(&Scenario::shipped("whiteboard").unwrap()).unwrap();
     assert_eq!(wb.guarantees.strategy, "table");
@@ -129,4 +133,115 @@ fn sessions_flag_where_a_counting_strategy_leaves_the_shown_plan() {
     );
     assert_eq!(off, 0);
     assert!(walks > 0, "the whiteboard's plans are the strategy's walks");
+}
+
+/// One session of `model` for `duration_s` with its first uncontrollable toggled every
+/// `period_s` (none when the scenario has none): (planner ticks, ticks outside guarantees,
+/// deadlocks, the run's `ltl_holds`).
+fn session_census(
+    model: &std::sync::Arc<CompiledScenario>,
+    duration_s: f64,
+    period_s: f64,
+) -> (u32, u32, u32, bool) {
+    let events: Vec<TimedEvent> = if model.scenario.uncontrollable.is_empty() {
+        Vec::new()
+    } else {
+        (1..(duration_s / period_s) as usize)
+            .map(|k| TimedEvent {
+                at_s: period_s * k as f64,
+                event: EventKind::Set {
+                    prop: 0,
+                    value: k % 2 == 1,
+                },
+            })
+            .collect()
+    };
+    let out = run(model, &Timeline::new(events), &opts(duration_s)).unwrap();
+    let s = &out.stats;
+    (
+        s.planner_ticks,
+        s.planner_ticks_outside_guarantees,
+        s.deadlocks,
+        out.summary.ltl_holds,
+    )
+}
+
+/// Issue 12, the guarantee in live sessions: a session reads measured σ_c (a `hold`
+/// behaviour's proposition turns true a tick after it is commanded, a reach's once it is
+/// there), so the planner follows the measurement-lag game's strategy
+/// (`rtlplan_planner::game::lag`). Scenarios whose lag game the robot wins spend every
+/// planner tick within guarantees, never deadlock and satisfy the formula; responses owed
+/// while their trigger holds are realizable in sessions, immediate reactions `G(u -> c)`
+/// are not (the report says so, and the session says "outside guarantees").
+#[test]
+fn sessions_stay_within_guarantees_through_the_measurement_lag() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let cases: [(&str, &[&str], bool); 6] = [
+        ("G(u0 -> F(c0 | !u0)) & G(!u0 -> F(c1 | u0))", &[], true),
+        ("G(u0 -> F(c2 | !u0)) & G(!u0 -> F c1)", &[], true),
+        ("G(u0 -> F(c0 | !u0)) & G F c1", &["G F !u0"], true),
+        (
+            "G(u0 -> F(c2 | !u0)) & G(u1 -> F(c1 | !u1)) & G F c0",
+            &["G F !u0"],
+            true,
+        ),
+        ("G(u0 -> c0) & G F c1", &[], false),
+        ("G(hot -> stir) & G F press", &[], false),
+    ];
+    let (mut inside, mut all) = (0u32, 0u32);
+    for (formula, assume, realizable) in cases {
+        let src = if formula.contains("hot") {
+            HOT.to_string()
+        } else {
+            scenario_toml(formula, assume, &unc, &ctrl)
+        };
+        let sc = Scenario::parse(&src, "lag.toml", Path::new(".")).unwrap();
+        let model = CompiledScenario::new(&sc).unwrap();
+        let lag = &model.guarantees.lag;
+        assert_eq!(
+            lag.verdict == rtlplan_planner::Verdict::Realizable,
+            realizable,
+            "{formula} under {assume:?}: {lag:?}"
+        );
+        assert!(
+            model.planner.lag_strategy().is_some() == realizable,
+            "{formula}"
+        );
+        let (ticks, outside, deadlocks, holds) = session_census(&model, 4.0, 0.3);
+        eprintln!(
+            "{formula} under {assume:?}: lag {:?} ({:?}); {outside} of {ticks} planner ticks outside guarantees, {deadlocks} deadlocks, ltl_holds {holds}",
+            lag.verdict, lag.method
+        );
+        if realizable {
+            assert_eq!(outside, 0, "{formula}: a session left the lag guarantee");
+            assert_eq!(deadlocks, 0, "{formula}");
+            assert!(holds, "{formula}: the session violates it");
+            inside += ticks - outside;
+            all += ticks;
+        } else {
+            assert_eq!(
+                outside, ticks,
+                "{formula}: no guarantee without a lag strategy"
+            );
+        }
+    }
+    for name in ["whiteboard", "mannequin", "cooking"] {
+        let model = CompiledScenario::new(&Scenario::shipped(name).unwrap()).unwrap();
+        let lag = &model.guarantees.lag;
+        let (ticks, outside, deadlocks, holds) = session_census(&model, 3.0, 0.7);
+        eprintln!(
+            "{name}: lag {:?} ({:?}, {} positions, {:.3} ms); {outside} of {ticks} planner ticks outside guarantees, {deadlocks} deadlocks, ltl_holds {holds}",
+            lag.verdict, lag.method, lag.memory, lag.solve_ms
+        );
+        assert_eq!(
+            lag.verdict,
+            rtlplan_planner::Verdict::Realizable,
+            "{name}: {lag:?}"
+        );
+        assert_eq!(outside, 0, "{name}: a session left the lag guarantee");
+        inside += ticks - outside;
+        all += ticks;
+    }
+    eprintln!("lag-realizable sessions: {inside} of {all} planner ticks within guarantees");
 }

@@ -58,6 +58,7 @@ pub mod arena;
 pub mod buchi;
 pub mod counting;
 pub mod counting_strategy;
+pub mod lag;
 pub mod parity;
 pub mod report;
 pub mod strategy;

@@ -11,6 +11,7 @@ use serde::Serialize;
 
 use super::adversary::EnvAdversary;
 use super::counting_strategy::CountingStrategy;
+use super::lag::{LagMethod, LagReport, solve_lag};
 use super::strategy::StrategyTable;
 use super::witness::{CounterPlay, counter_play};
 use super::{Method, SolveOptions, Synthesis, Verdict, decide_by_parity, solve};
@@ -53,6 +54,10 @@ pub struct Guarantees {
     /// With the `counting` strategy: the counting functions it keeps safe.
     pub counting_nodes: Option<usize>,
     pub solve_ms: f64,
+    /// The guarantee in live sessions: the game with the behaviours' measurement
+    /// lag and fairness (see [`super::lag`]); sessions are within guarantees only
+    /// while they follow its strategy.
+    pub lag: LagReport,
     /// With environment assumptions: whether the verdict differs without them
     /// (set by the caller that knows the assumptions; `None`: there are none).
     pub depends_on_assumptions: Option<bool>,
@@ -78,11 +83,13 @@ pub fn guarantee(
     opts: &SolveOptions,
 ) -> (Guarantees, Synthesis) {
     let mut syn = solve(model, None, opts);
+    // Built at most once: the Mealy game and the lag game may both need it.
+    let mut neg: Option<Option<Automaton>> = None;
     if syn.verdict == Verdict::Unknown
         && !syn.deterministic_on_legal_letters
-        && let Some(neg) = negation()
+        && let Some(n) = neg.get_or_insert_with(negation)
     {
-        syn = solve(model, Some(&neg), opts);
+        syn = solve(model, Some(n), opts);
     }
     // Complete: what bounded synthesis left open (always so for a HOA input
     // whose runs the robot cannot resolve and the environment does not win).
@@ -108,6 +115,15 @@ pub fn guarantee(
             (deviations, if winning_pairs > 0 { "table" } else { "none" })
         }
     };
+    let lag_needs_negation =
+        syn.verdict == Verdict::Realizable && !syn.deterministic_on_legal_letters;
+    let neg = if lag_needs_negation {
+        neg.get_or_insert_with(negation).as_ref()
+    } else {
+        None
+    };
+    let (lag_strategy, lag) = solve_lag(model, &syn, neg, opts);
+    model.set_lag_strategy(lag_strategy);
     let counter_strategy = counter_play(model, &syn);
     let reachable =
         (0..model.num_states() as rtlplan_automaton::StateId).filter(|&q| model.is_reachable(q));
@@ -145,6 +161,7 @@ pub fn guarantee(
         strategy,
         counting_nodes,
         solve_ms: syn.elapsed.as_secs_f64() * 1e3,
+        lag,
         depends_on_assumptions: None,
         depends_on_groups: None,
         counter_strategy,
@@ -200,6 +217,16 @@ impl Guarantees {
                 "strategy:       bounded synthesis, {n} safe counting functions; the planner keeps one per run and takes Algorithm 1's behaviour wherever it stays safe (\"outside guarantees\" once a letter leaves them)"
             ));
         }
+        out.push(format!(
+            "in sessions:    {} ({}; measured behaviours, a held one eventually done), solved in {:.3} ms",
+            self.lag.verdict.as_str(),
+            match self.lag.method {
+                LagMethod::Parity => format!("exact parity game, {} winning (state, command) positions", self.lag.memory),
+                LagMethod::Counting { k } => format!("bounded synthesis on the lagged negation, k = {k}, {} safe counting functions", self.lag.memory),
+                LagMethod::None => "not solved".to_string(),
+            },
+            self.lag.solve_ms
+        ));
         match self.depends_on_assumptions {
             Some(true) => out.push(
                 "assumptions:    the verdict holds only thanks to the environment assumptions"

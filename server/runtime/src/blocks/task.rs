@@ -1,4 +1,5 @@
-//! The task planner block: Algorithm 1 at the scenario's planner rate.
+//! The task planner block: Algorithm 1 at the scenario's planner rate, in measured mode (the
+//! measurement-lag strategy decides where Algorithm 1 would leave the guarantee, issue 12).
 //!
 //! Owns the planner's run state ([`rtlplan_planner::PlannerState`], the Data of the compiled
 //! [`rtlplan_planner::PlannerModel`]), the planner clock (every `planner_every` ticks) and the
@@ -36,8 +37,12 @@ pub struct TaskPlanner {
 
 impl TaskPlanner {
     pub fn new(model: &CompiledScenario) -> TaskPlanner {
+        // Sessions read measured σ_c one planner tick after the command (at the earliest):
+        // the planner follows the measurement-lag strategy and reports its guarantee.
+        let mut state = PlannerState::new(&model.planner);
+        state.set_measured(true);
         TaskPlanner {
-            state: PlannerState::new(&model.planner),
+            state,
             every_ticks: model.scenario.rates.planner_every_ticks(),
             origin_tick: 0,
             executed: None,

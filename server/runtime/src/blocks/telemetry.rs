@@ -144,6 +144,7 @@ impl Telemetry {
         }
         self.stats.in_deadlock = p.status == Status::Deadlock;
         self.off_plan = p.off_plan;
+        self.stats.planner_ticks += 1;
         if !p.guaranteed {
             self.stats.planner_ticks_outside_guarantees += 1;
         }
