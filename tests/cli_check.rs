@@ -238,6 +238,7 @@ fn scenario_files_and_shipped_names() {
     // Timings differ run to run.
     a["automaton"]["time"] = b["automaton"]["time"].clone();
     a["realizability"]["solve_ms"] = b["realizability"]["solve_ms"].clone();
+    a["realizability"]["lag"]["solve_ms"] = b["realizability"]["lag"]["solve_ms"].clone();
     assert_eq!(a, b);
     // Lists with a scenario are a usage error.
     assert_eq!(check(&["cooking", "-u", "x"]).status.code(), Some(2));

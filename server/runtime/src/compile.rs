@@ -562,6 +562,7 @@ mod tests {
             let without_time = |g: &Guarantees| {
                 let mut v = serde_json::to_value(g).unwrap();
                 v["solve_ms"] = 0.into();
+                v["lag"]["solve_ms"] = 0.into();
                 v
             };
             assert_eq!(without_time(&m.guarantees), without_time(&g), "{name}");
