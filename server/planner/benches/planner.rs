@@ -15,7 +15,9 @@
 //! and `strategy_table/*` the tables alone; `counting_step_under_1us/*` a tick
 //! of the planner following a bounded-synthesis strategy (specifications with
 //! environment assumptions, which only the counting game on the negation
-//! decides), with `plain_step/*` the same trace without the strategy.
+//! decides), with `plain_step/*` the same trace without the strategy. Sessions
+//! (the measurement-lag game, `rtlplan_planner::game::lag`): `lag_solve_under_50ms/*`
+//! its solve and `measured_step_under_1us/*` a tick in measured mode on a lagged trace.
 
 use std::hint::black_box;
 use std::path::PathBuf;
@@ -131,6 +133,34 @@ fn trace(m: &PlannerModel, p_change: f64, len: usize) -> Vec<(Valuation, Valuati
     out
 }
 
+/// A session's trace (measured mode): σ_u changes with probability 0.005 per tick, the
+/// running command is measured with probability 0.3 per tick (else σ_c is empty), and σ_c
+/// is the planner's last command when measured.
+fn measured_trace(m: &PlannerModel, len: usize) -> Vec<(Valuation, Valuation)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(8);
+    let mut st = PlannerState::new(m);
+    st.set_measured(true);
+    let legal: Vec<Valuation> = (0..m.num_envs())
+        .filter(|&e| m.env_legal(e))
+        .map(|e| m.env_valuation(e))
+        .collect();
+    let (mut sigma_u, mut last) = (legal[0], PlannedBehaviour::Idle);
+    let mut out = Vec::with_capacity(len);
+    for _ in 0..len {
+        if rng.random_bool(0.005) {
+            sigma_u = legal[rng.random_range(0..legal.len())];
+        }
+        let c = if rng.random_bool(0.3) {
+            m.behaviour_letter(last)
+        } else {
+            0
+        };
+        last = st.step(m, sigma_u, c).behaviour;
+        out.push((sigma_u, c));
+    }
+    out
+}
+
 fn percentiles(name: &str, m: &PlannerModel, tr: &[(Valuation, Valuation)]) {
     let mut st = PlannerState::new(m);
     let (mut follow, mut replan) = (Vec::new(), Vec::new());
@@ -232,6 +262,44 @@ fn bench(c: &mut Criterion) {
                     .winning_pairs
             })
         });
+        // The measurement-lag game (sessions): its solve, and a tick of the planner in
+        // measured mode (σ_c = the last command's proposition once measured).
+        println!(
+            "{name:<16} in sessions {} by {:?}: {} positions / counting functions, solve {:.3} ms",
+            g.lag.verdict.as_str(),
+            g.lag.method,
+            g.lag.memory,
+            g.lag.solve_ms
+        );
+        c.bench_function(&format!("lag_solve_under_50ms/{name}"), |b| {
+            b.iter(|| {
+                rtlplan_planner::game::lag::solve_lag(
+                    black_box(&plain),
+                    &syn,
+                    None,
+                    &SolveOptions::default(),
+                )
+                .1
+                .memory
+            })
+        });
+        if m.lag_strategy().is_some() {
+            let lagged = measured_trace(&m, 20_000);
+            let mut st = PlannerState::new(&m);
+            st.set_measured(true);
+            let mut i = 0;
+            c.bench_function(&format!("measured_step_under_1us/{name}"), |b| {
+                b.iter(|| {
+                    if i == lagged.len() {
+                        i = 0;
+                        st.reset(&m);
+                    }
+                    let (u, ctl) = lagged[i];
+                    i += 1;
+                    black_box(st.step(&m, u, ctl))
+                })
+            });
+        }
         if m.strategy().is_some() {
             let steady = trace(&m, 0.005, 20_000);
             let busy = trace(&m, 1.0, 20_000);
