@@ -116,6 +116,11 @@ const LINK_SPHERES: [(Anchor, f64); 4] = [
     (Anchor::Tool(-0.065), 0.04),
 ];
 
+/// Names of the robot's collision spheres as [`ContactReport::link_sphere`] counts them: the
+/// tool first, then [`LINK_SPHERES`] in order.
+pub const SPHERE_NAMES: [&str; 1 + LINK_SPHERES.len()] =
+    ["tool", "elbow", "wrist", "flange", "hand"];
+
 /// What the contacts did in the last step (for frames, traces and plots).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct ContactReport {
@@ -131,6 +136,20 @@ pub struct ContactReport {
     pub contacts: u32,
     /// Normal force on the tool sphere alone (N): what a wipe presses with.
     pub tool_normal_force_n: f64,
+    /// Deepest penetration of the tool sphere alone (m; 0 without contact), and the solid it
+    /// is in (index in the scene's solids).
+    #[serde(default)]
+    pub tool_penetration_m: f64,
+    #[serde(default)]
+    pub tool_solid: u16,
+    /// Deepest penetration of a link sphere (m; 0 without contact), the solid it is in and
+    /// which sphere ([`SPHERE_NAMES`], from 1).
+    #[serde(default)]
+    pub link_penetration_m: f64,
+    #[serde(default)]
+    pub link_solid: u16,
+    #[serde(default)]
+    pub link_sphere: u8,
 }
 
 /// Per (robot sphere, solid) pair, the face normal a box contact began on (`None` while apart
@@ -336,6 +355,14 @@ pub fn contact_torques(
                 rep.normal_force_n += pc.normal_n;
                 rep.friction_force_n += pc.friction_n;
                 rep.penetration_m = rep.penetration_m.max(pc.depth_m);
+                if k == 0 && pc.depth_m > rep.tool_penetration_m {
+                    rep.tool_penetration_m = pc.depth_m;
+                    rep.tool_solid = si as u16;
+                } else if k > 0 && pc.depth_m > rep.link_penetration_m {
+                    rep.link_penetration_m = pc.depth_m;
+                    rep.link_solid = si as u16;
+                    rep.link_sphere = k as u8;
+                }
                 rep.contacts += 1;
                 if k == 0 {
                     rep.tool_normal_force_n += pc.normal_n;

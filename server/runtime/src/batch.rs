@@ -3,8 +3,8 @@
 //! Owns [`run`] and [`run_with`]: schedule a timeline, step the very same [`Session`] the
 //! real-time server steps, for a simulated duration (extended until the recorded (σ_u, σ_c)
 //! letter has been stable for [`SETTLED_S`] with the executed behaviour's proposition true in
-//! it, at most [`MAX_SETTLE_S`], so the final segment the verifier loops on is a settled one),
-//! then verify. Deterministic for (scenario, timeline, seed):
+//! it and no push window is open, at most [`MAX_SETTLE_S`], so the final segment the verifier
+//! loops on is a settled one and every push's recovery is judged), then verify. Deterministic for (scenario, timeline, seed):
 //! nothing here reads the wall clock except to report the real-time factor, and the progress
 //! hook only observes (it can stop a run, never change one), so `rtlplan run` and the server's
 //! REST runs produce the same summary and trace. Must not touch the blocks or the verifier.
@@ -157,12 +157,15 @@ pub fn run_with(
     // (mannequin dense seed 1 000 002). Both conditions read the recorded letters: the monitor
     // knows a reach is done one planner tick before the log does, and ending on that tick left
     // the old letter as the lasso's cycle (the same seed, with the check on the monitor).
+    // A push window still open (a push in the run's last second) is waited out too, so its
+    // recovery within 1 s is judged; the verdict says so when the settle limit ends first.
     let hz = f64::from(model.scenario.rates.planner_hz);
     let need = (SETTLED_S * hz).ceil() as u64;
     let extra_max = (MAX_SETTLE_S * 1000.0) as u64;
     let mut extra = 0;
     while extra < extra_max
         && (session.behaviour_pending()
+            || session.stats().safety.perturbation.window_open()
             || session
                 .letters()
                 .runs()

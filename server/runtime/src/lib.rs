@@ -4,8 +4,9 @@
 //! uncontrollable propositions (σ_u) in simulated seconds ([`env`]), the blocks of the
 //! diagram around the crates' algorithms ([`blocks`]: task planner, motion planner, the
 //! monitor that produces the controllable propositions σ_c, gripper policy, controller and
-//! plant, telemetry), the safety sets' one interpretation ([`safety`]), the one place where
-//! the blocks are wired ([`Session`]), the telemetry snapshot ([`Frame`]) and notifications,
+//! plant, telemetry), the safety sets' one interpretation ([`safety`]), the robot's
+//! penetration into solids as the verdict sees it ([`penetration`]), the one place where the
+//! blocks are wired ([`Session`]), the telemetry snapshot ([`Frame`]) and notifications,
 //! the run record and trace ([`record`]), event timelines, and the independent verification
 //! of a run record ([`verify`]) that yields the [`Summary`]; an unrealizable
 //! specification's counter-strategy as a timeline to play ([`counter`]); the
@@ -33,6 +34,7 @@ pub mod frame;
 pub mod learned;
 pub mod location;
 pub mod notify;
+pub mod penetration;
 pub mod record;
 pub mod safety;
 pub mod scenario;

@@ -10,6 +10,7 @@ use serde::Serialize;
 use crate::compiled::CompiledScenario;
 use crate::event::EventKind;
 use crate::frame::Frame;
+use crate::penetration::PenetrationWatch;
 use crate::safety::{MAX_SAFETY_SETS, SafetyModel, SafetyWatch};
 
 /// What a run leaves for its verifier (`verify::summarize`): the compiled scenario it
@@ -114,6 +115,10 @@ pub struct RunStats {
     /// windows and recoveries.
     #[serde(flatten)]
     pub safety: SafetyWatch,
+    /// The deepest penetrations of the robot into the scene's solids, inside and outside
+    /// the push windows.
+    #[serde(skip)]
+    pub penetration: PenetrationWatch,
     /// Executed behaviour sequence (index, None = hold/idle), consecutive repeats merged.
     pub behaviours: Vec<Option<u16>>,
     /// When each behaviour started (s), parallel to `behaviours`.
@@ -140,6 +145,7 @@ impl RunStats {
             qp_failures: 0,
             non_finite: false,
             safety: SafetyWatch::new(safety),
+            penetration: PenetrationWatch::default(),
             behaviours: Vec::with_capacity(256),
             behaviour_start_s: Vec::with_capacity(256),
             applied: Vec::with_capacity(64),

@@ -413,6 +413,16 @@ impl Perturbation {
         false
     }
 
+    /// A push acts, or the window after one is still open: its recovery is not judged yet.
+    pub fn window_open(&self) -> bool {
+        self.pushing || self.ended_s.is_some()
+    }
+
+    /// When the push whose window is open ended (s; `None` while it acts or with no window).
+    pub fn open_push_end_s(&self) -> Option<f64> {
+        self.ended_s
+    }
+
     fn note(&mut self, safe: bool, margin_m: f64) {
         self.breached |= !safe;
         self.window_min_m = self.window_min_m.min(margin_m);
@@ -461,6 +471,9 @@ pub struct SafetyWatch {
     /// Push windows and the recovery after each.
     #[serde(skip)]
     pub perturbation: Perturbation,
+    /// The last tick lay in a perturbation window.
+    #[serde(skip)]
+    pub in_window: bool,
 }
 
 impl SafetyWatch {
@@ -470,6 +483,7 @@ impl SafetyWatch {
             min_m: vec![f64::INFINITY; model.sets.len()],
             min_unperturbed_m: vec![f64::INFINITY; model.sets.len()],
             perturbation: Perturbation::default(),
+            in_window: false,
         }
     }
 
@@ -483,7 +497,8 @@ impl SafetyWatch {
         pushing: bool,
     ) {
         self.current_margin_m = model.margins(x_m, hand_m, &mut self.min_m);
-        if !self.perturbation.step(t_s, pushing, self.current_margin_m) {
+        self.in_window = self.perturbation.step(t_s, pushing, self.current_margin_m);
+        if !self.in_window {
             model.margins(x_m, hand_m, &mut self.min_unperturbed_m);
         }
     }

@@ -405,6 +405,10 @@ impl Session {
             self.env.hand_m(),
             plant.pushing,
         );
+        let in_window = tm.stats.safety.in_window;
+        tm.stats
+            .penetration
+            .step(t_next, in_window, self.plant.robot().sim().contact());
         self.teach
             .sample(self.tick, t + TICK_S, plant.tcp_m, self.plant.robot());
 

@@ -11,7 +11,8 @@ pub enum Verdict {
     /// The trace satisfies the specification (LTL oracle on the run's own repetition), tracked
     /// responses executed within the mixing time of their trigger, every reach met its deadline, every safety CBF
     /// stayed ≥ −tolerance outside perturbation windows and came back within 1 s after each
-    /// push, no NaN, no QP failure.
+    /// push, the tool never went deeper than a few millimetres into a solid, no NaN, no QP
+    /// failure.
     Satisfied,
     /// Some check failed; `reasons` says which.
     Violated,
@@ -46,6 +47,12 @@ pub struct Summary {
     pub recovery_hist: [u32; crate::safety::RECOVERY_BINS],
     /// Smallest safety margin inside the perturbation windows (m; +inf without pushes).
     pub min_safety_margin_in_push_windows: f64,
+    /// Pushes whose window was still open when the run ended (their recovery could not be
+    /// judged; the run is then violated). Batch runs settle until the window closes, so this
+    /// is 0 unless the settle limit ran out first.
+    pub pushes_unjudged: u32,
+    /// The deepest penetrations of the tool and of the links into the scene's solids.
+    pub penetration: PenetrationSummary,
     /// Longest time a tracked motion's proposition lagged its trigger (the paper's
     /// `G(φ → p)`, s): the switch, the mixing and the transit to the motion (reported, not
     /// bounded).
@@ -71,6 +78,26 @@ pub struct Summary {
     pub behaviours: Vec<String>,
     /// Why the verdict is not `satisfied`.
     pub reasons: Vec<String>,
+    /// The checks that failed, by name (empty when satisfied): `ltl`, `latency`, `deadline`,
+    /// `safety`, `recovery`, `unjudged_push`, `penetration`, `non_finite`, `qp`, `planner`,
+    /// `deadlock` (what the soak tallies failing runs by).
+    pub failed: Vec<String>,
+}
+
+/// The deepest penetration of the tool and of the links into any solid, outside and inside
+/// push windows (m; 0 without contact), and where each was (e.g. "tool in `board` at
+/// 53.012 s", "flange in `back_upper` at 49.077 s"; empty without contact). The tool deeper
+/// than `penetration::PENETRATION_BOUND_M` in either violates the run; the links are reported.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct PenetrationSummary {
+    pub tool_outside_windows_m: f64,
+    pub tool_outside_windows_at: String,
+    pub tool_in_push_windows_m: f64,
+    pub tool_in_push_windows_at: String,
+    pub links_outside_windows_m: f64,
+    pub links_outside_windows_at: String,
+    pub links_in_push_windows_m: f64,
+    pub links_in_push_windows_at: String,
 }
 
 impl Summary {

@@ -25,7 +25,12 @@
 //!    scenario's geometry, stayed ≥ −[`SAFETY_TOLERANCE_M`] outside perturbation windows (a
 //!    push and the [`RECOVERY_S`] after it), and safety was back when each window closed
 //!    ([`crate::safety::Perturbation`], which also measures each push's recovery time);
-//! 5. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
+//!    A push window still open when the run ends cannot be judged, and the run is then
+//!    violated (batch runs settle until the window closes);
+//! 5. the tool never went deeper than [`PENETRATION_BOUND_M`] into a solid, inside push
+//!    windows or outside them ([`crate::penetration`]; the contact model's depth, named by
+//!    solid and time); the links' depths are reported (a note beyond the bound);
+//! 6. no NaN anywhere in the loop, no QP failure, no deadlock reported by the planner.
 //!
 //! Reads a [`RunRecord`] (what a run left), never a running session. Must not consult the
 //! automaton or the planner's notion of acceptance.
@@ -33,10 +38,11 @@
 use rtlplan_logic::response::released_response;
 use rtlplan_logic::{Formula, Kind, lasso};
 
+use crate::penetration::{Deepest, PENETRATION_BOUND_M};
 use crate::record::RunRecord;
 use crate::safety::{RECOVERY_S, SAFETY_TOLERANCE_M};
 use crate::scenario::{BehaviourKind, Scenario};
-use crate::summary::{Summary, Verdict};
+use crate::summary::{PenetrationSummary, Summary, Verdict};
 
 /// The final letter run must last at least this long for the lasso to describe a settled
 /// behaviour; shorter is reported (the verdict still comes from the oracle).
@@ -268,6 +274,8 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
     let s = &model.scenario;
     let st = record.stats;
     let mut reasons = Vec::new();
+    // The checks that fail, by name (`Summary::failed`).
+    let mut failed: Vec<&str> = Vec::new();
 
     let stutter_free = !has_next(&s.formula);
     let runs = record.letters.runs();
@@ -279,6 +287,7 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
     let ltl_holds = lasso::holds(&s.formula, &model.ap_names, &prefix, &cycle)
         && lasso::holds(&s.formula, &model.ap_names, &settled_prefix, &settled_cycle);
     if !ltl_holds {
+        failed.push("ltl");
         reasons.push(
             "the sampled (σ_u, σ_c) word violates the specification (LTL oracle)".to_string(),
         );
@@ -312,6 +321,9 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         );
         execution_latency_max_s = execution_latency_max_s.max(exec);
         if exec > s.motion.mixing_s {
+            if !late {
+                failed.push("latency");
+            }
             late = true;
             reasons.push(format!(
                 "`{}`: the behaviour ran {exec:.3} s after its trigger, beyond the mixing time {:.2} s (the paper's G(φ → p))",
@@ -333,6 +345,7 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         ));
     }
     if st.deadline_misses > 0 {
+        failed.push("deadline");
         reasons.push(format!("{} reach deadline(s) missed", st.deadline_misses));
     }
     let min_margin = st
@@ -347,6 +360,9 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         .iter()
         .copied()
         .fold(f64::INFINITY, f64::min);
+    if min_unperturbed < -SAFETY_TOLERANCE_M {
+        failed.push("safety");
+    }
     for (k, m) in st.safety.min_unperturbed_m.iter().enumerate() {
         if *m < -SAFETY_TOLERANCE_M {
             reasons.push(format!(
@@ -358,38 +374,103 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
     }
     let pert = st.safety.perturbation;
     if pert.unrecovered > 0 {
+        failed.push("recovery");
         reasons.push(format!(
             "safety not restored within {RECOVERY_S} s after {} push(es)",
             pert.unrecovered
         ));
     }
+    // A window still open at the end: whether safety comes back within RECOVERY_S of the
+    // push is not known, so the run cannot be called satisfied.
+    let pushes_unjudged = u32::from(pert.window_open());
+    if pushes_unjudged > 0 {
+        failed.push("unjudged_push");
+        let push = match pert.open_push_end_s() {
+            Some(end) => format!("the push that ended at {end:.3} s"),
+            None => "a push still acting".to_string(),
+        };
+        reasons.push(format!(
+            "{push} could not be judged: the run ended at {:.3} s, before its window ({RECOVERY_S} s after the push) closed",
+            record.sim_time_s
+        ));
+    }
+    let pen = &st.penetration;
+    let solids = &s.scene.world.solids;
+    let at = |d: &Deepest| -> String {
+        if d.depth_m <= 0.0 {
+            return String::new();
+        }
+        let solid = solids
+            .get(usize::from(d.solid))
+            .map_or("?", |x| x.name.as_str());
+        let sphere = rtlplan_robot::contact::SPHERE_NAMES
+            .get(usize::from(d.sphere))
+            .copied()
+            .unwrap_or("?");
+        format!("{sphere} in `{solid}` at {:.3} s", d.t_s)
+    };
+    let penetration = PenetrationSummary {
+        tool_outside_windows_m: pen.tool.outside.depth_m,
+        tool_outside_windows_at: at(&pen.tool.outside),
+        tool_in_push_windows_m: pen.tool.inside.depth_m,
+        tool_in_push_windows_at: at(&pen.tool.inside),
+        links_outside_windows_m: pen.links.outside.depth_m,
+        links_outside_windows_at: at(&pen.links.outside),
+        links_in_push_windows_m: pen.links.inside.depth_m,
+        links_in_push_windows_at: at(&pen.links.inside),
+    };
+    let mut too_deep = false;
+    let windows = |w: &crate::penetration::Windows| {
+        [
+            (w.inside, at(&w.inside), "inside a push window"),
+            (w.outside, at(&w.outside), "outside push windows"),
+        ]
+    };
+    for (d, place, window) in windows(&pen.tool) {
+        if d.depth_m > PENETRATION_BOUND_M {
+            too_deep = true;
+            reasons.push(format!(
+                "penetration {:.1} mm into a solid ({place}, {window}): deeper than the {:.0} mm bound",
+                d.depth_m * 1e3,
+                PENETRATION_BOUND_M * 1e3
+            ));
+        }
+    }
+    for (d, place, window) in windows(&pen.links) {
+        if d.depth_m > PENETRATION_BOUND_M {
+            reasons.push(format!(
+                "note: a link {:.1} mm into a solid ({place}, {window}; links are reported, the {:.0} mm bound is the tool's)",
+                d.depth_m * 1e3,
+                PENETRATION_BOUND_M * 1e3
+            ));
+        }
+    }
+    if too_deep {
+        failed.push("penetration");
+    }
     if st.non_finite {
+        failed.push("non_finite");
         reasons.push("a non-finite value (NaN / inf) appeared in the loop".into());
     }
     if st.qp_failures > 0 {
+        failed.push("qp");
         reasons.push(format!("{} motion-planner QP failure(s)", st.qp_failures));
     }
     if st.planner_violations > 0 {
+        failed.push("planner");
         reasons.push(format!(
             "the planner observed {} letter(s) with no transition",
             st.planner_violations
         ));
     }
-    let failed = !ltl_holds
-        || late
-        || st.deadline_misses > 0
-        || min_unperturbed < -SAFETY_TOLERANCE_M
-        || pert.unrecovered > 0
-        || st.non_finite
-        || st.qp_failures > 0
-        || st.planner_violations > 0;
     let verdict = if st.deadlocks > 0 {
+        failed.push("deadlock");
         reasons.push(format!(
             "{} deadlock(s) reported by the planner",
             st.deadlocks
         ));
         Verdict::Deadlock
-    } else if failed {
+    } else if !failed.is_empty() {
         Verdict::Violated
     } else {
         Verdict::Satisfied
@@ -425,6 +506,8 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         pushes_breaching: pert.breaching,
         recovery_hist: pert.recovery_hist,
         min_safety_margin_in_push_windows: pert.window_min_m,
+        pushes_unjudged,
+        penetration,
         reaction_latency_max_s,
         execution_latency_max_s,
         switches: st.switches,
@@ -438,6 +521,7 @@ pub fn summarize(record: &RunRecord<'_>, wall_s: f64) -> Summary {
         lasso_cycle: cycle.len(),
         behaviours: st.behaviours.iter().map(name).collect(),
         reasons,
+        failed: failed.into_iter().map(String::from).collect(),
     }
 }
 
@@ -666,6 +750,185 @@ mod tests {
         let later = verdict(&|t| (3.2..3.3).contains(&t));
         assert_eq!(later.verdict, Verdict::Violated, "{later:?}");
         assert_eq!((later.pushes_breaching, later.unrecovered_pushes), (0, 0));
+    }
+
+    /// A satisfied whiteboard record (wiping right, the eraser held) of `len_s` seconds whose
+    /// safety and penetration records `watch` fills, tick by tick (1 kHz).
+    fn wiping_record_with(
+        len_s: f64,
+        watch: &dyn Fn(&mut crate::record::RunStats, &crate::CompiledScenario, f64),
+    ) -> Summary {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let m = crate::CompiledScenario::new(&s).unwrap();
+        let bit = |n: &str| 1u64 << m.ap_names.iter().position(|a| a == n).unwrap();
+        let (right, eraser, w_right) = (bit("right"), bit("eraser"), bit("w_right"));
+        let hz = f64::from(s.rates.planner_hz);
+        let mut letters = crate::record::LetterLog::new();
+        for i in 0..(len_s * hz) as u64 {
+            let c = if i as f64 / hz >= 0.3 { w_right } else { 0 };
+            letters.push(right | eraser | c, 0);
+        }
+        let mut stats = crate::record::RunStats::new(&m.safety);
+        stats.behaviours = vec![Some(s.controllable_id("w_right").unwrap())];
+        stats.behaviour_start_s = vec![0.0];
+        for k in 1..=(len_s * 1000.0) as u32 {
+            watch(&mut stats, &m, f64::from(k) / 1000.0);
+        }
+        let record = RunRecord {
+            model: &m,
+            seed: 0,
+            sim_time_s: len_s,
+            letters: &letters,
+            stats: &stats,
+            open_reach: None,
+        };
+        summarize(&record, 1.0)
+    }
+
+    /// Issue 15's solid surfaces in the verdict: the contact model's depth of the tool, per
+    /// tick, deeper than 5 mm (a push driving the eraser 7 mm into the board, or the tool 6 mm
+    /// into the table with no push) violates the run with a reason naming the solid, the
+    /// depth and the time; 3 mm during a push is reported and allowed; a link 6 mm into the
+    /// table is reported with a note, not a violation. (Before, the verdict did not read
+    /// penetration at all: every case was satisfied.)
+    #[test]
+    fn a_push_that_drives_the_tool_into_a_solid_violates_the_run() {
+        let s = Scenario::shipped("whiteboard").unwrap();
+        let solid = |n: &str| {
+            s.scene
+                .world
+                .solids
+                .iter()
+                .position(|x| x.name == n)
+                .unwrap() as u16
+        };
+        let (board, table) = (solid("board"), solid("table"));
+        // depth(t) m of the tool (or of the elbow, `link`) into `which`, a push from 1.0 to
+        // 1.2 s.
+        let verdict = |depth: &dyn Fn(f64) -> f64, which: u16, link: bool| {
+            wiping_record_with(6.0, &|st, m, t| {
+                let pushing = (1.0..1.2).contains(&t);
+                st.safety
+                    .step(&m.safety, t, [0.45, 0.0, 0.02], None, pushing);
+                let c = if link {
+                    rtlplan_robot::ContactReport {
+                        penetration_m: depth(t),
+                        link_penetration_m: depth(t),
+                        link_solid: which,
+                        link_sphere: 1,
+                        ..Default::default()
+                    }
+                } else {
+                    rtlplan_robot::ContactReport {
+                        penetration_m: depth(t),
+                        tool_penetration_m: depth(t),
+                        tool_solid: which,
+                        ..Default::default()
+                    }
+                };
+                let in_window = st.safety.in_window;
+                st.penetration.step(t, in_window, &c);
+            })
+        };
+        let pressed = |t: f64| {
+            if (1.05..1.25).contains(&t) {
+                0.007 * (1.0 - (t - 1.15).abs() * 5.0)
+            } else {
+                0.0002
+            }
+        };
+        let deep = verdict(&pressed, board, false);
+        let p = &deep.penetration;
+        assert_eq!(deep.verdict, Verdict::Violated, "{deep:?}");
+        assert_eq!(deep.failed, ["penetration"], "{deep:?}");
+        assert!((p.tool_in_push_windows_m - 0.007).abs() < 1e-4, "{deep:?}");
+        assert_eq!(p.tool_in_push_windows_at, "tool in `board` at 1.150 s");
+        assert!(
+            (p.tool_outside_windows_m - 0.0002).abs() < 1e-12,
+            "{deep:?}"
+        );
+        assert_eq!(p.links_outside_windows_m, 0.0);
+        let reason = deep
+            .reasons
+            .iter()
+            .find(|r| r.starts_with("penetration"))
+            .unwrap();
+        assert_eq!(
+            reason,
+            "penetration 7.0 mm into a solid (tool in `board` at 1.150 s, inside a push window): deeper than the 5 mm bound"
+        );
+        let dip = |t: f64| {
+            if (1.05..1.25).contains(&t) {
+                0.003
+            } else {
+                0.0
+            }
+        };
+        let shallow = verdict(&dip, board, false);
+        assert_eq!(shallow.verdict, Verdict::Satisfied, "{shallow:?}");
+        assert!((shallow.penetration.tool_in_push_windows_m - 0.003).abs() < 1e-12);
+        assert_eq!(shallow.penetration.tool_outside_windows_at, "");
+        let later = |t: f64| if (4.0..4.1).contains(&t) { 0.006 } else { 0.0 };
+        let reach = verdict(&later, table, false);
+        assert_eq!(reach.verdict, Verdict::Violated, "{reach:?}");
+        assert_eq!(
+            reach.penetration.tool_outside_windows_at,
+            "tool in `table` at 4.000 s"
+        );
+        assert!(
+            reach
+                .reasons
+                .iter()
+                .any(|r| r.contains("outside push windows")),
+            "{reach:?}"
+        );
+        let elbow = verdict(&later, table, true);
+        assert_eq!(elbow.verdict, Verdict::Satisfied, "{elbow:?}");
+        assert_eq!(
+            elbow.penetration.links_outside_windows_at,
+            "elbow in `table` at 4.000 s"
+        );
+        assert!(
+            elbow
+                .reasons
+                .iter()
+                .any(|r| r.starts_with("note: a link 6.0 mm")),
+            "{elbow:?}"
+        );
+    }
+
+    /// A push whose window is still open when the run ends is not judged satisfied: its
+    /// recovery within 1 s is unknown (the batch runner settles until the window closes, so
+    /// this only happens when its settle limit ends first). A window that closed is judged.
+    #[test]
+    fn a_push_window_open_at_the_end_cannot_be_judged() {
+        let at_end = |push: std::ops::Range<f64>| {
+            wiping_record_with(4.0, &|st, m, t| {
+                st.safety
+                    .step(&m.safety, t, [0.45, 0.0, 0.02], None, push.contains(&t));
+            })
+        };
+        let open = at_end(3.5..3.7);
+        assert_eq!(open.verdict, Verdict::Violated, "{open:?}");
+        assert_eq!((open.pushes, open.pushes_unjudged), (1, 1));
+        assert_eq!(open.failed, ["unjudged_push"]);
+        assert!(
+            open.reasons
+                .iter()
+                .any(|r| r.contains("ended at 3.700 s could not be judged")),
+            "{open:?}"
+        );
+        let acting = at_end(3.5..5.0);
+        assert_eq!(acting.pushes_unjudged, 1);
+        assert!(
+            acting
+                .reasons
+                .iter()
+                .any(|r| r.starts_with("a push still acting"))
+        );
+        let closed = at_end(2.5..2.7);
+        assert_eq!(closed.verdict, Verdict::Satisfied, "{closed:?}");
+        assert_eq!((closed.pushes, closed.pushes_unjudged), (1, 0));
     }
 
     #[test]

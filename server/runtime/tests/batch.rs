@@ -193,3 +193,108 @@ fn a_run_that_ends_mid_wipe_settles_after_the_wipe() {
         sm.sim_seconds
     );
 }
+
+/// A whiteboard run with one push at `at_s` (force N, duration s), `duration_s` long.
+fn pushed(at_s: f64, force_n: [f64; 3], push_s: f64, duration_s: f64) -> Summary {
+    let s = Scenario::shipped("whiteboard").expect("whiteboard");
+    let m = CompiledScenario::new(&s).expect("compile");
+    let t = Timeline::parse(
+        &format!(
+            "[[event]]\nat_s = {at_s}\nkind = \"push\"\nforce_n = {force_n:?}\nduration_s = {push_s}\n"
+        ),
+        "test",
+        &s,
+    )
+    .expect("timeline");
+    let opts = RunOptions {
+        duration_s,
+        seed: 2,
+        record_trace: false,
+        keep_notifications: false,
+    };
+    run(&m, &t, &opts).unwrap().summary
+}
+
+/// Issue 15's "a push never moves the tool more than a few millimetres into a surface", in the
+/// verdict: pressing the wiping eraser into the board with 200 N for 1 s (the push the server
+/// accepts at most) goes past the 5 mm bound (150 N of contact at 3·10⁴ N/m), and the run is
+/// violated with a reason naming the solid, the depth and the time (10.8 mm at 4.054 s); the
+/// soak's largest push, 60 N, stays within it (3.2 mm at the impact, 2 mm at rest). Both depths
+/// are reported in the summary, inside the push window.
+#[test]
+fn a_push_that_drives_the_tool_into_the_board_violates_the_run() {
+    let hard = pushed(4.0, [0.0, 0.0, -200.0], 1.0, 8.0);
+    let p = &hard.penetration;
+    assert_eq!(
+        hard.verdict,
+        rtlplan_runtime::Verdict::Violated,
+        "{}",
+        hard.to_json_line()
+    );
+    assert!(p.tool_in_push_windows_m > 0.005, "{p:?}");
+    assert!(p.tool_in_push_windows_at.contains("`board`"), "{p:?}");
+    assert!(
+        hard.failed.iter().any(|f| f == "penetration"),
+        "{:?}",
+        hard.failed
+    );
+    let reason = hard
+        .reasons
+        .iter()
+        .find(|r| r.starts_with("penetration"))
+        .expect("a penetration reason");
+    let t: f64 = reason
+        .split(" at ")
+        .nth(1)
+        .and_then(|x| x.split(' ').next())
+        .and_then(|x| x.parse().ok())
+        .unwrap_or_else(|| panic!("no time in {reason}"));
+    assert!((4.0..5.2).contains(&t), "{reason}");
+    assert!(
+        reason.contains("`board`")
+            && reason.contains("inside a push window")
+            && reason.contains("mm"),
+        "{reason}"
+    );
+    eprintln!("200 N into the board: {reason}");
+
+    let soft = pushed(4.0, [0.0, 0.0, -60.0], 1.0, 8.0);
+    let p = &soft.penetration;
+    assert!(
+        p.tool_in_push_windows_m > 0.0005 && p.tool_in_push_windows_m < 0.005,
+        "{p:?}"
+    );
+    assert!(
+        !soft.failed.iter().any(|f| f == "penetration"),
+        "{}",
+        soft.to_json_line()
+    );
+    eprintln!(
+        "60 N into the board: {:.2} mm ({})",
+        p.tool_in_push_windows_m * 1e3,
+        p.tool_in_push_windows_at
+    );
+}
+
+/// A push in the run's last second is judged: the settle runs until its window closes (1 s
+/// after the push ends), so its recovery is known and counted. The push is light (3 N for
+/// 0.1 s, 0.1 s before the end) so that the letter stays settled: the settle used to stop at
+/// 6.0 s with the window open, and the push was neither checked for recovery nor counted as
+/// breaching (now that run is violated, `pushes_unjudged` 1).
+#[test]
+fn a_push_at_the_end_of_a_run_is_judged_after_its_window() {
+    let sm = pushed(5.8, [0.0, 3.0, 0.0], 0.1, 6.0);
+    assert_eq!(sm.pushes, 1, "{}", sm.to_json_line());
+    assert_eq!(sm.pushes_unjudged, 0, "{}", sm.to_json_line());
+    assert!(
+        sm.sim_seconds > 5.9 + 1.0,
+        "ended at {} s, inside the window",
+        sm.sim_seconds
+    );
+    assert_eq!(
+        sm.verdict,
+        rtlplan_runtime::Verdict::Satisfied,
+        "{}",
+        sm.to_json_line()
+    );
+}
