@@ -1,29 +1,38 @@
 //! The soak: many long random timelines per shipped scenario (events throughout: switches,
 //! stains, drops, gestures, the towel, a person, pushes up to `--max-push` N), each run verified
 //! by `verify` (LTL on the run's own loop, reaction latency, deadlines, safety outside push
-//! windows and recovery within 1 s). Not in CI (CI runs a small randomized version in
-//! tests/scenario_*.rs). Prints one JSON line per failing run (with its timeline's seed) and a
-//! table per scenario: verdict counts, deadline misses, worst margins, recovery and latency.
+//! windows and recovery within 1 s, penetration into solids). Not in CI (CI runs a small
+//! randomized version in tests/scenario_*.rs). Prints one JSON line per failing run (with its
+//! timeline's seed), then per scenario a table: verdict counts, failing runs by cause (the
+//! summary's `failed` checks) with their seeds, deadline misses, worst margins, recovery,
+//! penetration and latency.
 //!
 //! ```text
-//! taskset -c 1 cargo run --release -p rtlplan-runtime --example soak -- \
-//!     --runs 1000 --duration 120 --max-push 60 [--scenario whiteboard] [--first-seed 0]
+//! taskset -c 0,1 cargo run --release -p rtlplan-runtime --example soak -- \
+//!     --runs 1000 --duration 120 --max-push 60 --workers 2 [--scenario whiteboard] [--first-seed 0]
 //! ```
-//! `--budget-s S` stops starting new runs after S wall seconds and reports how many ran.
-//! `--settle S` runs each timeline S s longer than its events (as the CI tests do: events up to
-//! `--duration`, the run `--duration + S`); `--seeds 3,58,62` runs only those seeds.
+//! `--workers N` runs N timelines at once on N threads (default 1). Each run is deterministic
+//! for (scenario, timeline seed), whatever thread runs it, and the results are tallied in seed
+//! order, so the table is the same for any N (only the wall time differs).
+//! `--budget-s S` stops starting new runs after S wall seconds per scenario's share and
+//! reports how many ran. `--settle S` runs each timeline S s longer than its events (as the
+//! CI tests do: events up to `--duration`, the run `--duration + S`); `--seeds 3,58,62` runs
+//! only those seeds.
 //! The recovery figures: a push is *breaching* when its window saw a safety margin below the
 //! tolerance; its recovery time runs from the push's end until safety was back (0 when it was
 //! back by then), binned by `safety::RECOVERY_BIN_EDGES_S` (the last bin: not back within 1 s).
 //! `--trace-dir D` re-runs each failing seed with its trace and writes `D/<scenario>-<seed>.csv`
 //! and the timeline `D/<scenario>-<seed>.timeline.json` (what a reproduction needs).
 
+use std::collections::BTreeMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use rtlplan_runtime::batch::{RunOptions, run};
 use rtlplan_runtime::safety::{RECOVERY_BIN_EDGES_S, RECOVERY_BINS};
-use rtlplan_runtime::summary::Verdict;
-use rtlplan_runtime::timeline::random_dense;
+use rtlplan_runtime::summary::{Summary, Verdict};
+use rtlplan_runtime::timeline::{Timeline, random_dense};
 use rtlplan_runtime::{CompiledScenario, Scenario};
 
 struct Args {
@@ -36,6 +45,7 @@ struct Args {
     trace_dir: Option<std::path::PathBuf>,
     settle_s: f64,
     seeds: Option<Vec<u64>>,
+    workers: usize,
 }
 
 fn args() -> Args {
@@ -49,6 +59,7 @@ fn args() -> Args {
         trace_dir: None,
         settle_s: 0.0,
         seeds: None,
+        workers: 1,
     };
     let mut it = std::env::args().skip(1);
     while let Some(k) = it.next() {
@@ -63,6 +74,7 @@ fn args() -> Args {
             "--budget-s" => a.budget_s = num(&v),
             "--trace-dir" => a.trace_dir = Some(v.into()),
             "--settle" => a.settle_s = num(&v),
+            "--workers" => a.workers = (num(&v) as usize).max(1),
             "--seeds" => {
                 a.seeds = Some(v.split(',').map(|x| num(x.trim()) as u64).collect());
             }
@@ -75,8 +87,8 @@ fn args() -> Args {
 /// The failing run again, with its trace, as CSV beside its timeline.
 fn write_failure(
     dir: &std::path::Path,
-    m: &std::sync::Arc<CompiledScenario>,
-    t: &rtlplan_runtime::timeline::Timeline,
+    m: &Arc<CompiledScenario>,
+    t: &Timeline,
     name: &str,
     seed: u64,
     duration_s: f64,
@@ -99,19 +111,169 @@ fn write_failure(
         .unwrap_or_else(|e| panic!("{}: {e}", base.display()));
 }
 
+/// The scenario's figures over its runs, tallied in seed order.
+struct Tally {
+    done: u64,
+    ok: u32,
+    violated: u32,
+    deadlock: u32,
+    misses: u32,
+    unrecovered: u32,
+    pushes: u32,
+    unjudged: u32,
+    breaching: u32,
+    hist: [u32; RECOVERY_BINS],
+    worst_margin: f64,
+    worst_unperturbed: f64,
+    worst_in_window: f64,
+    worst_recovery: f64,
+    worst_latency: f64,
+    worst_exec: f64,
+    /// (depth m, seed, where): the tool outside and inside push windows, then the links.
+    deepest: [(f64, u64, String); 4],
+    /// Slowest run's simulated seconds per wall second (the tick's cost: 1 kHz needs ≥ 1).
+    slowest_rtf: f64,
+    failing: Vec<u64>,
+    /// Failing seeds by failed check.
+    causes: BTreeMap<String, Vec<u64>>,
+}
+
+impl Tally {
+    fn new() -> Tally {
+        Tally {
+            done: 0,
+            ok: 0,
+            violated: 0,
+            deadlock: 0,
+            misses: 0,
+            unrecovered: 0,
+            pushes: 0,
+            unjudged: 0,
+            breaching: 0,
+            hist: [0; RECOVERY_BINS],
+            worst_margin: f64::INFINITY,
+            worst_unperturbed: f64::INFINITY,
+            worst_in_window: f64::INFINITY,
+            worst_recovery: 0.0,
+            worst_latency: 0.0,
+            worst_exec: 0.0,
+            deepest: std::array::from_fn(|_| (0.0, 0, String::new())),
+            slowest_rtf: f64::INFINITY,
+            failing: Vec::new(),
+            causes: BTreeMap::new(),
+        }
+    }
+
+    fn add(&mut self, seed: u64, sm: &Summary) {
+        self.done += 1;
+        match sm.verdict {
+            Verdict::Satisfied => self.ok += 1,
+            Verdict::Violated => self.violated += 1,
+            Verdict::Deadlock => self.deadlock += 1,
+        }
+        self.misses += sm.deadline_misses;
+        self.unrecovered += sm.unrecovered_pushes;
+        self.pushes += sm.pushes;
+        self.unjudged += sm.pushes_unjudged;
+        self.breaching += sm.pushes_breaching;
+        for (h, n) in self.hist.iter_mut().zip(sm.recovery_hist) {
+            *h += n;
+        }
+        self.worst_margin = self.worst_margin.min(sm.min_safety_margin);
+        self.worst_unperturbed = self.worst_unperturbed.min(sm.min_safety_margin_unperturbed);
+        self.worst_in_window = self
+            .worst_in_window
+            .min(sm.min_safety_margin_in_push_windows);
+        self.worst_recovery = self.worst_recovery.max(sm.recovery_max_s);
+        self.worst_latency = self.worst_latency.max(sm.reaction_latency_max_s);
+        self.worst_exec = self.worst_exec.max(sm.execution_latency_max_s);
+        let p = &sm.penetration;
+        let now = [
+            (p.tool_outside_windows_m, &p.tool_outside_windows_at),
+            (p.tool_in_push_windows_m, &p.tool_in_push_windows_at),
+            (p.links_outside_windows_m, &p.links_outside_windows_at),
+            (p.links_in_push_windows_m, &p.links_in_push_windows_at),
+        ];
+        for (worst, (d, at)) in self.deepest.iter_mut().zip(now) {
+            if d > worst.0 {
+                *worst = (d, seed, at.clone());
+            }
+        }
+        self.slowest_rtf = self.slowest_rtf.min(sm.real_time_factor);
+        if sm.verdict != Verdict::Satisfied {
+            self.failing.push(seed);
+            for c in &sm.failed {
+                self.causes.entry(c.clone()).or_default().push(seed);
+            }
+        }
+    }
+
+    fn print(&self, name: &str, a: &Args, wall_s: f64) {
+        let bins: Vec<String> = RECOVERY_BIN_EDGES_S
+            .iter()
+            .zip(self.hist)
+            .map(|(e, n)| format!("<= {e} s: {n}"))
+            .chain(std::iter::once(format!(
+                "not back within 1 s: {}",
+                self.hist[RECOVERY_BINS - 1]
+            )))
+            .collect();
+        let deep = |d: &(f64, u64, String)| {
+            if d.0 > 0.0 {
+                format!("{:.2} mm (seed {}: {})", d.0 * 1e3, d.1, d.2)
+            } else {
+                "none".to_string()
+            }
+        };
+        let causes: Vec<String> = self
+            .causes
+            .iter()
+            .map(|(c, seeds)| format!("{c} {}: {seeds:?}", seeds.len()))
+            .collect();
+        println!(
+            "SOAK {name}: {} runs of {} s (+{} s settle; max push {} N; {} worker(s)): satisfied {}, violated {}, deadlock {}; \
+             failing runs by check [{}]; deadline misses {}; pushes {}, breaching safety {} (deepest margin in push windows {:.4} m), \
+             recovery after the push's end [{}], worst recovery {:.3} s, not recovered within 1 s {}, not judged (window open at the end) {}; \
+             worst margin {:.4} m (outside push windows {:.4} m); deepest penetration into a solid: tool outside push windows {}, inside them {}; \
+             links outside push windows {}, inside them {}; worst reaction latency: behaviour executed after {:.3} s, proposition true after {:.3} s; \
+             slowest run {:.1}x real time; failing seeds {:?}; {wall_s:.0} s wall",
+            self.done,
+            a.duration_s,
+            a.settle_s,
+            a.max_push_n,
+            a.workers,
+            self.ok,
+            self.violated,
+            self.deadlock,
+            causes.join("; "),
+            self.misses,
+            self.pushes,
+            self.breaching,
+            self.worst_in_window,
+            bins.join(", "),
+            self.worst_recovery,
+            self.unrecovered,
+            self.unjudged,
+            self.worst_margin,
+            self.worst_unperturbed,
+            deep(&self.deepest[0]),
+            deep(&self.deepest[1]),
+            deep(&self.deepest[2]),
+            deep(&self.deepest[3]),
+            self.worst_exec,
+            self.worst_latency,
+            self.slowest_rtf,
+            self.failing,
+        );
+    }
+}
+
 fn main() {
     let a = args();
     let wall = Instant::now();
     for name in &a.scenarios {
         let s = Scenario::shipped(name).unwrap_or_else(|e| panic!("{name}: {e}"));
         let m = CompiledScenario::new(&s).unwrap_or_else(|e| panic!("{name}: {e}"));
-        let (mut ok, mut violated, mut deadlock, mut done) = (0u32, 0u32, 0u32, 0u64);
-        let (mut misses, mut unrecovered, mut pushes) = (0u32, 0u32, 0u32);
-        let (mut worst_margin, mut worst_unperturbed) = (f64::INFINITY, f64::INFINITY);
-        let (mut worst_recovery, mut worst_latency, mut worst_exec) = (0.0f64, 0.0f64, 0.0f64);
-        let (mut breaching, mut hist, mut worst_in_window) =
-            (0u32, [0u32; RECOVERY_BINS], f64::INFINITY);
-        let mut failing = Vec::new();
         let t0 = Instant::now();
         let budget = a.budget_s / a.scenarios.len() as f64;
         let seeds: Vec<u64> = match &a.seeds {
@@ -119,67 +281,48 @@ fn main() {
             None => (a.first_seed..a.first_seed + a.runs).collect(),
         };
         let run_s = a.duration_s + a.settle_s;
-        for seed in seeds {
-            if t0.elapsed().as_secs_f64() > budget {
-                break;
+        // Workers take the next seed until none is left or the budget is spent; each result
+        // is filed under its seed's index, so the tally below is in seed order.
+        let next = AtomicUsize::new(0);
+        let results: Mutex<Vec<Option<Summary>>> = Mutex::new(vec![None; seeds.len()]);
+        std::thread::scope(|sc| {
+            for _ in 0..a.workers {
+                sc.spawn(|| {
+                    loop {
+                        let i = next.fetch_add(1, Ordering::Relaxed);
+                        if i >= seeds.len() || t0.elapsed().as_secs_f64() > budget {
+                            break;
+                        }
+                        let seed = seeds[i];
+                        let t = random_dense(&s, seed, a.duration_s, a.max_push_n);
+                        let opts = RunOptions {
+                            duration_s: run_s,
+                            seed,
+                            record_trace: false,
+                            keep_notifications: false,
+                        };
+                        let out = run(&m, &t, &opts)
+                            .unwrap_or_else(|e| panic!("{name} seed {seed}: {e}"));
+                        if out.summary.verdict != Verdict::Satisfied
+                            && let Some(dir) = &a.trace_dir
+                        {
+                            write_failure(dir, &m, &t, name, seed, run_s);
+                        }
+                        results.lock().unwrap_or_else(|p| p.into_inner())[i] = Some(out.summary);
+                    }
+                });
             }
-            let t = random_dense(&s, seed, a.duration_s, a.max_push_n);
-            let out = run(
-                &m,
-                &t,
-                &RunOptions {
-                    duration_s: run_s,
-                    seed,
-                    record_trace: false,
-                    keep_notifications: false,
-                },
-            )
-            .unwrap_or_else(|e| panic!("{name} seed {seed}: {e}"));
-            let sm = &out.summary;
-            done += 1;
-            match sm.verdict {
-                Verdict::Satisfied => ok += 1,
-                Verdict::Violated => violated += 1,
-                Verdict::Deadlock => deadlock += 1,
-            }
-            misses += sm.deadline_misses;
-            unrecovered += sm.unrecovered_pushes;
-            pushes += sm.pushes;
-            worst_margin = worst_margin.min(sm.min_safety_margin);
-            worst_unperturbed = worst_unperturbed.min(sm.min_safety_margin_unperturbed);
-            worst_recovery = worst_recovery.max(sm.recovery_max_s);
-            breaching += sm.pushes_breaching;
-            for (h, n) in hist.iter_mut().zip(sm.recovery_hist) {
-                *h += n;
-            }
-            worst_in_window = worst_in_window.min(sm.min_safety_margin_in_push_windows);
-            worst_latency = worst_latency.max(sm.reaction_latency_max_s);
-            worst_exec = worst_exec.max(sm.execution_latency_max_s);
+        });
+        let results = results.into_inner().unwrap_or_else(|p| p.into_inner());
+        let mut tally = Tally::new();
+        for (seed, sm) in seeds.iter().zip(&results) {
+            let Some(sm) = sm else { continue };
             if sm.verdict != Verdict::Satisfied {
                 println!("{name} seed {seed}: {}", sm.to_json_line());
-                failing.push(seed);
-                if let Some(dir) = &a.trace_dir {
-                    write_failure(dir, &m, &t, name, seed, run_s);
-                }
             }
+            tally.add(*seed, sm);
         }
-        let bins: Vec<String> = RECOVERY_BIN_EDGES_S
-            .iter()
-            .zip(hist)
-            .map(|(e, n)| format!("<= {e} s: {n}"))
-            .chain(std::iter::once(format!(
-                "not back within 1 s: {}",
-                hist[RECOVERY_BINS - 1]
-            )))
-            .collect();
-        println!(
-            "SOAK {name}: {done} runs of {} s (+{} s settle; max push {} N): satisfied {ok}, violated {violated}, deadlock {deadlock}; deadline misses {misses}; pushes {pushes}, breaching safety {breaching} (deepest margin in push windows {worst_in_window:.4} m), recovery after the push's end [{}], worst recovery {worst_recovery:.3} s, not recovered within 1 s {unrecovered}; worst margin {worst_margin:.4} m (outside push windows {worst_unperturbed:.4} m); worst reaction latency: behaviour executed after {worst_exec:.3} s, proposition true after {worst_latency:.3} s; failing seeds {failing:?}; {:.0} s wall",
-            a.duration_s,
-            a.settle_s,
-            a.max_push_n,
-            bins.join(", "),
-            t0.elapsed().as_secs_f64()
-        );
+        tally.print(name, &a, t0.elapsed().as_secs_f64());
     }
     eprintln!("soak: {:.0} s wall in total", wall.elapsed().as_secs_f64());
 }
