@@ -245,3 +245,69 @@ async fn timeline_text_is_parsed_by_the_server() {
         "invalid_body",
     );
 }
+
+/// A batch run that outlives the server's `run_timeout` is stopped by its budget, not left
+/// running: it fails with `time_budget_exceeded`, says where in simulated time it stopped, keeps
+/// that record across reads, and the next run still executes. The overshoot past the budget
+/// (issue 15: within 100 ms) is printed, not asserted (wall-clock).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_past_its_time_budget_stops_and_fails_with_the_reason() {
+    let budget = Duration::from_millis(400);
+    let server = rtlplan_api::start(ServerConfig {
+        bind: "127.0.0.1:0".parse().unwrap(),
+        data_dir: temp_dir("budget"),
+        start_paused: true,
+        limits: Limits {
+            run_timeout: budget,
+            workers: 1,
+            ..Limits::default()
+        },
+        ..ServerConfig::default()
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    // 600 s of simulated time: far more than 0.4 s of wall clock at any real-time factor.
+    let long = json!({"scenario": "whiteboard", "duration_s": 600.0, "seed": 1});
+    let run = run_to_end(a, &long).await;
+    assert_eq!(run["status"], "failed", "{run}");
+    assert_eq!(run["error"]["code"], "time_budget_exceeded", "{run}");
+    let message = run["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("stopped at") && message.contains("simulated time"),
+        "{message}"
+    );
+    let stopped_at_s: f64 = message
+        .split("stopped at ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| panic!("no simulated time in {message}"));
+    assert!(
+        stopped_at_s > 0.0 && stopped_at_s < 600.0,
+        "stopped at {stopped_at_s} s of 600"
+    );
+    let (started, finished) = (
+        run["started_unix_s"].as_f64().unwrap(),
+        run["finished_unix_s"].as_f64().unwrap(),
+    );
+    eprintln!(
+        "run_timeout {} ms: the run stopped at {stopped_at_s:.3} s simulated, {:.0} ms of wall \
+         clock after it started ({:+.0} ms past the budget; includes compile and the store write)",
+        budget.as_millis(),
+        (finished - started) * 1e3,
+        (finished - started) * 1e3 - budget.as_secs_f64() * 1e3
+    );
+    // The failed record stays as it is.
+    let id = run["id"].as_str().unwrap();
+    let (st, b) = http(a, "GET", &format!("/api/runs/{id}"), "").await;
+    assert_eq!(st, 200);
+    let again: Value = serde_json::from_slice(&b).unwrap();
+    assert_eq!(again["status"], "failed");
+    assert_eq!(again["error"], run["error"]);
+    // The worker is free again: a short run completes.
+    let short = json!({"scenario": "whiteboard", "duration_s": 0.05, "seed": 1});
+    let done = run_to_end(a, &short).await;
+    assert_eq!(done["status"], "done", "{done}");
+    server.stop().await;
+}
