@@ -104,6 +104,8 @@ pub struct PlannerModel {
     /// The robot's strategy in the measurement-lag game, when attached
     /// ([`PlannerModel::set_lag_strategy`]); only runs in measured mode use it.
     lag: Option<LagStrategy>,
+    /// The parity game's strategy ([`PlannerModel::set_parity_strategy`]).
+    parity: Option<Box<crate::game::parity::ParityGame>>,
     /// Groups of uncontrollables at most one of which is true at a time (AP
     /// bit masks), an assumption of the game ([`PlannerModel::set_exclusive_groups`]).
     exclusive: Vec<Valuation>,
@@ -181,6 +183,7 @@ impl PlannerModel {
             strategy: None,
             counting: None,
             lag: None,
+            parity: None,
             exclusive: Vec::new(),
         };
         let mut any_edge = vec![Vec::new(); n];
@@ -449,6 +452,19 @@ impl PlannerModel {
     #[inline]
     pub fn counting_strategy(&self) -> Option<&CountingStrategy> {
         self.counting.as_ref()
+    }
+
+    /// Attach (or drop) the parity game's strategy (the verdict came from
+    /// [`crate::Method::ParityGame`]): runs then keep the parity automaton's
+    /// state as memory, follow it on every letter they read (the DPA is
+    /// complete, so any measured letter has a successor) and, while the robot
+    /// wins from (DPA state, σ_u), take the strategy's slot.
+    pub fn set_parity_strategy(&mut self, parity: Option<crate::game::parity::ParityGame>) {
+        self.parity = parity.map(Box::new);
+    }
+
+    pub fn parity_strategy(&self) -> Option<&crate::game::parity::ParityGame> {
+        self.parity.as_deref()
     }
 
     /// The attached strategy.

@@ -173,6 +173,9 @@ pub struct PlannerState {
     /// A letter without transition was read since the reset: the word has no run,
     /// so no position can carry the lag guarantee again.
     lag_void: bool,
+    /// The parity strategy's memory: the parity automaton's state (`NONE`:
+    /// no parity strategy attached).
+    dpa: u32,
     last: StepOutput,
 }
 
@@ -191,6 +194,7 @@ impl PlannerState {
             self.measured,
             self.lag,
             self.lag_void,
+            self.dpa,
         )
     }
 }
@@ -236,6 +240,7 @@ impl PlannerState {
             measured: false,
             lag: lag_start(model),
             lag_void: false,
+            dpa: start_dpa(model),
             last: StepOutput {
                 behaviour: PlannedBehaviour::Hold,
                 state: q0,
@@ -263,6 +268,7 @@ impl PlannerState {
         self.count = start_node(model);
         self.lag = lag_start(model);
         self.lag_void = false;
+        self.dpa = start_dpa(model);
         self.plan.clear();
         self.last = StepOutput {
             behaviour: PlannedBehaviour::Hold,
@@ -294,6 +300,9 @@ impl PlannerState {
                 Some(s) => cs.next(self.count, e, s),
                 None => NONE,
             };
+        }
+        if let Some(ps) = model.parity_strategy() {
+            self.dpa = ps.dpa.step(self.dpa, letter).0;
         }
         let planned = if self.has_plan && self.has_env && self.env == e {
             let (from, to, _) = self.next_edge();
@@ -353,7 +362,10 @@ impl PlannerState {
             }
         };
         let planned = self.next_behaviour();
-        let (mut behaviour, mut guaranteed) = match self.counting_pick(model, e, planned) {
+        let pick = self
+            .counting_pick(model, e, planned)
+            .or_else(|| self.parity_pick(model, e));
+        let (mut behaviour, mut guaranteed) = match pick {
             Some(b) => (b, true),
             None => (planned, self.has_plan && self.guided),
         };
@@ -433,6 +445,21 @@ impl PlannerState {
         let cs = model.counting_strategy()?;
         cs.pick(self.count, e, behaviour_slot(algorithm1), self.running)
             .map(slot_behaviour)
+    }
+
+    /// With a parity strategy: its slot at (DPA state, `e`) while the robot wins there.
+    #[inline]
+    fn parity_pick(&self, model: &PlannerModel, e: usize) -> Option<PlannedBehaviour> {
+        let ps = model.parity_strategy()?;
+        ps.robot_slot(self.dpa, e).map(slot_behaviour)
+    }
+
+    /// The parity strategy still guarantees this run: attached and the robot
+    /// wins from the current DPA state (false otherwise).
+    pub fn parity_guaranteed(&self, model: &PlannerModel) -> bool {
+        model
+            .parity_strategy()
+            .is_some_and(|ps| ps.win_state[self.dpa as usize])
     }
 
     /// The tick's outcome when a strategy is attached (the set is already stepped).
@@ -527,7 +554,9 @@ impl PlannerState {
     pub fn choose(&self, model: &PlannerModel, sigma_u: Valuation) -> PlannedBehaviour {
         let e = model.env_index(sigma_u);
         let plain = self.choose_index(model, e);
-        self.counting_pick(model, e, plain).unwrap_or(plain)
+        self.counting_pick(model, e, plain)
+            .or_else(|| self.parity_pick(model, e))
+            .unwrap_or(plain)
     }
 
     /// [`Self::choose`] without the counting strategy.
@@ -697,6 +726,11 @@ fn lag_start(model: &PlannerModel) -> LagMemory {
             command: 0,
         },
     }
+}
+
+/// The parity automaton state a run starts in (`NONE` without a parity strategy).
+fn start_dpa(model: &PlannerModel) -> u32 {
+    model.parity_strategy().map_or(NONE, |ps| ps.dpa.initial)
 }
 
 /// The counting node a run starts in (`NONE` without a counting strategy).

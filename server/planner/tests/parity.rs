@@ -10,6 +10,7 @@
 
 mod common;
 
+use std::collections::HashMap;
 use std::time::Duration;
 
 use rand::{RngExt, SeedableRng};
@@ -22,7 +23,9 @@ use rtlplan_planner::game::adversary::EnvAdversary;
 use rtlplan_planner::game::parity::ParityGame;
 use rtlplan_planner::game::witness::counter_play;
 use rtlplan_planner::game::{EnvStrategy, decide_by_parity};
-use rtlplan_planner::{Method, PlannerModel, SolveOptions, Verdict, guarantee, solve};
+use rtlplan_planner::{
+    Method, PlannerModel, PlannerState, SolveOptions, Status, Verdict, guarantee, solve,
+};
 
 fn parity(m: &PlannerModel) -> ParityGame {
     ParityGame::solve(m, DpaLimits::default(), &Budget::unlimited(), &|| false)
@@ -317,4 +320,90 @@ fn the_memory_table_allocates_nothing() {
     });
     assert_eq!(info.count_total, 0, "allocations: {info:?}");
     assert!(wins > 10_000, "{wins}");
+    // The planner's tick with the parity strategy attached, σ_c from it 9
+    // times in 10 and random otherwise.
+    let mut m = guess_model();
+    let (g, _) = guarantee(&mut m, &|| None, &SolveOptions::default());
+    assert_eq!(g.strategy, "parity");
+    let mut st = PlannerState::new(&m);
+    let mut guaranteed = 0usize;
+    let info = allocation_counter::measure(|| {
+        for (i, &(e, raw)) in letters.iter().enumerate() {
+            let u = m.env_valuation(e);
+            let b = st.choose(&m, u);
+            let c = if i % 10 == 0 {
+                raw
+            } else {
+                m.behaviour_letter(b)
+            };
+            guaranteed += st.step(&m, u, c).guaranteed as usize;
+        }
+    });
+    assert_eq!(info.count_total, 0, "allocations: {info:?}");
+    assert!(guaranteed > 10_000, "{guaranteed}");
+}
+
+/// Closed loop (deliverable 3): on specifications only the parity game
+/// decides realizable (`guess.hoa` and random nondeterministic NBAs whose
+/// Büchi game and bounded synthesis give no verdict), the planner follows
+/// the parity strategy with the DPA state as memory; against random lasso
+/// σ_u words the run never dies, every tick is guaranteed, and the lasso of
+/// letters it produces is accepted by the automaton itself.
+#[test]
+fn the_planner_following_the_parity_strategy_satisfies_the_specification() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1"];
+    let mut models = vec![guess_model()];
+    for seed in 0..3000u64 {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let f = spec(&mut rng, &unc, &ctrl);
+        let aps: Vec<String> = unc.iter().chain(&ctrl).map(|s| s.to_string()).collect();
+        if let Ok(m) = PlannerModel::new(nba_of(&f, &aps), &unc, &ctrl) {
+            models.push(m);
+        }
+    }
+    let (mut followed, mut plays) = (0, 0);
+    for mut m in models {
+        let (g, _) = guarantee(&mut m, &|| None, &SolveOptions::default());
+        if !(g.verdict == Verdict::Realizable && matches!(g.method, Method::ParityGame { .. })) {
+            continue;
+        }
+        assert_eq!(g.strategy, "parity");
+        assert!(m.parity_strategy().is_some() && m.strategy().is_none());
+        followed += 1;
+        let mut rng = ChaCha8Rng::seed_from_u64(followed);
+        let legal: Vec<usize> = (0..m.num_envs()).filter(|&e| m.env_legal(e)).collect();
+        for _ in 0..30 {
+            let word: Vec<usize> = (0..rng.random_range(1..=6))
+                .map(|_| legal[rng.random_range(0..legal.len())])
+                .collect();
+            let c0 = rng.random_range(0..word.len());
+            let mut st = PlannerState::new(&m);
+            let mut seen: HashMap<(PlannerState, usize), usize> = HashMap::new();
+            let mut letters = Vec::new();
+            let mut pos = 0;
+            let t0 = loop {
+                if let Some(&t0) = seen.get(&(st.clone(), pos)) {
+                    break t0;
+                }
+                seen.insert((st.clone(), pos), letters.len());
+                assert!(letters.len() < 100_000, "no cycle");
+                let u = m.env_valuation(word[pos]);
+                let b = st.choose(&m, u);
+                let c = m.behaviour_letter(b);
+                let out = st.step(&m, u, c);
+                assert_ne!(out.status, Status::Violation, "the run died");
+                assert!(out.guaranteed, "tick {} outside guarantees", letters.len());
+                letters.push(u | c);
+                pos = if pos + 1 < word.len() { pos + 1 } else { c0 };
+            };
+            assert!(
+                m.automaton().accepts_lasso(&letters[..t0], &letters[t0..]),
+                "the play's lasso is rejected"
+            );
+            plays += 1;
+        }
+    }
+    eprintln!("parity strategy followed on {followed} specifications, {plays} closed-loop plays");
+    assert!(followed >= 5, "{followed}");
 }

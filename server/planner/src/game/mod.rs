@@ -44,9 +44,11 @@
 //!    complete for every automaton, so `unknown` now means only that a budget
 //!    below ran out, and [`Synthesis::unknown_reason`] says which. Its winning
 //!    region is over (reachable DPA state, legal σ_u) pairs, not automaton
-//!    states (the report says so); the planner does not follow the parity
-//!    strategy yet (it keeps the Büchi table where that wins, Algorithm 1
-//!    "outside guarantees" elsewhere), the counter-strategy plays it.
+//!    states (the report says so). When the robot wins, the planner follows
+//!    the parity strategy with the DPA state as memory
+//!    ([`PlannerModel::set_parity_strategy`]: a table lookup per tick, the
+//!    memory following whatever letter the run reads, since a DPA is
+//!    complete); when the environment wins, the counter-strategy plays it.
 //!
 //! Budget ([`SolveOptions`]): bound `k ≤ max_k`, at most `max_nodes`
 //! counting functions per game, at most `max_dpa_states` parity-automaton

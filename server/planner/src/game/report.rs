@@ -100,14 +100,25 @@ pub fn guarantee(
     let (winning_pairs, pairs) = syn.winning_pairs(|q| model.is_reachable(q));
     let counting = syn.robot_game.as_deref().and_then(CountingStrategy::new);
     let counting_nodes = counting.as_ref().map(CountingStrategy::safe_nodes);
-    let (deviations, strategy) = match counting {
+    // The parity game's strategy, when it decided and the robot wins.
+    let parity_strategy = syn.parity.as_deref().filter(|pg| pg.realizable()).cloned();
+    model.set_parity_strategy(None);
+    let (deviations, strategy) = match (counting, parity_strategy) {
         // Realizable only by bounded synthesis: the Büchi table, if any,
         // does not win from the start; the counting strategy does.
-        Some(cs) => {
+        (Some(cs), _) => {
             model.set_counting_strategy(Some(cs));
             (0, "counting")
         }
-        None => {
+        // Realizable only by the parity game: likewise, its strategy (with
+        // the parity automaton's state as memory) wins from the start.
+        (None, Some(ps)) => {
+            model.set_counting_strategy(None);
+            model.set_strategy(None);
+            model.set_parity_strategy(Some(ps));
+            (0, "parity")
+        }
+        (None, None) => {
             let table = StrategyTable::new(model, &syn);
             let deviations = table.deviations;
             model.set_counting_strategy(None);
@@ -205,7 +216,7 @@ impl Guarantees {
                 "state"
             },
             if self.region_over == "parity_automaton" {
-                "; the planner does not follow the parity strategy yet: the Büchi table where that wins, Algorithm 1 (\"outside guarantees\") elsewhere"
+                "; the planner follows the parity strategy (the parity automaton's state as memory) there, Algorithm 1 (\"outside guarantees\") elsewhere"
             } else if self.strategy == "table" {
                 "; the planner follows the winning strategy there, Algorithm 1 (\"outside guarantees\") elsewhere"
             } else {
