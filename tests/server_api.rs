@@ -1241,3 +1241,70 @@ async fn exclusive_groups_in_the_spec_check_and_the_hoa_upload() {
         assert_eq!(j["assumption1"]["assumption1"], true);
     }
 }
+
+/// Issue 12: environment assumptions for a bare formula (`assume` in `POST /api/specs/check`),
+/// so an unapplied edit of a scenario with assumptions is checked as the session would: the
+/// shipped `assume_hot` formula is unrealizable alone and realizable under `G F !hot` (the
+/// verdict resting on it), exactly as the scenario file checks; bad assumptions are 422
+/// `invalid_assume` at `assume[i]`, and `assume` beside `scenario_toml` is refused.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn assumptions_in_the_spec_check() {
+    let server = rtlplan_api::start(ServerConfig {
+        start_paused: true,
+        ..config("assume")
+    })
+    .await
+    .unwrap();
+    let a = server.addr;
+    let toml = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/specs/examples/assume_hot.toml"
+    ))
+    .unwrap();
+    let f = "G(hot -> stir) & G F press";
+    let req = |assume: Value| json!({"formula": f, "uncontrollable": ["hot"], "controllable": ["stir", "press"], "assume": assume});
+    let alone = post(a, "/api/specs/check", &req(json!([]))).await;
+    assert_eq!(alone.status, 200, "{}", alone.text());
+    let alone = alone.json();
+    assert_eq!(alone["realizability"]["verdict"], "unrealizable", "{alone}");
+    let assumed = post(a, "/api/specs/check", &req(json!(["G F !hot"])))
+        .await
+        .json();
+    let file = post(a, "/api/specs/check", &json!({"scenario_toml": toml}))
+        .await
+        .json();
+    assert_eq!(
+        assumed["realizability"]["verdict"], "realizable",
+        "{assumed}"
+    );
+    assert_eq!(assumed["realizability"]["depends_on_assumptions"], true);
+    for key in [
+        "verdict",
+        "method",
+        "strategy",
+        "counting_nodes",
+        "depends_on_assumptions",
+    ] {
+        assert_eq!(
+            assumed["realizability"][key], file["realizability"][key],
+            "{key}: the formula with `assume` checks as the scenario file"
+        );
+    }
+    for (bad, path) in [
+        (json!(["G F !stir"]), "assume[0]"),
+        (json!(["G F !hot", "G F ("]), "assume[1]"),
+        (json!(["G F nope"]), "assume[0]"),
+    ] {
+        let r = post(a, "/api/specs/check", &req(bad.clone())).await;
+        assert_error(&r, 422, "invalid_assume");
+        assert_eq!(r.json()["details"][0]["path"], path, "{bad}");
+    }
+    let r = post(
+        a,
+        "/api/specs/check",
+        &json!({"scenario_toml": toml, "assume": ["G F !hot"]}),
+    )
+    .await;
+    assert_error(&r, 422, "invalid_assume");
+    server.stop().await;
+}

@@ -69,6 +69,8 @@ export function normDescription(d) {
     name: d.scenario ?? d.name ?? '',
     title: d.title ?? (typeof d.description === 'string' ? d.description : ''),
     spec: d.formula ?? '',
+    // Environment assumptions (`assume`): the game is played on (∧ assume) -> spec.
+    assume: Array.isArray(d.assume) ? d.assume.map(String) : [],
     propositions: props,
     events,
     vocabulary,
@@ -353,8 +355,8 @@ function emitDescription(d, bus) {
 export function makeActions({ scenario = () => null } = {}) {
   const command = (c) => post('/api/session/commands', c);
   const names = (kind) => (scenario()?.propositions ?? []).filter((p) => p.kind === kind).map((p) => p.name);
-  // The live scenario's exclusive groups (uncontrollables sharing a `group`), assumptions of
-  // its game: a check of an edit plays the game the session would.
+  // The live scenario's exclusive groups (uncontrollables sharing a `group`) and its `assume`
+  // formulas, assumptions of its game: a check of an edit plays the game the session would.
   const groups = () => {
     const by = new Map();
     for (const p of scenario()?.propositions ?? []) if (p.kind === 'uncontrollable' && p.group) by.set(p.group, [...(by.get(p.group) ?? []), p.name]);
@@ -368,7 +370,7 @@ export function makeActions({ scenario = () => null } = {}) {
     push: (force_n, duration_s) => command({ type: 'push', force_n, duration_s }),
     // A run control of the served vocabulary with its arguments (`step` {ticks}, `speed` {factor}).
     control: (word, args = {}) => command({ ...args, type: word }),
-    checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: names('uncontrollable'), controllable: names('controllable'), exclusive: groups() }).then(normCheck),
+    checkSpec: (formula) => post('/api/specs/check', { formula, uncontrollable: names('uncontrollable'), controllable: names('controllable'), exclusive: groups(), assume: scenario()?.assume ?? [] }).then(normCheck),
     applySpec: (formula) => post('/api/session/load', { formula }).then((r) => ({ description: r?.description })).catch((err) => {
       err.diagnostics = normCheck({ diagnostics: Array.isArray(err.details) ? err.details : [] }).diagnostics;
       throw err;

@@ -38,6 +38,11 @@ export const unitTests = [
     assert(f.plan.strategyWalk === false, JSON.stringify(f.plan));
     assert(normSample({ sim_time_s: 1, status_flags: ['off_plan'], plan: { prefix: [0], cycle: [0], strategy_walk: true } }).plan.strategyWalk === true, 'a strategy walk');
   }],
+  ['protocol: the scenario\'s assumptions are read (issue 12)', () => {
+    const d = normDescription({ scenario: 's', formula: 'G(hot -> stir) & G F press', assume: ['G F !hot'], propositions: [{ name: 'hot', kind: 'uncontrollable' }, { name: 'stir', kind: 'controllable' }], automaton: { states: [], edges: [] } });
+    assert(JSON.stringify(d.assume) === '["G F !hot"]', JSON.stringify(d.assume));
+    assert(JSON.stringify(normDescription({ scenario: 's', propositions: [] }).assume) === '[]', 'none stated');
+  }],
   ['ui: long formulas are shortened within the limit, saying how much was left out', () => {
     assert(shorten('G(a -> F b)') === 'G(a -> F b)', 'short text kept');
     const long = Array.from({ length: 200 }, (_, i) => `p${i}`).join(' xor ');

@@ -38,6 +38,13 @@ pub struct CheckRequest {
     /// are. Not with `scenario_toml` (its uncontrollables' `group` declares them).
     #[serde(default)]
     pub exclusive: Vec<Vec<String>>,
+    /// With `formula`: environment assumptions over the uncontrollables (e.g.
+    /// `["G F !hot"]`): the game is played on `(∧ assume) -> formula`, as a scenario's
+    /// `assume` makes its check and its runs do (`realizability.depends_on_assumptions`
+    /// says whether the verdict rests on them). Not with `scenario_toml` (its `assume`
+    /// declares them).
+    #[serde(default)]
+    pub assume: Vec<String>,
 }
 
 #[derive(Clone, Debug, Serialize, ToSchema)]
@@ -172,6 +179,12 @@ pub fn check(
         path,
     )?;
     let groups = exclusive_groups(&req.exclusive, scenario.is_some(), &sig)?;
+    let stated = assumptions(&req.assume, scenario.is_some(), &sig, limits)?;
+    let assume = if scenario.is_some() {
+        assume
+    } else {
+        &stated[..]
+    };
     let opts = CompileOptions {
         // A scenario's exclusive groups are assumptions of its game, as in its runs.
         exclusive_groups: scenario.as_ref().map_or(groups, |s| s.exclusive_groups()),
@@ -225,6 +238,66 @@ pub fn exclusive_groups(
             .with_details(vec![Detail::field(format!("exclusive[{i}]"), msg)])
     })?;
     Ok(groups)
+}
+
+/// A request's assumptions over `sig`'s uncontrollables, parsed, or a 422 `invalid_assume` at
+/// `assume[i]` (a syntax error, a proposition that is not an uncontrollable: assumptions may
+/// only constrain the environment, as in a scenario file; the formula length limit); none
+/// allowed beside a scenario (`scenario`), which states its own.
+pub fn assumptions(
+    texts: &[String],
+    scenario: bool,
+    sig: &Signature,
+    limits: &Limits,
+) -> Result<Vec<rtlplan_logic::Formula>, ApiError> {
+    if texts.is_empty() {
+        return Ok(Vec::new());
+    }
+    if scenario {
+        let msg = "a scenario states its assumptions (its `assume`); drop `assume`";
+        return Err(ApiError::invalid("invalid_assume", msg)
+            .with_details(vec![Detail::field("assume", msg)]));
+    }
+    let bad = |i: usize, msg: String| {
+        ApiError::invalid("invalid_assume", msg.clone())
+            .with_details(vec![Detail::field(format!("assume[{i}]"), msg)])
+    };
+    let mut out = Vec::with_capacity(texts.len());
+    for (i, text) in texts.iter().enumerate() {
+        if text.len() > limits.max_formula_len {
+            return Err(bad(
+                i,
+                format!(
+                    "the assumption has {} bytes, at most {}",
+                    text.len(),
+                    limits.max_formula_len
+                ),
+            ));
+        }
+        let f = rtlplan_logic::parse(text).map_err(|e| {
+            bad(
+                i,
+                format!(
+                    "assumption: expected {}, found {} at byte {}",
+                    e.expected, e.found, e.span.start
+                ),
+            )
+        })?;
+        if let Some(ap) = f
+            .aps()
+            .into_iter()
+            .find(|ap| !sig.uncontrollable.iter().any(|u| u == ap))
+        {
+            return Err(bad(
+                i,
+                format!(
+                    "the assumption uses `{ap}`, which is not an uncontrollable proposition (assumptions may only constrain the environment)"
+                ),
+            ));
+        }
+        out.push(f);
+    }
+    Ok(out)
 }
 
 /// The server's compile options: its AP and translation-time limits and a job's `budget`

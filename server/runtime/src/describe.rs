@@ -8,6 +8,7 @@
 use serde::Serialize;
 
 use rtlplan_automaton::AutomatonJson;
+use rtlplan_planner::game::lag::LagMethod;
 use rtlplan_planner::{Analysis, CounterPlay, Guarantees, Method, Verdict};
 
 use crate::compiled::CompiledScenario;
@@ -21,6 +22,9 @@ pub struct Description {
     pub scenario: String,
     pub description: String,
     pub formula: String,
+    /// Environment assumptions (`assume`), as written: the game is played on
+    /// `(∧ assume) -> formula`.
+    pub assume: Vec<String>,
     /// Uncontrollable first (bit i of σ_u), then controllable (bit i of σ_c).
     pub propositions: Vec<PropositionInfo>,
     pub behaviours: Vec<BehaviourSpec>,
@@ -68,6 +72,11 @@ pub struct RealizabilityInfo {
     /// most one member of each group (`None`: no groups).
     pub depends_on_groups: Option<bool>,
     pub counter_strategy: Option<CounterPlay>,
+    /// The guarantee in sessions (the measurement-lag game, `rtlplan_planner::game::lag`):
+    /// `realizable` when the session's planner follows a strategy that wins through the
+    /// behaviours' measurement lag (frames and stats count the ticks outside it).
+    pub in_sessions: Verdict,
+    pub in_sessions_method: LagMethod,
 }
 
 impl RealizabilityInfo {
@@ -84,6 +93,8 @@ impl RealizabilityInfo {
             counting_nodes: g.counting_nodes,
             depends_on_groups: g.depends_on_groups,
             counter_strategy: g.counter_strategy.clone(),
+            in_sessions: g.lag.verdict,
+            in_sessions_method: g.lag.method,
         }
     }
 }
@@ -148,6 +159,7 @@ pub fn describe(model: &CompiledScenario) -> Description {
         scenario: s.name.clone(),
         description: s.description.clone(),
         formula: s.formula_text.clone(),
+        assume: s.assume_text.clone(),
         propositions,
         behaviours: s.controllable.clone(),
         automaton: model.automaton_json(),
