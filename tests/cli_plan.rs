@@ -409,3 +409,32 @@ fn plan_all_on_an_assumption_spec_reads_the_counting_strategy() {
     let winning = lines.iter().filter(|v| v["winning"] == true).count();
     eprintln!("assume_hot: {winning} of {} lines winning", lines.len());
 }
+
+/// A HOA input only the parity game decides (`specs/examples/guess.hoa`, nondeterministic on
+/// legal letters): `rtlplan plan --all` reads the parity strategy's pairs as winning, as it
+/// does a counting strategy's. Realizable, so both initial lines are winning (they read false
+/// while `--all` knew only the Büchi table and the counting strategy), and the strategy-guided
+/// planner has no deadlock.
+#[test]
+fn plan_all_on_a_parity_decided_hoa_reads_the_parity_strategy() {
+    let p = concat!(env!("CARGO_MANIFEST_DIR"), "/specs/examples/guess.hoa");
+    let o = plan(&[p, "-u", "u", "-c", "c"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a: Value = serde_json::from_slice(&o.stdout).unwrap();
+    let r = &a["realizability"];
+    assert_eq!(r["verdict"], "realizable", "{r}");
+    assert_eq!(r["method"]["kind"], "parity_game", "{r}");
+    assert_eq!(r["strategy"], "parity", "{r}");
+    assert_eq!(r["deadlocks_guided"], 0, "{r}");
+    let o = plan(&[p, "-u", "u", "-c", "c", "--all"]);
+    assert!(o.status.success());
+    let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    let initial: Vec<&Value> = lines.iter().filter(|v| v["state"] == 0).collect();
+    assert_eq!(initial.len(), 2, "{lines:?}");
+    assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
+    let winning = lines.iter().filter(|v| v["winning"] == true).count();
+    eprintln!("guess.hoa: {winning} of {} lines winning", lines.len());
+}

@@ -257,7 +257,9 @@ pub struct SpecReport {
 /// analysis and realizability, the strategy attached) for `rtlplan check`; only the
 /// strategy-guided deadlock count is computed here.
 pub fn spec_report(p: Planned) -> SpecReport {
-    let deadlocks_guided = if p.model.strategy().is_some() || p.model.counting_strategy().is_some()
+    let deadlocks_guided = if p.model.strategy().is_some()
+        || p.model.counting_strategy().is_some()
+        || p.model.parity_strategy().is_some()
     {
         analyze(&p.model).closed_loop_deadlocks
     } else {

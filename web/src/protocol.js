@@ -440,9 +440,11 @@ export function normAnalysis(a) {
 
 /**
  * Realizability (issue 12), from the planner's Guarantees ({verdict, method, winning_pairs,
- * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, counting_nodes,
- * counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
- * them), the strategy the planner follows (table | counting | none) and the
+ * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, region_over,
+ * counting_nodes, counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
+ * them), the strategy the planner follows (table | counting | parity | none), what the winning
+ * region is counted over (the automaton's states, or the parity automaton's when only the
+ * parity game decided) and the
  * counter-strategy's story.
  */
 export function normRealizability(g) {
@@ -456,7 +458,8 @@ export function normRealizability(g) {
     losingStates: Array.isArray(g.losing_states) ? g.losing_states.filter(Number.isInteger) : [],
     dependsOnAssumptions: g.depends_on_assumptions ?? null,
     dependsOnGroups: g.depends_on_groups ?? null,
-    strategy: ['table', 'counting', 'none'].includes(g.strategy) ? g.strategy : null,
+    strategy: ['table', 'counting', 'parity', 'none'].includes(g.strategy) ? g.strategy : null,
+    regionOver: ['automaton', 'parity_automaton'].includes(g.region_over) ? g.region_over : null,
     countingNodes: Number.isFinite(g.counting_nodes) ? g.counting_nodes : null,
     story: typeof g.counter_strategy?.story === 'string' ? g.counter_strategy.story : '',
     counter: !!g.counter_strategy,

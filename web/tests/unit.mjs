@@ -31,7 +31,11 @@ export const unitTests = [
     const g = d.realizability;
     assert(g.strategy === 'counting' && g.countingNodes === 3 && g.dependsOnGroups === false && g.dependsOnAssumptions === true, JSON.stringify(g));
     const bad = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', strategy: 'magic', counting_nodes: 'x' } }).realizability;
-    assert(bad.strategy === null && bad.countingNodes === null && bad.dependsOnGroups === null, JSON.stringify(bad));
+    assert(bad.strategy === null && bad.countingNodes === null && bad.dependsOnGroups === null && bad.regionOver === null, JSON.stringify(bad));
+    // A spec only the parity game decides (a nondeterministic HOA input): its strategy and the
+    // region's basis are read, not dropped.
+    const par = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'parity_game', dpa_states: 4 }, winning_pairs: 8, pairs: 8, losing_states: [], strategy: 'parity', region_over: 'parity_automaton' } }).realizability;
+    assert(par.strategy === 'parity' && par.regionOver === 'parity_automaton' && par.method === 'parity_game', JSON.stringify(par));
     // Bit 12 of `status` is off_plan when the server did not name it; the plan's source is kept.
     const f = normSample({ sim_time_s: 1, status: 1 << 12, plan: { prefix: [0], cycle: [1, 1], strategy_walk: false } });
     assert(f.flags.includes('off_plan'), JSON.stringify(f.flags));

@@ -335,7 +335,9 @@ impl StrategyPairs {
 /// whose counting node is safe is committed to `q` (the state its plan runs from), with
 /// `e` the σ_u played next; from there the strategy wins. A pair it never meets reads
 /// false even where another history would win. The search is bounded like
-/// the closed loop's ([`MAX_CLOSED_LOOP_CONFIGS`]). Without a strategy: none.
+/// the closed loop's ([`MAX_CLOSED_LOOP_CONFIGS`]). With a parity strategy (the parity game
+/// on the determinized automaton, whose memory is the DPA state): the same search, a play
+/// guaranteed while its DPA state is in the robot's region. Without a strategy: none.
 pub fn strategy_pairs(model: &PlannerModel) -> StrategyPairs {
     let (n, envs) = (model.num_states(), model.num_envs());
     let mut wins = vec![false; n * envs];
@@ -350,19 +352,29 @@ pub fn strategy_pairs(model: &PlannerModel) -> StrategyPairs {
             exhaustive: true,
         };
     }
-    if model.counting_strategy().is_none() {
+    if model.counting_strategy().is_none() && model.parity_strategy().is_none() {
         return StrategyPairs {
             wins,
             exhaustive: true,
         };
     }
+    // A parity strategy (attached alone, when only the parity game decided) guarantees a play
+    // while its DPA memory is in the robot's region; a counting strategy while its counting
+    // function stays safe.
+    let guaranteed = |st: &PlannerState| {
+        if model.parity_strategy().is_some() {
+            st.parity_guaranteed(model)
+        } else {
+            st.counting_guaranteed()
+        }
+    };
     let legal = model.env_legality();
     let start = PlannerState::new(model);
     let mut index: std::collections::HashSet<PlannerState> = [start.clone()].into();
     let mut queue = VecDeque::from([start]);
     let mut exhaustive = true;
     while let Some(st) = queue.pop_front() {
-        if !st.counting_guaranteed() {
+        if !guaranteed(&st) {
             continue;
         }
         for e in (0..envs).filter(|&e| legal[e]) {

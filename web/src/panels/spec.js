@@ -112,7 +112,8 @@ export function mountSpec(root, { bus, actions }) {
   // for an unrealizable spec, how the environment wins.
   function realizabilityLine(g) {
     if (!g) return '';
-    const region = g.pairs !== undefined ? ` · robot wins from ${g.winning}/${g.pairs} (state, σ_u) pairs` : '';
+    const over = g.regionOver === 'parity_automaton' ? '(parity-automaton state, σ_u)' : '(state, σ_u)';
+    const region = g.pairs !== undefined ? ` · robot wins from ${g.winning}/${g.pairs} ${over} pairs` : '';
     const dep = g.dependsOnAssumptions === true ? ' · only thanks to the assumptions' : '';
     const cls = g.verdict === 'realizable' ? 'ok' : g.verdict === 'unrealizable' ? 'error' : 'warn';
     const groups = g.dependsOnGroups === true ? ' · only because each exclusive group has at most one member set' : '';
@@ -126,6 +127,7 @@ export function mountSpec(root, { bus, actions }) {
     const text = {
       table: 'planner: follows the winning strategy (Büchi game) from every winning (state, σ_u) pair; Algorithm 1 elsewhere ("outside guarantees")',
       counting: `planner: bounded-synthesis strategy${g.countingNodes != null ? ` (${g.countingNodes} safe counting functions)` : ''}: it takes Algorithm 1's behaviour wherever that stays safe, another one where not; the plan the automaton view shows is Algorithm 1's ("off plan" marks where the strategy deviates)`,
+      parity: 'planner: parity-game strategy on the determinized (parity) automaton, whose state it tracks from every letter read; the plan the automaton view shows is Algorithm 1\'s ("off plan" marks where the strategy deviates)',
       none: 'planner: no winning strategy; Algorithm 1 alone (outside guarantees)',
     }[g.strategy];
     const groups = g.dependsOnGroups === false ? ' · exclusive groups assumed (the verdict is the same without them)' : '';
