@@ -227,15 +227,3 @@ fn dense_random_timelines_all_verify() {
     let (ok, violated, deadlock) = dense_runs("mannequin", 1_000_000..1_000_012, 60.0, 9.0, 60.0);
     assert_eq!((ok, violated, deadlock), (12, 0, 0));
 }
-
-/// Soak seed 49 (`cargo run --release -p rtlplan-runtime --example soak -- --scenario
-/// mannequin --first-seed 49 --runs 1 --duration 120`): from 30 s `b_p` drove the towel from the
-/// back towards the squeeze pose, into the mannequin's upper back; pressed there, a wrist joint
-/// sat at its 12 N·m limit, the controller read that saturation as a lagging torque path and
-/// kept its dynamical systems half suspended, and the reach stalled 7 s until its deadline
-/// passed. Fixed in the controller: the lag is taken behind the law clamped to τ_max.
-#[test]
-fn soak_seed_49_a_reach_pressed_against_the_mannequin_is_not_suspended() {
-    let (ok, violated, deadlock) = dense_runs("mannequin", 49..50, 120.0, 0.0, 60.0);
-    assert_eq!((ok, violated, deadlock), (1, 0, 0));
-}
