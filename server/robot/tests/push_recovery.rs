@@ -132,3 +132,30 @@ proptest::proptest! {
         proptest::prop_assert!(o.max_speed_after_mps < 0.1, "{:?}", o);
     }
 }
+
+/// The property's inputs that failed in the lead's and parity's workspace runs on main abb1a21 (the
+/// lag taken behind the τ_max-clamped law, since reverted): 0.34 and 0.28 m/s half a second
+/// after the push; pinned here because the property's cases are random per run.
+#[test]
+fn the_pushes_that_broke_the_property_once_drain() {
+    let cases: [([f64; 3], f64, f64); 2] = [
+        ([0.7325, 0.6563, 0.1320], 58.67, 0.1952),
+        ([0.5887, 0.7238, 0.7671], 59.58, 0.2162),
+    ];
+    for (dir, magnitude, push_s) in cases {
+        let d = Vector3::from(dir);
+        let f = d * (magnitude / d.norm());
+        let o = pushed_reach(
+            &ControllerConfig::default(),
+            20.0,
+            f.into(),
+            push_s,
+            [0.0; 3],
+        );
+        assert!(
+            o.law_work_j + o.path_work_j < 0.5,
+            "{dir:?} {magnitude} N: {o:?}"
+        );
+        assert!(o.max_speed_after_mps < 0.1, "{dir:?} {magnitude} N: {o:?}");
+    }
+}
