@@ -461,6 +461,10 @@ export function normRealizability(g) {
     strategy: ['table', 'counting', 'parity', 'none'].includes(g.strategy) ? g.strategy : null,
     regionOver: ['automaton', 'parity_automaton'].includes(g.region_over) ? g.region_over : null,
     countingNodes: Number.isFinite(g.counting_nodes) ? g.counting_nodes : null,
+    // The guarantee in sessions (the measurement-lag game): the Description's `in_sessions`, or
+    // the spec check's `lag` report.
+    inSessions: ['realizable', 'unrealizable', 'unknown'].includes(g.in_sessions ?? g.lag?.verdict) ? (g.in_sessions ?? g.lag.verdict) : null,
+    inSessionsMethod: (g.in_sessions_method ?? g.lag?.method)?.kind ?? '',
     story: typeof g.counter_strategy?.story === 'string' ? g.counter_strategy.story : '',
     counter: !!g.counter_strategy,
   };

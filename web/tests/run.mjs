@@ -489,6 +489,8 @@ test('the spec panel says which strategy the planner follows (table, counting) a
     await page.waitForFunction(() => document.querySelector('#a1-strategy')?.dataset.strategy === 'table', null, { timeout: 20_000 });
     const t = await strategy();
     assert(/winning strategy/.test(t.text) && /exclusive groups assumed/.test(t.text), `whiteboard strategy line: ${t.text}`);
+    const wbSessions = await page.evaluate(() => document.querySelector('#a1-sessions')?.dataset.verdict ?? null);
+    assert(wbSessions === wb.in_sessions && wb.in_sessions === 'realizable', `whiteboard in sessions: panel ${wbSessions}, server ${wb.in_sessions}`);
     const d = await loadLive(page, server, { scenario_toml: HOT_TOML }, 'assume_hot');
     const g = d.realizability;
     assert(g.strategy === 'counting' && Number.isInteger(g.counting_nodes) && g.counting_nodes > 0, `hot: counting strategy in the description: ${JSON.stringify(g)}`);
@@ -498,6 +500,13 @@ test('the spec panel says which strategy the planner follows (table, counting) a
     console.log(`    whiteboard: ${t.text.slice(0, 70)}…\n    hot: ${verdict.slice(0, 80)} | ${c.text.slice(0, 110)}…`);
     assert(/^realizable/.test(verdict) && /only thanks to the assumptions/.test(verdict), `hot verdict: ${verdict}`);
     assert(c.text.includes(`${g.counting_nodes} safe counting functions`) && /Algorithm 1's/.test(c.text), `hot strategy line: ${c.text}`);
+    // The guarantee in sessions (measured behaviours) is shown as the server decided it.
+    const sessions = await page.evaluate(() => {
+      const el = document.querySelector('#a1-sessions');
+      return el ? { verdict: el.dataset.verdict, text: el.textContent } : null;
+    });
+    assert(sessions && sessions.verdict === g.in_sessions && sessions.text.includes(`in sessions (behaviours measured when done): ${g.in_sessions}`), `hot in-sessions line ${JSON.stringify(sessions)} vs ${g.in_sessions}`);
+    console.log(`    hot in sessions: ${sessions.text.slice(0, 90)}…`);
     assert(await page.locator('#a1-verdict').isVisible(), 'the Assumption-1 result beside it');
   } finally {
     await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});

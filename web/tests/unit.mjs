@@ -36,6 +36,12 @@ export const unitTests = [
     // region's basis are read, not dropped.
     const par = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'parity_game', dpa_states: 4 }, winning_pairs: 8, pairs: 8, losing_states: [], strategy: 'parity', region_over: 'parity_automaton' } }).realizability;
     assert(par.strategy === 'parity' && par.regionOver === 'parity_automaton' && par.method === 'parity_game', JSON.stringify(par));
+    // The guarantee in sessions: from the Description's in_sessions or the spec check's lag report.
+    const desc = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', strategy: 'table', in_sessions: 'unrealizable', in_sessions_method: { kind: 'none' } } }).realizability;
+    assert(desc.inSessions === 'unrealizable' && desc.inSessionsMethod === 'none', JSON.stringify(desc));
+    const chk = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', lag: { verdict: 'realizable', method: { kind: 'parity' } } } }).realizability;
+    assert(chk.inSessions === 'realizable' && chk.inSessionsMethod === 'parity', JSON.stringify(chk));
+    assert(par.inSessions === null, JSON.stringify(par));
     // Bit 12 of `status` is off_plan when the server did not name it; the plan's source is kept.
     const f = normSample({ sim_time_s: 1, status: 1 << 12, plan: { prefix: [0], cycle: [1, 1], strategy_walk: false } });
     assert(f.flags.includes('off_plan'), JSON.stringify(f.flags));

@@ -134,6 +134,18 @@ export function mountSpec(root, { bus, actions }) {
     return h('div', { class: 'muted', id: 'a1-strategy', dataset: { strategy: g.strategy } }, `${text}${groups}`);
   }
 
+  // The guarantee in live sessions, where a behaviour's proposition turns true only once the
+  // behaviour is done (planner game/lag.rs): it can differ from the verdict above.
+  function sessionsLine(g) {
+    if (!g?.inSessions) return '';
+    const text = {
+      realizable: `in sessions (behaviours measured when done): realizable${g.inSessionsMethod ? ` (${g.inSessionsMethod.replace(/_/g, ' ')})` : ''}: the planner follows a strategy that wins through the measurement lag`,
+      unrealizable: 'in sessions (behaviours measured when done): unrealizable: no strategy wins through the measurement lag (an immediate reaction G(u -> c) cannot be guaranteed); sessions run outside guarantees',
+      unknown: 'in sessions (behaviours measured when done): unknown: not decided within the budget; sessions run outside guarantees',
+    }[g.inSessions];
+    return h('div', { class: `diag ${g.inSessions === 'realizable' ? 'ok' : 'warn'}`, id: 'a1-sessions', dataset: { verdict: g.inSessions } }, text);
+  }
+
   function renderA1(rep, ofRunning = false, real = undefined) {
     if (!rep) {
       a1.replaceChildren(h('div', { class: 'muted' }, '—'));
@@ -148,6 +160,7 @@ export function mountSpec(root, { bus, actions }) {
     a1.replaceChildren(
       h('div', { class: `diag ${rep.ok ? 'ok' : 'warn'}`, id: 'a1-verdict' }, rep.ok ? 'holds: from every reachable state, every constant σ_u has an accepting plan' : `violated: ${items.length} deadlocking (state, σ_u) pair${items.length === 1 ? '' : 's'}`),
       realizabilityLine(real),
+      sessionsLine(real),
       strategyLine(real),
       rep.summary ? h('div', { class: 'muted mono', style: { fontSize: '10.5px' } }, rep.summary) : '',
       ...items.slice(0, 6).map((v) => h('div', { class: 'diag warn mono' }, v)),
