@@ -108,12 +108,7 @@ impl Arena {
 
     /// The arena of a compiled planner model.
     pub fn of_model(model: &PlannerModel) -> Arena {
-        let envs: Vec<Valuation> = (0..model.num_envs())
-            .map(|e| model.env_valuation(e))
-            .collect();
-        let slots: Vec<Valuation> = (0..model.slots() as u16)
-            .map(|s| model.slot_letter(s))
-            .collect();
+        let (envs, slots) = model_letters(model);
         Arena::with_legal(model.automaton(), &envs, &slots, model.env_legality())
     }
 
@@ -123,4 +118,42 @@ impl Arena {
         let p = q as usize * self.envs + e;
         &self.moves[self.start[p] as usize..self.start[p + 1] as usize]
     }
+}
+
+/// The model's σ_u valuations (by index) and its robot slots' letters (idle and one per
+/// behaviour): the two sides of every game arena built on it.
+pub(crate) fn model_letters(model: &PlannerModel) -> (Vec<Valuation>, Vec<Valuation>) {
+    let envs = (0..model.num_envs())
+        .map(|e| model.env_valuation(e))
+        .collect();
+    let slots = (0..model.slots() as u16)
+        .map(|s| model.slot_letter(s))
+        .collect();
+    (envs, slots)
+}
+
+/// Predecessor lists (CSR) of a successor graph in CSR form: `succ_start[v]..succ_start[v+1]`
+/// indexes `succ` for source `v`; targets are `< targets`. Returns `(pred_start, pred)`
+/// with `pred[pred_start[w]..pred_start[w+1]]` the sources of `w`, in source order.
+pub(crate) fn predecessors(
+    succ_start: &[u32],
+    succ: &[u32],
+    targets: usize,
+) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; targets + 1];
+    for &w in succ {
+        start[w as usize + 1] += 1;
+    }
+    for i in 0..targets {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut pred = vec![0u32; succ.len()];
+    for v in 0..succ_start.len().saturating_sub(1) {
+        for &w in &succ[succ_start[v] as usize..succ_start[v + 1] as usize] {
+            pred[fill[w as usize] as usize] = v as u32;
+            fill[w as usize] += 1;
+        }
+    }
+    (start, pred)
 }

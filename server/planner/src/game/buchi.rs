@@ -29,7 +29,7 @@
 //! then still a real win (its run is a run of the automaton), an environment
 //! win is not (see [`super`] for what the solver does then).
 
-use super::arena::Arena;
+use super::arena::{Arena, predecessors};
 use crate::model::NONE;
 use rtlplan_automaton::StateId;
 
@@ -83,21 +83,7 @@ impl Graph {
             }
             rs_start.push(rs.len() as u32);
         }
-        let mut count = vec![0u32; a.n + 1];
-        for &d in &rs {
-            count[d as usize + 1] += 1;
-        }
-        for i in 0..a.n {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut pred = vec![0u32; rs.len()];
-        for p in 0..pairs {
-            for &d in &rs[rs_start[p] as usize..rs_start[p + 1] as usize] {
-                pred[fill[d as usize] as usize] = p as u32;
-                fill[d as usize] += 1;
-            }
-        }
+        let (count, pred) = predecessors(&rs_start, &rs, a.n);
         Graph {
             n: a.n,
             envs: a.envs,

@@ -39,6 +39,7 @@
 use rtlplan_automaton::{Dpa, DpaError, DpaLimits, Valuation, determinize_parity};
 use rtlplan_budget::Budget;
 
+use super::arena::{model_letters, predecessors};
 use crate::model::{NONE, PlannerModel};
 
 /// Why the parity method gave no verdict.
@@ -94,12 +95,7 @@ impl ParityGame {
     ) -> Result<ParityGame, ParityUnknown> {
         let dpa = determinize_parity(model.automaton(), limits, budget)
             .map_err(ParityUnknown::Determinization)?;
-        let envs: Vec<Valuation> = (0..model.num_envs())
-            .map(|e| model.env_valuation(e))
-            .collect();
-        let slots: Vec<Valuation> = (0..model.slots() as u16)
-            .map(|s| model.slot_letter(s))
-            .collect();
+        let (envs, slots) = model_letters(model);
         ParityGame::on_dpa(dpa, &envs, &slots, model.env_legality(), cancelled)
     }
 
@@ -299,22 +295,7 @@ impl Graph {
         owner.resize(total, Owner::Robot);
         let mut priority = vec![dpa.max_priority; first_move];
         priority.extend(move_key.iter().map(|&(_, p)| p));
-        // Predecessors (CSR).
-        let mut count = vec![0u32; total + 1];
-        for &w in &succ {
-            count[w as usize + 1] += 1;
-        }
-        for i in 0..total {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut pred = vec![0u32; succ.len()];
-        for v in 0..total {
-            for &w in &succ[succ_start[v] as usize..succ_start[v + 1] as usize] {
-                pred[fill[w as usize] as usize] = v as u32;
-                fill[w as usize] += 1;
-            }
-        }
+        let (count, pred) = predecessors(&succ_start, &succ, total);
         Graph {
             owner,
             priority,
