@@ -441,7 +441,7 @@ export function normAnalysis(a) {
 /**
  * Realizability (issue 12), from the planner's Guarantees ({verdict, method, winning_pairs,
  * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, region_over,
- * counting_nodes, counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
+ * counting_nodes, parity_progress, counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
  * them), the strategy the planner follows (table | counting | parity | none), what the winning
  * region is counted over (the automaton's states, or the parity automaton's when only the
  * parity game decided) and the

@@ -105,7 +105,7 @@ pub struct PlannerModel {
     /// ([`PlannerModel::set_lag_strategy`]); only runs in measured mode use it.
     lag: Option<LagStrategy>,
     /// The parity game's strategy ([`PlannerModel::set_parity_strategy`]).
-    parity: Option<Box<crate::game::parity::ParityGame>>,
+    parity: Option<Box<crate::game::parity_strategy::ParityStrategy>>,
     /// Groups of uncontrollables at most one of which is true at a time (AP
     /// bit masks), an assumption of the game ([`PlannerModel::set_exclusive_groups`]).
     exclusive: Vec<Valuation>,
@@ -458,12 +458,17 @@ impl PlannerModel {
     /// [`crate::Method::ParityGame`]): runs then keep the parity automaton's
     /// state as memory, follow it on every letter they read (the DPA is
     /// complete, so any measured letter has a successor) and, while the robot
-    /// wins from (DPA state, σ_u), take the strategy's slot.
-    pub fn set_parity_strategy(&mut self, parity: Option<crate::game::parity::ParityGame>) {
+    /// wins from (DPA state, σ_u), take Algorithm 1's slot when it is
+    /// progressive there, else the first progressive slot
+    /// ([`crate::game::parity_strategy::ParityStrategy::pick`]).
+    pub fn set_parity_strategy(
+        &mut self,
+        parity: Option<crate::game::parity_strategy::ParityStrategy>,
+    ) {
         self.parity = parity.map(Box::new);
     }
 
-    pub fn parity_strategy(&self) -> Option<&crate::game::parity::ParityGame> {
+    pub fn parity_strategy(&self) -> Option<&crate::game::parity_strategy::ParityStrategy> {
         self.parity.as_deref()
     }
 

@@ -81,6 +81,20 @@
 //! region (a σ_c the strategy did not pick, or several behaviours at once)
 //! ends the guarantee for the rest of the run ("outside guarantees",
 //! Algorithm 1 from then on) until [`PlannerState::reset`].
+//!
+//! # With a parity strategy (beyond the paper)
+//! When the model carries a [`crate::game::parity_strategy::ParityStrategy`]
+//! (only the parity game decided), the run also keeps the parity automaton's
+//! state, stepped on every letter it reads (the DPA is complete). While the
+//! robot wins (DPA state, σ_u), [`PlannerState::choose`] and the behaviour
+//! [`PlannerState::step`] returns are Algorithm 1's when its slot is
+//! *progressive* there (keeps the play winning and the progress measure
+//! descending) or affordable with the run's credit (a tuple of counters
+//! paid on odd priorities, kept in a buffer allocated once), else the first
+//! progressive slot in the tie-break order, and the output is `guaranteed`;
+//! any mix of such slots wins. As with a
+//! counting strategy, the plan shown stays Algorithm 1's and
+//! [`StepOutput::off_plan`] marks the deviations.
 
 use rtlplan_automaton::{StateId, Valuation};
 
@@ -176,6 +190,9 @@ pub struct PlannerState {
     /// The parity strategy's memory: the parity automaton's state (`NONE`:
     /// no parity strategy attached).
     dpa: u32,
+    /// The parity strategy's credit (see
+    /// [`crate::game::parity_strategy::ParityStrategy::pick_with_credit`]).
+    credit: Vec<u32>,
     last: StepOutput,
 }
 
@@ -194,7 +211,7 @@ impl PlannerState {
             self.measured,
             self.lag,
             self.lag_void,
-            self.dpa,
+            (self.dpa, &self.credit),
         )
     }
 }
@@ -241,6 +258,7 @@ impl PlannerState {
             lag: lag_start(model),
             lag_void: false,
             dpa: start_dpa(model),
+            credit: start_credit(model),
             last: StepOutput {
                 behaviour: PlannedBehaviour::Hold,
                 state: q0,
@@ -269,6 +287,9 @@ impl PlannerState {
         self.lag = lag_start(model);
         self.lag_void = false;
         self.dpa = start_dpa(model);
+        if let Some(ps) = model.parity_strategy() {
+            ps.full_credit(&mut self.credit);
+        }
         self.plan.clear();
         self.last = StepOutput {
             behaviour: PlannedBehaviour::Hold,
@@ -302,7 +323,9 @@ impl PlannerState {
             };
         }
         if let Some(ps) = model.parity_strategy() {
-            self.dpa = ps.dpa.step(self.dpa, letter).0;
+            let (t, p) = ps.game().dpa.step(self.dpa, letter);
+            ps.spend(p, t, &mut self.credit);
+            self.dpa = t;
         }
         let planned = if self.has_plan && self.has_env && self.env == e {
             let (from, to, _) = self.next_edge();
@@ -364,7 +387,7 @@ impl PlannerState {
         let planned = self.next_behaviour();
         let pick = self
             .counting_pick(model, e, planned)
-            .or_else(|| self.parity_pick(model, e));
+            .or_else(|| self.parity_pick(model, e, planned));
         let (mut behaviour, mut guaranteed) = match pick {
             Some(b) => (b, true),
             None => (planned, self.has_plan && self.guided),
@@ -447,11 +470,25 @@ impl PlannerState {
             .map(slot_behaviour)
     }
 
-    /// With a parity strategy: its slot at (DPA state, `e`) while the robot wins there.
+    /// With a parity strategy, while the robot wins (DPA state, `e`):
+    /// `algorithm1` when its slot is progressive or affordable with the run's
+    /// credit, else the first progressive slot in the tie-break order.
     #[inline]
-    fn parity_pick(&self, model: &PlannerModel, e: usize) -> Option<PlannedBehaviour> {
+    fn parity_pick(
+        &self,
+        model: &PlannerModel,
+        e: usize,
+        algorithm1: PlannedBehaviour,
+    ) -> Option<PlannedBehaviour> {
         let ps = model.parity_strategy()?;
-        ps.robot_slot(self.dpa, e).map(slot_behaviour)
+        ps.pick_with_credit(
+            self.dpa,
+            e,
+            behaviour_slot(algorithm1),
+            self.running,
+            &self.credit,
+        )
+        .map(slot_behaviour)
     }
 
     /// The parity strategy still guarantees this run: attached and the robot
@@ -459,7 +496,7 @@ impl PlannerState {
     pub fn parity_guaranteed(&self, model: &PlannerModel) -> bool {
         model
             .parity_strategy()
-            .is_some_and(|ps| ps.win_state[self.dpa as usize])
+            .is_some_and(|ps| ps.game().win_state[self.dpa as usize])
     }
 
     /// The tick's outcome when a strategy is attached (the set is already stepped).
@@ -555,7 +592,7 @@ impl PlannerState {
         let e = model.env_index(sigma_u);
         let plain = self.choose_index(model, e);
         self.counting_pick(model, e, plain)
-            .or_else(|| self.parity_pick(model, e))
+            .or_else(|| self.parity_pick(model, e, plain))
             .unwrap_or(plain)
     }
 
@@ -730,7 +767,21 @@ fn lag_start(model: &PlannerModel) -> LagMemory {
 
 /// The parity automaton state a run starts in (`NONE` without a parity strategy).
 fn start_dpa(model: &PlannerModel) -> u32 {
-    model.parity_strategy().map_or(NONE, |ps| ps.dpa.initial)
+    model
+        .parity_strategy()
+        .map_or(NONE, |ps| ps.game().dpa.initial)
+}
+
+/// The parity strategy's credit a run starts with (full; empty without one).
+fn start_credit(model: &PlannerModel) -> Vec<u32> {
+    match model.parity_strategy() {
+        Some(ps) => {
+            let mut c = vec![0; ps.credit_len()];
+            ps.full_credit(&mut c);
+            c
+        }
+        None => Vec::new(),
+    }
 }
 
 /// The counting node a run starts in (`NONE` without a counting strategy).

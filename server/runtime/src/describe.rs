@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use rtlplan_automaton::AutomatonJson;
 use rtlplan_planner::game::lag::LagMethod;
+use rtlplan_planner::game::parity_strategy::ParityProgress;
 use rtlplan_planner::{Analysis, CounterPlay, Guarantees, Method, Verdict};
 
 use crate::compiled::CompiledScenario;
@@ -63,11 +64,14 @@ pub struct RealizabilityInfo {
     pub depends_on_assumptions: Option<bool>,
     /// The strategy the planner follows: `table` (Büchi game, per (state, σ_u) pair),
     /// `counting` (bounded synthesis on the negation: a counting node per run; the plan
-    /// shown stays Algorithm 1's, frames flag `off_plan` where the strategy deviates) or
-    /// `none`.
+    /// shown stays Algorithm 1's, frames flag `off_plan` where the strategy deviates),
+    /// `parity` (parity game: the parity automaton's state per run) or `none`.
     pub strategy: &'static str,
     /// With the `counting` strategy: the counting functions it keeps safe.
     pub counting_nodes: Option<usize>,
+    /// With the `parity` strategy: how its progressive slots were found (`measure`, or
+    /// `zielonka` when the progress measure's budget ran out and Algorithm 1 is not preferred).
+    pub parity_progress: Option<ParityProgress>,
     /// With exclusive groups: whether the verdict holds only because the environment sets at
     /// most one member of each group (`None`: no groups).
     pub depends_on_groups: Option<bool>,
@@ -91,6 +95,7 @@ impl RealizabilityInfo {
             depends_on_assumptions: g.depends_on_assumptions,
             strategy: g.strategy,
             counting_nodes: g.counting_nodes,
+            parity_progress: g.parity_progress.clone(),
             depends_on_groups: g.depends_on_groups,
             counter_strategy: g.counter_strategy.clone(),
             in_sessions: g.lag.verdict,

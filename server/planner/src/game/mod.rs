@@ -5,8 +5,9 @@
 //! Owns: the verdict `realizable` / `unrealizable` / `unknown` ([`Verdict`]),
 //! the winning region over (state, σ_u) pairs, the robot's strategy tables the
 //! planner follows ([`strategy`] from the Büchi game, [`counting_strategy`]
-//! from bounded synthesis), the environment's counter-strategy played against
-//! the planner ([`witness`]) and as a table a live adversary reads
+//! from bounded synthesis, [`parity_strategy`] from the parity game), the
+//! environment's counter-strategy played against the planner ([`witness`])
+//! and as a table a live adversary reads
 //! ([`adversary`]). The environment plays only the σ_u the model allows
 //! (exclusive groups, [`PlannerModel::set_exclusive_groups`]). Must not change the model's plan tables or step a run.
 //!
@@ -48,7 +49,9 @@
 //!    the parity strategy with the DPA state as memory
 //!    ([`PlannerModel::set_parity_strategy`]: a table lookup per tick, the
 //!    memory following whatever letter the run reads, since a DPA is
-//!    complete); when the environment wins, the counter-strategy plays it.
+//!    complete), taking Algorithm 1's slot wherever it is progressive under
+//!    a small progress measure ([`parity_strategy`], Jurdziński 2000); when
+//!    the environment wins, the counter-strategy plays it.
 //!
 //! Budget ([`SolveOptions`]): bound `k ≤ max_k`, at most `max_nodes`
 //! counting functions per game, at most `max_dpa_states` parity-automaton
@@ -62,6 +65,7 @@ pub mod counting;
 pub mod counting_strategy;
 pub mod lag;
 pub mod parity;
+pub mod parity_strategy;
 pub mod report;
 pub mod strategy;
 pub mod witness;

@@ -71,6 +71,8 @@ pub struct ParityGame {
     /// `σ_u(e) | onehot(s)` from `d` (for the memory update; the DPA is
     /// complete, so every entry is a state).
     next: Vec<u32>,
+    /// `prio[(d*envs + e)*slots + s]`: the priority of that transition.
+    prio: Vec<u32>,
     /// σ_u the environment may play.
     legal: Vec<bool>,
     /// Robot wins from environment position `d`.
@@ -164,6 +166,7 @@ impl ParityGame {
             envs,
             slots,
             next,
+            prio,
             legal,
             win_state,
             win_pair,
@@ -182,6 +185,18 @@ impl ParityGame {
     #[inline]
     pub fn next(&self, d: u32, e: usize, s: u16) -> u32 {
         self.next[(d as usize * self.envs + e) * self.slots + s as usize]
+    }
+
+    /// The priority of the letter (σ_u `e`, slot `s`) from `d`.
+    #[inline]
+    pub fn priority(&self, d: u32, e: usize, s: u16) -> u32 {
+        self.prio[(d as usize * self.envs + e) * self.slots + s as usize]
+    }
+
+    /// The environment may play σ_u `e`.
+    #[inline]
+    pub fn legal(&self, e: usize) -> bool {
+        self.legal[e]
     }
 
     /// The robot's winning slot at `(d, e)`; `None` outside its region.

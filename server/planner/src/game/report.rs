@@ -12,6 +12,7 @@ use serde::Serialize;
 use super::adversary::EnvAdversary;
 use super::counting_strategy::CountingStrategy;
 use super::lag::{LagMethod, LagReport, solve_lag};
+use super::parity_strategy::{ParityProgress, ParityStrategy};
 use super::strategy::StrategyTable;
 use super::witness::{CounterPlay, counter_play};
 use super::{Method, SolveOptions, Synthesis, Verdict, decide_by_parity, solve};
@@ -49,10 +50,16 @@ pub struct Guarantees {
     /// The strategy the planner follows: `table` (Büchi game: per (state,
     /// σ_u) pair, see `winning_pairs`), `counting` (bounded synthesis on the
     /// negation: a counting node per run, winning from the initial state
-    /// whatever the winning pairs say) or `none`.
+    /// whatever the winning pairs say), `parity` (parity game: the parity
+    /// automaton's state per run, see `parity_progress`) or `none`.
     pub strategy: &'static str,
     /// With the `counting` strategy: the counting functions it keeps safe.
     pub counting_nodes: Option<usize>,
+    /// With the `parity` strategy: how its progressive slots were found
+    /// (`measure`: small progress measures, Algorithm 1's slot taken wherever
+    /// it is progressive; `zielonka`: the lifting's budget ran out, one
+    /// positional slot per winning position).
+    pub parity_progress: Option<ParityProgress>,
     pub solve_ms: f64,
     /// The guarantee in live sessions: the game with the behaviours' measurement
     /// lag and fairness (see [`super::lag`]); sessions are within guarantees only
@@ -100,8 +107,19 @@ pub fn guarantee(
     let (winning_pairs, pairs) = syn.winning_pairs(|q| model.is_reachable(q));
     let counting = syn.robot_game.as_deref().and_then(CountingStrategy::new);
     let counting_nodes = counting.as_ref().map(CountingStrategy::safe_nodes);
-    // The parity game's strategy, when it decided and the robot wins.
-    let parity_strategy = syn.parity.as_deref().filter(|pg| pg.realizable()).cloned();
+    // The parity game's strategy, when it decided and the robot wins, with
+    // its progressive slots (small progress measures under a fresh time budget).
+    let parity_strategy = syn
+        .parity
+        .as_deref()
+        .filter(|pg| pg.realizable())
+        .cloned()
+        .map(|pg| {
+            let deadline = std::time::Instant::now() + opts.time_budget;
+            let cancelled = || opts.budget.check().is_err() || std::time::Instant::now() > deadline;
+            ParityStrategy::new(pg, &cancelled)
+        });
+    let parity_progress = parity_strategy.as_ref().map(|ps| ps.progress().clone());
     model.set_parity_strategy(None);
     let (deviations, strategy) = match (counting, parity_strategy) {
         // Realizable only by bounded synthesis: the Büchi table, if any,
@@ -171,6 +189,7 @@ pub fn guarantee(
         strategy_deviations: deviations,
         strategy,
         counting_nodes,
+        parity_progress,
         solve_ms: syn.elapsed.as_secs_f64() * 1e3,
         lag,
         depends_on_assumptions: None,
@@ -227,6 +246,15 @@ impl Guarantees {
             out.push(format!(
                 "strategy:       bounded synthesis, {n} safe counting functions; the planner keeps one per run and takes Algorithm 1's behaviour wherever it stays safe (\"outside guarantees\" once a letter leaves them)"
             ));
+        }
+        match &self.parity_progress {
+            Some(ParityProgress::Measure { lifts, components }) => out.push(format!(
+                "strategy:       parity, progress measure ({components} odd priorities, {lifts} lifts); the planner takes Algorithm 1's behaviour wherever it keeps the play winning and makes progress"
+            )),
+            Some(ParityProgress::Zielonka { reason }) => out.push(format!(
+                "strategy:       parity, Zielonka's positional slots ({reason}); Algorithm 1's behaviour is not preferred"
+            )),
+            None => {}
         }
         out.push(format!(
             "in sessions:    {} ({}; measured behaviours, a held one eventually done), solved in {:.3} ms",
