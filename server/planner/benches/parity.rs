@@ -1,8 +1,10 @@
 //! The parity method (issue 12): `parity_solve/*` times determinization
 //! (Safra–Piterman) plus Zielonka's solve of the parity game
 //! (`ParityGame::solve`), `parity_guarantee/*` the whole report when the
-//! parity game is the deciding method, and `parity_step/*` one planner tick
-//! following the parity strategy (goal < 1 µs). Workloads: the shipped
+//! parity game is the deciding method, `parity_step/*` one Mealy planner tick
+//! (choose + step) following the parity strategy with its progress measure
+//! and credit (goal < 1 µs; attached directly on every realizable workload)
+//! and `algorithm1_step/*` the same tick without it, for the same-run ratio. Workloads: the shipped
 //! `specs/examples/guess.hoa` (nondeterministic; only the parity game decides
 //! it), the authors' three automata with and without their
 //! one-selection-at-a-time group (left out, with a SKIPPED line, without the
@@ -16,6 +18,7 @@ use criterion::{Criterion, criterion_group};
 use rtlplan_automaton::{DpaLimits, parse_hoa};
 use rtlplan_budget::Budget;
 use rtlplan_planner::game::parity::ParityGame;
+use rtlplan_planner::game::parity_strategy::ParityStrategy;
 use rtlplan_planner::{PlannerModel, PlannerState, SolveOptions, guarantee};
 
 fn workloads() -> Vec<(String, PlannerModel)> {
@@ -91,17 +94,29 @@ fn bench(c: &mut Criterion) {
                         .verdict
                 })
             });
-            let mut mm = m.clone();
-            let _ = guarantee(&mut mm, &|| None, &SolveOptions::default());
-            let mut st = PlannerState::new(&mm);
-            let envs: Vec<u64> = (0..mm.num_envs()).map(|e| mm.env_valuation(e)).collect();
+        }
+        if !pg.realizable() {
+            continue;
+        }
+        // One Mealy tick (choose, then step) following the parity strategy
+        // (attached directly: the parity method forced on the authors'
+        // automata, which the Büchi game decides first), and Algorithm 1's
+        // tick on the same model and σ_u sequence, for the same-run ratio.
+        let mut forced = m.clone();
+        forced.set_parity_strategy(Some(ParityStrategy::new(pg, &|| false)));
+        let envs: Vec<u64> = (0..m.num_envs())
+            .filter(|&e| m.env_legal(e))
+            .map(|e| m.env_valuation(e))
+            .collect();
+        for (kind, mm) in [("parity_step", &forced), ("algorithm1_step", &m)] {
+            let mut st = PlannerState::new(mm);
             let mut i = 0usize;
-            c.bench_function(&format!("parity_step/{name}"), |b| {
+            c.bench_function(&format!("{kind}/{name}"), |b| {
                 b.iter(|| {
                     i += 1;
                     let u = envs[(i / 3) % envs.len()];
-                    let beh = st.choose(&mm, u);
-                    st.step(&mm, black_box(u), mm.behaviour_letter(beh))
+                    let beh = st.choose(mm, u);
+                    st.step(mm, black_box(u), mm.behaviour_letter(beh))
                 })
             });
         }
