@@ -11,6 +11,11 @@
 //! discrete sets the test also prints how far the demos' final orientations are, at their shared
 //! goal position, from the one orientation closest to all of them: where a goal attractor's
 //! error starts from (openbox: 7°). It bounds the final sample only, not the trajectory's RMS.
+//! And it prints, leave-one-out, how well a demo's start state predicts its final orientation
+//! (the others' one goal orientation against an affine map from the start position): a field's
+//! roll-out is a function of its start, so where the starts share one orientation and the map
+//! does no better than the constant (openbox), no field can predict an unseen demo's final
+//! orientation much better than the constant does.
 //! The mean pairwise DTW is checked against the figures README lists (within 10 %).
 //!
 //! The goal is read per set, as the issue words it (the set's mean leave-one-out DTW against
@@ -171,6 +176,14 @@ fn check(file: &str, readme_mm: f64) {
                  closest to all of them: a field with one goal orientation ends at least that far \
                  from them on average"
             );
+            let (start_spread, constant, affine) = final_orientation_predictability_deg(&demos);
+            eprintln!(
+                "{file}: the demos start within {start_spread:.2}° of each other; predicting demo i's \
+                 final orientation from the other demos (leave-one-out): their one goal \
+                 orientation misses it by {constant:.2}° on average, an affine function of the \
+                 start position by {affine:.2}°: what the start state tells of the final \
+                 orientation"
+            );
         }
         eprintln!(
             "{file}: the issue's orientation goal (under 5°): own mean {}, leave-one-out mean {}",
@@ -217,6 +230,57 @@ fn goal_orientation_floor_deg(demos: &[rtlplan_motion::Demo]) -> (f64, f64) {
         .map(|d| (d.pos_m[d.pos_m.len() - 1] - mean_end).norm())
         .fold(0.0, f64::max);
     (floor.to_degrees(), end_spread * 1e3)
+}
+
+/// How far the start state predicts the final orientation, leave-one-out: for each demo i,
+/// the final orientation predicted from the other demos by (a) their geodesic mean (one goal
+/// orientation) and (b) a least-squares affine map from start position to the final
+/// orientation's log relative to demo 0's, each compared with demo i's own final orientation.
+/// Returns (max pairwise angle between the start orientations, mean error of (a), of (b)), in
+/// degrees. A field's roll-out is a function of its start state, so when (b) is no better
+/// than (a) and the starts share one orientation, no field predicts an unseen demo's final
+/// orientation better than about (a).
+fn final_orientation_predictability_deg(demos: &[rtlplan_motion::Demo]) -> (f64, f64, f64) {
+    let quat = |w: &[f64; 4]| quat_from_wxyz(w).expect("unit quaternion");
+    let starts: Vec<_> = demos.iter().map(|d| quat(&d.quat_wxyz[0])).collect();
+    let ends: Vec<_> = demos
+        .iter()
+        .map(|d| quat(d.quat_wxyz.last().expect("full pose")))
+        .collect();
+    let start_spread = starts
+        .iter()
+        .flat_map(|a| starts.iter().map(move |b| angle_between(a, b)))
+        .fold(0.0, f64::max);
+    let n = demos.len();
+    let logs: Vec<_> = ends.iter().map(|e| log_at(&ends[0], e)).collect();
+    let (mut constant, mut affine) = (0.0, 0.0);
+    for i in 0..n {
+        let others: Vec<usize> = (0..n).filter(|&j| j != i).collect();
+        let rest: Vec<_> = others.iter().map(|&j| ends[j]).collect();
+        constant += angle_between(&mean_orientation(&rest).expect("demos"), &ends[i]);
+        let x = nalgebra::DMatrix::from_fn(others.len(), 4, |r, c| {
+            if c == 3 {
+                1.0
+            } else {
+                demos[others[r]].pos_m[0][c]
+            }
+        });
+        let y = nalgebra::DMatrix::from_fn(others.len(), 3, |r, c| logs[others[r]][c]);
+        let w = x.svd(true, true).solve(&y, 1e-12).expect("least squares");
+        let p0 = demos[i].pos_m[0];
+        let xi = nalgebra::RowDVector::from_row_slice(&[p0.x, p0.y, p0.z, 1.0]);
+        let pred = xi * w;
+        let predicted = ends[0]
+            * nalgebra::UnitQuaternion::from_scaled_axis(nalgebra::Vector3::new(
+                pred[0], pred[1], pred[2],
+            ));
+        affine += angle_between(&predicted, &ends[i]);
+    }
+    (
+        start_spread.to_degrees(),
+        (constant / n as f64).to_degrees(),
+        (affine / n as f64).to_degrees(),
+    )
 }
 
 #[test]
