@@ -408,6 +408,34 @@ fn plan_all_on_an_assumption_spec_reads_the_counting_strategy() {
     assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
     let winning = lines.iter().filter(|v| v["winning"] == true).count();
     eprintln!("assume_hot: {winning} of {} lines winning", lines.len());
+    // The report's winning region is the same pairs (it read 0 of 10, the Büchi game's region
+    // with the robot resolving runs, beside "realizable"), and the losing states are the ones
+    // no winning line is in.
+    assert_eq!(r["region_over"], "guaranteed_runs", "{r}");
+    assert_eq!(r["winning_pairs"].as_u64(), Some(winning as u64), "{r}");
+    assert_eq!(r["pairs"].as_u64(), Some(lines.len() as u64), "{r}");
+    assert!(
+        winning > 0 && winning < lines.len(),
+        "{winning} of {}",
+        lines.len()
+    );
+    let losing: Vec<u64> = r["losing_states"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|q| q.as_u64().unwrap())
+        .collect();
+    let mut expect: Vec<u64> = lines
+        .iter()
+        .map(|v| v["state"].as_u64().unwrap())
+        .filter(|&q| {
+            !lines
+                .iter()
+                .any(|v| v["state"] == q && v["winning"] == true)
+        })
+        .collect();
+    expect.dedup();
+    assert_eq!(losing, expect);
 }
 
 /// A HOA input only the parity game decides (`specs/examples/guess.hoa`, nondeterministic on

@@ -459,7 +459,7 @@ export function normRealizability(g) {
     dependsOnAssumptions: g.depends_on_assumptions ?? null,
     dependsOnGroups: g.depends_on_groups ?? null,
     strategy: ['table', 'counting', 'parity', 'none'].includes(g.strategy) ? g.strategy : null,
-    regionOver: ['automaton', 'parity_automaton'].includes(g.region_over) ? g.region_over : null,
+    regionOver: ['automaton', 'parity_automaton', 'guaranteed_runs'].includes(g.region_over) ? g.region_over : null,
     countingNodes: Number.isFinite(g.counting_nodes) ? g.counting_nodes : null,
     // The guarantee in sessions (the measurement-lag game): the Description's `in_sessions`, or
     // the spec check's `lag` report.

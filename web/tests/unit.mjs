@@ -36,6 +36,8 @@ export const unitTests = [
     // region's basis are read, not dropped.
     const par = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'parity_game', dpa_states: 4 }, winning_pairs: 8, pairs: 8, losing_states: [], strategy: 'parity', region_over: 'parity_automaton' } }).realizability;
     assert(par.strategy === 'parity' && par.regionOver === 'parity_automaton' && par.method === 'parity_game', JSON.stringify(par));
+    const cnt = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'bounded_robot', k: 0 }, winning_pairs: 8, pairs: 10, losing_states: [2], strategy: 'counting', counting_nodes: 3, region_over: 'guaranteed_runs' } }).realizability;
+    assert(cnt.strategy === 'counting' && cnt.regionOver === 'guaranteed_runs', JSON.stringify(cnt));
     // The guarantee in sessions: from the Description's in_sessions or the spec check's lag report.
     const desc = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', strategy: 'table', in_sessions: 'unrealizable', in_sessions_method: { kind: 'none' } } }).realizability;
     assert(desc.inSessions === 'unrealizable' && desc.inSessionsMethod === 'none', JSON.stringify(desc));

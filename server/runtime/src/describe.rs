@@ -59,6 +59,9 @@ pub struct RealizabilityInfo {
     pub method: Method,
     pub winning_pairs: usize,
     pub pairs: usize,
+    /// What `winning_pairs` range over (`automaton`, `parity_automaton`, or
+    /// `guaranteed_runs` with the `counting` strategy; see `Guarantees::region_over`).
+    pub region_over: &'static str,
     pub initial_winning: bool,
     pub losing_states: Vec<rtlplan_automaton::StateId>,
     pub depends_on_assumptions: Option<bool>,
@@ -90,6 +93,7 @@ impl RealizabilityInfo {
             method: g.method,
             winning_pairs: g.winning_pairs,
             pairs: g.pairs,
+            region_over: g.region_over,
             initial_winning: g.initial_winning,
             losing_states: g.losing_states.clone(),
             depends_on_assumptions: g.depends_on_assumptions,

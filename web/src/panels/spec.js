@@ -113,7 +113,9 @@ export function mountSpec(root, { bus, actions }) {
   function realizabilityLine(g) {
     if (!g) return '';
     const over = g.regionOver === 'parity_automaton' ? '(parity-automaton state, σ_u)' : '(state, σ_u)';
-    const region = g.pairs !== undefined ? ` · robot wins from ${g.winning}/${g.pairs} ${over} pairs` : '';
+    const region = g.pairs === undefined ? ''
+      : g.regionOver === 'guaranteed_runs' ? ` · guaranteed runs meet ${g.winning}/${g.pairs} ${over} pairs`
+        : ` · robot wins from ${g.winning}/${g.pairs} ${over} pairs`;
     const dep = g.dependsOnAssumptions === true ? ' · only thanks to the assumptions' : '';
     const cls = g.verdict === 'realizable' ? 'ok' : g.verdict === 'unrealizable' ? 'error' : 'warn';
     const groups = g.dependsOnGroups === true ? ' · only because each exclusive group has at most one member set' : '';

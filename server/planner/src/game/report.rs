@@ -33,8 +33,12 @@ pub struct Guarantees {
     /// All (reachable state, σ_u) pairs (of the same kind as `winning_pairs`).
     pub pairs: usize,
     /// What the pairs range over: `automaton` (the specification's
-    /// automaton states) or `parity_automaton` (the states of its
-    /// determinization, [`Method::ParityGame`]).
+    /// automaton states), `parity_automaton` (the states of its
+    /// determinization, [`Method::ParityGame`]) or `guaranteed_runs` (with the
+    /// `counting` strategy: the automaton's (state, σ_u) pairs that its
+    /// guaranteed runs from the initial state meet, [`crate::strategy_pairs`];
+    /// bounded synthesis wins from histories, not from states, and
+    /// `losing_states` are then the reachable states no such run meets).
     pub region_over: &'static str,
     /// Why the verdict is `unknown`: the budget that ran out.
     pub unknown_reason: Option<String>,
@@ -157,6 +161,31 @@ pub fn guarantee(
     let reachable =
         (0..model.num_states() as rtlplan_automaton::StateId).filter(|&q| model.is_reachable(q));
     let (winning_pairs, pairs, region_over, initial_winning, losing_states) = match &syn.parity {
+        // Bounded synthesis wins from histories (counting functions of the negation's
+        // automaton), not from automaton states, so the Büchi game's region (the robot
+        // resolving the runs: empty when only bounded synthesis decides) says nothing here:
+        // report the pairs the counting strategy's guaranteed runs meet, as `plan --all` does.
+        _ if strategy == "counting" => {
+            let met = crate::analysis::strategy_pairs(model);
+            let envs = model.num_envs();
+            let legal = |e: usize| model.env_legal(e);
+            let held = |q: rtlplan_automaton::StateId| (0..envs).any(|e| met.wins(envs, q, e));
+            let w = reachable
+                .clone()
+                .map(|q| {
+                    (0..envs)
+                        .filter(|&e| legal(e) && met.wins(envs, q, e))
+                        .count()
+                })
+                .sum();
+            (
+                w,
+                pairs,
+                "guaranteed_runs",
+                true,
+                reachable.filter(|&q| !held(q)).collect(),
+            )
+        }
         Some(pg) => {
             let (w, all) = pg.winning_pairs();
             let held = pg.automaton_states_held_winning(model.num_states());
@@ -234,7 +263,9 @@ impl Guarantees {
             } else {
                 "state"
             },
-            if self.region_over == "parity_automaton" {
+            if self.region_over == "guaranteed_runs" {
+                " met by the counting strategy's guaranteed runs from the initial state (it wins from histories, not from automaton states)"
+            } else if self.region_over == "parity_automaton" {
                 "; the planner follows the parity strategy (the parity automaton's state as memory) there, Algorithm 1 (\"outside guarantees\") elsewhere"
             } else if self.strategy == "table" {
                 "; the planner follows the winning strategy there, Algorithm 1 (\"outside guarantees\") elsewhere"
