@@ -499,6 +499,7 @@ test('the spec panel says which strategy the planner follows (table, counting) a
     const verdict = await page.evaluate(() => document.querySelector('#a1-realizability')?.textContent ?? '');
     console.log(`    whiteboard: ${t.text.slice(0, 70)}…\n    hot: ${verdict.slice(0, 80)} | ${c.text.slice(0, 110)}…`);
     assert(/^realizable/.test(verdict) && /only thanks to the assumptions/.test(verdict), `hot verdict: ${verdict}`);
+    assert(g.region_over === 'guaranteed_runs' && g.winning_pairs > 0 && verdict.includes(`guaranteed runs meet ${g.winning_pairs}/${g.pairs}`), `hot region (counting): ${verdict} vs ${JSON.stringify({ over: g.region_over, w: g.winning_pairs, p: g.pairs })}`);
     assert(c.text.includes(`${g.counting_nodes} safe counting functions`) && /Algorithm 1's/.test(c.text), `hot strategy line: ${c.text}`);
     // The guarantee in sessions (measured behaviours) is shown as the server decided it.
     const sessions = await page.evaluate(() => {
@@ -508,6 +509,43 @@ test('the spec panel says which strategy the planner follows (table, counting) a
     assert(sessions && sessions.verdict === g.in_sessions && sessions.text.includes(`in sessions (behaviours measured when done): ${g.in_sessions}`), `hot in-sessions line ${JSON.stringify(sessions)} vs ${g.in_sessions}`);
     console.log(`    hot in sessions: ${sessions.text.slice(0, 90)}…`);
     assert(await page.locator('#a1-verdict').isVisible(), 'the Assumption-1 result beside it');
+  } finally {
+    await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
+  }
+  assert(errors.length === 0, `no console errors: ${errors.join(' | ')}`);
+});
+
+// Issue 12: the check of an unapplied edit is played on the live scenario's assumptions. The
+// edit below is the assume_hot spec reordered: realizable only under `G F !hot`, unrealizable
+// without it (asserted against the server directly), so the panel's verdict tells whether the
+// page sent the scenario's `assume` with the check.
+test('an edit\'s check sends the live scenario\'s assumptions and shows the verdict that depends on them', async ({ ctx, server }) => {
+  const { page, errors } = await openDash(ctx, server);
+  const sent = [];
+  page.on('request', (req) => {
+    if (req.method() === 'POST' && req.url().endsWith('/api/specs/check')) sent.push(JSON.parse(req.postData() ?? '{}'));
+  });
+  try {
+    await loadLive(page, server, { scenario_toml: HOT_TOML }, 'assume_hot');
+    const edit = 'G F press & G(hot -> stir)';
+    const post = (body) => page.evaluate(async (b) => (await fetch('/api/specs/check', { method: 'POST', headers: { 'content-type': 'application/json' }, body: JSON.stringify(b) })).json(), body);
+    const base = { formula: edit, uncontrollable: ['hot'], controllable: ['stir', 'press'] };
+    const without = await post(base);
+    const withA = await post({ ...base, assume: ['G F !hot'] });
+    assert(without.realizability?.verdict === 'unrealizable', `without the assumption the edit is unrealizable: ${JSON.stringify(without.realizability?.verdict)}`);
+    assert(withA.realizability?.verdict === 'realizable' && withA.realizability?.depends_on_assumptions === true, `with it, realizable thanks to it: ${JSON.stringify(withA.realizability)}`);
+    sent.length = 0;
+    await page.evaluate((t) => window.__dash.spec.setText(t), edit);
+    // The running spec's own report reads the same, so wait for the edit's check to be shown.
+    for (let i = 0; i < 200 && !sent.some((b) => b.formula === edit); i++) await page.waitForTimeout(100);
+    await page.waitForFunction((t) => window.__dash.spec.state.lastCheck && window.__dash.spec.view.state.doc.toString() === t && /not applied/.test(document.querySelector('#spec-status')?.textContent ?? ''), edit, { timeout: 20_000 });
+    const mine = sent.filter((b) => b.formula === edit);
+    assert(mine.length >= 1, `the page checked the edit (${sent.length} checks sent)`);
+    assert(mine.every((b) => JSON.stringify(b.assume) === JSON.stringify(['G F !hot'])), `each check of the edit carries the scenario's assume: ${JSON.stringify(mine.map((b) => b.assume))}`);
+    const verdict = await page.textContent('#a1-realizability');
+    assert(/^realizable.*only thanks to the assumptions/.test(verdict), `the panel shows the edit's verdict under the assumption: ${verdict}`);
+    assert(/guaranteed runs meet [1-9]\d*\/\d+ \(state, σ_u\) pairs/.test(verdict), `a counting strategy's region is the pairs its guaranteed runs meet: ${verdict}`);
+    console.log(`    edit checked with assume ${JSON.stringify(mine[0].assume)}: ${verdict.slice(0, 80)}`);
   } finally {
     await loadLive(page, server, { scenario: 'whiteboard' }, 'whiteboard').catch(() => {});
   }
