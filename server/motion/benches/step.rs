@@ -83,6 +83,7 @@ fn main() {
                     plane: Some(plane),
                     workspace: Some(ws),
                     spheres: &sphere[..],
+                    clearance: None,
                 };
                 let out = planner.step(&lib, b, *x, *t, &scene).unwrap();
                 *x += out.xdot_ref_mps * 1e-3;

@@ -14,11 +14,13 @@
 //! a true disturbance ‖d‖ ≤ δ this gives `B_{k+1} ≥ (1 − γh) B_k ≥ 0` whenever γh ≤ 1. The
 //! only slack left is the QP tolerance (≈1e-10 relative), hence the test bound −1e-6.
 //!
-//! Owns barrier values and rows; knows nothing of behaviours.
+//! Owns barrier values and rows; knows nothing of behaviours. The scene also carries the
+//! obstacles' clearance for reach transits (not a row here).
 
 use nalgebra::Vector3;
 
 use crate::MotionError;
+use crate::transit::Clearance;
 
 /// Largest number of spheres a scene may carry.
 pub const MAX_SPHERES: usize = 4;
@@ -55,6 +57,9 @@ pub struct Scene<'a> {
     pub plane: Option<Plane>,
     pub workspace: Option<Workspace>,
     pub spheres: &'a [Sphere],
+    /// The tool column's clearance from the scene's obstacles, if the host knows them: a
+    /// reach plans its transit around them ([`crate::transit`]). Not a safety row.
+    pub clearance: Option<&'a dyn Clearance>,
 }
 
 /// Parameters of the safety rows.

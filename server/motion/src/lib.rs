@@ -14,7 +14,8 @@
 //!   (CLF-CBF QP, paper eq. (safety_opt)), [`MotionBehaviour::Reach`] (time-varying CBF, eq.
 //!   (CBF_opt), `stl`), [`MotionBehaviour::Cover`] (online raster, `coverage`), [`MotionBehaviour::Hold`].
 //!   Safety CBFs (`barrier`): support plane, workspace box, moving spheres. QP (`qp`): exact
-//!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN.
+//!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN. Reaches go around
+//!   the host's obstacles along a transit (`transit`, once per reach start).
 
 pub mod barrier;
 pub mod coverage;
@@ -30,6 +31,7 @@ pub mod orientation;
 pub mod planner;
 pub mod qp;
 pub mod stl;
+pub mod transit;
 
 pub use barrier::{Plane, Scene, Sphere, Workspace};
 pub use coverage::{CoverMonitor, CoverRegion, CoverageParams};
@@ -40,3 +42,4 @@ pub use motion::{LearnedMotion, MotionKind};
 pub use planner::{
     Events, MotionBehaviour, MotionId, MotionLibrary, MotionPlanner, PlannerParams, StepOutput,
 };
+pub use transit::{Clearance, Transit, TransitParams};

@@ -11,9 +11,22 @@
 //! Note the paper's γ has a kink at t* (γ̇ jumps to 0), which makes the command jump by
 //! |γ̇(t*)| / (2‖x − x*‖) if the robot still rides the barrier then.
 //!
+//! Along a transit ([`crate::transit`]: via points around obstacles) the distance is the
+//! remaining path length L(x) = ‖x − w_k‖ + Σ (legs after w_k) instead of ‖x − x*‖:
+//! `B = ε² − L(x)² + γ(t)` with γ's K from the path's length. L ≥ ‖x − x*‖, so B ≥ 0 at t*
+//! still means within ε; the deadline t* stays ‖x(0) − x*‖ / v_u (the specification's).
+//! The leg advances once within [`VIA_REACHED_M`] of its via point; L only drops at the
+//! switch (triangle inequality), so B never jumps down. L² is convex, so the concave-barrier
+//! margin above holds with its curvature L / ‖x − w_k‖ (≥ 1, 1 on the last leg).
+//!
 //! Owns the barrier of one reach task and its clock; the QP row is built by the planner.
 
 use nalgebra::Vector3;
+
+use crate::transit::Transit;
+
+/// A transit's leg is done once the TCP is this close to its via point (m).
+pub const VIA_REACHED_M: f64 = 0.03;
 
 /// Which γ shrinks the ball.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -92,6 +105,30 @@ impl ReachParams {
         }
     }
 
+    /// The nominal approach at `x` towards the next point `aim` of a path with `remaining_m`
+    /// left (slowing only near the path's end, not at its via points), `stretch` times
+    /// faster than a straight approach: the path `stretch` times longer than the straight
+    /// line is covered in the same time, so it arrives as early before t* as a straight
+    /// reach (soak seed 85: at 2·v_u a transit arrived late, the barrier's small ball then
+    /// drove the descent at 0.68 m/s and the towel 7 mm into the bowl).
+    pub fn approach_along(
+        &self,
+        x: &Vector3<f64>,
+        aim: &Vector3<f64>,
+        remaining_m: f64,
+        stretch: f64,
+        max_speed_mps: f64,
+    ) -> Vector3<f64> {
+        let e = aim - x;
+        let d = e.norm();
+        let v = (self.approach_speed_factor * self.v_u_mps * stretch).min(max_speed_mps);
+        if d < 1e-12 {
+            Vector3::zeros()
+        } else {
+            e * (self.approach_gain_per_s * remaining_m).min(v) / d
+        }
+    }
+
     /// Final radius of the barrier's ball.
     pub fn barrier_radius_m(&self) -> f64 {
         self.epsilon_m * self.barrier_fraction
@@ -107,6 +144,11 @@ pub struct ReachTask {
     /// γ(0): ‖x(0) − x*‖² (paper) or (‖x(0) − x*‖ + m)² − ε² with the margin.
     pub k_m2: f64,
     pub params: ReachParams,
+    /// Via points to pass on the way (none: straight), and the next one's index.
+    pub path: Transit,
+    pub leg: u8,
+    /// The path's length over the straight distance at the start (1 when straight).
+    pub stretch: f64,
 }
 
 /// B and its partial derivatives.
@@ -125,7 +167,14 @@ impl ReachTask {
         now_s: f64,
         params: ReachParams,
     ) -> Self {
-        Self::start_mixing(target_m, x0_m, now_s, params, 0.0, 0.0)
+        Self::start_mixing(target_m, Transit::default(), x0_m, now_s, params, 0.0, 0.0)
+    }
+
+    /// The task started again from `x_m` now (a missed deadline): the via points not passed
+    /// yet are kept, t* is from here.
+    pub fn restart(&self, x_m: Vector3<f64>, now_s: f64) -> Self {
+        let path = self.path.from_leg(usize::from(self.leg));
+        Self::start_mixing(self.target_m, path, x_m, now_s, self.params, 0.0, 0.0)
     }
 
     /// Starts a task whose first `mix_s` seconds are a mixing ramp from a command of speed
@@ -133,15 +182,18 @@ impl ReachTask {
     /// reachable at that speed (`(d₀ + m + mix_s·speed)² − ε² ≤ γ(mix_s)`), so the barrier
     /// does not fight the ramp while the clock already runs from the switch. Only done when
     /// the ramp leaves at least a quarter of γ's decay (else the margin alone applies).
+    /// Along `path`, γ's K is from the path's length; t* from the straight distance.
     pub fn start_mixing(
         target_m: Vector3<f64>,
+        path: Transit,
         x0_m: Vector3<f64>,
         now_s: f64,
         params: ReachParams,
         mix_s: f64,
         speed_mps: f64,
     ) -> Self {
-        let dist = (x0_m - target_m).norm();
+        let straight = (x0_m - target_m).norm();
+        let dist = path.length_m(&x0_m, &target_m);
         let eps2 = params.barrier_radius_m().powi(2);
         // The margin is at most half the distance: a short reach has a short deadline, and a
         // ball that must shrink by a fixed 5 cm in, say, 0.1 s makes ∂B/∂t so large that the
@@ -152,13 +204,20 @@ impl ReachTask {
         } else {
             dist * dist
         };
-        let deadline_s = (dist / params.v_u_mps).max(1e-3);
+        let deadline_s = (straight / params.v_u_mps).max(1e-3);
         let mut task = ReachTask {
             target_m,
             start_s: now_s,
             deadline_s,
             k_m2,
             params,
+            path,
+            leg: 0,
+            stretch: if straight > 1e-9 {
+                (dist / straight).max(1.0)
+            } else {
+                1.0
+            },
         };
         if mix_s > 0.0 && speed_mps > 0.0 && deadline_s > mix_s {
             task.k_m2 = 1.0;
@@ -210,13 +269,69 @@ impl ReachTask {
             .fold(0.0, f64::max)
     }
 
+    /// The next point of the path: the via point of the current leg, else the target.
+    pub fn aim(&self) -> Vector3<f64> {
+        self.path
+            .via()
+            .get(usize::from(self.leg))
+            .copied()
+            .unwrap_or(self.target_m)
+    }
+
+    /// Path length left from `x` (m): ‖x − x*‖ on the last leg.
+    pub fn remaining_m(&self, x: &Vector3<f64>) -> f64 {
+        let aim = self.aim();
+        let mut len = (x - aim).norm();
+        let mut at = aim;
+        for w in self.path.via().iter().skip(usize::from(self.leg) + 1) {
+            len += (w - at).norm();
+            at = *w;
+        }
+        if usize::from(self.leg) < self.path.via().len() {
+            len += (self.target_m - at).norm();
+        }
+        len
+    }
+
+    /// Moves to the next leg once `x` is within [`VIA_REACHED_M`] of the current via point.
+    pub fn advance(&mut self, x: &Vector3<f64>) {
+        while usize::from(self.leg) < self.path.via().len()
+            && (x - self.aim()).norm() <= VIA_REACHED_M
+        {
+            self.leg += 1;
+        }
+    }
+
+    /// Curvature factor of −L² at `x` relative to −‖x − x*‖² (≥ 1): L / ‖x − w_k‖.
+    pub fn curvature(&self, x: &Vector3<f64>) -> f64 {
+        let d = (x - self.aim()).norm();
+        if usize::from(self.leg) >= self.path.via().len() || d < 1e-9 {
+            1.0
+        } else {
+            (self.remaining_m(x) / d).max(1.0)
+        }
+    }
+
     pub fn barrier(&self, x: &Vector3<f64>, now_s: f64) -> ReachBarrier {
         let (g, dg) = self.gamma(self.clock_s(now_s));
-        let e = x - self.target_m;
         let eps = self.params.barrier_radius_m();
+        let e = x - self.aim();
+        if usize::from(self.leg) >= self.path.via().len() {
+            return ReachBarrier {
+                value: eps * eps - e.norm_squared() + g,
+                dbdx: -2.0 * e,
+                dbdt: dg,
+            };
+        }
+        let len = self.remaining_m(x);
+        let d = e.norm();
         ReachBarrier {
-            value: eps * eps - e.norm_squared() + g,
-            dbdx: -2.0 * e,
+            value: eps * eps - len * len + g,
+            dbdx: if d > 1e-12 {
+                e * (-2.0 * len / d)
+            } else {
+                Vector3::zeros()
+            },
             dbdt: dg,
         }
     }
@@ -225,6 +340,7 @@ impl ReachTask {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::transit::Transit;
 
     #[test]
     fn gamma_boundary_values_and_derivative() {
@@ -250,5 +366,60 @@ mod tests {
             let b = task.barrier(&Vector3::new(0.1, 0.2, 0.3), 2.0);
             assert!((b.value - p.barrier_radius_m().powi(2)).abs() < 1e-12);
         }
+    }
+
+    /// Along a transit: B starts as the straight reach's would from the path's length, its
+    /// gradient is the finite difference of its value, the path length bounds the distance
+    /// (so B ≥ 0 at t* still means within ε), the leg advances near its via point without
+    /// B dropping, and a restart keeps the via points not passed yet.
+    #[test]
+    fn the_barrier_along_a_transit() {
+        let p = ReachParams::default();
+        let (x0, target) = (Vector3::new(0.3, 0.5, 0.25), Vector3::new(0.6, -0.3, 0.24));
+        let path = Transit {
+            via: [
+                Vector3::new(0.3, 0.5, 0.45),
+                Vector3::new(0.6, -0.3, 0.45),
+                Vector3::zeros(),
+            ],
+            n: 2,
+        };
+        let mut task = ReachTask::start_mixing(target, path, x0, 0.0, p, 0.0, 0.0);
+        let len = path.length_m(&x0, &target);
+        assert!((task.remaining_m(&x0) - len).abs() < 1e-12);
+        assert!((task.deadline_s - (target - x0).norm() / p.v_u_mps).abs() < 1e-12);
+        let eps = p.barrier_radius_m();
+        let k = (len + p.initial_margin_m).powi(2) - eps * eps;
+        assert!((task.k_m2 - k).abs() < 1e-12);
+        assert!((task.barrier(&x0, 0.0).value - eps * eps - (k - len * len)).abs() < 1e-9);
+        let x = Vector3::new(0.32, 0.45, 0.3);
+        let b = task.barrier(&x, 1.0);
+        for i in 0..3 {
+            let mut dx = Vector3::zeros();
+            dx[i] = 1e-6;
+            let fd =
+                (task.barrier(&(x + dx), 1.0).value - task.barrier(&(x - dx), 1.0).value) / 2e-6;
+            assert!((fd - b.dbdx[i]).abs() < 1e-5, "{i}: {fd} vs {}", b.dbdx[i]);
+        }
+        assert!(task.remaining_m(&x) >= (x - target).norm());
+        assert!(task.curvature(&x) > 1.0);
+        // Near the first via point: the leg advances and B does not drop.
+        let near = Vector3::new(0.31, 0.49, 0.44);
+        let before = task.barrier(&near, 2.0).value;
+        task.advance(&near);
+        assert_eq!(task.leg, 1);
+        assert!(task.barrier(&near, 2.0).value >= before - 1e-12);
+        let again = task.restart(near, 3.0);
+        assert_eq!((again.leg, again.path.n), (0, 1));
+        assert_eq!(again.aim(), path.via[1]);
+        // On the last leg the barrier is the paper's.
+        task.leg = 2;
+        let straight = ReachTask {
+            path: Transit::default(),
+            leg: 0,
+            ..task
+        };
+        assert_eq!(task.barrier(&near, 2.0), straight.barrier(&near, 2.0));
+        assert_eq!(task.curvature(&near), 1.0);
     }
 }

@@ -8,6 +8,7 @@ mod common;
 use nalgebra::Vector3;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
+use rtlplan_motion::Clearance;
 use rtlplan_motion::planner::Events;
 use rtlplan_motion::{
     CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
@@ -114,6 +115,7 @@ fn safety_barriers_hold_under_random_pushes() {
                 plane: Some(plane),
                 workspace: Some(ws),
                 spheres: &spheres,
+                clearance: None,
             };
             let out = planner.step(&lib, behaviour, x, t, &scene).unwrap();
             x += (out.xdot_ref_mps + d) * DT;
@@ -171,6 +173,7 @@ fn reach_tasks_meet_their_deadlines() {
             plane: Some(plane),
             workspace: Some(ws),
             spheres: &[],
+            clearance: None,
         };
         let mut x = x0;
         let deadline = ((x0 - target).norm() / params.reach.v_u_mps).max(1e-3);
@@ -228,6 +231,7 @@ fn reach_tasks_meet_their_deadlines() {
         plane: Some(plane),
         workspace: Some(ws),
         spheres: &[],
+        clearance: None,
     };
     let mut planner = MotionPlanner::new();
     let out = planner
@@ -269,6 +273,7 @@ fn tracking_recovers_from_a_5cm_perturbation_within_one_period() {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &[],
+        clearance: None,
     };
     let mut rng = ChaCha8Rng::seed_from_u64(9);
     for (trial, id) in [0usize, 1, 0, 1, 0, 1].into_iter().enumerate() {
@@ -329,6 +334,7 @@ fn mixing_keeps_the_command_continuous() {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &[],
+        clearance: None,
     };
     let run = |mix: f64, to: MotionBehaviour| -> f64 {
         let mut params = PlannerParams::default();
@@ -394,6 +400,7 @@ fn coverage_covers_the_region_and_reports_it() {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &[],
+        clearance: None,
     };
     let region = CoverRegion {
         x_min_m: 0.40,
@@ -463,6 +470,7 @@ fn coverage_that_misses_cells_restarts_over_the_rest() {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &[],
+        clearance: None,
     };
     let region = CoverRegion {
         x_min_m: 0.40,
@@ -519,6 +527,7 @@ fn reach_arrives_early_and_holds_calmly() {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &[],
+        clearance: None,
     };
     for (dist, v_prev) in [(0.12, 0.0), (0.3, 0.0), (0.06, 0.15), (0.2, 0.2)] {
         let target = Vector3::new(0.45, 0.1, 0.05);
@@ -676,4 +685,73 @@ fn bad_inputs_are_errors_not_panics() {
     let mut p = PlannerParams::default();
     p.max_speed_mps = f64::NAN;
     assert!(MotionLibrary::new(vec![], p).is_err());
+}
+
+/// A wall (box obstacle x ∈ [0.4, 0.5], z ≤ 0.3) between the start and the target, seen
+/// through the host's clearance (the tool a point).
+#[derive(Debug)]
+struct Wall;
+impl Clearance for Wall {
+    fn clearance_m(&self, p: &Vector3<f64>) -> f64 {
+        let q = [(p.x - 0.45).abs() - 0.05, p.y.abs() - 1.0, p.z.abs() - 0.3];
+        let out = Vector3::new(q[0].max(0.0), q[1].max(0.0), q[2].max(0.0)).norm();
+        out + q[0].max(q[1]).max(q[2]).min(0.0)
+    }
+}
+
+/// A reach whose straight line runs through an obstacle goes over it (a transit, with the
+/// STL barrier on the remaining path) and still meets the specification's deadline
+/// t* = ‖x0 − x*‖ / v_u: the kinematic robot never enters the wall, arrives within ε before
+/// t*, and no step allocates. Without the clearance the same reach runs straight through.
+#[test]
+fn a_reach_goes_over_an_obstacle_in_time() {
+    let lib = library(PlannerParams::default());
+    let p = lib.params;
+    let (x0, target) = (Vector3::new(0.2, 0.0, 0.2), Vector3::new(0.7, 0.1, 0.2));
+    let deadline = (target - x0).norm() / p.reach.v_u_mps;
+    let ws = rtlplan_motion::Workspace {
+        min_m: Vector3::new(0.0, -1.0, 0.0),
+        max_m: Vector3::new(1.0, 1.0, 0.75),
+    };
+    for with_wall in [true, false] {
+        let scene = Scene {
+            workspace: Some(ws),
+            clearance: with_wall.then_some(&Wall as &dyn Clearance),
+            ..Scene::default()
+        };
+        let mut planner = MotionPlanner::new();
+        let b = MotionBehaviour::Reach {
+            target_m: target,
+            drift: None,
+        };
+        let mut x = x0;
+        let (mut deepest, mut reached) = (f64::INFINITY, None);
+        // A hold first (the solver's first use), then the reach from the next tick on: its
+        // switch (where the transit is planned) is counted.
+        planner
+            .step(&lib, MotionBehaviour::Hold, x, 0.0, &scene)
+            .unwrap();
+        let mut k = 1;
+        let allocs = allocation_counter::measure(|| {
+            while k <= (deadline / DT) as usize {
+                let out = planner.step(&lib, b, x, k as f64 * DT, &scene).unwrap();
+                assert!(!out.events.contains(Events::DEADLINE_MISSED));
+                x += out.xdot_ref_mps * DT;
+                deepest = deepest.min(Wall.clearance_m(&x));
+                if reached.is_none() && (x - target).norm() <= p.reach.epsilon_m {
+                    reached = Some((k - 1) as f64 * DT);
+                }
+                k += 1;
+            }
+        })
+        .count_total;
+        if with_wall {
+            assert_eq!(allocs, 0);
+            assert!(deepest >= 0.0, "into the wall: {deepest}");
+            let t = reached.expect("reached");
+            assert!(t <= deadline, "{t} s > t* {deadline} s");
+        } else {
+            assert!(deepest < -0.04, "straight through the wall: {deepest}");
+        }
+    }
 }

@@ -41,6 +41,7 @@ fn run(planner: &mut MotionPlanner, lib: &MotionLibrary) -> u64 {
         plane: Some(common::board_plane()),
         workspace: Some(common::workspace()),
         spheres: &sphere,
+        clearance: None,
     };
     let behaviours = [
         MotionBehaviour::Track(0),

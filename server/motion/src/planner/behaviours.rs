@@ -11,8 +11,11 @@ use super::{Events, MotionPlanner, REACH_SETTLE_MIX_S};
 use crate::barrier::Scene;
 use crate::motion::{LearnedMotion, MotionKind};
 use crate::stl::ReachTask;
+use crate::transit::{Clearance, Transit, plan};
 
-/// State of the active behaviour.
+/// State of the active behaviour. The reach variant is the large one (its transit's via
+/// points); boxing it would allocate at every reach start, inside the 1 kHz loop.
+#[allow(clippy::large_enum_variant)]
 #[derive(Debug, Clone, Copy)]
 pub(super) enum Active {
     None,
@@ -105,8 +108,14 @@ impl MotionPlanner {
                 }
                 let deadline_s = (x - target_m).norm() / p.reach.v_u_mps;
                 self.mix_duration_s = p.mix_duration_s.min(p.reach.mix_fraction * deadline_s);
+                // Around the host's obstacles (a DS drift brings its own path).
+                let path = match (drift, scene.clearance) {
+                    (None, Some(c)) => transit_for(&x, &target_m, c, scene, p),
+                    _ => Transit::default(),
+                };
                 let task = ReachTask::start_mixing(
                     target_m,
+                    path,
                     x,
                     t_s,
                     p.reach,
@@ -237,21 +246,31 @@ impl MotionPlanner {
                         let phase = self.advance_phase(m, &x, p.search_ahead_s);
                         m.field(&x, phase).velocity_mps
                     }
-                    // straight at the target (and holding there once reached)
-                    _ => p.reach.approach(&x, &task.target_m, p.max_speed_mps),
+                    // straight at the target (and holding there once reached) ...
+                    _ if task.path.n == 0 => p.reach.approach(&x, &task.target_m, p.max_speed_mps),
+                    // ... or along the transit's legs
+                    _ => p.reach.approach_along(
+                        &x,
+                        &task.aim(),
+                        task.remaining_m(&x),
+                        task.stretch,
+                        p.max_speed_mps,
+                    ),
                 };
                 let mut task = task;
+                task.advance(&x);
                 if task.clock_s(t_s) > task.deadline_s && !reached {
                     // missed: report and restart the task from here (new t* from this state)
                     events.insert(Events::DEADLINE_MISSED);
-                    task = ReachTask::start(task.target_m, x, t_s, task.params);
-                    if let Active::Reach { task: stored, .. } = &mut self.active {
-                        *stored = task;
-                    }
+                    task = task.restart(x, t_s);
+                }
+                if let Active::Reach { task: stored, .. } = &mut self.active {
+                    *stored = task;
                 }
                 let b = task.barrier(&x, t_s);
                 // the concave barrier loses up to h‖ẋ‖² per unit time over a tick of length h
-                let margin = self.tick_s * self.last_cmd.norm_squared();
+                // (times the path's curvature on a transit leg)
+                let margin = self.tick_s * self.last_cmd.norm_squared() * task.curvature(&x);
                 Objective {
                     drift: d,
                     // ∂B·(d + v) + ∂B/∂t ≥ −αB  ⇔  −∂B·v − η ≤ ∂B·d + ∂B/∂t + αB.
@@ -349,4 +368,37 @@ impl MotionPlanner {
             }
         }
     }
+}
+
+/// The transit of a reach from `x` to `target` inside the scene's workspace box (or within
+/// half a metre above the higher end without one).
+fn transit_for(
+    x: &Vector3<f64>,
+    target: &Vector3<f64>,
+    c: &dyn Clearance,
+    scene: &Scene,
+    p: &super::PlannerParams,
+) -> Transit {
+    let m = p.transit.margin_m;
+    let (z_max, bounds) = match scene.workspace {
+        Some(ws) => (
+            ws.max_m.z - m,
+            [
+                ws.min_m.x + m,
+                ws.min_m.y + m,
+                ws.max_m.x - m,
+                ws.max_m.y - m,
+            ],
+        ),
+        None => (
+            x.z.max(target.z) + 0.5,
+            [
+                f64::NEG_INFINITY,
+                f64::NEG_INFINITY,
+                f64::INFINITY,
+                f64::INFINITY,
+            ],
+        ),
+    };
+    plan(x, target, c, z_max, bounds, &p.transit)
 }

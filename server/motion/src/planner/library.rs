@@ -11,6 +11,7 @@ use crate::barrier::SafetyParams;
 use crate::coverage::{CoverRegion, CoverageParams};
 use crate::motion::LearnedMotion;
 use crate::stl::ReachParams;
+use crate::transit::TransitParams;
 
 /// Index of a motion in the library.
 pub type MotionId = usize;
@@ -56,6 +57,8 @@ pub struct PlannerParams {
     pub safety: SafetyParams,
     pub reach: ReachParams,
     pub coverage: CoverageParams,
+    /// Transit search of reaches around obstacles.
+    pub transit: TransitParams,
 }
 
 impl Default for PlannerParams {
@@ -72,6 +75,7 @@ impl Default for PlannerParams {
             safety: SafetyParams::default(),
             reach: ReachParams::default(),
             coverage: CoverageParams::default(),
+            transit: TransitParams::default(),
         }
     }
 }

@@ -329,7 +329,8 @@ impl MotionPlanner {
                     } => {
                         let b = task.barrier(&x, t_s);
                         // ∂B·(mixed + w) + ∂B/∂t ≥ −αB
-                        let margin = self.tick_s * self.last_cmd.norm_squared();
+                        let margin =
+                            self.tick_s * self.last_cmd.norm_squared() * task.curvature(&x);
                         Some((
                             -b.dbdx,
                             b.dbdx.dot(&mixed) + b.dbdt + p.reach.alpha_per_s * b.value - margin,
