@@ -112,9 +112,16 @@ enum Anchor {
 const LINK_SPHERES: [(Anchor, f64); 4] = [
     (Anchor::Body(3, [0.0, 0.0, 0.0]), 0.07),
     (Anchor::Body(5, [0.0, 0.0, 0.0]), 0.065),
-    (Anchor::Body(6, [0.0, 0.0, 0.0]), 0.06),
-    (Anchor::Tool(-0.065), 0.04),
+    (Anchor::Body(6, [0.0, 0.0, 0.0]), FLANGE_SPHERE_RADIUS_M),
+    (Anchor::Tool(HAND_SPHERE_M.0), HAND_SPHERE_M.1),
 ];
+
+/// The hand sphere: (offset along the tool axis from the TCP, > 0 towards the fingertips;
+/// radius), m. Public so that a planner keeping the tool column clear uses these spheres.
+pub const HAND_SPHERE_M: (f64, f64) = (-0.065, 0.04);
+
+/// Radius of the flange sphere, centred on body 6's origin (on the tool axis), m.
+pub const FLANGE_SPHERE_RADIUS_M: f64 = 0.06;
 
 /// Names of the robot's collision spheres as [`ContactReport::link_sphere`] counts them: the
 /// tool first, then [`LINK_SPHERES`] in order.

@@ -10,6 +10,7 @@
 use nalgebra::Vector3;
 use rtlplan_motion::{CoverRegion, MotionBehaviour, MotionId, MotionLibrary, PlannerParams};
 
+use crate::clearance::ColumnModel;
 use crate::error::Error;
 use crate::safety::SafetyModel;
 use crate::scenario::{BehaviourKind, FieldPath, ReachTarget, Scenario};
@@ -26,6 +27,8 @@ pub struct MotionModel {
     /// The detected box is enlarged by this on each side before covering (two camera noise
     /// deviations: the real stain may reach that far beyond what the camera reported).
     pub cover_margin_m: f64,
+    /// The scene's obstacles for reach transits (None: the scene has none).
+    pub column: Option<ColumnModel>,
 }
 
 impl MotionModel {
@@ -103,6 +106,7 @@ impl MotionModel {
             motion_ids,
             cover_z_m,
             cover_margin_m: 2.0 * s.environment.camera.noise_m,
+            column: ColumnModel::new(s)?,
         })
     }
 

@@ -22,6 +22,7 @@
 pub mod batch;
 pub mod behaviours;
 pub mod blocks;
+pub mod clearance;
 pub mod compile;
 pub mod compiled;
 pub mod counter;

@@ -316,6 +316,7 @@ impl BarrierScene {
             plane: model.plane,
             workspace: model.workspace,
             spheres: &self.spheres[..self.n],
+            clearance: None,
         }
     }
 }
@@ -587,6 +588,7 @@ q0_rad = [0.0, -0.785, 0.0, -2.356, 0.0, 1.571, 0.785]
                 plane: m.plane,
                 workspace: m.workspace,
                 spheres: m.spheres(),
+                clearance: None,
             };
             let mut rows = SafetyRows::default();
             rows.build(&scene, &nalgebra::Vector3::from(x), &SafetyParams::default());

@@ -11,7 +11,9 @@
 //! decide truth values (that is [`super::monitor`]'s) or touch the robot.
 
 use nalgebra::{UnitQuaternion, Vector3};
-use rtlplan_motion::{Events, MotionBehaviour, MotionPlanner, StepOutput as MotionOutput};
+use rtlplan_motion::{
+    Clearance, Events, MotionBehaviour, MotionPlanner, StepOutput as MotionOutput,
+};
 use rtlplan_robot::controller::tool_down_orientation;
 
 use crate::behaviours::{World, resolve};
@@ -106,7 +108,13 @@ impl MotionBlock {
                 scenario: &model.scenario,
             },
         );
-        let scene = self.barriers.scene(&model.safety, input.hand_m);
+        let column = model
+            .motion
+            .column
+            .as_ref()
+            .map(|c| c.at(input.tool_lift_m));
+        let mut scene = self.barriers.scene(&model.safety, input.hand_m);
+        scene.clearance = column.as_ref().map(|c| c as &dyn Clearance);
         let lib = model.motion.library(input.executed);
         let x = Vector3::from(input.x_m);
         let (out, failed) = match self.planner.step(lib, mb, x, input.t_s, &scene) {

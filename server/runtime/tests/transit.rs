@@ -1,0 +1,37 @@
+//! Reaches around the mannequin (issue 15): at 79fed7d every missed mannequin reach of the
+//! soak stalled the same way, a d_p / b_p from where the hands' or the back's wipe ends,
+//! straight under `back_upper`, with the hand link hooked beneath it and shoulder joint 2 at
+//! its stop. Soak seed 253's dense timeline (`soak --scenario mannequin --seeds 253`) reaches
+//! for the water at 30 s from (0.32, 0.56, 0.24); it must arrive within its deadline now
+//! (the transit goes over the body), where it stalled 0.81 m short for 80 s before.
+
+use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::timeline::random_dense;
+use rtlplan_runtime::{CompiledScenario, Scenario};
+
+#[test]
+fn the_reach_from_under_the_back_arrives_in_time() {
+    let s = Scenario::shipped("mannequin").expect("mannequin");
+    let m = CompiledScenario::new(&s).expect("compile");
+    // The soak's timeline for seed 253 (120 s, pushes up to 60 N), run for its first 45 s.
+    let t = random_dense(&s, 253, 120.0, 60.0);
+    let opts = RunOptions {
+        duration_s: 45.0,
+        seed: 253,
+        record_trace: false,
+        keep_notifications: false,
+    };
+    let out = run(&m, &t, &opts).expect("run");
+    let sum = &out.summary;
+    assert!(
+        sum.behaviours.iter().any(|b| b == "d_p"),
+        "the timeline reaches for the water: {:?}",
+        sum.behaviours
+    );
+    assert_eq!(sum.deadline_misses, 0, "{:?}", sum.reasons);
+    assert!(
+        sum.penetration.tool_outside_windows_m <= 0.005,
+        "{:?}",
+        sum.penetration
+    );
+}
