@@ -316,7 +316,10 @@ pub fn tool_down_orientation() -> UnitQuaternion<f64> {
 /// systems (ẋ_d(x), ω_d(R), and the safety barriers in ẋ_d) turns it into a limit cycle that
 /// feeds itself: on whiteboard soak seed 283 the arm swung at the joints' speed limits for
 /// 8 s after a 53 N push, the law dissipating 300-430 J/s and the lagging path putting the
-/// same back (`tests/push_recovery.rs` keeps that energy ledger). So while any joint's sent
+/// same back (`tests/push_recovery.rs` keeps that energy ledger). That figure was taken under
+/// the simulator's old per-joint speed clamp, which added energy of its own; with the
+/// energy-consistent limits ([`crate::limits`]) the authors' law still gains net energy from
+/// the lagging path after that push (+11.6 J) but settles within about 1.5 s. So while any joint's sent
 /// torque lags the law's by more than [`ControllerConfig::suspend_lag_nm`], the law only
 /// damps (the reference velocity and ω_d are scaled down to 0 within `suspend_s`); once the
 /// path has caught up they come back within `resume_s`. In tracking the lag stays below the

@@ -42,6 +42,7 @@ pub mod error;
 pub mod gripper;
 pub mod ik;
 pub mod kinematics;
+pub mod limits;
 pub mod model;
 pub mod robot;
 pub mod scene;

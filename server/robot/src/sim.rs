@@ -10,8 +10,9 @@
 //! (full tick incl. the controller: 2.8–3.2 µs median at load 3, was 4.6 µs). Cheaper: midpoint
 //! (2 evaluations, ~7e-4 over the same 10 s) and semi-implicit Euler (1 evaluation, ~0.16
 //! over 2 s: not symplectic with a configuration-dependent M). Stops and velocity limits are
-//! applied after each step as projections (inelastic stop: the velocity into the stop is
-//! zeroed). Contact between the arm and the scene's solids ([`crate::contact`]: soft normal
+//! applied after each step as one projection of q̇ in the kinetic-energy metric
+//! ([`crate::limits`]: the inelastic impulse that removes the speed into a stop or over a limit
+//! and never adds energy). Contact between the arm and the scene's solids ([`crate::contact`]: soft normal
 //! spring-dampers and regularised friction on collision spheres) is evaluated at the step's
 //! start and held over it like the motor torque. Deterministic: no
 //! randomness, no clock; identical inputs give bit-identical states.
@@ -31,6 +32,7 @@ use crate::gripper::{
     Gripper, GripperCommand, GripperEvent, GripperState, ObjectPhase, ObjectState,
 };
 use crate::kinematics::kinematics_and_jacobian;
+use crate::limits::{joint_velocity_bounds, project_velocity};
 use crate::model::Model;
 use crate::scene::{Scene, SceneError};
 use crate::spatial::{Inertia, Pose};
@@ -163,6 +165,8 @@ pub struct Sim {
     scene: Scene,
     /// What the contacts did in the last step.
     contact: ContactReport,
+    /// Kinetic energy the stops and speed limits took out in the last step (J, ≥ 0).
+    limits_removed_j: f64,
     /// The face each box contact began on.
     contact_memory: ContactMemory,
     /// `data` also holds M, g and C q̇ of the dynamics model at the current (q, q̇)
@@ -244,6 +248,7 @@ impl Sim {
             contact_memory: ContactMemory::new(&scene),
             scene,
             contact: ContactReport::default(),
+            limits_removed_j: 0.0,
             prepared: false,
         };
         sim.set_state(q0, &Vector7::zeros())?;
@@ -379,6 +384,12 @@ impl Sim {
             remaining_ticks: ticks,
         });
         Ok(())
+    }
+
+    /// Kinetic energy the joint stops and speed limits took out of the arm in the last step
+    /// (J, ≥ 0: the impulse of [`crate::limits`] never adds any).
+    pub fn limits_removed_j(&self) -> f64 {
+        self.limits_removed_j
     }
 
     /// What the contacts with the scene did in the last step (forces N, penetration m).
@@ -549,19 +560,36 @@ impl Sim {
                 }
             }
         }
+        // Stops and speed limits: q back onto its range, then q̇ into the box they allow by
+        // the inelastic impulse of least kinetic-energy change ([`crate::limits`]); clamping
+        // each joint's speed on its own could add energy through M's coupling.
+        let mut at_lower = [false; NJ];
+        let mut at_upper = [false; NJ];
         if self.config.joint_stops {
             for i in 0..NJ {
                 if q[i] < self.model.q_min_rad[i] {
                     q[i] = self.model.q_min_rad[i];
-                    v[i] = v[i].max(0.0);
+                    at_lower[i] = true;
                 } else if q[i] > self.model.q_max_rad[i] {
                     q[i] = self.model.q_max_rad[i];
-                    v[i] = v[i].min(0.0);
+                    at_upper[i] = true;
                 }
             }
         }
-        if self.config.velocity_limits {
-            v = v.zip_map(&self.model.v_max_rad_per_s, |x, l| x.clamp(-l, l));
+        let v_max = self
+            .config
+            .velocity_limits
+            .then_some(&self.model.v_max_rad_per_s);
+        let (lo, hi) = joint_velocity_bounds(&at_lower, &at_upper, v_max);
+        if (0..NJ).any(|i| v[i] < lo[i] || v[i] > hi[i]) {
+            // M at the clamped q, where the impulse acts (only on the ticks a limit acts).
+            update_body_inertias(dynamics_model, data, &q);
+            crba_from_kinematics(dynamics_model, data);
+            let before = v.dot(&(data.mass_matrix * v));
+            v = project_velocity(&data.mass_matrix, &v, &lo, &hi).v;
+            self.limits_removed_j = 0.5 * (before - v.dot(&(data.mass_matrix * v)));
+        } else {
+            self.limits_removed_j = 0.0;
         }
         self.q = q;
         self.v = v;
