@@ -34,6 +34,11 @@ impl Outcome {
     fn net_j(&self) -> f64 {
         self.law_work_j + self.path_work_j - self.limits_j
     }
+
+    /// What the controller (law and torque path) did on the arm, before the stops (J).
+    fn controller_j(&self) -> f64 {
+        self.law_work_j + self.path_work_j
+    }
 }
 
 /// Seed 283's arm pose when the push hit (tool down, 2 cm above the board), no payload (the
@@ -111,15 +116,16 @@ fn authors_law() -> ControllerConfig {
 /// (law −51.2 J, path +62.8 J after the push's end) and is at 0.40 m/s half a second after it,
 /// then settles within about 1.5 s (`cargo test -p rtlplan-robot --test push_recovery
 /// a_hard -- --nocapture` prints the figures). So the premise now asks for what the
-/// suspension is there to prevent, net energy from the controller (> 5 J, ten times the
-/// property's bound) and speed half a second after (> 0.3 m/s, three times the bound), not for
-/// a sustained limit cycle.
+/// suspension is there to prevent, net energy from the controller (law + path > 5 J, ten times
+/// the property's bound; here the stops then take about as much out, 11.6 J, so the figure net
+/// of the stops that the property bounds reads 0) and speed half a second after (> 0.3 m/s,
+/// three times the bound), not for a sustained limit cycle.
 #[test]
 fn a_hard_push_on_a_reaching_arm_drains_instead_of_feeding_a_limit_cycle() {
     let o = pushed_reach(&authors_law(), 20.0, PUSHES[0].0, PUSHES[0].1, [0.0; 3]);
     eprintln!("authors' law, seed-283 push: {o:?}");
     assert!(
-        o.max_speed_after_mps > 0.3 && o.net_j() > 5.0,
+        o.max_speed_after_mps > 0.3 && o.controller_j() > 5.0,
         "the controller's energy gain this guards against did not appear: {o:?}"
     );
     for (f, s) in PUSHES {
