@@ -46,6 +46,21 @@ fn nba_of(f: &Formula, aps: &[String]) -> Automaton {
 /// over the same propositions (`random::formula`, size 2-8: `F G`, `G F`,
 /// `U` mixes whose NBAs are often nondeterministic and sometimes have no
 /// deterministic Büchi automaton).
+/// Seed `seed`'s random spec over the first 1-3 of `unc` and of `ctrl`: the formula, how
+/// many of each it uses, and its atomic propositions (uncontrollables first).
+fn draw(seed: u64, unc: &[&str], ctrl: &[&str]) -> (Formula, usize, usize, Vec<String>) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let nu = rng.random_range(1..=3);
+    let nc = rng.random_range(1..=3);
+    let f = spec(&mut rng, &unc[..nu], &ctrl[..nc]);
+    let aps = unc[..nu]
+        .iter()
+        .chain(&ctrl[..nc])
+        .map(|s| s.to_string())
+        .collect();
+    (f, nu, nc, aps)
+}
+
 fn spec(rng: &mut ChaCha8Rng, unc: &[&str], ctrl: &[&str]) -> Formula {
     if rng.random_bool(0.25) {
         let size = rng.random_range(1..=4);
@@ -68,15 +83,7 @@ fn parity_verdict_on_the_imported_nba_equals_the_formula_pipeline() {
     let (mut compared, mut nondet, mut unknown, mut realizable) = (0, 0, 0, 0);
     let mut disagreements = Vec::new();
     for seed in 0..5000u64 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=3);
-        let nc = rng.random_range(1..=3);
-        let f = spec(&mut rng, &unc[..nu], &ctrl[..nc]);
-        let aps: Vec<String> = unc[..nu]
-            .iter()
-            .chain(&ctrl[..nc])
-            .map(|s| s.to_string())
-            .collect();
+        let (f, nu, nc, aps) = draw(seed, &unc, &ctrl);
         let opts = TranslateOptions {
             aps: Some(aps.clone()),
             ..TranslateOptions::default()
@@ -640,15 +647,7 @@ fn every_play_within_the_progressive_slots_wins() {
     let (mut allowed_total, mut zielonka_total) = (0usize, 0usize);
     let (mut credit_checked, mut credit_skipped, mut unpaid_loses) = (0, 0, 0);
     for seed in 0..3000u64 {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let nu = rng.random_range(1..=3);
-        let nc = rng.random_range(1..=3);
-        let f = spec(&mut rng, &unc[..nu], &ctrl[..nc]);
-        let aps: Vec<String> = unc[..nu]
-            .iter()
-            .chain(&ctrl[..nc])
-            .map(|s| s.to_string())
-            .collect();
+        let (f, nu, nc, aps) = draw(seed, &unc, &ctrl);
         let Ok(m) = PlannerModel::new(nba_of(&f, &aps), &unc[..nu], &ctrl[..nc]) else {
             continue;
         };
