@@ -443,13 +443,17 @@ fn zielonka(
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     use super::*;
     use rtlplan_automaton::{Label, ParityEdge};
 
     /// One AP `a` the environment sets, one `c` the robot sets; a DPA with
-    /// given edges (label over bits a = 1, c = 2).
-    fn game(edges: Vec<Vec<(u32, Label, u32)>>, legal: Vec<bool>) -> ParityGame {
+    /// given edges (label over bits a = 1, c = 2). Shared with
+    /// [`super::super::parity_strategy`]'s tests.
+    pub(in crate::game) fn game(
+        edges: Vec<Vec<(u32, Label, u32)>>,
+        legal: Vec<bool>,
+    ) -> ParityGame {
         let n = edges.len();
         let dpa = Dpa {
             aps: vec!["a".into(), "c".into()],

@@ -513,31 +513,12 @@ impl<'a> Lifting<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use rtlplan_automaton::{Cube, Dpa, Label, ParityEdge};
+    use rtlplan_automaton::{Cube, Label};
 
     /// One AP `a` the environment sets (bit 1), one `c` the robot sets (bit 2,
-    /// slot 1); a DPA with the given edges `(dst, label, priority)`.
+    /// slot 1), both σ_u legal; a DPA with the given edges `(dst, label, priority)`.
     fn game(edges: Vec<Vec<(u32, Label, u32)>>) -> ParityGame {
-        let n = edges.len();
-        let dpa = Dpa {
-            aps: vec!["a".into(), "c".into()],
-            states: edges
-                .into_iter()
-                .map(|es| {
-                    es.into_iter()
-                        .map(|(dst, label, priority)| ParityEdge {
-                            dst,
-                            label,
-                            priority,
-                        })
-                        .collect()
-                })
-                .collect(),
-            initial: 0,
-            max_priority: 5,
-            holds: vec![Vec::new(); n],
-        };
-        ParityGame::on_dpa(dpa, &[0, 1], &[0, 2], vec![true, true], &|| false).unwrap()
+        super::super::parity::tests::game(edges, vec![true, true])
     }
 
     fn lit(ap: usize, pos: bool) -> Label {
