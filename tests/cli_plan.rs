@@ -15,6 +15,14 @@ fn plan(args: &[&str]) -> Output {
         .expect("run rtlplan")
 }
 
+/// `rtlplan plan --all`'s output, one JSON value per line.
+fn json_lines(o: &Output) -> Vec<Value> {
+    String::from_utf8_lossy(&o.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
 /// The authors' mannequin automaton, or None when the reference data is absent (skip).
 fn mannequin_path() -> Option<PathBuf> {
     rtlplan_testdata::path("automata/mannequin.hoa")
@@ -341,10 +349,7 @@ fn exclusive_groups_on_the_authors_automata() {
         // --all: every legal line is winning; the others are marked illegal.
         let o = plan(&[&base[..], &["--exclusive", "w,x,y,z", "--all"]].concat());
         assert!(o.status.success(), "{name}");
-        let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
-            .lines()
-            .map(|l| serde_json::from_str(l).unwrap())
-            .collect();
+        let lines = json_lines(&o);
         for v in &lines {
             // Members the automaton lacks (cooking: `w`) never matter.
             let set = v["env"]
@@ -399,10 +404,7 @@ fn plan_all_on_an_assumption_spec_reads_the_counting_strategy() {
     assert_eq!(r["deadlocks_guided"], 0);
     let o = plan(&[p, "--all"]);
     assert!(o.status.success());
-    let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let lines = json_lines(&o);
     let initial: Vec<&Value> = lines.iter().filter(|v| v["state"] == 0).collect();
     assert_eq!(initial.len(), 2);
     assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
@@ -456,10 +458,7 @@ fn plan_all_on_a_parity_decided_hoa_reads_the_parity_strategy() {
     assert_eq!(r["deadlocks_guided"], 0, "{r}");
     let o = plan(&[p, "-u", "u", "-c", "c", "--all"]);
     assert!(o.status.success());
-    let lines: Vec<Value> = String::from_utf8_lossy(&o.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
+    let lines = json_lines(&o);
     let initial: Vec<&Value> = lines.iter().filter(|v| v["state"] == 0).collect();
     assert_eq!(initial.len(), 2, "{lines:?}");
     assert!(initial.iter().all(|v| v["winning"] == true), "{initial:?}");
