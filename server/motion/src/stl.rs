@@ -271,35 +271,17 @@ impl ReachTask {
 
     /// The next point of the path: the via point of the current leg, else the target.
     pub fn aim(&self) -> Vector3<f64> {
-        self.path
-            .via()
-            .get(usize::from(self.leg))
-            .copied()
-            .unwrap_or(self.target_m)
+        self.path.aim(self.leg, &self.target_m)
     }
 
     /// Path length left from `x` (m): ‖x − x*‖ on the last leg.
     pub fn remaining_m(&self, x: &Vector3<f64>) -> f64 {
-        let aim = self.aim();
-        let mut len = (x - aim).norm();
-        let mut at = aim;
-        for w in self.path.via().iter().skip(usize::from(self.leg) + 1) {
-            len += (w - at).norm();
-            at = *w;
-        }
-        if usize::from(self.leg) < self.path.via().len() {
-            len += (self.target_m - at).norm();
-        }
-        len
+        self.path.remaining_m(self.leg, x, &self.target_m)
     }
 
     /// Moves to the next leg once `x` is within [`VIA_REACHED_M`] of the current via point.
     pub fn advance(&mut self, x: &Vector3<f64>) {
-        while usize::from(self.leg) < self.path.via().len()
-            && (x - self.aim()).norm() <= VIA_REACHED_M
-        {
-            self.leg += 1;
-        }
+        self.leg = self.path.advance(self.leg, x, VIA_REACHED_M);
     }
 
     /// Curvature factor of −L² at `x` relative to −‖x − x*‖² (≥ 1): L / ‖x − w_k‖.

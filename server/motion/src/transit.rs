@@ -1,5 +1,6 @@
-//! Transit paths for reaches: a reach whose straight line would sweep the tool through the
-//! scene's obstacles goes over them instead (lift, traverse, descend).
+//! Transit paths for reaches and for a track's approach to its motion: a straight way that
+//! would sweep the tool through the scene's obstacles goes over them instead (lift,
+//! traverse, descend).
 //!
 //! Why: the reach's nominal and its STL barrier (paper §V) both pull straight at the target.
 //! On the shipped mannequin a reach from the hands or the back to the water bowl runs under
@@ -20,6 +21,18 @@
 //! column may come 5 mm closer than it is there, and the bound rises by
 //! [`TransitParams::clear_rate`] per metre away from it. No free candidate: the straight
 //! line (the reach behaves as before).
+//!
+//! A second pass runs only when that finds nothing (so every path the first pass takes is
+//! unchanged): the relaxation near an endpoint runs on along the path's arc length instead
+//! of ending with the first leg, from contact (0; 5 mm closer than the endpoint where that
+//! is less than 5 mm clear), rising at the clear rate. Why: where a wipe ends inside the body's
+//! folds the column can only leave through a channel. At 90a63c3 the hands' wipe ended at
+//! (0.35, 0.57, 0.25) (soak seed 79), 16 mm clear, between `back_upper` and the head; the way
+//! up stays 8-18 mm clear for 10 cm, which the first pass's bound (11 mm rising at 0.1 m/m
+//! from the start) refuses, and the middle legs get no relaxation at all.
+//!
+//! The track's approach (the planner's `behaviours`) asks the same search for the way from
+//! where the track starts to the reference point of its first phase.
 //!
 //! Owns the path search; the barrier along the path is [`crate::stl`]'s.
 
@@ -59,6 +72,38 @@ impl Transit {
         len + (target - at).norm()
     }
 
+    /// The next point to head for on leg `leg`: its via point, else (all passed) the target.
+    pub fn aim(&self, leg: u8, target: &Vector3<f64>) -> Vector3<f64> {
+        self.via().get(usize::from(leg)).copied().unwrap_or(*target)
+    }
+
+    /// Path length left from `x` on leg `leg` (m): `‖x − target‖` once every via point is
+    /// passed.
+    pub fn remaining_m(&self, leg: u8, x: &Vector3<f64>, target: &Vector3<f64>) -> f64 {
+        let aim = self.aim(leg, target);
+        let mut len = (x - aim).norm();
+        let mut at = aim;
+        for w in self.via().iter().skip(usize::from(leg) + 1) {
+            len += (w - at).norm();
+            at = *w;
+        }
+        if usize::from(leg) < self.via().len() {
+            len += (target - at).norm();
+        }
+        len
+    }
+
+    /// The leg after `leg` for a TCP at `x`: past every via point within `reached_m`.
+    pub fn advance(&self, leg: u8, x: &Vector3<f64>, reached_m: f64) -> u8 {
+        let mut leg = leg;
+        while usize::from(leg) < self.via().len()
+            && (x - self.via[usize::from(leg)]).norm() <= reached_m
+        {
+            leg += 1;
+        }
+        leg
+    }
+
     /// The via points from the `k`-th on.
     pub fn from_leg(&self, k: usize) -> Transit {
         let k = k.min(usize::from(self.n));
@@ -90,6 +135,13 @@ pub struct TransitParams {
     /// Near an endpoint closer than the margin, the bound rises from that clearance by this
     /// much per metre along the leg (m/m).
     pub clear_rate: f64,
+    /// Speed along a track's approach transit to its motion (m/s; the DS's own pull far
+    /// from the reference is saturated at [`crate::motion::MAX_CONTRACTION_MPS`]).
+    pub track_speed_mps: f64,
+    /// A track's approach leg is done once the TCP is this close to its via point (m;
+    /// tighter than a reach's [`crate::stl::VIA_REACHED_M`]: an approach may leave a wipe
+    /// through a narrow channel, where cutting the corner by 3 cm would touch the body).
+    pub track_via_reached_m: f64,
 }
 
 impl Default for TransitParams {
@@ -102,6 +154,8 @@ impl Default for TransitParams {
             offset_m: 0.05,
             max_stretch: 1.8,
             clear_rate: 0.1,
+            track_speed_mps: 0.25,
+            track_via_reached_m: 0.015,
         }
     }
 }
@@ -113,14 +167,23 @@ const MAX_CANDIDATES: usize = MAX_LEVELS as usize * OFFSETS * OFFSETS;
 /// How much closer than at a relaxed endpoint the column may come (m).
 const RELAX_M: f64 = 0.005;
 
+/// How a relaxed endpoint's bound is measured: along its own leg only (the first pass), or
+/// along the whole path's arc length (the second pass, module doc).
+#[derive(Clone, Copy, PartialEq, Eq)]
+enum Relax {
+    Leg,
+    Path,
+}
+
 /// Whether the leg `a → b` keeps the column `margin` clear, relaxed near a relaxed endpoint
-/// (`relax_a` / `relax_b`: the clearance there) as the module doc says.
+/// (`relax_a` / `relax_b`: the clearance there, and the path length between that endpoint
+/// and this leg's end nearer to it) as the module doc says.
 fn leg_free(
     c: &dyn Clearance,
     a: &Vector3<f64>,
     b: &Vector3<f64>,
-    relax_a: Option<f64>,
-    relax_b: Option<f64>,
+    relax_a: Option<(f64, f64)>,
+    relax_b: Option<(f64, f64)>,
     p: &TransitParams,
 ) -> bool {
     let len = (b - a).norm();
@@ -128,11 +191,11 @@ fn leg_free(
     for i in 0..=n {
         let s = len * i as f64 / n as f64;
         let mut need = p.margin_m;
-        if let Some(ca) = relax_a {
-            need = need.min(ca - RELAX_M + p.clear_rate * s);
+        if let Some((ca, before)) = relax_a {
+            need = need.min(ca - RELAX_M + p.clear_rate * (before + s));
         }
-        if let Some(cb) = relax_b {
-            need = need.min(cb - RELAX_M + p.clear_rate * (len - s));
+        if let Some((cb, after)) = relax_b {
+            need = need.min(cb - RELAX_M + p.clear_rate * (after + len - s));
         }
         let x = a + (b - a) * (i as f64 / n as f64);
         if c.clearance_m(&x) < need {
@@ -142,23 +205,41 @@ fn leg_free(
     true
 }
 
-/// Whether the polyline `x0 → via… → target` is free (relaxed at its ends).
+/// Whether the polyline `x0 → via… → target` is free (relaxed at its ends; with
+/// [`Relax::Path`] the relaxation runs on along the legs by arc length).
 fn path_free(
     c: &dyn Clearance,
     x0: &Vector3<f64>,
     t: &Transit,
     target: &Vector3<f64>,
     relax: (Option<f64>, Option<f64>),
+    how: Relax,
     p: &TransitParams,
 ) -> bool {
     let n = t.via().len();
+    let total = t.length_m(x0, target);
     let mut at = *x0;
+    let mut done = 0.0;
     for (i, w) in t.via().iter().chain([target]).enumerate() {
-        let ra = if i == 0 { relax.0 } else { None };
-        let rb = if i == n { relax.1 } else { None };
+        let len = (w - at).norm();
+        let (ra, rb) = match how {
+            Relax::Leg => (
+                relax.0.filter(|_| i == 0).map(|c| (c, 0.0)),
+                relax.1.filter(|_| i == n).map(|c| (c, 0.0)),
+            ),
+            // An endpoint clear of contact but closer than the margin may be left through a
+            // channel down to contact (0), rising at the clear rate from there.
+            Relax::Path => (
+                relax.0.map(|c| (c.min(RELAX_M), done)),
+                relax
+                    .1
+                    .map(|c| (c.min(RELAX_M), (total - done - len).max(0.0))),
+            ),
+        };
         if !leg_free(c, &at, w, ra, rb, p) {
             return false;
         }
+        done += len;
         at = *w;
     }
     true
@@ -177,7 +258,7 @@ pub fn plan(
 ) -> Transit {
     let relax = |v: f64| (v < p.margin_m).then_some(v);
     let ends = (relax(c.clearance_m(x0)), relax(c.clearance_m(target)));
-    if path_free(c, x0, &Transit::default(), target, ends, p) {
+    if path_free(c, x0, &Transit::default(), target, ends, Relax::Leg, p) {
         return Transit::default();
     }
     let straight = (target - x0).norm();
@@ -226,10 +307,17 @@ pub fn plan(
     }
     let cand = &mut cand[..n];
     cand.sort_unstable_by(|a, b| a.0.total_cmp(&b.0));
-    for &(_, k, ix, iy) in cand.iter() {
-        let t = transit(k, ix, iy);
-        if path_free(c, x0, &t, target, ends, p) {
-            return t;
+    // First pass: the relaxation on the end legs only. Second (only when the first finds
+    // nothing, so every path the first pass takes stays as it was): along the path.
+    for how in [Relax::Leg, Relax::Path] {
+        if how == Relax::Path && ends == (None, None) {
+            break;
+        }
+        for &(_, k, ix, iy) in cand.iter() {
+            let t = transit(k, ix, iy);
+            if path_free(c, x0, &t, target, ends, how, p) {
+                return t;
+            }
         }
     }
     Transit::default()
@@ -305,6 +393,83 @@ mod tests {
             None,
             &p
         ));
+    }
+
+    /// The wall and a second one as high 2.4 cm in front of it: a channel x ∈ [0.376, 0.4].
+    #[derive(Debug)]
+    struct Channel;
+    impl Clearance for Channel {
+        fn clearance_m(&self, p: &Vector3<f64>) -> f64 {
+            let front = Vector3::new(p.x + 0.45 - 0.326, p.y, p.z);
+            Wall.clearance_m(p).min(Wall.clearance_m(&front))
+        }
+    }
+
+    /// A start at the bottom of a channel (12 mm from both walls, under the margin):
+    /// the first pass asks the column to clear up at the clear rate right away, which the
+    /// channel's constant 12 mm never does, and sliding out runs into a wall; the second pass
+    /// relaxes the bound along the path (from contact, rising at the clear rate), so the way
+    /// up the channel and over is taken, and every sample of it stays out of contact.
+    #[test]
+    fn a_start_in_a_channel_gets_out_on_the_second_pass() {
+        let p = TransitParams::default();
+        let (a, b) = (Vector3::new(0.388, 0.0, 0.2), Vector3::new(1.0, 0.0, 0.2));
+        assert!((Channel.clearance_m(&a) - 0.012).abs() < 1e-9);
+        let up = Transit {
+            via: [
+                Vector3::new(a.x, a.y, 0.35),
+                Vector3::new(b.x, b.y, 0.35),
+                Vector3::zeros(),
+            ],
+            n: 2,
+        };
+        let ends = (Some(0.012), None);
+        assert!(!path_free(&Channel, &a, &up, &b, ends, Relax::Leg, &p));
+        assert!(path_free(&Channel, &a, &up, &b, ends, Relax::Path, &p));
+        let t = plan(&a, &b, &Channel, 0.75, [0.0, -1.0, 1.0, 1.0], &p);
+        assert!(t.n >= 2, "{t:?}");
+        assert!(t.length_m(&a, &b) <= p.max_stretch * (b - a).norm());
+        let mut at = a;
+        for w in t.via().iter().chain([&b]) {
+            for i in 0..=100 {
+                let x = at + (w - at) * (f64::from(i) / 100.0);
+                assert!(Channel.clearance_m(&x) >= 0.0, "{x:?} in {t:?}");
+            }
+            at = *w;
+        }
+        // Without the walls the same start goes straight (the first pass, as before).
+        assert_eq!(plan(&a, &b, &Nothing, 0.75, [0.0, -1.0, 1.0, 1.0], &p).n, 0);
+    }
+
+    #[derive(Debug)]
+    struct Nothing;
+    impl Clearance for Nothing {
+        fn clearance_m(&self, _: &Vector3<f64>) -> f64 {
+            1.0
+        }
+    }
+
+    /// The legs of a path: the aim is the next via point, then the target; the length left
+    /// sums the legs ahead; a via point counts as passed within the given distance only.
+    #[test]
+    fn legs_advance_near_their_via_points() {
+        let t = Transit {
+            via: [
+                Vector3::new(0.0, 0.0, 1.0),
+                Vector3::new(1.0, 0.0, 1.0),
+                Vector3::zeros(),
+            ],
+            n: 2,
+        };
+        let target = Vector3::new(1.0, 0.0, 0.0);
+        let x = Vector3::new(0.0, 0.0, 0.98);
+        assert_eq!(t.aim(0, &target), t.via[0]);
+        assert!((t.remaining_m(0, &x, &target) - 2.02).abs() < 1e-12);
+        assert_eq!(t.advance(0, &x, 0.01), 0);
+        assert_eq!(t.advance(0, &x, 0.03), 1);
+        assert_eq!(t.aim(2, &target), target);
+        assert!((t.remaining_m(2, &x, &target) - (target - x).norm()).abs() < 1e-12);
+        assert_eq!(t.advance(2, &target, 1.0), 2);
     }
 
     /// The search allocates nothing.
