@@ -14,8 +14,9 @@
 //!   (CLF-CBF QP, paper eq. (safety_opt)), [`MotionBehaviour::Reach`] (time-varying CBF, eq.
 //!   (CBF_opt), `stl`), [`MotionBehaviour::Cover`] (online raster, `coverage`), [`MotionBehaviour::Hold`].
 //!   Safety CBFs (`barrier`): support plane, workspace box, moving spheres. QP (`qp`): exact
-//!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN. Reaches go around
-//!   the host's obstacles along a transit (`transit`, once per reach start).
+//!   closed form for ≤ 2 active rows, clarabel otherwise, never a NaN. Reaches, and a
+//!   track's approach to its motion, go around the host's obstacles along a transit
+//!   (`transit`, once per behaviour start).
 
 pub mod barrier;
 pub mod coverage;

@@ -755,3 +755,79 @@ fn a_reach_goes_over_an_obstacle_in_time() {
         }
     }
 }
+
+/// A clearance with nothing near (every straight way is free).
+#[derive(Debug)]
+struct Nothing;
+impl Clearance for Nothing {
+    fn clearance_m(&self, _: &Vector3<f64>) -> f64 {
+        1.0
+    }
+}
+
+/// A track whose motion lies behind an obstacle goes over it to the motion (a transit from
+/// where it starts to the reference point of its first phase), then tracks: the kinematic
+/// robot never enters the wall, is on the reference (the behaviour true) within 6 s and
+/// stays on it, and no step allocates (the switch, where the transit is planned, included).
+/// Without the clearance the DS's pull runs straight through the wall; with a clearance that
+/// leaves the straight way free, every output is what it is without one (the old path).
+#[test]
+fn a_track_goes_over_an_obstacle_to_its_motion() {
+    let beyond = common::ellipse_motion("beyond", Vector3::new(0.75, 0.0, 0.2), 0.08, 0.08, 4.0);
+    let lib = MotionLibrary::new(vec![beyond], PlannerParams::default()).unwrap();
+    let x0 = Vector3::new(0.2, 0.0, 0.2);
+    let ws = rtlplan_motion::Workspace {
+        min_m: Vector3::new(0.0, -1.0, 0.0),
+        max_m: Vector3::new(1.0, 1.0, 0.75),
+    };
+    let run = |clearance: Option<&dyn Clearance>| {
+        let scene = Scene {
+            workspace: Some(ws),
+            clearance,
+            ..Scene::default()
+        };
+        let mut planner = MotionPlanner::new();
+        let mut x = x0;
+        let mut outs = Vec::with_capacity(10_000);
+        planner
+            .step(&lib, MotionBehaviour::Hold, x, 0.0, &scene)
+            .unwrap();
+        let (mut deepest, mut first_true) = (f64::INFINITY, None);
+        let mut k = 1;
+        let allocs = allocation_counter::measure(|| {
+            while k <= 10_000 {
+                let out = planner
+                    .step(&lib, MotionBehaviour::Track(0), x, k as f64 * DT, &scene)
+                    .unwrap();
+                x += out.xdot_ref_mps * DT;
+                deepest = deepest.min(Wall.clearance_m(&x));
+                if out.truth && first_true.is_none() {
+                    first_true = Some(k as f64 * DT);
+                }
+                if outs.len() < outs.capacity() {
+                    let mut o = *out;
+                    o.qp.solve_time_s = 0.0; // wall time, not behaviour
+                    outs.push(o);
+                }
+                k += 1;
+            }
+        })
+        .count_total;
+        (allocs, deepest, first_true, outs)
+    };
+    let (allocs, deepest, first_true, outs) = run(Some(&Wall));
+    assert_eq!(allocs, 0);
+    assert!(deepest >= 0.0, "into the wall: {deepest}");
+    let t = first_true.expect("on the motion");
+    assert!(t <= 6.0, "on the motion after {t} s");
+    assert!(
+        outs[8000..].iter().all(|o| o.truth),
+        "tracking after the approach"
+    );
+    let (_, straight, ..) = run(None);
+    assert!(straight < -0.04, "straight through the wall: {straight}");
+    // A free way: the approach is the DS's, output for output.
+    let (_, _, _, free) = run(Some(&Nothing));
+    let (_, _, _, none) = run(None);
+    assert_eq!(free, none);
+}

@@ -1,5 +1,6 @@
 //! Each behaviour's part of the motion planner's tick: whether a request is a switch, how a
-//! behaviour starts (phase, reach task, raster), its QP objective, and its truth value.
+//! behaviour starts (phase, a track's approach around obstacles, reach task, raster), its QP
+//! objective, and its truth value.
 //!
 //! Must not: solve QPs (`objective`) or mix commands (the tick in `mod.rs`).
 
@@ -13,6 +14,18 @@ use crate::motion::{LearnedMotion, MotionKind};
 use crate::stl::ReachTask;
 use crate::transit::{Clearance, Transit, plan};
 
+/// A track's approach to its motion along a transit (the straight way, which the DS's pull
+/// takes, would sweep the tool column through an obstacle: soak seed 79 at 90a63c3, w_leg
+/// from where the hands' wipe ended drove the arm under `back_upper` and held it there
+/// for 12 s, q2 at its stop). The DS takes over within the tracking tolerance of `entry`.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Approach {
+    path: Transit,
+    leg: u8,
+    /// The reference point at the phase the tracker started with.
+    entry: Vector3<f64>,
+}
+
 /// State of the active behaviour. The reach variant is the large one (its transit's via
 /// points); boxing it would allocate at every reach start, inside the 1 kHz loop.
 #[allow(clippy::large_enum_variant)]
@@ -23,6 +36,8 @@ pub(super) enum Active {
     Track {
         id: MotionId,
         completed: bool,
+        /// The way to the motion around the host's obstacles, while on it.
+        approach: Option<Approach>,
     },
     Reach {
         task: ReachTask,
@@ -97,9 +112,24 @@ impl MotionPlanner {
             MotionBehaviour::Hold | MotionBehaviour::Done => Active::Hold,
             MotionBehaviour::Track(id) => {
                 self.init_phase(lib, id, &x);
+                // Around the host's obstacles when far from the motion and the straight way
+                // is blocked (no clearance: the DS from here, as before).
+                let entry = lib.motions[id].target(self.phase).0;
+                let approach = match scene.clearance {
+                    Some(c) if (x - entry).norm() > p.tracking_tolerance_m => {
+                        let path = transit_for(&x, &entry, c, scene, p);
+                        (path.n > 0).then_some(Approach {
+                            path,
+                            leg: 0,
+                            entry,
+                        })
+                    }
+                    _ => None,
+                };
                 Active::Track {
                     id,
                     completed: false,
+                    approach,
                 }
             }
             MotionBehaviour::Reach { target_m, drift } => {
@@ -196,8 +226,60 @@ impl MotionPlanner {
                 phase: 0.0,
                 clf_v: 0.0,
             },
-            Active::Track { id, .. } => {
+            Active::Track {
+                id,
+                approach: Some(a),
+                ..
+            } if (x - a.entry).norm() > p.tracking_tolerance_m => {
                 let m = &lib.motions[id];
+                let leg = a.path.advance(a.leg, &x, p.transit.track_via_reached_m);
+                if let Active::Track {
+                    approach: Some(stored),
+                    ..
+                } = &mut self.active
+                {
+                    stored.leg = leg;
+                }
+                let aim = a.path.aim(leg, &a.entry);
+                let left = a.path.remaining_m(leg, &x, &a.entry);
+                // Along the legs at the approach speed, slowing as the DS's contraction near
+                // the entry (K · path left), not at the via points.
+                let e = aim - x;
+                let d = e.norm();
+                let speed = p.transit.track_speed_mps.min(m.gain_per_s * left);
+                let drift = if d > 1e-12 {
+                    e * (speed / d)
+                } else {
+                    Vector3::zeros()
+                };
+                // No CLF row: far from the reference it would demand α‖x − x*‖ (the DS's own
+                // approach rides the speed limit), here the legs set the pace; the safety
+                // rows still hold. Not true while on the way (x is off the reference).
+                Objective {
+                    drift,
+                    row: None,
+                    hard_row: false,
+                    slack_weight: p.clf_slack_weight,
+                    target: aim,
+                    reference_m: a.entry,
+                    phase: self.phase,
+                    clf_v: (x - a.entry).norm_squared(),
+                }
+            }
+            Active::Track { id, approach, .. } => {
+                let m = &lib.motions[id];
+                if approach.is_some() {
+                    // At the motion: the DS takes over from the phase of the closest point,
+                    // blended like a reach's settle (the approach's command is not the DS's).
+                    self.phase = m.start_phase(&x);
+                    if let Active::Track { approach, .. } = &mut self.active {
+                        *approach = None;
+                    }
+                    self.mixing = true;
+                    self.mix_from = self.last_cmd;
+                    self.mix_start_s = t_s;
+                    self.mix_duration_s = p.mix_duration_s.min(REACH_SETTLE_MIX_S);
+                }
                 let phase = self.advance_phase(m, &x, p.search_ahead_s);
                 let f = m.field(&x, phase);
                 let target_phase = m.wrap(phase + p.lookahead_s * m.phase_rate(phase, 1.0));
@@ -307,7 +389,7 @@ impl MotionPlanner {
         match &mut self.active {
             Active::None => false,
             Active::Hold => true,
-            Active::Track { id, completed } => {
+            Active::Track { id, completed, .. } => {
                 let m = &lib.motions[*id];
                 // `obj.reference_m` is `m.target(self.phase).0`, from this tick's objective.
                 let on = (obj.reference_m - x).norm() <= p.tracking_tolerance_m;
