@@ -159,4 +159,41 @@ mod tests {
             }
         }
     }
+
+    /// The leg wipe's approach from where the hands' wipe ended (soak seeds 79 and 999 at
+    /// 90a63c3; the entry is the w_leg reference point the tracker started with in seed 79's
+    /// trace): the straight way runs under `back_upper` (the column 4-5 cm into it); the
+    /// transit goes up between the back and the head, over the back and down to the legs,
+    /// never touching (column clearance ≥ 0 along every leg), within the stretch bound.
+    #[test]
+    fn the_leg_wipe_from_the_hands_end_gets_a_transit() {
+        use rtlplan_motion::transit::{TransitParams, plan};
+        let s = Scenario::shipped("mannequin").unwrap();
+        let m = ColumnModel::new(&s).unwrap().unwrap();
+        let c = m.at(0.0);
+        let p = TransitParams::default();
+        let entry = Vector3::new(0.3935, 0.0057, 0.2344);
+        for x0 in [[0.346, 0.568, 0.253], [0.379, 0.574, 0.264]] {
+            let a = Vector3::from(x0);
+            let straight_min = (0..=50)
+                .map(|i| c.clearance_m(&(a + (entry - a) * (f64::from(i) / 50.0))))
+                .fold(f64::INFINITY, f64::min);
+            assert!(straight_min < -0.03, "{x0:?}: {straight_min}");
+            let tr = plan(&a, &entry, &c, 0.73, [0.12, -0.73, 0.88, 0.73], &p);
+            assert!(tr.n >= 2, "{x0:?}: no transit");
+            assert!(tr.via()[usize::from(tr.n) - 1].z > 0.4, "{tr:?}");
+            assert!(tr.length_m(&a, &entry) <= p.max_stretch * (entry - a).norm());
+            let mut at = a;
+            for w in tr.via().iter().chain([&entry]) {
+                for i in 0..=50 {
+                    let x = at + (w - at) * (f64::from(i) / 50.0);
+                    // The entry itself rides on the legs (the wipe presses the surface).
+                    if (x - entry).norm() > 0.03 {
+                        assert!(c.clearance_m(&x) >= 0.0, "{x:?} in {tr:?}");
+                    }
+                }
+                at = *w;
+            }
+        }
+    }
 }
