@@ -460,12 +460,11 @@ impl Runs {
         let c = ctl.clone();
         let budget = rtlplan_budget::Budget::with_time(self.limits.run_timeout);
         let limits = self.limits.clone();
-        let out =
-            tokio::task::spawn_blocking(move || execute(prepared, &c, &budget, &limits)).await;
-        let out = out.unwrap_or_else(|_| {
+        let out = crate::background::run(move || execute(prepared, &c, &budget, &limits)).await;
+        let out = out.unwrap_or_else(|e| {
             Err(RunError {
                 code: "internal".into(),
-                message: "the run panicked".into(),
+                message: format!("the run {e}"),
             })
         });
         self.ctls

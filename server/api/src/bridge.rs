@@ -426,13 +426,13 @@ impl Live {
         *g = (next, old);
     }
 
-    /// Run a compile step on the blocking pool with the compile timeout; a panic or a
-    /// timeout is a 422 and changes nothing.
+    /// Run a compile step on its own lowered thread (`background.rs`) with the compile
+    /// timeout; a panic or a timeout is a 422 and changes nothing.
     async fn off_runtime<T: Send + 'static>(
         &self,
         make: impl FnOnce() -> Result<T, rtlplan_runtime::Error> + Send + 'static,
     ) -> Result<T, ApiError> {
-        let compile = tokio::task::spawn_blocking(make);
+        let compile = crate::background::run(make);
         match tokio::time::timeout(self.compile_timeout, compile).await {
             Err(_) => Err(ApiError::invalid(
                 "compile_timeout",
@@ -441,9 +441,9 @@ impl Live {
                     self.compile_timeout
                 ),
             )),
-            Ok(Err(_)) => Err(ApiError::invalid(
+            Ok(Err(e)) => Err(ApiError::invalid(
                 "compile_failed",
-                "the scenario compiler panicked on this input",
+                format!("the scenario compiler {e}"),
             )),
             Ok(Ok(Err(e))) => Err(crate::runtime_error::to_api(&e)),
             Ok(Ok(Ok(v))) => Ok(v),

@@ -2,7 +2,7 @@
 //!
 //! Owns [`Jobs`]: a global cap on jobs running at once and a per-client cap (by peer IP), and
 //! [`Jobs::run`], which gives a job a [`Budget`] (the server's time and memory limits), runs it
-//! on the blocking pool and cancels the budget when the deadline passes or the request goes
+//! on a thread below the real-time one and cancels the budget when the deadline passes or the request goes
 //! away (client disconnect, request timeout), so the work itself stops at its next check
 //! instead of outliving its request. Must not know what the work is; the work checks the budget.
 
@@ -133,7 +133,7 @@ impl Jobs {
         })
     }
 
-    /// Run `work` on the blocking pool under a budget of `time` and `max_bytes`. The work must
+    /// Run `work` on its own lowered thread (`background.rs`) under a budget of `time` and `max_bytes`. The work must
     /// check the budget in its loops and return `Err(Exhausted)` when it runs out; the request
     /// answers at most [`STOP_GRACE`] after the deadline in any case, and the budget is
     /// cancelled when the request ends so late work stops too. `what` names the job in errors.
@@ -153,16 +153,13 @@ impl Jobs {
         let slot = self.take(client.0)?;
         let budget = Budget::new(time, max_bytes);
         let guard = CancelOnDrop(budget.clone());
-        let job = tokio::task::spawn_blocking(move || {
+        let job = crate::background::run(move || {
             let _slot = slot;
             work(&budget)
         });
         let out = match tokio::time::timeout(time + STOP_GRACE, job).await {
             Ok(Ok(r)) => r,
-            Ok(Err(_)) => Err(ApiError::invalid(
-                "job_failed",
-                format!("the {what} panicked on this input"),
-            )),
+            Ok(Err(e)) => Err(ApiError::invalid("job_failed", format!("the {what} {e}"))),
             Err(_) => Err(exhausted(
                 what,
                 &Exhausted::Time {

@@ -7,6 +7,7 @@
 //! Protocol: docs/protocol.md; OpenAPI at `/api/openapi.json`.
 
 mod auth;
+pub mod background;
 pub mod batch;
 pub mod bridge;
 pub mod command;

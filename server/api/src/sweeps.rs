@@ -465,13 +465,13 @@ impl Sweeps {
             let m = me.clone();
             let l = live.clone();
             let s = sid.clone();
-            let res = tokio::task::spawn_blocking(move || m.execute(&s, p, &l)).await;
+            let res = crate::background::run(move || m.execute(&s, p, &l)).await;
             let err = match res {
                 Ok(Ok(())) => None,
                 Ok(Err(e)) => Some(e),
-                Err(_) => Some(RunError {
+                Err(e) => Some(RunError {
                     code: "internal".into(),
-                    message: "the sweep panicked".into(),
+                    message: format!("the sweep {e}"),
                 }),
             };
             me.live

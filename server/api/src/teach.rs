@@ -372,7 +372,7 @@ impl Teach {
         ctl.job.lock().unwrap_or_else(|p| p.into_inner()).status = JobStatus::Running;
         let c = ctl.clone();
         let n = name.clone();
-        let out = tokio::task::spawn_blocking(move || {
+        let out = crate::background::run(move || {
             let budget = Budget::with_time(time);
             let owned: Vec<RecordedDemo> = recordings.iter().map(|d| (**d).clone()).collect();
             learn_from_recordings(&n, &owned, kind, &budget, &mut |f, line| {
@@ -413,9 +413,9 @@ impl Teach {
                     e => e.to_string(),
                 });
             }
-            Err(_) => {
+            Err(e) => {
                 j.status = JobStatus::Failed;
-                j.error = Some("the learner panicked on these demos".into());
+                j.error = Some(format!("the learner {e}"));
             }
         }
         drop(j);

@@ -2,8 +2,9 @@
 //! value, else unchanged — with one log line saying which.
 //!
 //! Owns the calls into the OS scheduler (libc, Linux/Unix only) for the calling thread.
-//! Pins nothing (no CPU affinity: the machine is shared). Must not be called on any thread but
-//! the runner's: it changes the calling thread only.
+//! Pins nothing (no CPU affinity: the machine is shared). [`raise_current_thread`] is for the
+//! runner's thread only; [`lower_to_background`] is for the threads of CPU-heavy jobs, which
+//! must yield to it where no privilege lets the runner rise (a container's default).
 
 /// What the runner thread got.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -76,6 +77,19 @@ pub fn lower_current_thread(from: Priority) {
     imp::lower(from);
 }
 
+/// How many nice steps CPU-heavy job threads sit below the process: a job competing with the
+/// real-time thread (at the process's nice when nothing better is permitted) for a core gets
+/// about a tenth of it (CFS weights 110 against 1024), yet still runs beside other work.
+pub const BACKGROUND_NICE_STEP: i32 = 10;
+
+/// Lower the calling thread [`BACKGROUND_NICE_STEP`] below its current nice value (at most
+/// 19). Always permitted, as lowering needs no privilege, so it also works in a container
+/// where the runner cannot rise; irreversible without privilege, so only for threads made
+/// for one job. Returns the nice value the thread runs at.
+pub fn lower_to_background() -> i32 {
+    imp::background()
+}
+
 #[cfg(target_os = "linux")]
 mod imp {
     use super::{FIFO_PRIORITY, Priority, RAISED_NICE};
@@ -121,6 +135,16 @@ mod imp {
             Priority::Normal => {}
         }
     }
+
+    pub fn background() -> i32 {
+        // SAFETY: plain syscalls on our own thread id (getpriority cannot fail for it).
+        unsafe {
+            let now = libc::getpriority(libc::PRIO_PROCESS, tid());
+            let want = (now + super::BACKGROUND_NICE_STEP).min(19);
+            libc::setpriority(libc::PRIO_PROCESS, tid(), want);
+            libc::getpriority(libc::PRIO_PROCESS, tid())
+        }
+    }
 }
 
 #[cfg(not(target_os = "linux"))]
@@ -132,6 +156,10 @@ mod imp {
     }
 
     pub fn lower(_from: Priority) {}
+
+    pub fn background() -> i32 {
+        0
+    }
 }
 
 #[cfg(test)]
