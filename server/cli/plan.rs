@@ -189,7 +189,7 @@ pub fn run(args: Args) -> ExitCode {
     let unc = &sig.uncontrollable;
     // The attached strategy (Büchi table, or bounded synthesis on the negation) decides
     // "winning".
-    let pairs = strategy_pairs(model);
+    let pairs = strategy_pairs(model, &|| false);
     if !pairs.exhaustive {
         eprintln!(
             "rtlplan plan: the counting strategy's plays were searched up to the closed-loop bound; pairs beyond read \"winning\": false"

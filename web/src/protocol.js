@@ -440,7 +440,7 @@ export function normAnalysis(a) {
 
 /**
  * Realizability (issue 12), from the planner's Guarantees ({verdict, method, winning_pairs,
- * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, region_over,
+ * pairs, losing_states, depends_on_assumptions, depends_on_groups, strategy, region_over, region_cut,
  * counting_nodes, parity_progress, counter_strategy: {story, ...}}): the verdict, the losing states (the automaton view colours
  * them), the strategy the planner follows (table | counting | parity | none), what the winning
  * region is counted over (the automaton's states, or the parity automaton's when only the
@@ -460,6 +460,8 @@ export function normRealizability(g) {
     dependsOnGroups: g.depends_on_groups ?? null,
     strategy: ['table', 'counting', 'parity', 'none'].includes(g.strategy) ? g.strategy : null,
     regionOver: ['automaton', 'parity_automaton', 'guaranteed_runs'].includes(g.region_over) ? g.region_over : null,
+    // The guaranteed runs' search was cut (bound or budget): `winning` is a lower bound.
+    regionCut: g.region_cut === true,
     countingNodes: Number.isFinite(g.counting_nodes) ? g.counting_nodes : null,
     // The guarantee in sessions (the measurement-lag game): the Description's `in_sessions`, or
     // the spec check's `lag` report.

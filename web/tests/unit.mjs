@@ -37,7 +37,10 @@ export const unitTests = [
     const par = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'parity_game', dpa_states: 4 }, winning_pairs: 8, pairs: 8, losing_states: [], strategy: 'parity', region_over: 'parity_automaton' } }).realizability;
     assert(par.strategy === 'parity' && par.regionOver === 'parity_automaton' && par.method === 'parity_game', JSON.stringify(par));
     const cnt = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', method: { kind: 'bounded_robot', k: 0 }, winning_pairs: 8, pairs: 10, losing_states: [2], strategy: 'counting', counting_nodes: 3, region_over: 'guaranteed_runs' } }).realizability;
-    assert(cnt.strategy === 'counting' && cnt.regionOver === 'guaranteed_runs', JSON.stringify(cnt));
+    assert(cnt.strategy === 'counting' && cnt.regionOver === 'guaranteed_runs' && cnt.regionCut === false, JSON.stringify(cnt));
+    // A cut search (bound or budget) makes the count a lower bound.
+    const cut = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', winning_pairs: 3, pairs: 10, losing_states: [], strategy: 'counting', region_over: 'guaranteed_runs', region_cut: true } }).realizability;
+    assert(cut.regionCut === true, JSON.stringify(cut));
     // The guarantee in sessions: from the Description's in_sessions or the spec check's lag report.
     const desc = normDescription({ scenario: 's', propositions: [], automaton: { states: [], edges: [] }, realizability: { verdict: 'realizable', strategy: 'table', in_sessions: 'unrealizable', in_sessions_method: { kind: 'none' } } }).realizability;
     assert(desc.inSessions === 'unrealizable' && desc.inSessionsMethod === 'none', JSON.stringify(desc));

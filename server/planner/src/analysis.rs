@@ -317,7 +317,7 @@ pub struct StrategyPairs {
     /// `[q * num_envs + e]`.
     pub wins: Vec<bool>,
     /// The search of a counting strategy's plays covered every configuration (always true
-    /// for the other strategies).
+    /// for the other strategies); false when cut by the bound or by `cancelled`.
     pub exhaustive: bool,
 }
 
@@ -335,10 +335,12 @@ impl StrategyPairs {
 /// whose counting node is safe is committed to `q` (the state its plan runs from), with
 /// `e` the σ_u played next; from there the strategy wins. A pair it never meets reads
 /// false even where another history would win. The search is bounded like
-/// the closed loop's ([`MAX_CLOSED_LOOP_CONFIGS`]). With a parity strategy (the parity game
-/// on the determinized automaton, whose memory is the DPA state): the same search, a play
-/// guaranteed while its DPA state is in the robot's region. Without a strategy: none.
-pub fn strategy_pairs(model: &PlannerModel) -> StrategyPairs {
+/// the closed loop's ([`MAX_CLOSED_LOOP_CONFIGS`]) and stops when `cancelled` says so (a
+/// request's budget: the search costs up to the bound times the σ_u count in planner steps).
+/// With a parity strategy (the parity game on the determinized automaton, whose memory is the
+/// DPA state): the same search, a play guaranteed while its DPA state is in the robot's
+/// region. Without a strategy: none.
+pub fn strategy_pairs(model: &PlannerModel, cancelled: &dyn Fn() -> bool) -> StrategyPairs {
     let (n, envs) = (model.num_states(), model.num_envs());
     let mut wins = vec![false; n * envs];
     if let Some(st) = model.strategy() {
@@ -376,6 +378,10 @@ pub fn strategy_pairs(model: &PlannerModel) -> StrategyPairs {
     while let Some(st) = queue.pop_front() {
         if !guaranteed(&st) {
             continue;
+        }
+        if cancelled() {
+            exhaustive = false;
+            break;
         }
         for e in (0..envs).filter(|&e| legal[e]) {
             wins[st.state() as usize * envs + e] = true;

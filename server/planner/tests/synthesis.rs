@@ -26,7 +26,7 @@ use rtlplan_planner::game::counting::{self, Outcome, SafetyPlayer};
 use rtlplan_planner::game::{EnvStrategy, arena::Arena, negation_arena};
 use rtlplan_planner::{
     PlannedBehaviour, PlannerModel, PlannerState, SolveOptions, Status, StrategyTable, Verdict,
-    counter_play, solve,
+    counter_play, solve, strategy_pairs,
 };
 
 fn tr(f: &Formula, aps: &[String], det: bool) -> Automaton {
@@ -1032,6 +1032,52 @@ fn counting_strategies_mark_where_they_leave_the_shown_plan() {
         deviating > 0,
         "the counting strategy never left Algorithm 1's plan"
     );
+}
+
+/// Issue 15, budgets that stop work: the search for the pairs a counting strategy's
+/// guaranteed runs meet (a spec check's `guaranteed_runs` region) stops when its budget
+/// says so, reports itself cut, and what it found by then is a subset of the full answer.
+#[test]
+fn the_guaranteed_runs_search_stops_when_cancelled() {
+    let unc = ["u0", "u1"];
+    let ctrl = ["c0", "c1", "c2"];
+    let mut checked = 0;
+    for seed in 0..1500u64 {
+        let Some(AssumptionSpec { f, m, .. }) = bounded_robot_spec(seed, &unc, &ctrl) else {
+            continue;
+        };
+        let full = strategy_pairs(&m, &|| false);
+        assert!(full.exhaustive, "seed {seed}: {f}: the uncut search is cut");
+        let count = |w: &[bool]| w.iter().filter(|&&b| b).count();
+        assert!(count(&full.wins) > 0, "seed {seed}: {f}: no pair met");
+        for allowed in [0usize, 1, 3] {
+            let calls = std::cell::Cell::new(0usize);
+            let cancelled = || {
+                calls.set(calls.get() + 1);
+                calls.get() > allowed
+            };
+            let cut = strategy_pairs(&m, &cancelled);
+            assert!(
+                calls.get() <= allowed + 1,
+                "seed {seed}: the search went on after its cancel"
+            );
+            if cut.exhaustive {
+                // Finished before the cancel came: the full answer.
+                assert_eq!(cut.wins, full.wins, "seed {seed}: {f}");
+                continue;
+            }
+            assert!(
+                cut.wins.iter().zip(&full.wins).all(|(&c, &a)| !c || a),
+                "seed {seed}: {f}: a cut search met a pair the full one does not"
+            );
+            assert!(count(&cut.wins) < count(&full.wins) || allowed > 0);
+        }
+        checked += 1;
+        if checked == 8 {
+            break;
+        }
+    }
+    assert_eq!(checked, 8, "too few bounded-synthesis specs");
 }
 
 /// A session's loop (Moore order, measured σ_c) against the environment's lasso word of

@@ -62,6 +62,9 @@ pub struct RealizabilityInfo {
     /// What `winning_pairs` range over (`automaton`, `parity_automaton`, or
     /// `guaranteed_runs` with the `counting` strategy; see `Guarantees::region_over`).
     pub region_over: &'static str,
+    /// The `guaranteed_runs` search was cut by its bound or its time budget: `winning_pairs`
+    /// is a lower bound (see `Guarantees::region_cut`).
+    pub region_cut: bool,
     pub initial_winning: bool,
     pub losing_states: Vec<rtlplan_automaton::StateId>,
     pub depends_on_assumptions: Option<bool>,
@@ -94,6 +97,7 @@ impl RealizabilityInfo {
             winning_pairs: g.winning_pairs,
             pairs: g.pairs,
             region_over: g.region_over,
+            region_cut: g.region_cut,
             initial_winning: g.initial_winning,
             losing_states: g.losing_states.clone(),
             depends_on_assumptions: g.depends_on_assumptions,

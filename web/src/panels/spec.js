@@ -114,7 +114,7 @@ export function mountSpec(root, { bus, actions }) {
     if (!g) return '';
     const over = g.regionOver === 'parity_automaton' ? '(parity-automaton state, σ_u)' : '(state, σ_u)';
     const region = g.pairs === undefined ? ''
-      : g.regionOver === 'guaranteed_runs' ? ` · guaranteed runs meet ${g.winning}/${g.pairs} ${over} pairs`
+      : g.regionOver === 'guaranteed_runs' ? ` · guaranteed runs meet ${g.regionCut ? '≥ ' : ''}${g.winning}/${g.pairs} ${over} pairs`
         : ` · robot wins from ${g.winning}/${g.pairs} ${over} pairs`;
     const dep = g.dependsOnAssumptions === true ? ' · only thanks to the assumptions' : '';
     const cls = g.verdict === 'realizable' ? 'ok' : g.verdict === 'unrealizable' ? 'error' : 'warn';

@@ -32,6 +32,11 @@ pub struct Guarantees {
     pub winning_pairs: usize,
     /// All (reachable state, σ_u) pairs (of the same kind as `winning_pairs`).
     pub pairs: usize,
+    /// The counting strategy's search for `guaranteed_runs` was cut (by its
+    /// configuration bound or the solve's time budget), so `winning_pairs`
+    /// counts the pairs met so far and `losing_states` may hold states a run
+    /// meets later; false otherwise.
+    pub region_cut: bool,
     /// What the pairs range over: `automaton` (the specification's
     /// automaton states), `parity_automaton` (the states of its
     /// determinization, [`Method::ParityGame`]) or `guaranteed_runs` (with the
@@ -113,16 +118,16 @@ pub fn guarantee(
     let counting_nodes = counting.as_ref().map(CountingStrategy::safe_nodes);
     // The parity game's strategy, when it decided and the robot wins, with
     // its progressive slots (small progress measures under a fresh time budget).
+    // The searches after the solve (progressive slots, the guaranteed runs' pairs) get a
+    // fresh time budget of the solve's size, and stop with the request's budget.
+    let deadline = std::time::Instant::now() + opts.time_budget;
+    let cancelled = || opts.budget.check().is_err() || std::time::Instant::now() > deadline;
     let parity_strategy = syn
         .parity
         .as_deref()
         .filter(|pg| pg.realizable())
         .cloned()
-        .map(|pg| {
-            let deadline = std::time::Instant::now() + opts.time_budget;
-            let cancelled = || opts.budget.check().is_err() || std::time::Instant::now() > deadline;
-            ParityStrategy::new(pg, &cancelled)
-        });
+        .map(|pg| ParityStrategy::new(pg, &cancelled));
     let parity_progress = parity_strategy.as_ref().map(|ps| ps.progress().clone());
     model.set_parity_strategy(None);
     let (deviations, strategy) = match (counting, parity_strategy) {
@@ -160,13 +165,15 @@ pub fn guarantee(
     let counter_strategy = counter_play(model, &syn);
     let reachable =
         (0..model.num_states() as rtlplan_automaton::StateId).filter(|&q| model.is_reachable(q));
+    let mut region_cut = false;
     let (winning_pairs, pairs, region_over, initial_winning, losing_states) = match &syn.parity {
         // Bounded synthesis wins from histories (counting functions of the negation's
         // automaton), not from automaton states, so the Büchi game's region (the robot
         // resolving the runs: empty when only bounded synthesis decides) says nothing here:
         // report the pairs the counting strategy's guaranteed runs meet, as `plan --all` does.
         _ if strategy == "counting" => {
-            let met = crate::analysis::strategy_pairs(model);
+            let met = crate::analysis::strategy_pairs(model, &cancelled);
+            region_cut = !met.exhaustive;
             let envs = model.num_envs();
             let legal = |e: usize| model.env_legal(e);
             let held = |q: rtlplan_automaton::StateId| (0..envs).any(|e| met.wins(envs, q, e));
@@ -212,6 +219,7 @@ pub fn guarantee(
         winning_pairs,
         pairs,
         region_over,
+        region_cut,
         unknown_reason: syn.unknown_reason.clone(),
         initial_winning,
         losing_states,
@@ -263,7 +271,9 @@ impl Guarantees {
             } else {
                 "state"
             },
-            if self.region_over == "guaranteed_runs" {
+            if self.region_over == "guaranteed_runs" && self.region_cut {
+                " met by the counting strategy's guaranteed runs from the initial state (it wins from histories, not from automaton states; the search was cut by its bound or the time budget: at least this many)"
+            } else if self.region_over == "guaranteed_runs" {
                 " met by the counting strategy's guaranteed runs from the initial state (it wins from histories, not from automaton states)"
             } else if self.region_over == "parity_automaton" {
                 "; the planner follows the parity strategy (the parity automaton's state as memory) there, Algorithm 1 (\"outside guarantees\") elsewhere"
