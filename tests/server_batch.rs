@@ -252,7 +252,9 @@ async fn timeline_text_is_parsed_by_the_server() {
 /// (issue 15: within 100 ms) is printed, not asserted (wall-clock).
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_run_past_its_time_budget_stops_and_fails_with_the_reason() {
-    let budget = Duration::from_millis(400);
+    // Long enough for the short run at the end (2.55 s simulated with its settle phase) on a
+    // job thread that yields to the other tests' live loops (`background.rs`).
+    let budget = Duration::from_millis(1500);
     let server = rtlplan_api::start(ServerConfig {
         bind: "127.0.0.1:0".parse().unwrap(),
         data_dir: temp_dir("budget"),
@@ -267,7 +269,7 @@ async fn a_run_past_its_time_budget_stops_and_fails_with_the_reason() {
     .await
     .unwrap();
     let a = server.addr;
-    // 600 s of simulated time: far more than 0.4 s of wall clock at any real-time factor.
+    // 600 s of simulated time: far more than 1.5 s of wall clock at any real-time factor.
     let long = json!({"scenario": "whiteboard", "duration_s": 600.0, "seed": 1});
     let run = run_to_end(a, &long).await;
     assert_eq!(run["status"], "failed", "{run}");
