@@ -49,6 +49,17 @@ pub trait Clearance: std::fmt::Debug + Sync {
     fn clearance_m(&self, tcp_m: &Vector3<f64>) -> f64;
 }
 
+/// A host without obstacles near: every way is clear, so every path is straight (the
+/// planner's outputs are then those without a clearance; tests compare the two).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Unobstructed;
+
+impl Clearance for Unobstructed {
+    fn clearance_m(&self, _: &Vector3<f64>) -> f64 {
+        f64::INFINITY
+    }
+}
+
 /// Via points between the start and the target (none: straight).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Transit {
@@ -438,15 +449,10 @@ mod tests {
             at = *w;
         }
         // Without the walls the same start goes straight (the first pass, as before).
-        assert_eq!(plan(&a, &b, &Nothing, 0.75, [0.0, -1.0, 1.0, 1.0], &p).n, 0);
-    }
-
-    #[derive(Debug)]
-    struct Nothing;
-    impl Clearance for Nothing {
-        fn clearance_m(&self, _: &Vector3<f64>) -> f64 {
-            1.0
-        }
+        assert_eq!(
+            plan(&a, &b, &Unobstructed, 0.75, [0.0, -1.0, 1.0, 1.0], &p).n,
+            0
+        );
     }
 
     /// The legs of a path: the aim is the next via point, then the target; the length left

@@ -10,6 +10,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rtlplan_motion::Clearance;
 use rtlplan_motion::planner::Events;
+use rtlplan_motion::transit::Unobstructed;
 use rtlplan_motion::{
     CoverRegion, MotionBehaviour, MotionLibrary, MotionPlanner, PlannerParams, Scene, Sphere,
 };
@@ -756,15 +757,6 @@ fn a_reach_goes_over_an_obstacle_in_time() {
     }
 }
 
-/// A clearance with nothing near (every straight way is free).
-#[derive(Debug)]
-struct Nothing;
-impl Clearance for Nothing {
-    fn clearance_m(&self, _: &Vector3<f64>) -> f64 {
-        1.0
-    }
-}
-
 /// A track whose motion lies behind an obstacle goes over it to the motion (a transit from
 /// where it starts to the reference point of its first phase), then tracks: the kinematic
 /// robot never enters the wall, is on the reference (the behaviour true) within 6 s and
@@ -827,7 +819,7 @@ fn a_track_goes_over_an_obstacle_to_its_motion() {
     let (_, straight, ..) = run(None);
     assert!(straight < -0.04, "straight through the wall: {straight}");
     // A free way: the approach is the DS's, output for output.
-    let (_, _, _, free) = run(Some(&Nothing));
+    let (_, _, _, free) = run(Some(&Unobstructed));
     let (_, _, _, none) = run(None);
     assert_eq!(free, none);
 }

@@ -12,23 +12,28 @@
 //! (13 deadline misses in the 150 s run). The track's approach now goes over the back.
 
 use rtlplan_runtime::batch::{RunOptions, run};
+use rtlplan_runtime::summary::Summary;
 use rtlplan_runtime::timeline::random_dense;
 use rtlplan_runtime::{CompiledScenario, Scenario};
 
-#[test]
-fn the_reach_from_under_the_back_arrives_in_time() {
+/// The mannequin soak's timeline for `seed` (120 s, pushes up to 60 N), run for its first
+/// `duration_s`.
+fn soak_run(seed: u64, duration_s: f64) -> Summary {
     let s = Scenario::shipped("mannequin").expect("mannequin");
     let m = CompiledScenario::new(&s).expect("compile");
-    // The soak's timeline for seed 253 (120 s, pushes up to 60 N), run for its first 45 s.
-    let t = random_dense(&s, 253, 120.0, 60.0);
+    let t = random_dense(&s, seed, 120.0, 60.0);
     let opts = RunOptions {
-        duration_s: 45.0,
-        seed: 253,
+        duration_s,
+        seed,
         record_trace: false,
         keep_notifications: false,
     };
-    let out = run(&m, &t, &opts).expect("run");
-    let sum = &out.summary;
+    run(&m, &t, &opts).expect("run").summary
+}
+
+#[test]
+fn the_reach_from_under_the_back_arrives_in_time() {
+    let sum = &soak_run(253, 45.0);
     assert!(
         sum.behaviours.iter().any(|b| b == "d_p"),
         "the timeline reaches for the water: {:?}",
@@ -44,18 +49,7 @@ fn the_reach_from_under_the_back_arrives_in_time() {
 
 #[test]
 fn the_leg_wipe_from_the_hands_goes_over_the_back() {
-    let s = Scenario::shipped("mannequin").expect("mannequin");
-    let m = CompiledScenario::new(&s).expect("compile");
-    // The soak's timeline for seed 79 (120 s, pushes up to 60 N), run for its first 50 s.
-    let t = random_dense(&s, 79, 120.0, 60.0);
-    let opts = RunOptions {
-        duration_s: 50.0,
-        seed: 79,
-        record_trace: false,
-        keep_notifications: false,
-    };
-    let out = run(&m, &t, &opts).expect("run");
-    let sum = &out.summary;
+    let sum = &soak_run(79, 50.0);
     let order: Vec<&str> = sum.behaviours.iter().map(String::as_str).collect();
     let hand = order.iter().position(|b| *b == "w_hand");
     let leg_after = hand.and_then(|h| order[h..].iter().position(|b| *b == "w_leg"));
