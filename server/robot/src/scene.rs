@@ -181,6 +181,16 @@ pub struct ObjectSpec {
     pub position_m: [f64; 3],
 }
 
+impl ObjectSpec {
+    /// Radius of the object's contact pad while it is held (m): a sphere at the object's
+    /// centre, its half height, so that it lies inside the box (the eraser's felt, the
+    /// folded towel). The contact model's tool sphere and the landing rule of a released
+    /// object ([`crate::gripper`]) both use this one radius.
+    pub fn pad_radius_m(&self) -> f64 {
+        self.half_extents_m[2]
+    }
+}
+
 /// A scene: support/obstacle solids, graspable objects and a floor below everything.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -209,6 +219,41 @@ impl Scene {
             .filter_map(|s| s.shape.top_z_m(x, y))
             .filter(|&z| z <= z_max_m)
             .fold(self.floor_z_m, f64::max)
+    }
+
+    /// Lowest height z ≥ `c_m[2]` at which a sphere of radius `r_m` centred at
+    /// (`c_m[0]`, `c_m[1]`, z) penetrates no solid (m): `c_m[2]` itself when it is already free.
+    /// Each solid is convex, so the heights at which it holds the sphere form one interval of
+    /// the vertical line: a solid the sphere is in is left by rising to that interval's top
+    /// (found by doubling then bisection to 1e-9 m); the passes repeat until no solid holds
+    /// it, as rising out of one may enter another above. A sphere within 1e-9 m of free
+    /// counts as free (a pad resting on its support touches it). Allocation-free.
+    pub fn lift_clear_m(&self, c_m: [f64; 3], r_m: f64) -> f64 {
+        const TOUCH_M: f64 = 1e-9;
+        let clear =
+            |z: f64, s: &Solid| s.shape.signed_distance([c_m[0], c_m[1], z]) >= r_m - TOUCH_M;
+        let mut z = c_m[2];
+        for _ in 0..=self.solids.len() {
+            let Some(s) = self.solids.iter().find(|s| !clear(z, s)) else {
+                return z;
+            };
+            let (mut lo, mut step) = (z, r_m.max(1e-3));
+            let mut hi = z + step;
+            while !clear(hi, s) {
+                lo = hi;
+                step *= 2.0;
+                hi += step;
+                if !hi.is_finite() {
+                    return z;
+                }
+            }
+            while hi - lo > TOUCH_M {
+                let mid = 0.5 * (lo + hi);
+                if clear(mid, s) { hi = mid } else { lo = mid }
+            }
+            z = hi;
+        }
+        z
     }
 
     /// Smallest signed distance from `p` to any solid, with the solid's name.
@@ -497,6 +542,27 @@ mod tests {
         assert_eq!(e.item, "legs");
         assert!(e.to_string().contains("center_m"), "{e}");
         assert!(serde_json::from_str::<Scene>(r#"{"name":"x","solids":[{"name":"a","role":"support","shape":{"type":"cone"}}],"objects":[],"floor_z_m":0}"#).is_err());
+    }
+
+    /// A sphere on the table beside the mannequin's head rises to where it touches the head
+    /// (height from the head's centre √((R + r)² − d²) for a horizontal offset d); one in
+    /// the whiteboard's edge and the table below it rises out of both; a free one stays.
+    #[test]
+    fn a_sphere_in_a_solid_is_lifted_to_where_it_just_touches() {
+        let m = Scene::mannequin();
+        let (hc, hr, r) = ([0.40, 0.68, 0.24], 0.09, 0.015);
+        let d = 0.095;
+        let z = m.lift_clear_m([hc[0], hc[1] - d, 0.165], r);
+        let expected = hc[2] + ((hr + r) * (hr + r) - d * d).sqrt();
+        assert!((z - expected).abs() < 1e-8, "{z} vs {expected}");
+        let w = Scene::whiteboard();
+        let z = w.lift_clear_m([0.245, 0.0, -0.015], 0.02);
+        let expected = (0.02f64 * 0.02 - 0.005 * 0.005).sqrt();
+        assert!((z - expected).abs() < 1e-8, "{z} vs {expected}");
+        assert_eq!(w.lift_clear_m([0.5, 0.0, 0.05], 0.02), 0.05);
+        for s in &w.solids {
+            assert!(s.shape.signed_distance([0.245, 0.0, z]) >= 0.02 - 1e-9);
+        }
     }
 
     #[test]

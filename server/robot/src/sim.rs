@@ -477,7 +477,7 @@ impl Sim {
         let tool = match self.gripper.state.held_object {
             Some(i) => (
                 self.objects[i].position_m,
-                self.objects[i].spec.half_extents_m[2],
+                self.objects[i].spec.pad_radius_m(),
             ),
             None => (data.tip_pos_m, self.config.contact.fingertip_radius_m),
         };

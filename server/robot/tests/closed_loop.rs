@@ -352,3 +352,62 @@ fn gripper_picks_the_eraser_drops_it_on_the_board_and_picks_it_again() {
         "picked up again and lifted"
     );
 }
+
+/// Whiteboard soak seeds 865 and 949: the eraser dropped with its centre 3 mm past the
+/// board's edge (x = 0.25), then picked up again. The grasp makes the eraser's pad the tool's
+/// contact sphere; the eraser had landed flat on the table with that pad 18 mm inside the
+/// board's side, so the switch put the tool 18.4 mm into the board with nothing pushing it
+/// (the controller only went where the eraser was). Now it rests leaning on the edge with
+/// its pad free, and the tool never goes more than 1 mm in through the drop, the re-grasp
+/// and the lift.
+#[test]
+fn an_eraser_dropped_at_the_boards_edge_is_picked_up_again_without_the_tool_entering_the_board() {
+    let scene = Scene::whiteboard();
+    let mut r = Robot::at_tcp_position(
+        RobotConfig::default(),
+        scene,
+        &Vector3::new(0.78, -0.01, 0.12),
+    )
+    .unwrap();
+    let mut lim = Limits::default();
+    go_to(&mut r, &mut lim, [0.78, -0.01, 0.02], 2.0);
+    r.set_gripper(GripperCommand::Close);
+    wait(&mut r, &mut lim, 0.5);
+    assert_eq!(r.gripper().held_object, Some(0));
+    go_to(&mut r, &mut lim, [0.78, -0.01, 0.12], 1.0);
+    go_to(&mut r, &mut lim, [0.2468, -0.2894, 0.12], 3.5);
+    go_to(&mut r, &mut lim, [0.2468, -0.2894, 0.03], 1.5);
+    let mut deepest = 0.0f64;
+    let mut track = |r: &Robot| deepest = deepest.max(r.sim().contact().tool_penetration_m);
+    r.set_gripper(GripperCommand::Open);
+    for _ in 0..500 {
+        wait(&mut r, &mut lim, DT);
+        track(&r);
+    }
+    let p = r.objects()[0].position_m;
+    assert_eq!(r.objects()[0].phase, ObjectPhase::Resting);
+    assert!(
+        (p.x - 0.2468).abs() < 2e-3,
+        "dropped at {p:?}, not past the edge"
+    );
+    eprintln!("re-grasp at the edge: eraser rests at {p:?}");
+    for (target, duration_s) in [([p.x, p.y, 0.06], 1.0), ([p.x, p.y, p.z], 1.5)] {
+        for _ in 0..(duration_s / DT) as usize {
+            go_to(&mut r, &mut lim, target, DT);
+            track(&r);
+        }
+    }
+    r.set_gripper(GripperCommand::Close);
+    for _ in 0..500 {
+        wait(&mut r, &mut lim, DT);
+        track(&r);
+    }
+    assert_eq!(r.gripper().held_object, Some(0));
+    for _ in 0..1000 {
+        go_to(&mut r, &mut lim, [p.x, p.y, 0.1], DT);
+        track(&r);
+    }
+    assert!(r.objects()[0].position_m.z > 0.09, "picked up and lifted");
+    eprintln!("re-grasp at the edge: deepest tool penetration {deepest:.5} m");
+    assert!(deepest < 1e-3, "tool {deepest} m into a solid");
+}

@@ -48,7 +48,7 @@ impl ColumnModel {
                 .objects
                 .iter()
                 .find(|o| &o.name == name)
-                .map(|o| o.half_extents_m[2])
+                .map(|o| o.pad_radius_m())
         });
         let tool_radius_m = held.unwrap_or(ContactConfig::default().fingertip_radius_m);
         // The flange sphere sits on body 6's origin, the TCP's placement away along the axis.
