@@ -823,3 +823,57 @@ fn a_track_goes_over_an_obstacle_to_its_motion() {
     let (_, _, _, none) = run(None);
     assert_eq!(free, none);
 }
+
+/// A reach that becomes true while its command is still fast (whiteboard soak seed 865: a
+/// short reach restarted after a push, true at 0.88 m/s 6 mm short of the eraser, the
+/// barrier's shrinking ball driving it) settles at its target: the settle blend's share of
+/// the last command never asks for more travel than a 2 m/s² stop within the distance left.
+/// Without the cap the blend's (1 − β)·v over 0.3 s carries the tool centimetres past the
+/// target (here 18.5 mm at 0.4 m/s; 3.5 cm in the soak, into the board's edge; with it
+/// 0.0 mm; `cargo test -p rtlplan-motion --test behaviours a_reach_true -- --nocapture`).
+/// Kinematic: the tool follows the command exactly, so the overshoot here is the command's
+/// alone (the arm's lag adds to it). The fast arrival is the approach's (`approach_speed_factor` · v_u = `speed`, with a gain
+/// that keeps it at that speed down to ε, as the barrier did).
+#[test]
+fn a_reach_true_at_speed_stops_at_its_target() {
+    let scene = Scene {
+        plane: None,
+        workspace: None,
+        spheres: &[],
+        clearance: None,
+    };
+    let target = Vector3::new(0.45, 0.1, 0.05);
+    let b = MotionBehaviour::Reach {
+        target_m: target,
+        drift: None,
+    };
+    for speed in [0.4, 0.88] {
+        let mut params = PlannerParams::default();
+        params.reach.epsilon_m = 0.015;
+        params.reach.approach_speed_factor = speed / params.reach.v_u_mps;
+        params.reach.approach_gain_per_s = speed / params.reach.epsilon_m;
+        let lib = library(params);
+        let mut planner = MotionPlanner::new();
+        let mut x = target - Vector3::new(0.0, 0.5, 0.0);
+        let mut t = 0.0;
+        let (mut past, mut true_speed): (f64, Option<f64>) = (0.0, None);
+        let mut last = Vector3::zeros();
+        for _ in 0..4000 {
+            let out = *planner.step(&lib, b, x, t, &scene).unwrap();
+            if out.truth && true_speed.is_none() {
+                true_speed = Some(last.norm());
+            }
+            last = out.xdot_ref_mps;
+            x += out.xdot_ref_mps * DT;
+            t += DT;
+            past = past.max(x.y - target.y);
+        }
+        let true_speed = true_speed.expect("reached");
+        eprintln!(
+            "reach true at {true_speed:.3} m/s: the tool at most {past:.4} m past the target"
+        );
+        assert!(true_speed > 0.9 * speed, "true at {true_speed} m/s");
+        assert!(past < 0.002, "{speed} m/s: {past} m past the target");
+        assert!((x - target).norm() < 0.002, "holds at {x:?}");
+    }
+}

@@ -95,6 +95,7 @@ impl MotionPlanner {
         events.insert(Events::SWITCHED);
         // Always mix (also the first behaviour, from rest): the command is continuous.
         self.mixing = true;
+        self.settling = false;
         self.mix_from = self.last_cmd;
         self.mix_start_s = t_s;
         self.mix_duration_s = p.mix_duration_s;
@@ -411,7 +412,9 @@ impl MotionPlanner {
                     events.insert(Events::COMPLETED);
                     // The command changes from the barrier's push to the hold at the target:
                     // blend it like a switch (a step of ~0.4 m/s jolts the arm).
+                    // Never past the target, though (`REACH_SETTLE_BRAKE_MPS2`).
                     self.mixing = true;
+                    self.settling = true;
                     self.mix_from = self.last_cmd;
                     self.mix_start_s = t_s;
                     self.mix_duration_s = p.mix_duration_s.min(REACH_SETTLE_MIX_S);

@@ -8,9 +8,10 @@
 //! Per tick: (1) on a switch a → b latch the last command and start b (a reach's STL clock
 //! and deadline start here); (2) the behaviour's QP (paper eq. (safety_opt) for DS tracking
 //! and coverage, eq. (CBF_opt) for reach, both with the hard safety rows); (3) while mixing,
-//! `ẋ = (1 − β) ẋ(t1) + β (f̂_b + u_b)` followed by a safety filter (min ‖w‖² keeping the
-//! safety rows, and the reach barrier, on the mixed command); (4) the Cartesian speed limit,
-//! last.
+//! `ẋ = (1 − β) ẋ(t1) + β (f̂_b + u_b)` (the first term capped to a stop at the target while
+//! a reach that became true settles, [`REACH_SETTLE_BRAKE_MPS2`]) followed by a safety
+//! filter (min ‖w‖² keeping the safety rows, and the reach barrier, on the mixed command);
+//! (4) the Cartesian speed limit, last.
 //!
 //! The STL clock starts at the switch, not after the mixing ramp: the deadline then means
 //! what the specification says (t* after the planner selected the behaviour, paper §V's x(0)
@@ -42,6 +43,32 @@ pub use library::{MotionBehaviour, MotionId, MotionLibrary, PlannerParams};
 
 /// Blend from the reach's last command to the hold at its target over this long (s).
 pub const REACH_SETTLE_MIX_S: f64 = 0.3;
+
+/// While a reach settles, the last command's share of the blend is never faster than a
+/// stop at this deceleration within the distance left to the target along it (m/s²):
+/// √(2·a·d). The blend alone carries (1 − β)·v over 0.3 s, v·0.15 s of travel: from a
+/// reach that became true at 0.88 m/s 6 mm short of the eraser (whiteboard soak seed 865,
+/// a short reach restarted after a push) that drove the tool 3.5 cm past the eraser and
+/// 16 mm down into the board's edge. With 2 m/s² a reach that arrives as designed (at
+/// 2·v_u, slowing as 8/s·d) is not capped when it becomes true (its speed at ε is below
+/// √(2·a·ε) for any ε ≥ 1 cm); the cap then only trims what would carry it past.
+pub const REACH_SETTLE_BRAKE_MPS2: f64 = 2.0;
+
+/// `v` capped at the speed from which a stop at `brake_mps2` ends at the target: the
+/// distance left is `to_target`'s component along `v` (none once past it).
+fn capped_to_stop(v: Vector3<f64>, to_target: &Vector3<f64>, brake_mps2: f64) -> Vector3<f64> {
+    let speed = v.norm();
+    if speed < 1e-12 {
+        return v;
+    }
+    let ahead_m = (to_target.dot(&v) / speed).max(0.0);
+    let stop_mps = (2.0 * brake_mps2 * ahead_m).sqrt();
+    if speed > stop_mps {
+        v * (stop_mps / speed)
+    } else {
+        v
+    }
+}
 
 /// Events of one tick (a small bit set).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -167,6 +194,8 @@ pub struct MotionPlanner {
     /// Length of the running ramp (the library's Δt; shorter for a short reach).
     mix_duration_s: f64,
     mixing: bool,
+    /// The running ramp settles a reach that became true ([`REACH_SETTLE_BRAKE_MPS2`]).
+    settling: bool,
     last_cmd: Vector3<f64>,
     last_t_s: Option<f64>,
     /// Length of the last tick (discrete-time margin of the concave reach barrier).
@@ -196,6 +225,7 @@ impl MotionPlanner {
             mix_start_s: 0.0,
             mix_duration_s: 0.0,
             mixing: false,
+            settling: false,
             last_cmd: Vector3::zeros(),
             last_t_s: None,
             tick_s: 1e-3,
@@ -318,9 +348,14 @@ impl MotionPlanner {
             };
             if beta >= 1.0 {
                 self.mixing = false;
+                self.settling = false;
                 events.insert(Events::MIXING_DONE);
             } else {
-                let mixed = self.mix_from * (1.0 - beta) + cmd * beta;
+                let mut from = self.mix_from * (1.0 - beta);
+                if let (true, Active::Reach { task, .. }) = (self.settling, &self.active) {
+                    from = capped_to_stop(from, &(task.target_m - x), REACH_SETTLE_BRAKE_MPS2);
+                }
+                let mixed = from + cmd * beta;
                 let row = match &self.active {
                     Active::Reach {
                         task,
