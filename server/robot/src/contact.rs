@@ -495,6 +495,52 @@ mod tests {
         assert!(deepest < 0.03, "deepest {deepest}");
     }
 
+    /// Deepest a 2.5 kg body (about the arm's effective mass at the TCP) carrying the
+    /// fingertip sphere goes into the mannequin's head (a 9 cm sphere) when it hits it head-on
+    /// at `speed` m/s, 1e-4 s steps.
+    fn head_impact_depth_m(speed: f64) -> f64 {
+        let cfg = ContactConfig::default();
+        let head = Shape::Sphere {
+            center_m: [0.40, 0.68, 0.24],
+            radius_m: 0.09,
+        };
+        let (m, r, dt) = (2.5, cfg.fingertip_radius_m, 1e-4);
+        let dir = Vector3::new(-1.0, 1.0, 0.0).normalize();
+        let centre = Vector3::new(0.40, 0.68, 0.24);
+        let mut c = centre - dir * (0.09 + r + 1e-3);
+        let mut v = dir * speed;
+        let mut deepest = 0.0f64;
+        for _ in 0..5000 {
+            if let Some(pc) = sphere_vs(&cfg, &head, &c, r, &v, &mut None) {
+                v += pc.force / m * dt;
+                deepest = deepest.max(pc.depth_m);
+            }
+            c += v * dt;
+        }
+        deepest
+    }
+
+    /// Mannequin soak seeds 18 and 278 (at a96435b): a push threw the tool 22.7 / 24.3 mm
+    /// into the head. Same state before the push on main: peak TCP speed 0.42 / 0.52 m/s and
+    /// no contact with the head; at a96435b 1.78 / 2.08 m/s, joints 1-5 at their speed limits
+    /// at once (the per-joint clamp that added energy, replaced by the kinetic-energy
+    /// projection of `crate::limits`). A free impact at main's speed stays well inside the
+    /// verifier's 5 mm; one at the runaway's speed goes past it already unpowered (the
+    /// runaway drove on, 940 N of contact force at 22.7 mm): the bound rests on the arm not
+    /// running away, not on a stiffer contact
+    /// (`cargo test -p rtlplan-robot --lib head -- --nocapture`: 2.5 mm / 8.4 mm).
+    #[test]
+    fn an_impact_at_a_pushs_speed_stays_millimetres_out_of_the_head() {
+        let at_push = head_impact_depth_m(0.52);
+        let at_runaway = head_impact_depth_m(1.78);
+        eprintln!("head impact: 0.52 m/s -> {at_push:.4} m, 1.78 m/s -> {at_runaway:.4} m");
+        assert!(at_push < 0.004, "at 0.52 m/s: {at_push} m");
+        assert!(at_runaway > 0.005, "at 1.78 m/s: {at_runaway} m");
+        // Resting under a 60 N push: 2 mm (the spring alone).
+        let cfg = ContactConfig::default();
+        assert!((60.0 / cfg.stiffness_n_per_m - 0.002).abs() < 1e-12);
+    }
+
     #[test]
     fn bad_config_is_named() {
         let cfg = ContactConfig {
