@@ -276,15 +276,9 @@ fn wait(r: &mut Robot, lim: &mut Limits, duration_s: f64) {
 
 #[test]
 fn gripper_picks_the_eraser_drops_it_on_the_board_and_picks_it_again() {
-    let scene = Scene::whiteboard();
-    let eraser = scene.objects[0].clone();
+    let eraser = Scene::whiteboard().objects[0].clone();
     let half_h = eraser.half_extents_m[2];
-    let mut r = Robot::at_tcp_position(
-        RobotConfig::default(),
-        scene,
-        &Vector3::new(0.78, -0.01, 0.12),
-    )
-    .unwrap();
+    let mut r = robot_at([0.78, -0.01, 0.12]);
     let mut lim = Limits::default();
     let bare_mass = r.sim().control_model().moving_mass_kg();
     // Closing far above the eraser grasps nothing.
@@ -362,13 +356,7 @@ fn gripper_picks_the_eraser_drops_it_on_the_board_and_picks_it_again() {
 /// and the lift.
 #[test]
 fn an_eraser_dropped_at_the_boards_edge_is_picked_up_again_without_the_tool_entering_the_board() {
-    let scene = Scene::whiteboard();
-    let mut r = Robot::at_tcp_position(
-        RobotConfig::default(),
-        scene,
-        &Vector3::new(0.78, -0.01, 0.12),
-    )
-    .unwrap();
+    let mut r = robot_at([0.78, -0.01, 0.12]);
     let mut lim = Limits::default();
     go_to(&mut r, &mut lim, [0.78, -0.01, 0.02], 2.0);
     r.set_gripper(GripperCommand::Close);
