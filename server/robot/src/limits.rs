@@ -111,22 +111,20 @@ pub fn project_velocity(mass: &Matrix7, v: &Vector7, lo: &Vector7, hi: &Vector7)
         // system with the held rows and columns replaced by the identity.
         let mut a = *mass;
         let mut r = mv;
+        let bound = |i: usize| match held[i] {
+            Held::Free => None,
+            Held::Lower => Some(lo[i]),
+            Held::Upper => Some(hi[i]),
+        };
+        // Every held column moves to the right-hand side before any row is replaced.
         for i in 0..NJ {
-            let b = match held[i] {
-                Held::Free => continue,
-                Held::Lower => lo[i],
-                Held::Upper => hi[i],
-            };
+            let Some(b) = bound(i) else { continue };
             for j in 0..NJ {
                 r[j] -= mass[(j, i)] * b;
             }
         }
         for i in 0..NJ {
-            let b = match held[i] {
-                Held::Free => continue,
-                Held::Lower => lo[i],
-                Held::Upper => hi[i],
-            };
+            let Some(b) = bound(i) else { continue };
             for j in 0..NJ {
                 a[(i, j)] = 0.0;
                 a[(j, i)] = 0.0;
