@@ -2,10 +2,11 @@
 //! thread of its own that yields to the real-time thread.
 //!
 //! Owns [`run`]. The real-time thread rises to SCHED_FIFO only where it is permitted; in a
-//! container it runs at the default priority and, without this, shares its core evenly with
-//! whatever jobs the clients start: two spec checks on a 2-core machine halved the live loop's
-//! real-time factor (`RTLPLAN_TEST_RT_PRIORITY=0 cargo test --test server_hardening
-//! adversarial -- --nocapture`). Lowering a thread needs no privilege, but raising it back does,
+//! container it runs at the default priority and, without this, shares a contended core
+//! evenly with whatever jobs the clients start (with it, CFS weights 1024 against 110). No
+//! effect was measurable in `RTLPLAN_TEST_RT_PRIORITY=0 cargo test --test server_hardening
+//! adversarial -- --nocapture` (its jobs are short and sequential); jobs saturating every core
+//! were not measured. Lowering a thread needs no privilege, but raising it back does,
 //! so a job cannot borrow a thread of tokio's blocking pool (the next task on it would inherit
 //! the low priority): each job gets a fresh thread, [`BACKGROUND_NICE_STEP`](crate::rt::priority::BACKGROUND_NICE_STEP) nice steps below
 //! the process, for its whole life.
